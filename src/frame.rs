@@ -1,0 +1,15 @@
+//! The per-frame vertex data shared by the skinning (which writes it) and the renderer (which
+//! streams it to the GPU). Vulkan-free on purpose: the skinning writes straight into the mapped
+//! slice of the renderer's host-visible buffer through `&mut [Vertex]`.
+
+use bytemuck::{Pod, Zeroable};
+
+/// One mesh vertex as the shaders see it.
+/// Must match the vertex input of `shaders/mesh.vert` and `shaders/line.vert` (location 0:
+/// position, location 1: normal; stride 24 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}

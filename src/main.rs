@@ -1,0 +1,55 @@
+//! `personviewer MESH.obj MOTION.bvh [options]`: see `--help` and the README.
+
+use std::process::ExitCode;
+
+use personviewer::cli::{parse_args, Action, Config, USAGE};
+use personviewer::error::Error;
+use personviewer::outputs::write_outputs;
+use personviewer::scene::{load_scene, Reporter};
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("personviewer: {err}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<ExitCode, Error> {
+    let config = parse_args(std::env::args().skip(1))?;
+    match &config.action {
+        Action::Help => {
+            println!("{USAGE}");
+            return Ok(ExitCode::SUCCESS);
+        }
+        Action::Version => {
+            println!("personviewer {}", env!("CARGO_PKG_VERSION"));
+            return Ok(ExitCode::SUCCESS);
+        }
+        _ => {}
+    }
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
+    match &config.action {
+        Action::Write => write_files(&config, &scene),
+        _ => Err(Error::Usage(format!(
+            "{:?} is not available in this build",
+            config.action
+        ))),
+    }
+}
+
+/// `--write`: the seven §5 files, listed on stdout.
+fn write_files(config: &Config, scene: &personviewer::scene::Scene) -> Result<ExitCode, Error> {
+    let written = write_outputs(&config.out_dir, &scene.mesh, &scene.bvh, &scene.rig)?;
+    if !config.quiet {
+        for path in written {
+            println!("{}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

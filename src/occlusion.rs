@@ -1,0 +1,455 @@
+//! Visibility queries for the attachment (SPEC §4): does the open segment from a vertex to a
+//! point on a bone meet a triangle of the mesh?
+//!
+//! A bounding volume hierarchy over the triangles (binned surface-area heuristic, f64 boxes)
+//! makes a query cost about log F instead of F. We wrote our own rather than take a crate: the
+//! hit rule is exact and peculiar (closed triangle, open segment, triangles that contain the
+//! query vertex skipped, parallel segments never hit), the queries are segments rather than
+//! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
+
+use glam::DVec3;
+
+/// Triangles at most per leaf.
+const LEAF_SIZE: usize = 4;
+/// Bins per axis for the surface-area heuristic.
+const BINS: usize = 12;
+
+#[derive(Clone, Copy, Debug)]
+struct Aabb {
+    min: DVec3,
+    max: DVec3,
+}
+
+impl Aabb {
+    const EMPTY: Aabb = Aabb {
+        min: DVec3::splat(f64::INFINITY),
+        max: DVec3::splat(f64::NEG_INFINITY),
+    };
+
+    fn grow(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    fn merge(&mut self, other: &Aabb) {
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
+    }
+
+    fn half_area(&self) -> f64 {
+        let d = (self.max - self.min).max(DVec3::ZERO);
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+}
+
+/// A node: `count == 0` is an inner node whose children are `first` and `first + 1`; otherwise
+/// a leaf holding triangles `order[first..first + count]`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    bounds: Aabb,
+    first: u32,
+    count: u32,
+}
+
+/// The triangles of a mesh, arranged for segment queries.
+pub struct Occluders {
+    /// Corner positions of each triangle, in the order of the tree's leaves.
+    corners: Vec<[DVec3; 3]>,
+    /// Corner vertex indices of each triangle, same order (to skip the query vertex's own).
+    vertices: Vec<[u32; 3]>,
+    nodes: Vec<Node>,
+}
+
+impl Occluders {
+    pub fn new(positions: &[DVec3], triangles: &[[u32; 3]]) -> Occluders {
+        let tri_corners: Vec<[DVec3; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|v| positions[v as usize]))
+            .collect();
+        let centroids: Vec<DVec3> = tri_corners
+            .iter()
+            .map(|c| (c[0] + c[1] + c[2]) / 3.0)
+            .collect();
+        let boxes: Vec<Aabb> = tri_corners
+            .iter()
+            .map(|c| {
+                let mut b = Aabb::EMPTY;
+                for p in c {
+                    b.grow(*p);
+                }
+                b
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * triangles.len() / LEAF_SIZE + 1);
+        let mut root_box = Aabb::EMPTY;
+        for b in &boxes {
+            root_box.merge(b);
+        }
+        nodes.push(Node {
+            bounds: root_box,
+            first: 0,
+            count: triangles.len() as u32,
+        });
+        // Split nodes breadth-last with an explicit stack; children are allocated in pairs.
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let Node { first, count, .. } = nodes[n];
+            if (count as usize) <= LEAF_SIZE {
+                continue;
+            }
+            let range = first as usize..(first + count) as usize;
+            let Some(mid) = split(&mut order[range.clone()], &centroids, &boxes) else {
+                continue;
+            };
+            let left = range.start..range.start + mid;
+            let right = range.start + mid..range.end;
+            let child = nodes.len();
+            for part in [left, right] {
+                let mut b = Aabb::EMPTY;
+                for &t in &order[part.clone()] {
+                    b.merge(&boxes[t as usize]);
+                }
+                nodes.push(Node {
+                    bounds: b,
+                    first: part.start as u32,
+                    count: part.len() as u32,
+                });
+            }
+            nodes[n].first = child as u32;
+            nodes[n].count = 0;
+            stack.push(child);
+            stack.push(child + 1);
+        }
+        // Pad every box outwards by a little more than rounding, so the box test can only
+        // err on the side of testing a triangle; the triangle test alone decides a hit.
+        let scale = root_box
+            .max
+            .abs()
+            .max(root_box.min.abs())
+            .max_element()
+            .max(1.0);
+        let pad = DVec3::splat(scale * 1e-12);
+        for node in &mut nodes {
+            node.bounds.min -= pad;
+            node.bounds.max += pad;
+        }
+        Occluders {
+            corners: order.iter().map(|&t| tri_corners[t as usize]).collect(),
+            vertices: order.iter().map(|&t| triangles[t as usize]).collect(),
+            nodes,
+        }
+    }
+
+    /// True when the open segment from `from` (the position of vertex `vertex`) to `to` meets
+    /// a triangle that does not contain `vertex`, under the hit rule of §4.
+    pub fn blocked(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
+        if self.corners.is_empty() {
+            return false;
+        }
+        let dir = to - from;
+        let inv_dir = dir.recip();
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        stack[0] = 0;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            if !segment_meets_box(from, inv_dir, &node.bounds) {
+                continue;
+            }
+            if node.count == 0 {
+                if top + 2 > stack.len() {
+                    // Deeper than any tree SAH builds for 2^32 triangles; test by brute force
+                    // rather than lose a hit.
+                    return self.blocked_brute_force(vertex, from, to);
+                }
+                stack[top] = node.first;
+                stack[top + 1] = node.first + 1;
+                top += 2;
+            } else {
+                let range = node.first as usize..(node.first + node.count) as usize;
+                for t in range {
+                    if self.vertices[t].contains(&vertex) {
+                        continue;
+                    }
+                    if segment_hits_triangle(from, dir, &self.corners[t]) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    fn blocked_brute_force(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
+        let dir = to - from;
+        self.corners
+            .iter()
+            .zip(&self.vertices)
+            .any(|(c, v)| !v.contains(&vertex) && segment_hits_triangle(from, dir, c))
+    }
+}
+
+/// Binned SAH split of `order` in place; returns the size of the left part, or None when
+/// keeping a leaf is cheaper (or all centroids coincide).
+fn split(order: &mut [u32], centroids: &[DVec3], boxes: &[Aabb]) -> Option<usize> {
+    let mut centre_box = Aabb::EMPTY;
+    for &t in order.iter() {
+        centre_box.grow(centroids[t as usize]);
+    }
+    let extent = centre_box.max - centre_box.min;
+    let mut best: Option<(f64, usize, f64)> = None; // (cost, axis, split position)
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let mut bin_boxes = [Aabb::EMPTY; BINS];
+        let mut bin_counts = [0usize; BINS];
+        let scale = BINS as f64 / extent[axis];
+        let bin_of = |t: u32| -> usize {
+            let k = ((centroids[t as usize][axis] - centre_box.min[axis]) * scale) as usize;
+            k.min(BINS - 1)
+        };
+        for &t in order.iter() {
+            let k = bin_of(t);
+            bin_counts[k] += 1;
+            bin_boxes[k].merge(&boxes[t as usize]);
+        }
+        // Sweep from the right to know each suffix's box and count.
+        let mut right_area = [0.0; BINS];
+        let mut right_count = [0usize; BINS];
+        let mut acc = Aabb::EMPTY;
+        let mut n = 0;
+        for k in (1..BINS).rev() {
+            acc.merge(&bin_boxes[k]);
+            n += bin_counts[k];
+            right_area[k] = acc.half_area();
+            right_count[k] = n;
+        }
+        let mut acc = Aabb::EMPTY;
+        let mut n = 0;
+        for k in 0..BINS - 1 {
+            acc.merge(&bin_boxes[k]);
+            n += bin_counts[k];
+            if n == 0 || right_count[k + 1] == 0 {
+                continue;
+            }
+            let cost = acc.half_area() * n as f64 + right_area[k + 1] * right_count[k + 1] as f64;
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                let position = centre_box.min[axis] + (k + 1) as f64 / scale;
+                best = Some((cost, axis, position));
+            }
+        }
+    }
+    let (cost, axis, position) = best?;
+    let mut whole = Aabb::EMPTY;
+    for &t in order.iter() {
+        whole.merge(&boxes[t as usize]);
+    }
+    // A leaf costs (its triangles) × area; splitting costs a traversal step plus the children.
+    if order.len() <= 2 * LEAF_SIZE && cost >= whole.half_area() * order.len() as f64 {
+        return None;
+    }
+    let mut left = 0;
+    for i in 0..order.len() {
+        if centroids[order[i] as usize][axis] < position {
+            order.swap(i, left);
+            left += 1;
+        }
+    }
+    if left == 0 || left == order.len() {
+        // Rounding put everything on one side: split the middle of the centroid order.
+        order.sort_unstable_by(|a, b| {
+            centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
+        });
+        left = order.len() / 2;
+    }
+    Some(left)
+}
+
+/// Slab test of the closed segment `from + λ·dir`, λ ∈ [0, 1], against a box.
+fn segment_meets_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> bool {
+    let mut enter = 0.0f64;
+    let mut leave = 1.0f64;
+    for axis in 0..3 {
+        let inv = inv_dir[axis];
+        let o = from[axis];
+        if inv.is_infinite() {
+            // Parallel to this slab: inside it or never.
+            if o < b.min[axis] || o > b.max[axis] {
+                return false;
+            }
+            continue;
+        }
+        let t0 = (b.min[axis] - o) * inv;
+        let t1 = (b.max[axis] - o) * inv;
+        let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+        enter = enter.max(near);
+        leave = leave.min(far);
+        if enter > leave {
+            return false;
+        }
+    }
+    true
+}
+
+/// The hit rule of §4 for the segment `from + λ·dir`: β ≥ 0, γ ≥ 0, β + γ ≤ 1, 0 < λ < 1
+/// (triangle closed, segment open); a segment parallel to the triangle's plane never hits.
+/// Möller–Trumbore, in f64.
+pub fn segment_hits_triangle(from: DVec3, dir: DVec3, corners: &[DVec3; 3]) -> bool {
+    let e1 = corners[1] - corners[0];
+    let e2 = corners[2] - corners[0];
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    // Parallel: det is the triple product dir · (e2 × e1); compare it with the product of the
+    // lengths so the test does not depend on the mesh's units. A degenerate (zero-area)
+    // triangle has det = 0 as well and hits nothing.
+    let scale = dir.length() * e1.length() * e2.length();
+    if det.abs() <= scale * 1e-12 || scale == 0.0 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = from - corners[0];
+    let beta = s.dot(p) * inv;
+    if beta < 0.0 || beta > 1.0 {
+        return false;
+    }
+    let q = s.cross(e1);
+    let gamma = dir.dot(q) * inv;
+    if gamma < 0.0 || beta + gamma > 1.0 {
+        return false;
+    }
+    let lambda = e2.dot(q) * inv;
+    lambda > 0.0 && lambda < 1.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The triangle (0,0,0), (1,0,0), (0,1,0) in the plane z = 0.
+    fn unit_triangle() -> [DVec3; 3] {
+        [DVec3::ZERO, DVec3::X, DVec3::Y]
+    }
+
+    fn hits(from: DVec3, to: DVec3) -> bool {
+        segment_hits_triangle(from, to - from, &unit_triangle())
+    }
+
+    #[test]
+    fn segment_through_interior_hits() {
+        assert!(hits(
+            DVec3::new(0.25, 0.25, 1.0),
+            DVec3::new(0.25, 0.25, -1.0)
+        ));
+    }
+
+    #[test]
+    fn segment_through_edge_hits_because_the_triangle_is_closed() {
+        // Through the edge x + y = 1 and through the edge y = 0.
+        assert!(hits(DVec3::new(0.5, 0.5, 1.0), DVec3::new(0.5, 0.5, -1.0)));
+        assert!(hits(DVec3::new(0.5, 0.0, 1.0), DVec3::new(0.5, 0.0, -1.0)));
+    }
+
+    #[test]
+    fn segment_through_corner_hits() {
+        assert!(hits(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 0.0, -1.0)));
+        assert!(hits(DVec3::new(1.0, 0.0, 1.0), DVec3::new(1.0, 0.0, -1.0)));
+    }
+
+    #[test]
+    fn segment_ending_exactly_on_the_triangle_does_not_hit() {
+        // λ = 1 at the plane: the segment is open.
+        assert!(!hits(
+            DVec3::new(0.25, 0.25, 1.0),
+            DVec3::new(0.25, 0.25, 0.0)
+        ));
+        // And λ = 0 (starting on it) does not hit either.
+        assert!(!hits(
+            DVec3::new(0.25, 0.25, 0.0),
+            DVec3::new(0.25, 0.25, 1.0)
+        ));
+    }
+
+    #[test]
+    fn segment_parallel_to_the_triangle_does_not_hit() {
+        // In the plane itself, across the triangle, and above it.
+        assert!(!hits(
+            DVec3::new(-1.0, 0.25, 0.0),
+            DVec3::new(2.0, 0.25, 0.0)
+        ));
+        assert!(!hits(
+            DVec3::new(-1.0, 0.25, 0.5),
+            DVec3::new(2.0, 0.25, 0.5)
+        ));
+    }
+
+    #[test]
+    fn segment_outside_misses() {
+        assert!(!hits(DVec3::new(0.6, 0.6, 1.0), DVec3::new(0.6, 0.6, -1.0)));
+        assert!(!hits(
+            DVec3::new(-0.01, 0.5, 1.0),
+            DVec3::new(-0.01, 0.5, -1.0)
+        ));
+    }
+
+    #[test]
+    fn segment_from_a_corner_of_the_triangle_itself_does_not_hit() {
+        // Vertex 0 is a corner of the only triangle: that triangle is never its occluder.
+        let positions = unit_triangle().to_vec();
+        let occluders = Occluders::new(&positions, &[[0, 1, 2]]);
+        assert!(!occluders.blocked(0, positions[0], DVec3::new(0.3, 0.3, -1.0)));
+        // The same segment from a vertex that is not a corner is judged by the rule (λ = 0:
+        // no hit), and a segment from elsewhere through the triangle is blocked.
+        assert!(!occluders.blocked(7, positions[0], DVec3::new(0.3, 0.3, -1.0)));
+        assert!(occluders.blocked(7, DVec3::new(0.25, 0.25, 1.0), DVec3::new(0.25, 0.25, -1.0)));
+    }
+
+    #[test]
+    fn tree_agrees_with_brute_force_on_a_grid_of_triangles() {
+        // A wavy sheet of 2·20·20 triangles and segments crossing it in many directions.
+        let n = 21;
+        let mut positions = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y) = (i as f64 / 10.0, j as f64 / 10.0);
+                positions.push(DVec3::new(x, y, 0.1 * (3.0 * x).sin() * (2.0 * y).cos()));
+            }
+        }
+        let mut triangles = Vec::new();
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let a = (j * n + i) as u32;
+                triangles.push([a, a + 1, a + n as u32]);
+                triangles.push([a + 1, a + n as u32 + 1, a + n as u32]);
+            }
+        }
+        let occluders = Occluders::new(&positions, &triangles);
+        let mut hits_seen = 0;
+        for k in 0..2000 {
+            let t = k as f64;
+            let from = DVec3::new(
+                (t * 0.37).sin() + 1.0,
+                (t * 0.11).cos() + 1.0,
+                0.5 * (t * 0.7).sin(),
+            );
+            let to = DVec3::new(
+                (t * 0.23).cos() + 1.0,
+                (t * 0.53).sin() + 1.0,
+                -0.5 * (t * 0.3).cos(),
+            );
+            let fast = occluders.blocked(u32::MAX, from, to);
+            let slow = occluders.blocked_brute_force(u32::MAX, from, to);
+            assert_eq!(
+                fast, slow,
+                "tree and brute force disagree for segment {from} → {to}"
+            );
+            hits_seen += fast as usize;
+        }
+        assert!(
+            hits_seen > 100,
+            "the test segments should hit the sheet often, hit {hits_seen}"
+        );
+    }
+}

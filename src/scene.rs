@@ -1,0 +1,101 @@
+//! Loading: the mesh and the motion read, checked against each other, and rigged. Everything
+//! the viewer, the offscreen renderer and the writers need, Vulkan-free.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::bvh::{read_bvh, Bvh};
+use crate::error::{Error, Result};
+use crate::obj::{read_obj, ObjMesh};
+use crate::rig::{rig, Rig};
+use crate::skeleton::Skeleton;
+
+/// A rigged figure.
+pub struct Scene {
+    pub mesh: ObjMesh,
+    pub bvh: Bvh,
+    pub skeleton: Skeleton,
+    pub rig: Rig,
+    /// One unit normal per vertex in the rest pose (see [`ObjMesh::vertex_normals`]).
+    pub rest_normals: Vec<DVec3>,
+    /// Fan-triangulated faces (0-based vertex indices).
+    pub triangles: Vec<[u32; 3]>,
+    /// Every mesh edge once.
+    pub edges: Vec<[u32; 2]>,
+}
+
+/// Messages that are not errors: warnings and progress, on stderr unless `--quiet`.
+pub struct Reporter {
+    pub quiet: bool,
+}
+
+impl Reporter {
+    pub fn say(&self, message: &str) {
+        if !self.quiet {
+            eprintln!("personviewer: {message}");
+        }
+    }
+}
+
+/// Reads and checks both files, then rigs the mesh.
+pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> Result<Scene> {
+    let mesh = read_obj(mesh_path)?;
+    let bvh = read_bvh(motion_path)?;
+    let skeleton = Skeleton::new(&bvh);
+    if skeleton.bones.is_empty() {
+        let line = bvh.nodes.first().map_or(1, |n| n.line);
+        return Err(Error::parse(
+            motion_path,
+            line,
+            "expected a skeleton with at least one bone, found a single node",
+        ));
+    }
+    if let Some(warning) = skeleton_outside_mesh(&mesh, &skeleton) {
+        reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
+    }
+    let rig = rig(&mesh, &skeleton, &mut |line| reporter.say(line))?;
+    if rig.fallback_components > 0 {
+        reporter.say(&format!(
+            "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (SPEC §4)",
+            rig.fallback_components,
+            if rig.fallback_components == 1 { "" } else { "s" },
+            rig.fallback_vertices,
+            if rig.fallback_components == 1 { "s" } else { "" },
+            if rig.fallback_components == 1 { "it is" } else { "they are" },
+        ));
+    }
+    let rest_normals = mesh.vertex_normals();
+    let triangles = mesh.triangles();
+    let edges = mesh.edges();
+    Ok(Scene {
+        mesh,
+        bvh,
+        skeleton,
+        rig,
+        rest_normals,
+        triangles,
+        edges,
+    })
+}
+
+/// A warning when no joint of the rest pose lies within the mesh's bounding box: the skeleton
+/// is not embedded in the mesh, and the weights will mean little (§8).
+pub fn skeleton_outside_mesh(mesh: &ObjMesh, skeleton: &Skeleton) -> Option<String> {
+    let (mut min, mut max) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for &p in &mesh.positions {
+        min = min.min(p);
+        max = max.max(p);
+    }
+    let inside = skeleton
+        .rest_positions()
+        .iter()
+        .any(|p| p.cmpge(min).all() && p.cmple(max).all());
+    if inside {
+        None
+    } else {
+        Some(format!(
+            "the skeleton lies entirely outside the mesh (mesh box {min:.3} to {max:.3}); the weights will mean little"
+        ))
+    }
+}

@@ -1,0 +1,85 @@
+//! Shared pieces of the two text readers: reading a whole file with a size limit and a clear
+//! message for every way it can fail, splitting lines (LF or CRLF), and strict numbers.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// The largest input file we read (README "Limits"). Both readers hold the file in memory once,
+/// so this bounds what a file can make us allocate before its contents are checked.
+pub const MAX_FILE_BYTES: u64 = 2 << 30;
+
+/// Reads a whole text file: it must exist, be a regular file, be at most [`MAX_FILE_BYTES`],
+/// and be UTF-8 without NUL bytes (binary garbage is reported at the line it starts on).
+pub fn read_text_file(path: &Path) -> Result<String> {
+    let metadata = std::fs::metadata(path).map_err(|e| Error::io(path, &e))?;
+    if metadata.is_dir() {
+        return Err(Error::io_msg(path, "is a directory, expected a file"));
+    }
+    if metadata.len() > MAX_FILE_BYTES {
+        return Err(Error::io_msg(
+            path,
+            format!(
+                "file is {} bytes, more than the limit of {} bytes",
+                metadata.len(),
+                MAX_FILE_BYTES
+            ),
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    text_from_bytes(path, bytes)
+}
+
+/// Checks that `bytes` are text and makes a String of them.
+pub fn text_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<String> {
+    if let Some(nul) = bytes.iter().position(|&b| b == 0) {
+        let line = 1 + bytes[..nul].iter().filter(|&&b| b == b'\n').count();
+        return Err(Error::parse(
+            path,
+            line,
+            "expected text, found binary data (a NUL byte)",
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let bad = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..bad].iter().filter(|&&b| b == b'\n').count();
+        Error::parse(path, line, "expected text, found bytes that are not UTF-8")
+    })
+}
+
+/// The lines of `text` with their 1-based numbers, a trailing `\r` removed.
+pub fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.split('\n')
+        .enumerate()
+        .map(|(k, line)| (k + 1, line.strip_suffix('\r').unwrap_or(line)))
+}
+
+/// A finite decimal number; `nan`, `inf` and anything that is not a number are errors.
+pub fn parse_finite(path: &Path, line: usize, field: &str) -> Result<f64> {
+    match field.parse::<f64>() {
+        Ok(value) if value.is_finite() => Ok(value),
+        Ok(_) => Err(Error::parse(
+            path,
+            line,
+            format!("expected a finite number, found '{}'", printable(field)),
+        )),
+        Err(_) => Err(Error::parse(
+            path,
+            line,
+            format!("expected a number, found '{}'", printable(field)),
+        )),
+    }
+}
+
+/// A field as it may appear in a one-line message: at most 32 characters, no control codes.
+pub fn printable(field: &str) -> String {
+    let mut out: String = field
+        .chars()
+        .take(32)
+        .map(|c| if c.is_control() { '?' } else { c })
+        .collect();
+    if field.chars().count() > 32 {
+        out.push('…');
+    }
+    out
+}
