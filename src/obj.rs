@@ -174,7 +174,6 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     let mut face_lines: Vec<usize> = Vec::new();
     let mut last_line = 0;
     for (line_no, line) in lines(text) {
-        last_line = line_no;
         let content = match line.find('#') {
             Some(cut) => &line[..cut],
             None => line,
@@ -183,6 +182,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         let Some(keyword) = fields.next() else {
             continue;
         };
+        last_line = line_no;
         match keyword {
             "v" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;
@@ -271,18 +271,24 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     // Forward references: now that every list is complete, every index must name an entry.
     for (f, &line_no) in face_lines.iter().enumerate() {
         for c in mesh.face(f) {
-            check_index(path, line_no, c.v, mesh.positions.len(), "vertex")?;
+            check_index(
+                path,
+                line_no,
+                c.v,
+                mesh.positions.len(),
+                ("vertex", "vertices"),
+            )?;
             if let Some(vt) = c.vt {
                 check_index(
                     path,
                     line_no,
                     vt,
                     mesh.texcoords.len(),
-                    "texture coordinate",
+                    ("texture coordinate", "texture coordinates"),
                 )?;
             }
             if let Some(vn) = c.vn {
-                check_index(path, line_no, vn, mesh.normals.len(), "normal")?;
+                check_index(path, line_no, vn, mesh.normals.len(), ("normal", "normals"))?;
             }
         }
     }
@@ -316,7 +322,13 @@ fn check_count(path: &Path, line: usize, count: usize, what: &str) -> Result<()>
     }
 }
 
-fn check_index(path: &Path, line: usize, index: u32, count: usize, what: &str) -> Result<()> {
+fn check_index(
+    path: &Path,
+    line: usize,
+    index: u32,
+    count: usize,
+    (one, many): (&str, &str),
+) -> Result<()> {
     if (index as usize) < count {
         Ok(())
     } else {
@@ -324,9 +336,9 @@ fn check_index(path: &Path, line: usize, index: u32, count: usize, what: &str) -
             path,
             line,
             format!(
-                "face refers to {what} {}, but the file has {count} {what}{}",
+                "face refers to {one} {}, but the file has {count} {}",
                 index as u64 + 1,
-                if count == 1 { "" } else { "s" }
+                if count == 1 { one } else { many }
             ),
         ))
     }

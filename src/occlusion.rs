@@ -312,7 +312,7 @@ pub fn segment_hits_triangle(from: DVec3, dir: DVec3, corners: &[DVec3; 3]) -> b
     let inv = 1.0 / det;
     let s = from - corners[0];
     let beta = s.dot(p) * inv;
-    if beta < 0.0 || beta > 1.0 {
+    if !(0.0..=1.0).contains(&beta) {
         return false;
     }
     let q = s.cross(e1);

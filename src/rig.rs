@@ -453,14 +453,14 @@ pub fn connected_components(vertex_count: usize, edges: &[[u32; 2]]) -> Vec<u32>
     }
     let mut label = vec![u32::MAX; vertex_count];
     let mut next = 0;
-    let mut component = vec![0u32; vertex_count];
-    for i in 0..vertex_count {
-        let root = find(&mut parent, i as u32) as usize;
-        if label[root] == u32::MAX {
-            label[root] = next;
-            next += 1;
-        }
-        component[i] = label[root];
-    }
-    component
+    (0..vertex_count as u32)
+        .map(|i| {
+            let root = find(&mut parent, i) as usize;
+            if label[root] == u32::MAX {
+                label[root] = next;
+                next += 1;
+            }
+            label[root]
+        })
+        .collect()
 }

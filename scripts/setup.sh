@@ -1,0 +1,35 @@
+#!/bin/sh
+# Installs what personviewer needs to build, run and test on Debian (as root, or through sudo):
+# the Vulkan loader, Mesa's lavapipe (a CPU Vulkan driver), the Khronos validation layer,
+# winit's X11 libraries, Xvfb + xdotool + ImageMagick for the window tests, and
+# cmake/ninja/python3 for building shaderc from source. Installs only what is missing, so a
+# second run costs a few milliseconds. Also installs Rust through rustup when cargo is missing.
+set -eu
+
+packages="build-essential pkg-config cmake ninja-build python3 git
+libvulkan1 mesa-vulkan-drivers vulkan-validationlayers
+libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
+xvfb xdotool imagemagick x11-utils"
+
+missing=""
+for p in $packages; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed"; then
+        missing="$missing $p"
+    fi
+done
+
+if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+
+if [ -n "$missing" ]; then
+    echo "setup: installing Debian packages:$missing" >&2
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends $missing >&2
+fi
+
+if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then
+    echo "setup: installing Rust (rustup, stable)" >&2
+    if ! command -v curl >/dev/null 2>&1; then
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq curl ca-certificates >&2
+    fi
+    curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal >&2
+fi

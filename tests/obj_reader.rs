@@ -1,0 +1,222 @@
+//! Our OBJ reader (SPEC §2): file order kept, every index form, negative indices, groups, and
+//! the same triangles as tobj once tobj's renumbering is mapped back.
+
+use std::path::Path;
+
+use glam::DVec3;
+use personviewer::obj::{parse_obj, read_obj, write_obj_text, Corner};
+
+fn data(name: &str) -> String {
+    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+const MIXED: &str = "# two objects, groups, every face form, relative indices\r\n\
+mtllib skin.mtl\n\
+o first\n\
+v 0 0 0\n\
+v 1 0 0\n\
+v 1 1 0\n\
+v 0 1 0\n\
+v 9 9 9\n\
+vt 0 0\n\
+vt 1 0\n\
+vt 1 1\n\
+vn 0 0 1\n\
+g front\n\
+usemtl a\n\
+f 1 2 3\n\
+f 1/1 3/3 4/2\n\
+g back   side\n\
+f 1//1 3//1 2//1\n\
+f 1/1/1 4/2/1 3/3/1\t\n\
+o second\n\
+v 0 0 2\n\
+v 1 0 2\n\
+v 0 1 2\n\
+v 1 1 2\n\
+s 1\n\
+f -4 -3 -1 -2\n\
+f -4/-3/-1 -2/-2/-1 -1/-1/-1\n";
+
+#[test]
+fn mixed_forms_groups_and_negative_indices_are_read_in_file_order() {
+    let mesh = parse_obj(Path::new("mixed.obj"), MIXED).expect("the mixed file is valid OBJ");
+    assert_eq!(
+        mesh.vertex_count(),
+        9,
+        "every v line is a vertex, used or not"
+    );
+    assert_eq!(
+        mesh.positions[4],
+        DVec3::new(9.0, 9.0, 9.0),
+        "vertex 5 is the unused one, kept in place"
+    );
+    assert_eq!(mesh.face_count(), 6);
+    assert_eq!(
+        mesh.face(1),
+        &[
+            Corner {
+                v: 0,
+                vt: Some(0),
+                vn: None
+            },
+            Corner {
+                v: 2,
+                vt: Some(2),
+                vn: None
+            },
+            Corner {
+                v: 3,
+                vt: Some(1),
+                vn: None
+            }
+        ],
+        "f a/b keeps its texture indices"
+    );
+    assert_eq!(
+        mesh.face(2)[1],
+        Corner {
+            v: 2,
+            vt: None,
+            vn: Some(0)
+        },
+        "f a//c"
+    );
+    assert_eq!(
+        mesh.face(3)[2],
+        Corner {
+            v: 2,
+            vt: Some(2),
+            vn: Some(0)
+        },
+        "f a/b/c"
+    );
+    // -4 after 9 vertices is vertex 6 (0-based 5): the quad of the second object.
+    let quad: Vec<u32> = mesh.face(4).iter().map(|c| c.v).collect();
+    assert_eq!(
+        quad,
+        vec![5, 6, 8, 7],
+        "relative indices count back from the last v read"
+    );
+    assert_eq!(
+        mesh.face(5)[1],
+        Corner {
+            v: 7,
+            vt: Some(1),
+            vn: Some(0)
+        },
+        "relative vt and vn indices count back from their own lists"
+    );
+    // The quad is fan-triangulated from its first corner for the rig (§4).
+    let triangles = mesh.triangles();
+    assert_eq!(triangles.len(), 1 + 1 + 1 + 1 + 2 + 1);
+    assert_eq!(&triangles[4..6], &[[5, 6, 8], [5, 8, 7]]);
+    // Groups and materials survive a round trip in place.
+    let again =
+        parse_obj(Path::new("again.obj"), &write_obj_text(&mesh)).expect("our output is valid OBJ");
+    assert_eq!(
+        again, mesh,
+        "writing and reading back must give the same mesh, groups included"
+    );
+    let text = write_obj_text(&mesh);
+    assert!(
+        text.contains("g back side\nf 1//1 3//1 2//1\n"),
+        "group statement stays before its faces:\n{text}"
+    );
+}
+
+#[test]
+fn errors_name_the_file_and_line() {
+    let cases = [
+        ("v 0 0 0\nv 1 0 0\nf 1 2 3\n", 3, "vertex 3"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", 4, "index 0"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n",
+            4,
+            "before the first",
+        ),
+        ("v 0 0 0\nv 1 0 0\nf 1 2\n", 3, "at least 3 corners"),
+        ("v 0 0 nan\n", 1, "finite"),
+        ("v 0 0 0\nv 1 x 0\n", 2, "number"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//1\n",
+            5,
+            "normal 2",
+        ),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\n", 3, "no faces"),
+        ("HIERARCHY\nROOT Hips\n", 1, "HIERARCHY"),
+    ];
+    for (text, line, words) in cases {
+        let err = parse_obj(Path::new("bad.obj"), text)
+            .expect_err(&format!("should be refused:\n{text}"));
+        let message = err.to_string();
+        assert!(
+            message.starts_with(&format!("bad.obj:{line}: ")),
+            "expected the message to start with bad.obj:{line}:, got {message}"
+        );
+        assert!(
+            message.contains(words),
+            "expected '{words}' in the message, got {message}"
+        );
+    }
+}
+
+/// tobj renumbers positions by first use and drops unused ones; mapped back through the
+/// positions, its triangles must be ours.
+#[test]
+fn same_triangles_as_tobj_on_the_course_meshes() {
+    for name in ["person-tiny.obj", "person-small.obj"] {
+        let path = data(name);
+        let ours = read_obj(Path::new(&path)).expect("course mesh reads");
+        let (models, _) = tobj::load_obj(
+            &path,
+            &tobj::LoadOptions {
+                single_index: false,
+                triangulate: true,
+                ..Default::default()
+            },
+        )
+        .expect("tobj reads the course mesh");
+        let mut theirs: Vec<[[f32; 3]; 3]> = Vec::new();
+        for model in &models {
+            let m = &model.mesh;
+            for t in m.indices.chunks(3) {
+                theirs.push([0, 1, 2].map(|k| {
+                    let i = t[k] as usize;
+                    [
+                        m.positions[3 * i],
+                        m.positions[3 * i + 1],
+                        m.positions[3 * i + 2],
+                    ]
+                }));
+            }
+        }
+        let ours_tris: Vec<[[f32; 3]; 3]> = ours
+            .triangles()
+            .iter()
+            .map(|t| t.map(|v| ours.positions[v as usize].as_vec3().to_array()))
+            .collect();
+        assert_eq!(
+            ours_tris.len(),
+            theirs.len(),
+            "{name}: triangle count differs from tobj"
+        );
+        for (k, (a, b)) in ours_tris.iter().zip(&theirs).enumerate() {
+            assert_eq!(
+                a, b,
+                "{name}: triangle {k} differs from tobj's after mapping its indices back"
+            );
+        }
+    }
+}
+
+#[test]
+fn course_mesh_keeps_the_file_order_and_counts() {
+    let mesh = read_obj(Path::new(&data("person-tiny.obj"))).expect("person-tiny reads");
+    assert_eq!(mesh.vertex_count(), 1030);
+    assert_eq!(mesh.face_count(), 1999);
+    assert_eq!(mesh.normals.len(), 1030);
+    // The first v line of the file is vertex 1 (the file puts a vn before each v).
+    assert_eq!(mesh.positions[0], DVec3::new(0.399710, 6.430270, 0.879869));
+    assert_eq!(mesh.positions[1], DVec3::new(0.168443, 6.513324, 0.861873));
+}

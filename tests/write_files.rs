@@ -1,0 +1,232 @@
+//! `--write` end to end on the course data: the seven files of SPEC §5, their formats to the
+//! character, and bit-identical read-back of meshout.obj and motionout.bvh.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use personviewer::bvh::read_bvh;
+use personviewer::obj::read_obj;
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(format!(
+        "{}/../shared/data/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("personviewer-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn write_files(mesh: &str, dir: &Path) -> String {
+    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .arg(data(mesh))
+        .arg(data("rundive.bvh"))
+        .args(["--write", "--out-dir"])
+        .arg(dir)
+        .output()
+        .expect("run personviewer");
+    assert!(
+        output.status.success(),
+        "--write failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8(output.stdout).expect("utf-8 stdout")
+}
+
+/// A float as §5 prints it: the shortest text that reads back to the same f64.
+fn check_float(text: &str, what: &str) -> f64 {
+    let value: f64 = text
+        .parse()
+        .unwrap_or_else(|_| panic!("{what}: '{text}' is not a number"));
+    assert_eq!(
+        format!("{value}"),
+        text,
+        "{what}: '{text}' is not in Rust's shortest round-trip form"
+    );
+    value
+}
+
+fn check_files(mesh: &str, vertex_count: usize) {
+    let dir = fresh_dir(mesh);
+    let listed = write_files(mesh, &dir);
+    let names = [
+        "meshout.obj",
+        "motionout.bvh",
+        "S.out",
+        "C.out",
+        "h.out",
+        "L.out",
+        "W.out",
+    ];
+    let listed: Vec<&str> = listed.lines().collect();
+    let expected: Vec<String> = names
+        .iter()
+        .map(|n| dir.join(n).display().to_string())
+        .collect();
+    assert_eq!(listed, expected, "stdout lists the seven files in order");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        7,
+        "exactly the seven files, no temporary left: {leftovers:?}"
+    );
+
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect(name);
+    let bone_count = 37;
+    for name in ["S.out", "C.out"] {
+        let text = read(name);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), vertex_count, "{name}: one line per vertex");
+        assert!(
+            text.ends_with('\n') && !text.contains('\r'),
+            "{name}: LF line ends"
+        );
+        for (k, line) in lines.iter().enumerate() {
+            let fields: Vec<&str> = line.split(' ').collect();
+            assert_eq!(
+                fields[0],
+                (k + 1).to_string(),
+                "{name}: line {} starts with its vertex number",
+                k + 1
+            );
+            let bones: Vec<usize> = fields[1..]
+                .iter()
+                .map(|b| b.parse().expect("bone number"))
+                .collect();
+            assert!(
+                bones.windows(2).all(|w| w[0] < w[1]),
+                "{name} line {}: bones ascending",
+                k + 1
+            );
+            assert!(
+                bones.iter().all(|&b| (1..=bone_count).contains(&b)),
+                "{name} line {}: bones 1..=37",
+                k + 1
+            );
+            if name == "S.out" {
+                assert!(
+                    !bones.is_empty(),
+                    "S.out line {}: every vertex has a closest bone",
+                    k + 1
+                );
+            }
+        }
+    }
+    let h = read("h.out");
+    for (k, line) in h.lines().enumerate() {
+        let (i, value) = line.split_once(' ').expect("h.out: 'i h'");
+        assert_eq!(i, (k + 1).to_string());
+        let value = check_float(value, "h.out");
+        assert!(value >= 0.0, "h.out line {}: h ≥ 0", k + 1);
+    }
+    assert_eq!(h.lines().count(), vertex_count);
+    let l = read("L.out");
+    assert_eq!(l.lines().count(), vertex_count);
+    for (k, line) in l.lines().enumerate() {
+        let mut fields = line.split(' ');
+        assert_eq!(fields.next(), Some((k + 1).to_string().as_str()));
+        let mut last = 0;
+        for pair in fields {
+            let inner = pair
+                .strip_prefix('(')
+                .and_then(|p| p.strip_suffix(')'))
+                .unwrap_or_else(|| panic!("L.out line {}: '{pair}' is not (k,v)", k + 1));
+            let (col, value) = inner.split_once(',').expect("(k,v)");
+            let col: usize = col.parse().expect("column");
+            assert!(col > last, "L.out line {}: columns ascending", k + 1);
+            last = col;
+            check_float(value, "L.out");
+        }
+    }
+    let w = read("W.out");
+    assert_eq!(w.lines().count(), vertex_count);
+    for (k, line) in w.lines().enumerate() {
+        let fields: Vec<&str> = line.split(' ').collect();
+        assert_eq!(
+            fields.len(),
+            1 + bone_count,
+            "W.out line {}: i and 37 weights",
+            k + 1
+        );
+        assert_eq!(fields[0], (k + 1).to_string());
+        let sum: f64 = fields[1..].iter().map(|f| check_float(f, "W.out")).sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-9,
+            "W.out line {}: weights sum to {sum}",
+            k + 1
+        );
+    }
+    // C.out lines of the blind pieces are bare, with h = 0 (§4).
+    let c = read("C.out");
+    for (c_line, h_line) in c.lines().zip(h.lines()) {
+        if !c_line.contains(' ') {
+            assert!(
+                h_line.ends_with(" 0"),
+                "a bare C line ({c_line}) goes with h = 0, found '{h_line}'"
+            );
+        }
+    }
+
+    // meshout.obj and motionout.bvh read back to the same data, bit for bit.
+    let original = read_obj(&data(mesh)).expect("input");
+    let written = read_obj(&dir.join("meshout.obj")).expect("meshout.obj reads");
+    let bits = |m: &personviewer::obj::ObjMesh| -> Vec<u64> {
+        m.positions
+            .iter()
+            .chain(&m.normals)
+            .flat_map(|p| p.to_array())
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert_eq!(
+        bits(&written),
+        bits(&original),
+        "meshout.obj positions/normals differ in some bit"
+    );
+    assert_eq!(
+        written.corners, original.corners,
+        "meshout.obj faces differ"
+    );
+    assert_eq!(written.face_start, original.face_start);
+    let motion = read_bvh(&data("rundive.bvh")).expect("input");
+    let written = read_bvh(&dir.join("motionout.bvh")).expect("motionout.bvh reads");
+    assert_eq!(
+        written, motion,
+        "motionout.bvh reads back to a different skeleton or motion"
+    );
+    let motion_bits: Vec<u64> = motion.motion.iter().map(|v| v.to_bits()).collect();
+    let written_bits: Vec<u64> = written.motion.iter().map(|v| v.to_bits()).collect();
+    assert_eq!(
+        written_bits, motion_bits,
+        "motion values must be bit-identical (−0 included)"
+    );
+    assert_eq!(written.frame_time.to_bits(), motion.frame_time.to_bits());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn person_tiny_files_follow_section_5() {
+    check_files("person-tiny.obj", 1030);
+}
+
+#[test]
+fn person_small_files_follow_section_5() {
+    check_files("person-small.obj", 3561);
+}
+
+#[test]
+fn h_out_starts_with_the_values_the_spec_shows() {
+    // SPEC §5 quotes 5.841255391913258: person-tiny's first vertex.
+    let dir = fresh_dir("h-example");
+    write_files("person-tiny.obj", &dir);
+    let h = std::fs::read_to_string(dir.join("h.out")).unwrap();
+    assert_eq!(h.lines().next(), Some("1 5.841255391913258"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
