@@ -52,7 +52,9 @@ pub fn write_atomically_with(
     let result = (|| -> std::io::Result<()> {
         let mut file = std::fs::File::create(&temporary)?;
         fill(&mut file)?;
-        file.sync_all()?;
+        // No fsync: atomicity against an interrupted or failed write comes from the rename
+        // (readers see the old file or the new one, never part of one); surviving a power cut
+        // is not asked for, and seven fsyncs would cost more than the whole rig.
         drop(file);
         std::fs::rename(&temporary, path)
     })();

@@ -406,9 +406,14 @@ pub fn rig(
         }
         let started_solves = Instant::now();
         llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut rhs, n, bone_count));
-        for j in 0..bone_count {
-            for (u, &i) in unknowns.iter().enumerate() {
-                weights[j * vertex_count + i as usize] = rhs[j * n + u];
+        if n == vertex_count {
+            // No vertex is fixed: the solution already has W's layout.
+            weights = rhs;
+        } else {
+            for j in 0..bone_count {
+                for (u, &i) in unknowns.iter().enumerate() {
+                    weights[j * vertex_count + i as usize] = rhs[j * n + u];
+                }
             }
         }
         solves = started_solves.elapsed();

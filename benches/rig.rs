@@ -1,0 +1,187 @@
+//! Rig benchmark (issue 2): `--write` end to end (parse, rig, write) on the course meshes, and
+//! the rig alone on person-small subdivided to about 100 000 and 1 000 000 vertices, with the
+//! split between visibility, factorisation and solves. Medians of several runs.
+//!
+//! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+use personviewer::bvh::read_bvh;
+use personviewer::obj::{read_obj, Corner, ObjMesh};
+use personviewer::outputs::write_outputs;
+use personviewer::rig::{rig, Rig};
+use personviewer::skeleton::Skeleton;
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR")))
+}
+
+fn median(mut samples: Vec<Duration>) -> Duration {
+    samples.sort();
+    samples[samples.len() / 2]
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Splits every triangle into n² by dividing each edge into n parts; points on an edge are
+/// shared by the triangles on both sides, so the pieces of the mesh stay the same.
+fn subdivide(mesh: &ObjMesh, n: u32) -> ObjMesh {
+    let mut positions = mesh.positions.clone();
+    let mut edge_points: std::collections::HashMap<(u32, u32), u32> = Default::default();
+    let mut corners = Vec::new();
+    let mut face_start = vec![0u32];
+    for [a, b, c] in mesh.triangles() {
+        let corner = [a, b, c].map(|v| positions[v as usize]);
+        // Grid point (i, j) of the triangle: barycentric (n − i − j, i, j)/n.
+        let mut point = |i: u32, j: u32, positions: &mut Vec<DVec3>| -> u32 {
+            let k = n - i - j;
+            let mut on_edge = |u: u32, v: u32, t: u32, positions: &mut Vec<DVec3>| -> u32 {
+                // t steps from u towards v; key the edge by its ordered ends.
+                let (lo, hi, step) = if u < v { (u, v, t) } else { (v, u, n - t) };
+                let key = (lo, hi);
+                let base = *edge_points.entry(key).or_insert_with(|| {
+                    let first = positions.len() as u32;
+                    let (pl, ph) = (positions[lo as usize], positions[hi as usize]);
+                    for s in 1..n {
+                        positions.push(pl + (ph - pl) * (s as f64 / n as f64));
+                    }
+                    first
+                });
+                base + step - 1
+            };
+            match (i, j, k) {
+                (0, 0, _) => a,
+                (_, 0, 0) => b,
+                (0, _, 0) => c,
+                (_, 0, _) => on_edge(a, b, i, positions),
+                (0, _, _) => on_edge(a, c, j, positions),
+                (_, _, 0) => on_edge(b, c, j, positions),
+                _ => {
+                    positions.push(
+                        (corner[0] * k as f64 + corner[1] * i as f64 + corner[2] * j as f64)
+                            / n as f64,
+                    );
+                    positions.len() as u32 - 1
+                }
+            }
+        };
+        let mut grid = vec![vec![0u32; (n + 1) as usize]; (n + 1) as usize];
+        for i in 0..=n {
+            for j in 0..=n - i {
+                grid[i as usize][j as usize] = point(i, j, &mut positions);
+            }
+        }
+        let mut push = |t: [u32; 3]| {
+            for v in t {
+                corners.push(Corner { v, vt: None, vn: None });
+            }
+            face_start.push(corners.len() as u32);
+        };
+        for i in 0..n as usize {
+            for j in 0..n as usize - i {
+                push([grid[i][j], grid[i + 1][j], grid[i][j + 1]]);
+                if i + j + 1 < n as usize {
+                    push([grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]]);
+                }
+            }
+        }
+    }
+    ObjMesh {
+        positions,
+        corners,
+        face_start,
+        ..Default::default()
+    }
+}
+
+fn peak_rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|kb| kb.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn end_to_end(mesh_name: &str, runs: usize) {
+    let dir = std::env::temp_dir().join(format!("personviewer-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut total = Vec::new();
+    let mut parse = Vec::new();
+    let mut rigging = Vec::new();
+    let mut write = Vec::new();
+    let mut last: Option<Rig> = None;
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        let mesh = read_obj(&data(mesh_name)).expect("mesh");
+        let bvh = read_bvh(&data("rundive.bvh")).expect("motion");
+        let skeleton = Skeleton::new(&bvh);
+        let t1 = Instant::now();
+        let r = rig(&mesh, &skeleton, &mut |_| {}).expect("rig");
+        let t2 = Instant::now();
+        write_outputs(&dir, &mesh, &bvh, &r).expect("write");
+        let t3 = Instant::now();
+        parse.push(t1 - t0);
+        rigging.push(t2 - t1);
+        write.push(t3 - t2);
+        total.push(t3 - t0);
+        last = Some(r);
+    }
+    let r = last.expect("at least one run");
+    println!(
+        "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} |",
+        r.vertex_count,
+        ms(median(total)),
+        ms(median(parse)),
+        ms(median(rigging)),
+        ms(median(write)),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn rig_alone(mesh: &ObjMesh, skeleton: &Skeleton, runs: usize, label: &str) {
+    let mut total = Vec::new();
+    let mut visibility = Vec::new();
+    let mut factorisation = Vec::new();
+    let mut solves = Vec::new();
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        let r = rig(mesh, skeleton, &mut |_| {}).expect("rig");
+        total.push(t0.elapsed());
+        visibility.push(r.timings.visibility);
+        factorisation.push(r.timings.factorisation);
+        solves.push(r.timings.solves);
+    }
+    println!(
+        "| rig {label} ({} vertices, {} triangles) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} |",
+        mesh.vertex_count(),
+        mesh.face_count(),
+        ms(median(total)),
+        ms(median(visibility)),
+        ms(median(factorisation)),
+        ms(median(solves)),
+        peak_rss_mib(),
+    );
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    println!("| what | runs | median total ms | parse ms | rig ms | write ms |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    end_to_end("person-tiny.obj", 21);
+    end_to_end("person-small.obj", 21);
+    println!();
+    let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
+    let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+    println!("| what | runs | median total ms | visibility ms | factorisation ms | solves ms | peak RSS MiB so far |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    rig_alone(&subdivide(&small, 5), &skeleton, 5, "person-small ×25");
+    if !quick {
+        rig_alone(&subdivide(&small, 17), &skeleton, 3, "person-small ×289");
+    }
+}
