@@ -15,7 +15,10 @@ use personviewer::rig::{rig, Rig};
 use personviewer::skeleton::Skeleton;
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR")))
+    PathBuf::from(format!(
+        "{}/../shared/data/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
 }
 
 fn median(mut samples: Vec<Duration>) -> Duration {
@@ -77,7 +80,11 @@ fn subdivide(mesh: &ObjMesh, n: u32) -> ObjMesh {
         }
         let mut push = |t: [u32; 3]| {
             for v in t {
-                corners.push(Corner { v, vt: None, vn: None });
+                corners.push(Corner {
+                    v,
+                    vt: None,
+                    vn: None,
+                });
             }
             face_start.push(corners.len() as u32);
         };

@@ -12,6 +12,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::numfmt::push_f64;
 use crate::text::{lines, parse_finite, printable, read_text_file};
 
 /// A channel of a node: a translation or a rotation (degrees) about one axis.
@@ -612,11 +613,11 @@ pub fn write_bvh_text(bvh: &Bvh) -> String {
     let _ = writeln!(out, "Frame Time: {}", bvh.frame_time);
     for f in 0..bvh.frame_count {
         let row = bvh.frame(f);
-        for (k, value) in row.iter().enumerate() {
+        for (k, &value) in row.iter().enumerate() {
             if k > 0 {
                 out.push(' ');
             }
-            let _ = write!(out, "{value}");
+            push_f64(&mut out, value);
         }
         out.push('\n');
     }

@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod cli;
 pub mod error;
 pub mod frame;
+pub mod numfmt;
 pub mod obj;
 pub mod occlusion;
 pub mod outputs;

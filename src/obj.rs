@@ -12,6 +12,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::numfmt::push_f64;
 use crate::text::{lines, parse_finite, read_text_file};
 
 /// One corner of a face: 0-based indices into the mesh's `v`, `vt` and `vn` lists.
@@ -504,23 +505,34 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
     out.push_str("# written by personviewer\n");
     let mut extras = mesh.position_extras.iter().peekable();
     for (i, p) in positions.iter().enumerate() {
-        let _ = write!(out, "v {} {} {}", p.x, p.y, p.z);
+        out.push('v');
+        for value in [p.x, p.y, p.z] {
+            out.push(' ');
+            push_f64(&mut out, value);
+        }
         if let Some((_, extra)) = extras.next_if(|(index, _)| *index as usize == i) {
-            for value in extra {
-                let _ = write!(out, " {value}");
+            for &value in extra {
+                out.push(' ');
+                push_f64(&mut out, value);
             }
         }
         out.push('\n');
     }
     for uvw in &mesh.texcoords {
         out.push_str("vt");
-        for value in uvw {
-            let _ = write!(out, " {value}");
+        for &value in uvw {
+            out.push(' ');
+            push_f64(&mut out, value);
         }
         out.push('\n');
     }
     for n in normals {
-        let _ = writeln!(out, "vn {} {} {}", n.x, n.y, n.z);
+        out.push_str("vn");
+        for value in [n.x, n.y, n.z] {
+            out.push(' ');
+            push_f64(&mut out, value);
+        }
+        out.push('\n');
     }
     let mut statements = mesh.passthrough.iter().peekable();
     for f in 0..=mesh.face_count() {

@@ -149,24 +149,45 @@ impl Occluders {
         }
         let dir = to - from;
         let inv_dir = dir.recip();
+        if segment_enters_box(from, inv_dir, &self.nodes[0].bounds).is_none() {
+            return false;
+        }
+        // Children are tested before they are pushed, the nearer one pushed last so that it
+        // is searched first: a blocked segment usually meets its occluder early.
         let mut stack = [0u32; 64];
         let mut top = 1;
         stack[0] = 0;
         while top > 0 {
             top -= 1;
             let node = &self.nodes[stack[top] as usize];
-            if !segment_meets_box(from, inv_dir, &node.bounds) {
-                continue;
-            }
             if node.count == 0 {
                 if top + 2 > stack.len() {
                     // Deeper than any tree SAH builds for 2^32 triangles; test by brute force
                     // rather than lose a hit.
                     return self.blocked_brute_force(vertex, from, to);
                 }
-                stack[top] = node.first;
-                stack[top + 1] = node.first + 1;
-                top += 2;
+                let (left, right) = (node.first, node.first + 1);
+                let enter_left =
+                    segment_enters_box(from, inv_dir, &self.nodes[left as usize].bounds);
+                let enter_right =
+                    segment_enters_box(from, inv_dir, &self.nodes[right as usize].bounds);
+                match (enter_left, enter_right) {
+                    (Some(l), Some(r)) => {
+                        let (near, far) = if l <= r { (left, right) } else { (right, left) };
+                        stack[top] = far;
+                        stack[top + 1] = near;
+                        top += 2;
+                    }
+                    (Some(_), None) => {
+                        stack[top] = left;
+                        top += 1;
+                    }
+                    (None, Some(_)) => {
+                        stack[top] = right;
+                        top += 1;
+                    }
+                    (None, None) => {}
+                }
             } else {
                 let range = node.first as usize..(node.first + node.count) as usize;
                 for t in range {
@@ -268,30 +289,18 @@ fn split(order: &mut [u32], centroids: &[DVec3], boxes: &[Aabb]) -> Option<usize
     Some(left)
 }
 
-/// Slab test of the closed segment `from + λ·dir`, λ ∈ [0, 1], against a box.
-fn segment_meets_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> bool {
-    let mut enter = 0.0f64;
-    let mut leave = 1.0f64;
-    for axis in 0..3 {
-        let inv = inv_dir[axis];
-        let o = from[axis];
-        if inv.is_infinite() {
-            // Parallel to this slab: inside it or never.
-            if o < b.min[axis] || o > b.max[axis] {
-                return false;
-            }
-            continue;
-        }
-        let t0 = (b.min[axis] - o) * inv;
-        let t1 = (b.max[axis] - o) * inv;
-        let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
-        enter = enter.max(near);
-        leave = leave.min(far);
-        if enter > leave {
-            return false;
-        }
-    }
-    true
+/// Slab test of the closed segment `from + λ·dir`, λ ∈ [0, 1], against a box: the λ at
+/// which it enters, or None when it misses. Branch-free min/max; a NaN from 0·∞ (segment
+/// parallel to a slab and on its face) is ignored by min/max, which can only let more boxes
+/// through — the triangle test alone decides a hit.
+fn segment_enters_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> Option<f64> {
+    let t0 = (b.min - from) * inv_dir;
+    let t1 = (b.max - from) * inv_dir;
+    let near = t0.min(t1);
+    let far = t0.max(t1);
+    let enter = near.x.max(near.y).max(near.z).max(0.0);
+    let leave = far.x.min(far.y).min(far.z).min(1.0);
+    (enter <= leave).then_some(enter)
 }
 
 /// The hit rule of §4 for the segment `from + λ·dir`: β ≥ 0, γ ≥ 0, β + γ ≤ 1, 0 < λ < 1

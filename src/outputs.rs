@@ -2,12 +2,14 @@
 //! directory, flushed to disk, then renamed over the target, so a reader (or a crash) never
 //! sees a half-written file.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::bvh::{write_bvh_text, Bvh};
+use rayon::prelude::*;
+
 use crate::error::{describe_io, Error};
+use crate::numfmt::push_f64;
 use crate::obj::{write_obj_text, ObjMesh};
 use crate::rig::{BoneSets, Rig};
 
@@ -64,61 +66,81 @@ pub fn write_atomically_with(
     })
 }
 
-fn bone_rows(sets: &BoneSets) -> String {
-    let mut out = String::with_capacity(8 * sets.len() + 4 * sets.bones.len());
-    for i in 0..sets.len() {
-        let _ = write!(out, "{}", i + 1);
-        for &b in sets.row(i) {
-            let _ = write!(out, " {}", b + 1);
+/// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
+/// W.out (~700 MB) never has to be in memory at once.
+fn write_rows(
+    file: &mut std::fs::File,
+    count: usize,
+    row: &(dyn Fn(usize, &mut String) + Sync),
+) -> std::io::Result<()> {
+    const CHUNK: usize = 2048;
+    const BATCH: usize = 64 * CHUNK;
+    let mut batch_start = 0;
+    while batch_start < count {
+        let batch_end = (batch_start + BATCH).min(count);
+        let chunks: Vec<String> = (batch_start..batch_end)
+            .into_par_iter()
+            .step_by(CHUNK)
+            .map(|first| {
+                let mut text = String::with_capacity(64 * CHUNK);
+                for i in first..(first + CHUNK).min(batch_end) {
+                    row(i, &mut text);
+                }
+                text
+            })
+            .collect();
+        for chunk in chunks {
+            file.write_all(chunk.as_bytes())?;
         }
-        out.push('\n');
+        batch_start = batch_end;
     }
-    out
+    Ok(())
 }
 
-/// `S.out`: `i b1 b2 …`, bones numbered from 1, ascending.
-pub fn closest_text(rig: &Rig) -> String {
-    bone_rows(&rig.closest)
+fn push_index(out: &mut String, i: usize) {
+    let mut buffer = itoa::Buffer::new();
+    out.push_str(buffer.format(i));
 }
 
-/// `C.out`: the same for the closest visible bones; just `i` when none is visible.
-pub fn visible_text(rig: &Rig) -> String {
-    bone_rows(&rig.visible)
-}
-
-/// `h.out`: `i h_i` (`inf` for a vertex on a bone).
-pub fn heat_text(rig: &Rig) -> String {
-    let mut out = String::with_capacity(24 * rig.vertex_count);
-    for (i, h) in rig.heat.iter().enumerate() {
-        let _ = writeln!(out, "{} {}", i + 1, h);
+/// `S.out` / `C.out` row: `i b1 b2 …`, bones numbered from 1, ascending; just `i` when empty.
+fn bone_row(sets: &BoneSets, i: usize, out: &mut String) {
+    push_index(out, i + 1);
+    for &b in sets.row(i) {
+        out.push(' ');
+        push_index(out, b as usize + 1);
     }
-    out
+    out.push('\n');
 }
 
-/// `L.out`: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
-pub fn laplacian_text(rig: &Rig) -> String {
-    let mut out = String::with_capacity(48 * rig.vertex_count);
-    for i in 0..rig.vertex_count {
-        let _ = write!(out, "{}", i + 1);
-        for (k, v) in rig.laplacian.row(i) {
-            let _ = write!(out, " ({},{})", k + 1, v);
-        }
-        out.push('\n');
-    }
-    out
+/// `h.out` row: `i h_i` (`inf` for a vertex on a bone).
+fn heat_row(rig: &Rig, i: usize, out: &mut String) {
+    push_index(out, i + 1);
+    out.push(' ');
+    push_f64(out, rig.heat[i]);
+    out.push('\n');
 }
 
-/// `W.out`: `i w_i1 … w_iB`.
-pub fn weights_text(rig: &Rig) -> String {
-    let mut out = String::with_capacity(rig.vertex_count * (8 + 20 * rig.bone_count));
-    for i in 0..rig.vertex_count {
-        let _ = write!(out, "{}", i + 1);
-        for j in 0..rig.bone_count {
-            let _ = write!(out, " {}", rig.weight(i, j));
-        }
-        out.push('\n');
+/// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
+fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
+    push_index(out, i + 1);
+    for (k, v) in rig.laplacian.row(i) {
+        out.push_str(" (");
+        push_index(out, k as usize + 1);
+        out.push(',');
+        push_f64(out, v);
+        out.push(')');
     }
-    out
+    out.push('\n');
+}
+
+/// `W.out` row: `i w_i1 … w_iB`.
+fn weight_row(rig: &Rig, i: usize, out: &mut String) {
+    push_index(out, i + 1);
+    for j in 0..rig.bone_count {
+        out.push(' ');
+        push_f64(out, rig.weight(i, j));
+    }
+    out.push('\n');
 }
 
 /// Writes all seven files into `dir` and returns their paths in order. Stops at the first
@@ -130,18 +152,28 @@ pub fn write_outputs(
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
     let mut written = Vec::with_capacity(OUTPUT_FILES.len());
+    let v = rig.vertex_count;
     for name in OUTPUT_FILES {
         let path = dir.join(name);
-        let text = match name {
-            "meshout.obj" => write_obj_text(mesh),
-            "motionout.bvh" => write_bvh_text(bvh),
-            "S.out" => closest_text(rig),
-            "C.out" => visible_text(rig),
-            "h.out" => heat_text(rig),
-            "L.out" => laplacian_text(rig),
-            _ => weights_text(rig),
-        };
-        write_atomically(&path, text.as_bytes())?;
+        match name {
+            "meshout.obj" => write_atomically(&path, write_obj_text(mesh).as_bytes())?,
+            "motionout.bvh" => write_atomically(&path, write_bvh_text(bvh).as_bytes())?,
+            "S.out" => write_atomically_with(&path, |f| {
+                write_rows(f, v, &|i, out| bone_row(&rig.closest, i, out))
+            })?,
+            "C.out" => write_atomically_with(&path, |f| {
+                write_rows(f, v, &|i, out| bone_row(&rig.visible, i, out))
+            })?,
+            "h.out" => {
+                write_atomically_with(&path, |f| write_rows(f, v, &|i, out| heat_row(rig, i, out)))?
+            }
+            "L.out" => write_atomically_with(&path, |f| {
+                write_rows(f, v, &|i, out| laplacian_row(rig, i, out))
+            })?,
+            _ => write_atomically_with(&path, |f| {
+                write_rows(f, v, &|i, out| weight_row(rig, i, out))
+            })?,
+        }
         written.push(path);
     }
     Ok(written)
