@@ -7,14 +7,19 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod bvh;
+pub mod camera;
 pub mod cli;
 pub mod error;
 pub mod frame;
+pub mod headless;
 pub mod obj;
 pub mod occlusion;
 pub mod outputs;
+pub mod pose;
+pub mod render;
 pub mod rig;
 pub mod scene;
 pub mod skeleton;
 pub mod skinning;
 pub mod text;
+pub mod viewer;

@@ -36,6 +36,8 @@ fn run() -> Result<ExitCode, Error> {
     let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
     match &config.action {
         Action::Write => write_files(&config, &scene),
+        Action::Render { file } => personviewer::headless::render_pictures(&config, &scene, file),
+        Action::View => personviewer::viewer::run_viewer(&config, &scene),
         _ => Err(Error::Usage(format!(
             "{:?} is not available in this build",
             config.action

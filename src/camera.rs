@@ -1,0 +1,328 @@
+//! The viewer's camera (SPEC §6): the initial framing over the whole motion, the camera keys
+//! in the camera's own frame, and mouse orbit and zoom. Vulkan-free: it hands the renderer a
+//! view-projection matrix.
+//!
+//! Convention: the camera looks down its own −z with +y up and +x to the right, so `→`
+//! (+0.1 along camera x) moves the figure left in the picture, `↑` (+0.1 along y) moves it
+//! down, and `i` (−0.1 along z, i.e. forward) makes it larger.
+
+use glam::{DMat4, DQuat, DVec3, Mat4};
+
+/// Vertical field of view of the initial framing: under the 45° the brief allows, so that
+/// the perspective stays mild.
+pub const FIELD_OF_VIEW_Y_DEGREES: f64 = 40.0;
+
+/// Room left around the figure's box, as a fraction of the picture's half-size.
+const MARGIN: f64 = 1.06;
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl Bounds {
+    pub const EMPTY: Bounds = Bounds {
+        min: DVec3::splat(f64::INFINITY),
+        max: DVec3::splat(f64::NEG_INFINITY),
+    };
+
+    pub fn include(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    pub fn union(self, other: Bounds) -> Bounds {
+        Bounds {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    pub fn of(points: impl IntoIterator<Item = DVec3>) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for p in points {
+            b.include(p);
+        }
+        b
+    }
+
+    pub fn centre(&self) -> DVec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    pub fn size(&self) -> DVec3 {
+        self.max - self.min
+    }
+
+    pub fn corners(&self) -> [DVec3; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            DVec3::new(a.x, a.y, a.z),
+            DVec3::new(b.x, a.y, a.z),
+            DVec3::new(a.x, b.y, a.z),
+            DVec3::new(b.x, b.y, a.z),
+            DVec3::new(a.x, a.y, b.z),
+            DVec3::new(b.x, a.y, b.z),
+            DVec3::new(a.x, b.y, b.z),
+            DVec3::new(b.x, b.y, b.z),
+        ]
+    }
+}
+
+/// The figure's up direction in the rest pose (§6), as a coordinate axis: the axis closest
+/// to the skeleton's root→head direction when a node is named like a head; otherwise the
+/// longest axis of the rest-pose mesh's box, pointing from the root towards the mean of the
+/// skeleton's nodes. For `../shared/data` this is +Y.
+pub fn figure_up(rest_mesh: &[DVec3], rest_nodes: &[DVec3], node_names: &[&str]) -> DVec3 {
+    let root = rest_nodes.first().copied().unwrap_or(DVec3::ZERO);
+    let head = node_names
+        .iter()
+        .position(|n| n.to_ascii_lowercase().contains("head"))
+        .map(|k| rest_nodes[k] - root);
+    let direction = match head {
+        Some(d) if d.length() > 0.0 => d,
+        _ => {
+            let size = Bounds::of(rest_mesh.iter().copied()).size();
+            let axis = size.max_position();
+            let mean = rest_nodes.iter().copied().sum::<DVec3>() / rest_nodes.len().max(1) as f64;
+            let sign = if (mean - root)[axis] < 0.0 { -1.0 } else { 1.0 };
+            let mut d = DVec3::ZERO;
+            d[axis] = sign;
+            d
+        }
+    };
+    let axis = direction.abs().max_position();
+    let mut up = DVec3::ZERO;
+    up[axis] = direction[axis].signum();
+    up
+}
+
+/// A perspective camera: where it is, how it is turned, and what it orbits about.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: DVec3,
+    /// Camera frame → world (columns: camera x, y, z in world coordinates).
+    pub orientation: DQuat,
+    /// The point mouse drags orbit about: the centre of the figure's box.
+    pub target: DVec3,
+    /// The figure's up direction; horizontal drags orbit about it.
+    pub up: DVec3,
+    /// Vertical field of view (radians) at `framed_aspect`.
+    pub fov_y: f64,
+    /// Width / height of the picture the framing was computed for; a narrower picture widens
+    /// the vertical field of view so that nothing framed is lost (§6 resize).
+    pub framed_aspect: f64,
+    pub near: f64,
+    pub far: f64,
+}
+
+impl Camera {
+    /// The initial camera of §6: up = `up`, looking at `bounds` from the horizontal side that
+    /// shows it largest, at the distance where the whole box fits a picture of `aspect`.
+    pub fn framing(bounds: Bounds, up: DVec3, aspect: f64) -> Camera {
+        let fov_y = FIELD_OF_VIEW_Y_DEGREES.to_radians();
+        let tan_y = (fov_y * 0.5).tan();
+        let tan_x = tan_y * aspect;
+        let centre = bounds.centre();
+        let radius = (bounds.size().length() * 0.5).max(1e-6);
+        // The four horizontal directions, in a fixed order so ties go the same way: for +Y
+        // up the first is +Z, the side a BVH figure conventionally faces.
+        let (a, b) = horizontal_axes(up);
+        let mut best: Option<(f64, Camera)> = None;
+        for back in [a, -a, b, -b] {
+            let right = up.cross(back);
+            let orientation = DQuat::from_mat3(&glam::DMat3::from_cols(right, up, back));
+            let mut distance: f64 = 0.0;
+            for corner in bounds.corners() {
+                let p = corner - centre;
+                let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
+                distance = distance
+                    .max(z + MARGIN * x.abs() / tan_x)
+                    .max(z + MARGIN * y.abs() / tan_y);
+            }
+            let distance = distance.max(radius * 1e-3);
+            let camera = Camera {
+                eye: centre + back * distance,
+                orientation,
+                target: centre,
+                up,
+                fov_y,
+                framed_aspect: aspect,
+                near: radius * 0.01,
+                far: (distance + radius) * 20.0,
+            };
+            let area = camera.projected_area(&bounds, aspect);
+            // Strictly larger by a relative margin, so a mirror-image tie keeps the first.
+            if best.as_ref().is_none_or(|(a, _)| area > *a * (1.0 + 1e-9)) {
+                best = Some((area, camera));
+            }
+        }
+        best.expect("four candidate directions").1
+    }
+
+    /// Fraction of a picture of `aspect` covered by the 2D box of the projected corners.
+    fn projected_area(&self, bounds: &Bounds, aspect: f64) -> f64 {
+        let m = self.view_projection_f64(aspect);
+        let projected = Bounds::of(bounds.corners().iter().map(|&c| {
+            let clip = m * c.extend(1.0);
+            (clip / clip.w).truncate()
+        }));
+        let size = projected.size();
+        size.x.min(2.0) * size.y.min(2.0) / 4.0
+    }
+
+    /// World → camera.
+    pub fn view(&self) -> DMat4 {
+        (DMat4::from_translation(self.eye) * DMat4::from_quat(self.orientation)).inverse()
+    }
+
+    /// Vulkan clip space (depth 0..1, y down) for a picture of `aspect`, keeping the framed
+    /// region whole: a wider picture keeps the vertical field of view, a narrower one keeps
+    /// the horizontal one.
+    pub fn projection(&self, aspect: f64) -> DMat4 {
+        let tan_y = (self.fov_y * 0.5).tan();
+        let tan_y = if aspect >= self.framed_aspect {
+            tan_y
+        } else {
+            tan_y * self.framed_aspect / aspect
+        };
+        let mut p = DMat4::perspective_rh(2.0 * tan_y.atan(), aspect, self.near, self.far);
+        // Vulkan's framebuffer y points down; glam's clip space has it up.
+        p.y_axis.y = -p.y_axis.y;
+        p
+    }
+
+    fn view_projection_f64(&self, aspect: f64) -> DMat4 {
+        self.projection(aspect) * self.view()
+    }
+
+    /// The matrix the shaders get (§6 MVP; the model transform is the identity because the
+    /// skinning writes world positions).
+    pub fn view_projection(&self, width: u32, height: u32) -> Mat4 {
+        let aspect = f64::from(width.max(1)) / f64::from(height.max(1));
+        self.view_projection_f64(aspect).as_mat4()
+    }
+
+    /// §6 camera translation keys: `local` in camera coordinates (±0.1 on one axis).
+    pub fn translate(&mut self, local: DVec3) {
+        self.eye += self.orientation * local;
+    }
+
+    /// §6 camera rotation keys: `degrees` counter-clockwise (right-hand rule) about the
+    /// camera's own `local_axis`, turning the camera where it stands.
+    pub fn rotate(&mut self, local_axis: DVec3, degrees: f64) {
+        let turn = DQuat::from_axis_angle(local_axis, degrees.to_radians());
+        self.orientation = (self.orientation * turn).normalize();
+    }
+
+    /// Mouse drag: orbit the eye about `target`, `yaw` about the figure's up and `pitch`
+    /// about the camera's x (radians), as 3D viewers do.
+    pub fn orbit(&mut self, yaw: f64, pitch: f64) {
+        let right = self.orientation * DVec3::X;
+        let turn = DQuat::from_axis_angle(self.up, yaw) * DQuat::from_axis_angle(right, pitch);
+        self.eye = self.target + turn * (self.eye - self.target);
+        self.orientation = (turn * self.orientation).normalize();
+    }
+
+    /// Mouse wheel: move towards the target (positive steps) or away, by 10% a step.
+    pub fn zoom(&mut self, steps: f64) {
+        let offset = self.eye - self.target;
+        self.eye = self.target + offset * 0.9f64.powf(steps);
+    }
+}
+
+/// Two unit coordinate axes perpendicular to the coordinate axis `up`, right-handed with it
+/// (for +Y: +Z then +X).
+fn horizontal_axes(up: DVec3) -> (DVec3, DVec3) {
+    let axis = up.abs().max_position();
+    let a = DVec3::AXES[(axis + 2) % 3];
+    let b = DVec3::AXES[(axis + 1) % 3];
+    (a, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn picture_point(camera: &Camera, p: DVec3, aspect: f64) -> DVec3 {
+        let clip = camera.projection(aspect) * camera.view() * p.extend(1.0);
+        (clip / clip.w).truncate()
+    }
+
+    /// A figure 15 tall travelling 60 along x: seen from the side, inside the picture.
+    #[test]
+    fn framing_fits_a_travelling_figure_seen_from_the_side() {
+        let bounds = Bounds {
+            min: DVec3::new(-5.0, -8.0, -1.0),
+            max: DVec3::new(55.0, 7.0, 2.0),
+        };
+        let camera = Camera::framing(bounds, DVec3::Y, 4.0 / 3.0);
+        let forward = camera.orientation * -DVec3::Z;
+        assert!(
+            forward.dot(DVec3::Z).abs() > 0.999,
+            "a figure travelling along x is seen largest looking along z, got {forward}"
+        );
+        for corner in bounds.corners() {
+            let p = picture_point(&camera, corner, 4.0 / 3.0);
+            assert!(
+                p.x.abs() < 1.0 && p.y.abs() < 1.0 && (0.0..1.0).contains(&p.z),
+                "corner {corner} should be inside the view, is at {p}"
+            );
+        }
+        // The up of the picture is the figure's up (Vulkan y points down).
+        let top = picture_point(&camera, bounds.centre() + DVec3::Y, 4.0 / 3.0);
+        let mid = picture_point(&camera, bounds.centre(), 4.0 / 3.0);
+        assert!(top.y < mid.y, "+Y should be drawn above the centre");
+    }
+
+    #[test]
+    fn keys_move_the_figure_as_the_spec_says() {
+        let bounds = Bounds {
+            min: DVec3::new(-1.0, -2.0, -0.5),
+            max: DVec3::new(1.0, 2.0, 0.5),
+        };
+        let start = Camera::framing(bounds, DVec3::Y, 1.0);
+        let centre = picture_point(&start, bounds.centre(), 1.0);
+        let mut right = start;
+        right.translate(DVec3::X * 0.1);
+        assert!(
+            picture_point(&right, bounds.centre(), 1.0).x < centre.x,
+            "→ moves the figure left"
+        );
+        let mut up = start;
+        up.translate(DVec3::Y * 0.1);
+        // Vulkan y grows downwards: "down in the picture" is a larger y.
+        assert!(
+            picture_point(&up, bounds.centre(), 1.0).y > centre.y,
+            "↑ moves the figure down"
+        );
+        let mut closer = start;
+        closer.translate(DVec3::Z * -0.1);
+        let top = |c: &Camera| picture_point(c, DVec3::new(0.0, 2.0, 0.0), 1.0).y;
+        assert!(top(&closer) < top(&start), "i makes the figure larger");
+        let mut turned = start;
+        turned.rotate(DVec3::Y, 10.0);
+        let forward = turned.orientation * -DVec3::Z;
+        assert!(
+            (forward.dot(start.orientation * -DVec3::Z) - 10f64.to_radians().cos()).abs() < 1e-9,
+            "A turns the view by 10°"
+        );
+    }
+
+    #[test]
+    fn up_follows_the_head() {
+        let nodes = [
+            DVec3::ZERO,
+            DVec3::new(0.0, 0.0, 3.0),
+            DVec3::new(0.0, 0.0, -2.0),
+        ];
+        let up = figure_up(
+            &[DVec3::ZERO, DVec3::ONE],
+            &nodes,
+            &["Hips", "Head", "Foot"],
+        );
+        assert_eq!(up, DVec3::Z, "root→head points along +Z");
+    }
+}

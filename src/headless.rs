@@ -1,0 +1,140 @@
+//! `--render FILE.png` (SPEC §9): the figure drawn offscreen with the initial camera of §6,
+//! for the rest pose, one frame or a range of frames, each written as a PNG atomically.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use crate::camera::{figure_up, Camera};
+use crate::cli::{Config, DrawMode, FrameSelection};
+use crate::error::{Error, Result};
+use crate::outputs::write_atomically;
+use crate::pose::Poser;
+use crate::render::core::validation_error_reported;
+use crate::render::offscreen::HeadlessRenderer;
+use crate::render::pipelines::PushConstants;
+use crate::scene::Scene;
+
+/// Exit status when `--validate` saw a validation error (§9).
+pub const VALIDATION_FAILED: u8 = 3;
+
+/// The frames `selection` asks for (`None`: rest pose), checked against the motion.
+pub fn selected_frames(
+    selection: FrameSelection,
+    frame_count: usize,
+) -> Result<Vec<Option<usize>>> {
+    let beyond = |f: usize| {
+        Error::Usage(format!(
+            "frame {f} is beyond the motion, which has frames 0 to {} ({frame_count} frames)",
+            frame_count.saturating_sub(1)
+        ))
+    };
+    match selection {
+        FrameSelection::Rest => Ok(vec![None]),
+        FrameSelection::One(f) if f >= frame_count => Err(beyond(f)),
+        FrameSelection::One(f) => Ok(vec![Some(f)]),
+        FrameSelection::Range { start, end, step } => {
+            let frames: Vec<Option<usize>> = (start..end).step_by(step).map(Some).collect();
+            match frames.last() {
+                None => Err(Error::Usage(format!(
+                    "--frames {start}:{end}:{step} selects no frame (START must be below END)"
+                ))),
+                Some(&Some(last)) if last >= frame_count => Err(beyond(last)),
+                _ => Ok(frames),
+            }
+        }
+    }
+}
+
+/// The file for one picture: `{}` in `pattern` replaced by the frame number.
+fn picture_path(pattern: &Path, frame: Option<usize>) -> PathBuf {
+    let text = pattern.to_string_lossy();
+    match frame {
+        Some(f) if text.contains("{}") => PathBuf::from(text.replace("{}", &f.to_string())),
+        _ => pattern.to_path_buf(),
+    }
+}
+
+/// Push constants for the figure seen by `camera` in a picture of `size` (§6: white-grey
+/// solid lit by an ambient light and a point light at the eye; white lines).
+pub fn push_constants(camera: &Camera, size: (u32, u32), mode: DrawMode) -> PushConstants {
+    let grey = |g: f32| [g, g, g, 1.0];
+    PushConstants {
+        mvp: camera.view_projection(size.0, size.1).to_cols_array_2d(),
+        light_position: camera.eye.as_vec3().extend(1.0).to_array(),
+        ambient: grey(0.12),
+        diffuse: match mode {
+            DrawMode::Solid => grey(0.88),
+            DrawMode::Wire => grey(1.0),
+        },
+    }
+}
+
+/// The initial camera of §6 for a picture of `size`.
+pub fn initial_camera(scene: &Scene, poser: &Poser, size: (u32, u32)) -> Camera {
+    let names: Vec<&str> = scene.bvh.nodes.iter().map(|n| n.name.as_str()).collect();
+    let up = figure_up(
+        &scene.mesh.positions,
+        &scene.skeleton.rest_positions(),
+        &names,
+    );
+    let aspect = f64::from(size.0) / f64::from(size.1);
+    Camera::framing(poser.motion_bounds(), up, aspect)
+}
+
+/// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).
+pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut bytes = Vec::new();
+    let encoded = (|| -> std::result::Result<(), png::EncodingError> {
+        let mut encoder = png::Encoder::new(&mut bytes, size.0, size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgb)?;
+        writer.finish()
+    })();
+    encoded.map_err(|e| Error::Usage(format!("encoding a PNG failed: {e}")))?;
+    Ok(bytes)
+}
+
+/// `--render`: every selected frame to its PNG, listed on stdout. Exit 3 if `--validate`
+/// saw an error, also one reported while tearing the renderer down.
+pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result<ExitCode> {
+    let frames = selected_frames(config.frames, scene.bvh.frame_count)?;
+    if frames.len() > 1 && !pattern.to_string_lossy().contains("{}") {
+        return Err(Error::Usage(format!(
+            "--frames makes {} pictures: put {{}} in the file name ({}) for the frame number",
+            frames.len(),
+            pattern.display()
+        )));
+    }
+    let poser = Poser::new(scene);
+    let camera = initial_camera(scene, &poser, config.size);
+    let push = push_constants(&camera, config.size, config.mode);
+    {
+        let mut renderer = HeadlessRenderer::new(
+            config.validate,
+            config.size,
+            scene.mesh.positions.len(),
+            scene.skeleton.bones.len(),
+            &scene.triangles,
+            &scene.edges,
+        )?;
+        for frame in frames {
+            poser.pose_into(config.skin, frame, renderer.vertices_mut());
+            let rgba = renderer.render(config.mode, &push)?;
+            let path = picture_path(pattern, frame);
+            write_atomically(&path, &encode_png(&rgba, config.size)?)?;
+            if !config.quiet {
+                println!("{}", path.display());
+            }
+        }
+    }
+    if config.validate && validation_error_reported() {
+        return Ok(ExitCode::from(VALIDATION_FAILED));
+    }
+    Ok(ExitCode::SUCCESS)
+}

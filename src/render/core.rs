@@ -1,0 +1,162 @@
+//! The first layer: the Vulkan loader, the instance and, with `--validate`, the Khronos
+//! validation layer with a debug messenger (SPEC §9). Every validation message goes to stderr
+//! with its id; an ERROR is remembered so the program can exit with status 3.
+
+use std::borrow::Cow;
+use std::ffi::{c_char, c_void, CStr};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ash::vk;
+
+use super::{vk_error, NO_DEVICE};
+use crate::error::{Error, Result};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Set by the messenger when the validation layer reports an ERROR; the callback has no other
+/// channel back to the program, and the flag must survive the instance (teardown messages).
+static VALIDATION_ERROR: AtomicBool = AtomicBool::new(false);
+
+/// Whether the validation layer has reported an error since the program started.
+pub fn validation_error_reported() -> bool {
+    VALIDATION_ERROR.load(Ordering::SeqCst)
+}
+
+/// Entry, instance and the optional messenger. Dropped last of all Vulkan objects.
+pub struct Core {
+    pub entry: ash::Entry,
+    pub instance: ash::Instance,
+    messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+}
+
+impl Core {
+    /// Creates the instance with the extensions a surface needs (`surface_extensions`, empty
+    /// when headless) and, when `validate`, the validation layer and messenger.
+    pub fn new(validate: bool, surface_extensions: &[*const c_char]) -> Result<Core> {
+        // SAFETY: loading the system's Vulkan loader runs its initialisation code; that is the
+        // documented way to start Vulkan and there is no other library state to race with.
+        let entry = unsafe { ash::Entry::load() }.map_err(|_| Error::Usage(NO_DEVICE.into()))?;
+        let mut extensions: Vec<*const c_char> = surface_extensions.to_vec();
+        let mut layers: Vec<*const c_char> = Vec::new();
+        if validate {
+            // SAFETY: plain Vulkan query.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .map_err(vk_error("listing instance layers"))?;
+            let found = available
+                .iter()
+                .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+            if !found {
+                return Err(Error::Usage(
+                    "--validate needs the Khronos validation layer VK_LAYER_KHRONOS_validation \
+                     (Debian: vulkan-validationlayers)"
+                        .into(),
+                ));
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let app_info = vk::ApplicationInfo::default()
+            .application_name(c"personviewer")
+            .application_version(1)
+            .engine_name(c"personviewer")
+            .api_version(vk::API_VERSION_1_1);
+        let mut messenger_info = messenger_create_info();
+        let mut instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&app_info)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if validate {
+            // Chained into instance creation so that vkCreateInstance/vkDestroyInstance
+            // themselves are validated too, before and after the messenger exists.
+            instance_info = instance_info.push_next(&mut messenger_info);
+        }
+        // SAFETY: every pointer in instance_info refers to locals that outlive the call.
+        let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| {
+            if e == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
+                Error::Usage(NO_DEVICE.into())
+            } else {
+                vk_error("creating the Vulkan instance")(e)
+            }
+        })?;
+        let messenger = if validate {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let info = messenger_create_info();
+            // SAFETY: plain Vulkan call; the callback is a 'static function.
+            match unsafe { loader.create_debug_utils_messenger(&info, None) } {
+                Ok(m) => Some((loader, m)),
+                Err(e) => {
+                    // SAFETY: nothing else was created from this instance yet.
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(vk_error("creating the debug messenger")(e));
+                }
+            }
+        } else {
+            None
+        };
+        Ok(Core {
+            entry,
+            instance,
+            messenger,
+        })
+    }
+}
+
+impl Drop for Core {
+    fn drop(&mut self) {
+        // SAFETY: the owners of every object made from this instance (Base and below) are
+        // dropped before Core, as the struct order of every holder guarantees.
+        unsafe {
+            if let Some((loader, messenger)) = self.messenger.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+fn messenger_create_info() -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(debug_callback))
+}
+
+/// Forwards a validation message to stderr with its id, and records errors.
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _kind: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    _user: *mut c_void,
+) -> vk::Bool32 {
+    let is_error = severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR);
+    if is_error {
+        VALIDATION_ERROR.store(true, Ordering::SeqCst);
+    }
+    // SAFETY: the layer passes a valid callback-data struct for the duration of the call,
+    // whose strings are NUL-terminated or null.
+    let (id_name, id_number, message) = unsafe {
+        let data = &*data;
+        let text = |p: *const c_char| -> Cow<'_, str> {
+            if p.is_null() {
+                Cow::Borrowed("")
+            } else {
+                CStr::from_ptr(p).to_string_lossy()
+            }
+        };
+        (
+            text(data.p_message_id_name).into_owned(),
+            data.message_id_number,
+            text(data.p_message).into_owned(),
+        )
+    };
+    let level = if is_error { "error" } else { "warning" };
+    eprintln!("personviewer: validation {level} [{id_name} {id_number:#x}]: {message}");
+    vk::FALSE
+}

@@ -1,0 +1,228 @@
+//! Frames in flight and the figure's buffers: one host-visible, persistently mapped vertex
+//! buffer split into one slice per frame in flight, which the skinning writes directly every
+//! frame (no per-frame allocation, kajiya's ring pattern), and the static index buffers of the
+//! triangle list and the line list (mesh edges, then bones).
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::device::{Base, GpuBuffer};
+use super::pipelines::{Pipelines, PushConstants};
+use super::vk_error;
+use crate::cli::DrawMode;
+use crate::error::Result;
+use crate::frame::Vertex;
+
+/// Two: the CPU fills one slice while the GPU draws from the other.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+/// The figure's geometry on the GPU.
+pub struct FigureBuffers {
+    /// `FRAMES_IN_FLIGHT` slices of `slice_len` vertices: the V mesh vertices, then the two
+    /// endpoints of each of the B bones.
+    vertices: GpuBuffer,
+    pub mesh_vertex_count: usize,
+    pub bone_count: usize,
+    pub slice_len: usize,
+    triangle_indices: GpuBuffer,
+    triangle_index_count: u32,
+    line_indices: GpuBuffer,
+    line_index_count: u32,
+}
+
+impl FigureBuffers {
+    pub fn new(
+        base: &mut Base,
+        mesh_vertex_count: usize,
+        bone_count: usize,
+        triangles: &[[u32; 3]],
+        edges: &[[u32; 2]],
+    ) -> Result<FigureBuffers> {
+        let slice_len = mesh_vertex_count + 2 * bone_count;
+        let vertex_bytes = (FRAMES_IN_FLIGHT * slice_len * std::mem::size_of::<Vertex>()) as u64;
+        let mut vertices = base.create_buffer(
+            "figure vertices (one slice per frame in flight)",
+            vertex_bytes,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let triangle_list: Vec<u32> = triangles.iter().flatten().copied().collect();
+        let mut line_list: Vec<u32> = edges.iter().flatten().copied().collect();
+        for b in 0..bone_count {
+            let first = (mesh_vertex_count + 2 * b) as u32;
+            line_list.extend([first, first + 1]);
+        }
+        let mut made = Vec::new();
+        for (name, list) in [
+            ("triangle indices", &triangle_list),
+            ("line indices", &line_list),
+        ] {
+            match upload_indices(base, name, list) {
+                Ok(buffer) => made.push(buffer),
+                Err(e) => {
+                    // SAFETY: nothing has used these buffers.
+                    unsafe {
+                        vertices.destroy(base);
+                        for mut buffer in made {
+                            buffer.destroy(base);
+                        }
+                    }
+                    return Err(e);
+                }
+            }
+        }
+        let line_indices = made.pop().expect("two index buffers were made");
+        let triangle_indices = made.pop().expect("two index buffers were made");
+        let mut figure = FigureBuffers {
+            vertices,
+            mesh_vertex_count,
+            bone_count,
+            slice_len,
+            triangle_indices,
+            triangle_index_count: triangle_list.len() as u32,
+            line_indices,
+            line_index_count: line_list.len() as u32,
+        };
+        for k in 0..FRAMES_IN_FLIGHT {
+            figure.slice_mut(k).fill(Vertex::default());
+        }
+        Ok(figure)
+    }
+
+    /// The vertices of frame-in-flight `k`: mesh vertices `[..V]`, bone endpoints `[V..]`.
+    /// The caller must have waited for that frame's fence (the GPU may read it until then).
+    pub fn slice_mut(&mut self, k: usize) -> &mut [Vertex] {
+        let len = self.slice_len;
+        let bytes = self
+            .vertices
+            .mapped_mut()
+            .expect("the vertex buffer is host-visible and persistently mapped");
+        // bytemuck checks length and alignment at run time (Vulkan maps memory aligned to
+        // minMemoryMapAlignment ≥ 64 and the buffer starts at an allocation offset aligned
+        // for a vertex buffer); Vertex is Pod, so any bytes are a valid Vertex.
+        let all: &mut [Vertex] = bytemuck::cast_slice_mut(bytes);
+        &mut all[k * len..(k + 1) * len]
+    }
+
+    /// Records the figure's draw for slice `k` inside a begun render pass: the triangle list
+    /// (solid) or the line list (wire: every edge once, then the bones).
+    ///
+    /// # Safety
+    /// `cb` is recording inside a render pass compatible with `pipelines`.
+    pub unsafe fn cmd_draw(
+        &self,
+        device: &ash::Device,
+        cb: vk::CommandBuffer,
+        pipelines: &Pipelines,
+        k: usize,
+        mode: DrawMode,
+        push: &PushConstants,
+    ) {
+        let offset = (k * self.slice_len * std::mem::size_of::<Vertex>()) as u64;
+        let (pipeline, indices, count) = match mode {
+            DrawMode::Solid => (
+                pipelines.mesh,
+                self.triangle_indices.buffer,
+                self.triangle_index_count,
+            ),
+            DrawMode::Wire => (
+                pipelines.line,
+                self.line_indices.buffer,
+                self.line_index_count,
+            ),
+        };
+        // SAFETY: plain Vulkan recording calls on a recording command buffer.
+        unsafe {
+            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            device.cmd_push_constants(
+                cb,
+                pipelines.layout,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(push),
+            );
+            device.cmd_bind_vertex_buffers(cb, 0, &[self.vertices.buffer], &[offset]);
+            device.cmd_bind_index_buffer(cb, indices, 0, vk::IndexType::UINT32);
+            device.cmd_draw_indexed(cb, count, 1, 0, 0, 0);
+        }
+    }
+
+    /// # Safety
+    /// The device must no longer use the buffers.
+    pub unsafe fn destroy(&mut self, base: &mut Base) {
+        // SAFETY: the caller guarantees the buffers are unused.
+        unsafe {
+            self.vertices.destroy(base);
+            self.triangle_indices.destroy(base);
+            self.line_indices.destroy(base);
+        }
+    }
+}
+
+/// A host-visible index buffer, written once at creation.
+fn upload_indices(base: &mut Base, name: &str, indices: &[u32]) -> Result<GpuBuffer> {
+    let bytes: &[u8] = bytemuck::cast_slice(indices);
+    let mut buffer = base.create_buffer(
+        name,
+        bytes.len() as u64,
+        vk::BufferUsageFlags::INDEX_BUFFER,
+        MemoryLocation::CpuToGpu,
+    )?;
+    buffer.mapped_mut().expect("index buffers are host-visible")[..bytes.len()]
+        .copy_from_slice(bytes);
+    Ok(buffer)
+}
+
+/// What one frame in flight owns (STYLE guideline 6). Its render-finished semaphore belongs
+/// to the swapchain image instead, because presentation holds it until that image returns.
+pub struct Frame {
+    /// Signalled when this frame's submission is done: its command buffer and vertex slice
+    /// may be reused.
+    pub fence: vk::Fence,
+    /// Signalled when the acquired swapchain image may be drawn (windowed only).
+    pub image_available: vk::Semaphore,
+    pub command_buffer: vk::CommandBuffer,
+}
+
+impl Frame {
+    pub fn new(base: &Base) -> Result<Frame> {
+        let device = &base.device;
+        // SAFETY: plain Vulkan calls.
+        unsafe {
+            let fence = device
+                .create_fence(
+                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
+                    None,
+                )
+                .map_err(vk_error("creating a fence"))?;
+            let image_available = device
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+                .map_err(vk_error("creating a semaphore"))?;
+            let command_buffer = device
+                .allocate_command_buffers(
+                    &vk::CommandBufferAllocateInfo::default()
+                        .command_pool(base.command_pool)
+                        .level(vk::CommandBufferLevel::PRIMARY)
+                        .command_buffer_count(1),
+                )
+                .map_err(vk_error("allocating a command buffer"))?[0];
+            Ok(Frame {
+                fence,
+                image_available,
+                command_buffer,
+            })
+        }
+    }
+
+    /// # Safety
+    /// The frame's submission must be complete (its fence waited on).
+    pub unsafe fn destroy(&mut self, base: &Base) {
+        // SAFETY: plain Vulkan calls; the caller guarantees nothing is pending.
+        unsafe {
+            base.device
+                .free_command_buffers(base.command_pool, &[self.command_buffer]);
+            base.device.destroy_semaphore(self.image_available, None);
+            base.device.destroy_fence(self.fence, None);
+        }
+    }
+}

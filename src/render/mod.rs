@@ -1,0 +1,40 @@
+//! The explicit Vulkan renderer (SPEC §6, §9, §10), in layers that are types, one file each
+//! (hypermine style): [`core::Core`] (entry, instance, validation messenger) →
+//! [`device::Base`] (physical device, device, queue, allocator) → [`swapchain::SwapchainState`]
+//! or [`offscreen::OffscreenTarget`] → [`pipelines::Pipelines`] → [`frames`] (frames in flight
+//! and the host-visible vertex ring the skinning writes into).
+//!
+//! The renderer knows nothing of OBJ or BVH: it draws a triangle list and a line list over
+//! [`crate::frame::Vertex`] records that the caller fills every frame.
+
+pub mod core;
+pub mod device;
+pub mod frames;
+pub mod offscreen;
+pub mod pipelines;
+pub mod swapchain;
+
+use ash::vk;
+
+use crate::error::Error;
+
+/// The one line §8 asks for when there is no Vulkan device to draw with.
+pub const NO_DEVICE: &str =
+    "no Vulkan device found; install a Vulkan driver (Debian: mesa-vulkan-drivers provides lavapipe)";
+
+/// A failed Vulkan call as the crate's error: what was being done and Vulkan's result code.
+pub fn vk_error(what: &str) -> impl FnOnce(vk::Result) -> Error + '_ {
+    move |result| Error::Usage(format!("Vulkan: {what} failed: {result}"))
+}
+
+/// A failed gpu-allocator request as the crate's error.
+pub fn allocation_error(what: &str) -> impl FnOnce(gpu_allocator::AllocationError) -> Error + '_ {
+    move |err| Error::Usage(format!("Vulkan: allocating {what} failed: {err}"))
+}
+
+/// Loads a SPIR-V module compiled by `build.rs`; `read_spv` copies it into `u32` words, so
+/// the embedded bytes need no particular alignment.
+pub fn read_spirv(bytes: &[u8]) -> Vec<u32> {
+    // The bytes come from shaderc at build time: a malformed module is a build bug.
+    ash::util::read_spv(&mut std::io::Cursor::new(bytes)).expect("build.rs wrote valid SPIR-V")
+}

@@ -1,0 +1,325 @@
+//! The headless target (SPEC §9 `--render`): the same pipelines draw into an offscreen
+//! R8G8B8A8 colour image and a depth image; the colour is copied into a host-visible buffer
+//! and read back as RGBA rows. Needs no surface, so it runs on lavapipe with no display.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::core::Core;
+use super::device::{Base, GpuBuffer, GpuImage};
+use super::frames::{FigureBuffers, Frame};
+use super::pipelines::{create_render_pass, Pipelines, PushConstants};
+use super::vk_error;
+use crate::cli::DrawMode;
+use crate::error::Result;
+use crate::frame::Vertex;
+
+pub const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// Colour and depth images, the render pass and framebuffer over them, and the readback
+/// buffer.
+pub struct OffscreenTarget {
+    pub extent: vk::Extent2D,
+    pub render_pass: vk::RenderPass,
+    colour: GpuImage,
+    depth: GpuImage,
+    framebuffer: vk::Framebuffer,
+    readback: GpuBuffer,
+}
+
+impl OffscreenTarget {
+    pub fn new(base: &mut Base, extent: vk::Extent2D) -> Result<OffscreenTarget> {
+        let render_pass = create_render_pass(
+            &base.device,
+            COLOUR_FORMAT,
+            base.depth_format,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        )?;
+        let colour = base.create_image(
+            "offscreen colour",
+            extent,
+            COLOUR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth = base.create_image(
+            "offscreen depth",
+            extent,
+            base.depth_format,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let views = [colour.view, depth.view];
+        // SAFETY: plain Vulkan call.
+        let framebuffer = unsafe {
+            base.device.create_framebuffer(
+                &vk::FramebufferCreateInfo::default()
+                    .render_pass(render_pass)
+                    .attachments(&views)
+                    .width(extent.width)
+                    .height(extent.height)
+                    .layers(1),
+                None,
+            )
+        }
+        .map_err(vk_error("creating the offscreen framebuffer"))?;
+        let readback = base.create_buffer(
+            "offscreen readback",
+            u64::from(extent.width) * u64::from(extent.height) * 4,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(OffscreenTarget {
+            extent,
+            render_pass,
+            colour,
+            depth,
+            framebuffer,
+            readback,
+        })
+    }
+
+    /// # Safety
+    /// The device must no longer use the target.
+    pub unsafe fn destroy(&mut self, base: &mut Base) {
+        // SAFETY: the caller guarantees the objects are unused.
+        unsafe {
+            base.device.destroy_framebuffer(self.framebuffer, None);
+            self.readback.destroy(base);
+            self.depth.destroy(base);
+            self.colour.destroy(base);
+            base.device.destroy_render_pass(self.render_pass, None);
+        }
+    }
+}
+
+/// Everything `--render` needs, in creation order; torn down in reverse by `Drop`.
+pub struct HeadlessRenderer {
+    frame: Frame,
+    figure: FigureBuffers,
+    pipelines: Pipelines,
+    target: OffscreenTarget,
+    // Dropped after the leaves above (Drop below), Base before Core.
+    base: Base,
+    _core: Core,
+}
+
+impl HeadlessRenderer {
+    /// A renderer for a figure of `mesh_vertex_count` vertices and `bone_count` bones.
+    pub fn new(
+        validate: bool,
+        size: (u32, u32),
+        mesh_vertex_count: usize,
+        bone_count: usize,
+        triangles: &[[u32; 3]],
+        edges: &[[u32; 2]],
+    ) -> Result<HeadlessRenderer> {
+        let core = Core::new(validate, &[])?;
+        let mut base = Base::new(&core, false, &|_, _| true)?;
+        let extent = vk::Extent2D {
+            width: size.0,
+            height: size.1,
+        };
+        // Each step that fails leaves what was made to `base`'s and `core`'s Drop; the leaf
+        // objects made so far are small and the process exits on the error anyway, but the
+        // device must not be destroyed with them alive under --validate, so free them here.
+        let mut target = OffscreenTarget::new(&mut base, extent)?;
+        let mut pipelines = match Pipelines::new(&base.device, target.render_pass) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: nothing was submitted.
+                unsafe { target.destroy(&mut base) };
+                return Err(e);
+            }
+        };
+        let figure = FigureBuffers::new(&mut base, mesh_vertex_count, bone_count, triangles, edges);
+        let frame = figure.and_then(|f| Frame::new(&base).map(|fr| (f, fr)));
+        let (figure, frame) = match frame {
+            Ok(made) => made,
+            Err(e) => {
+                // SAFETY: nothing was submitted.
+                unsafe {
+                    pipelines.destroy(&base.device);
+                    target.destroy(&mut base);
+                }
+                return Err(e);
+            }
+        };
+        Ok(HeadlessRenderer {
+            frame,
+            figure,
+            pipelines,
+            target,
+            base,
+            _core: core,
+        })
+    }
+
+    /// Name of the Vulkan device in use.
+    pub fn device_name(&self) -> &str {
+        &self.base.device_name
+    }
+
+    /// The vertex slice the next [`Self::render`] draws: mesh `[..V]`, bone endpoints `[V..]`.
+    /// `render` waits for its submission, so the slice is free whenever this is called.
+    pub fn vertices_mut(&mut self) -> &mut [Vertex] {
+        self.figure.slice_mut(0)
+    }
+
+    /// Draws the figure and returns the picture as RGBA rows, top row first.
+    pub fn render(&mut self, mode: DrawMode, push: &PushConstants) -> Result<Vec<u8>> {
+        let device = &self.base.device;
+        let cb = self.frame.command_buffer;
+        let extent = self.target.extent;
+        // SAFETY: plain Vulkan calls; the previous submission was waited on before returning,
+        // so the command buffer and slice are free.
+        unsafe {
+            device
+                .reset_fences(&[self.frame.fence])
+                .map_err(vk_error("resetting a fence"))?;
+            device
+                .begin_command_buffer(
+                    cb,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(vk_error("beginning a command buffer"))?;
+            cmd_begin_figure_pass(
+                device,
+                cb,
+                self.target.render_pass,
+                self.target.framebuffer,
+                extent,
+            );
+            self.figure
+                .cmd_draw(device, cb, &self.pipelines, 0, mode, push);
+            device.cmd_end_render_pass(cb);
+            // The render pass left the colour image in TRANSFER_SRC_OPTIMAL, and its external
+            // dependency orders the copy after the colour writes.
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: extent.width,
+                    height: extent.height,
+                    depth: 1,
+                });
+            device.cmd_copy_image_to_buffer(
+                cb,
+                self.target.colour.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.target.readback.buffer,
+                &[region],
+            );
+            // Makes the copy's writes visible to the host reads below.
+            let barrier = vk::BufferMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .buffer(self.target.readback.buffer)
+                .offset(0)
+                .size(vk::WHOLE_SIZE);
+            device.cmd_pipeline_barrier(
+                cb,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[barrier],
+                &[],
+            );
+            device
+                .end_command_buffer(cb)
+                .map_err(vk_error("ending a command buffer"))?;
+            let cbs = [cb];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
+            device
+                .queue_submit(self.base.queue, &submit, self.frame.fence)
+                .map_err(vk_error("submitting the offscreen frame"))?;
+            device
+                .wait_for_fences(&[self.frame.fence], true, u64::MAX)
+                .map_err(vk_error("waiting for the offscreen frame"))?;
+        }
+        let pixels = self
+            .target
+            .readback
+            .mapped_mut()
+            .expect("the readback buffer is host-visible");
+        Ok(pixels.to_vec())
+    }
+}
+
+impl Drop for HeadlessRenderer {
+    fn drop(&mut self) {
+        // SAFETY: after the idle wait nothing is in use; leaves go in reverse creation order,
+        // then `base` (allocator, pool, device) and `_core` (messenger, instance) drop.
+        unsafe {
+            let _ = self.base.device.device_wait_idle();
+            self.frame.destroy(&self.base);
+            self.figure.destroy(&mut self.base);
+            self.pipelines.destroy(&self.base.device);
+            self.target.destroy(&mut self.base);
+        }
+    }
+}
+
+/// Begins the figure's render pass, cleared to black and far depth, with a viewport and
+/// scissor covering `extent`.
+///
+/// # Safety
+/// `cb` is recording, outside any render pass; `framebuffer` belongs to `render_pass`.
+pub unsafe fn cmd_begin_figure_pass(
+    device: &ash::Device,
+    cb: vk::CommandBuffer,
+    render_pass: vk::RenderPass,
+    framebuffer: vk::Framebuffer,
+    extent: vk::Extent2D,
+) {
+    let clear = [
+        vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [0.0, 0.0, 0.0, 1.0],
+            },
+        },
+        vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        },
+    ];
+    let area = vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent,
+    };
+    // SAFETY: plain Vulkan recording calls.
+    unsafe {
+        device.cmd_begin_render_pass(
+            cb,
+            &vk::RenderPassBeginInfo::default()
+                .render_pass(render_pass)
+                .framebuffer(framebuffer)
+                .render_area(area)
+                .clear_values(&clear),
+            vk::SubpassContents::INLINE,
+        );
+        device.cmd_set_viewport(
+            cb,
+            0,
+            &[vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: extent.width as f32,
+                height: extent.height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            }],
+        );
+        device.cmd_set_scissor(cb, 0, &[area]);
+    }
+}

@@ -1,0 +1,286 @@
+//! The render pass and the two pipelines of SPEC §6: a line list (every mesh edge once plus
+//! the bones) and a depth-tested triangle list with smooth normals and push-constant lighting.
+//! The same objects serve the window and the offscreen target; only the render pass's final
+//! layout differs.
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use super::{read_spirv, vk_error};
+use crate::error::Result;
+use crate::frame::Vertex;
+
+/// The pipelines' push constants. Must match the `Push` block of every file in `shaders/`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PushConstants {
+    /// Projection · view (the model is the world: the skinning writes world positions).
+    pub mvp: [[f32; 4]; 4],
+    /// World position of the point light; the camera's eye, so the light follows the camera.
+    pub light_position: [f32; 4],
+    pub ambient: [f32; 4],
+    /// The material's diffuse colour (lines use it unlit).
+    pub diffuse: [f32; 4],
+}
+
+const MESH_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh.vert.spv"));
+const MESH_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh.frag.spv"));
+const LINE_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/line.vert.spv"));
+const LINE_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/line.frag.spv"));
+
+/// One colour and one depth attachment, cleared to black and far; the colour ends in
+/// `final_layout` (PRESENT_SRC for a swapchain, TRANSFER_SRC for the readback copy).
+pub fn create_render_pass(
+    device: &ash::Device,
+    colour_format: vk::Format,
+    depth_format: vk::Format,
+    final_layout: vk::ImageLayout,
+) -> Result<vk::RenderPass> {
+    let attachments = [
+        vk::AttachmentDescription::default()
+            .format(colour_format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(final_layout),
+        vk::AttachmentDescription::default()
+            .format(depth_format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+    ];
+    let colour_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let subpass = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour_ref)
+        .depth_stencil_attachment(&depth_ref)];
+    // Waits for the previous use of the attachments (the swapchain image's acquire, the last
+    // frame's depth writes) before clearing them; and makes the colour writes visible to the
+    // readback copy after the pass.
+    let dependencies = [
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+                    | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
+            )
+            .dst_stage_mask(
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+                    | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS,
+            )
+            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+    ];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpass)
+        .dependencies(&dependencies);
+    // SAFETY: plain Vulkan call.
+    unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("creating a render pass"))
+}
+
+/// The pipeline layout and the two pipelines.
+pub struct Pipelines {
+    pub layout: vk::PipelineLayout,
+    pub line: vk::Pipeline,
+    pub mesh: vk::Pipeline,
+}
+
+impl Pipelines {
+    pub fn new(device: &ash::Device, render_pass: vk::RenderPass) -> Result<Pipelines> {
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: std::mem::size_of::<PushConstants>() as u32,
+        }];
+        // SAFETY: plain Vulkan call.
+        let layout = unsafe {
+            device.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&ranges),
+                None,
+            )
+        }
+        .map_err(vk_error("creating a pipeline layout"))?;
+        let mut pipelines = Pipelines {
+            layout,
+            line: vk::Pipeline::null(),
+            mesh: vk::Pipeline::null(),
+        };
+        let made = (|| -> Result<()> {
+            pipelines.line = create_pipeline(
+                device,
+                render_pass,
+                layout,
+                LINE_VERT,
+                LINE_FRAG,
+                vk::PrimitiveTopology::LINE_LIST,
+            )?;
+            pipelines.mesh = create_pipeline(
+                device,
+                render_pass,
+                layout,
+                MESH_VERT,
+                MESH_FRAG,
+                vk::PrimitiveTopology::TRIANGLE_LIST,
+            )?;
+            Ok(())
+        })();
+        match made {
+            Ok(()) => Ok(pipelines),
+            Err(e) => {
+                // SAFETY: nothing used the pipelines yet.
+                unsafe { pipelines.destroy(device) };
+                Err(e)
+            }
+        }
+    }
+
+    /// # Safety
+    /// The device must no longer use the pipelines.
+    pub unsafe fn destroy(&mut self, device: &ash::Device) {
+        // SAFETY: plain Vulkan calls; destroying a null handle is allowed.
+        unsafe {
+            device.destroy_pipeline(self.line, None);
+            device.destroy_pipeline(self.mesh, None);
+            device.destroy_pipeline_layout(self.layout, None);
+        }
+        self.line = vk::Pipeline::null();
+        self.mesh = vk::Pipeline::null();
+        self.layout = vk::PipelineLayout::null();
+    }
+}
+
+fn create_shader(device: &ash::Device, spirv: &[u8]) -> Result<vk::ShaderModule> {
+    let code = read_spirv(spirv);
+    // SAFETY: plain Vulkan call.
+    unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&code), None) }
+        .map_err(vk_error("creating a shader module"))
+}
+
+fn create_pipeline(
+    device: &ash::Device,
+    render_pass: vk::RenderPass,
+    layout: vk::PipelineLayout,
+    vertex_spirv: &[u8],
+    fragment_spirv: &[u8],
+    topology: vk::PrimitiveTopology,
+) -> Result<vk::Pipeline> {
+    let vertex = create_shader(device, vertex_spirv)?;
+    let fragment = match create_shader(device, fragment_spirv) {
+        Ok(f) => f,
+        Err(e) => {
+            // SAFETY: the module is unused.
+            unsafe { device.destroy_shader_module(vertex, None) };
+            return Err(e);
+        }
+    };
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vertex)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(fragment)
+            .name(c"main"),
+    ];
+    let bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    // Must match frame::Vertex: position at 0, normal at 12. The line shader reads only the
+    // position, so it declares only location 0.
+    let all_attributes = [
+        vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 0,
+        },
+        vk::VertexInputAttributeDescription {
+            location: 1,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 12,
+        },
+    ];
+    let attributes = if topology == vk::PrimitiveTopology::LINE_LIST {
+        &all_attributes[..1]
+    } else {
+        &all_attributes[..]
+    };
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&bindings)
+        .vertex_attribute_descriptions(attributes);
+    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(topology);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        // No culling: meshes from the wild are not consistently wound, and the shading is
+        // two-sided.
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let info = [vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&rasterization)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout)
+        .render_pass(render_pass)
+        .subpass(0)];
+    // SAFETY: plain Vulkan calls; the modules may go once the pipeline exists.
+    let result = unsafe {
+        let result = device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None);
+        device.destroy_shader_module(vertex, None);
+        device.destroy_shader_module(fragment, None);
+        result
+    };
+    result
+        .map(|p| p[0])
+        .map_err(|(_, e)| vk_error("creating a graphics pipeline")(e))
+}
