@@ -119,9 +119,14 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// The initial camera of §6: up = `up`, looking at `bounds` from the horizontal side that
-    /// shows it largest, at the distance where the whole box fits a picture of `aspect`.
-    pub fn framing(bounds: Bounds, up: DVec3, aspect: f64) -> Camera {
+    /// The initial camera of §6: up = `up`, looking from the horizontal side that shows the
+    /// figure largest, at the distance where the box of all of `poses` (the figure's box in
+    /// each pose) fits a picture of `aspect`. "Largest" is the worst case over the poses of
+    /// the larger side of the pose's box in the picture: the box of the whole motion alone, or
+    /// a mean, would favour looking along the direction of travel, where the figure is huge
+    /// near the camera and shrinks to a speck in the distance.
+    pub fn framing(poses: &[Bounds], up: DVec3, aspect: f64) -> Camera {
+        let bounds = poses.iter().copied().fold(Bounds::EMPTY, Bounds::union);
         let fov_y = FIELD_OF_VIEW_Y_DEGREES.to_radians();
         let tan_y = (fov_y * 0.5).tan();
         let tan_x = tan_y * aspect;
@@ -153,24 +158,27 @@ impl Camera {
                 near: radius * 0.01,
                 far: (distance + radius) * 20.0,
             };
-            let area = camera.projected_area(&bounds, aspect);
+            let smallest = poses
+                .iter()
+                .map(|pose| camera.projected_extent(pose, aspect))
+                .fold(f64::INFINITY, f64::min);
             // Strictly larger by a relative margin, so a mirror-image tie keeps the first.
-            if best.as_ref().is_none_or(|(a, _)| area > *a * (1.0 + 1e-9)) {
-                best = Some((area, camera));
+            if best.as_ref().is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-9)) {
+                best = Some((smallest, camera));
             }
         }
         best.expect("four candidate directions").1
     }
 
-    /// Fraction of a picture of `aspect` covered by the 2D box of the projected corners.
-    fn projected_area(&self, bounds: &Bounds, aspect: f64) -> f64 {
+    /// The larger side of the 2D box of `bounds`' projected corners, in picture heights.
+    pub fn projected_extent(&self, bounds: &Bounds, aspect: f64) -> f64 {
         let m = self.view_projection_f64(aspect);
         let projected = Bounds::of(bounds.corners().iter().map(|&c| {
             let clip = m * c.extend(1.0);
             (clip / clip.w).truncate()
         }));
         let size = projected.size();
-        size.x.min(2.0) * size.y.min(2.0) / 4.0
+        (size.x * aspect).max(size.y) * 0.5
     }
 
     /// World → camera.
@@ -254,11 +262,16 @@ mod tests {
     /// A figure 15 tall travelling 60 along x: seen from the side, inside the picture.
     #[test]
     fn framing_fits_a_travelling_figure_seen_from_the_side() {
-        let bounds = Bounds {
-            min: DVec3::new(-5.0, -8.0, -1.0),
-            max: DVec3::new(55.0, 7.0, 2.0),
-        };
-        let camera = Camera::framing(bounds, DVec3::Y, 4.0 / 3.0);
+        // The figure (3 wide, 15 tall) at the start, middle and end of its run along x.
+        let poses: Vec<Bounds> = [0.0, 27.5, 55.0]
+            .iter()
+            .map(|&x| Bounds {
+                min: DVec3::new(x - 1.5, -8.0, -1.0),
+                max: DVec3::new(x + 1.5, 7.0, 2.0),
+            })
+            .collect();
+        let bounds = poses.iter().copied().fold(Bounds::EMPTY, Bounds::union);
+        let camera = Camera::framing(&poses, DVec3::Y, 4.0 / 3.0);
         let forward = camera.orientation * -DVec3::Z;
         assert!(
             forward.dot(DVec3::Z).abs() > 0.999,
@@ -283,7 +296,7 @@ mod tests {
             min: DVec3::new(-1.0, -2.0, -0.5),
             max: DVec3::new(1.0, 2.0, 0.5),
         };
-        let start = Camera::framing(bounds, DVec3::Y, 1.0);
+        let start = Camera::framing(&[bounds], DVec3::Y, 1.0);
         let centre = picture_point(&start, bounds.centre(), 1.0);
         let mut right = start;
         right.translate(DVec3::X * 0.1);

@@ -78,7 +78,7 @@ pub fn initial_camera(scene: &Scene, poser: &Poser, size: (u32, u32)) -> Camera 
         &names,
     );
     let aspect = f64::from(size.0) / f64::from(size.1);
-    Camera::framing(poser.motion_bounds(), up, aspect)
+    Camera::framing(&poser.pose_bounds(), up, aspect)
 }
 
 /// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).

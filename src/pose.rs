@@ -109,9 +109,9 @@ impl<'a> Poser<'a> {
         });
     }
 
-    /// The box of the skinned mesh (linear skinning) over the rest pose and every motion
-    /// frame, with the bones: what §6's initial camera must keep in view.
-    pub fn motion_bounds(&self) -> Bounds {
+    /// The box of the skinned mesh (linear skinning) and bones in the rest pose and in every
+    /// motion frame, in that order: what §6's initial camera must keep in view.
+    pub fn pose_bounds(&self) -> Vec<Bounds> {
         let frames: Vec<Option<usize>> = std::iter::once(None)
             .chain((0..self.scene.bvh.frame_count).map(Some))
             .collect();
@@ -122,6 +122,6 @@ impl<'a> Poser<'a> {
                 self.pose_into(SkinMethod::Linear, frame, &mut out);
                 Bounds::of(out.iter().map(|v| DVec3::from(v.position.map(f64::from))))
             })
-            .reduce(|| Bounds::EMPTY, Bounds::union)
+            .collect()
     }
 }
