@@ -120,54 +120,73 @@ pub struct Camera {
 
 impl Camera {
     /// The initial camera of §6: up = `up`, looking from the horizontal side that shows the
-    /// figure largest, at the distance where the box of all of `poses` (the figure's box in
-    /// each pose) fits a picture of `aspect`. "Largest" is the worst case over the poses of
-    /// the larger side of the pose's box in the picture: the box of the whole motion alone, or
-    /// a mean, would favour looking along the direction of travel, where the figure is huge
-    /// near the camera and shrinks to a speck in the distance.
+    /// figure largest, placed so that every pose's box (`poses`: the figure's box in the rest
+    /// pose and in each frame) fits a picture of `aspect` with a small margin.
+    ///
+    /// "Largest" is the worst case over the poses of the larger side of the pose's box in the
+    /// picture: the box of the whole motion alone, or a mean, would favour looking along the
+    /// direction of travel, where the figure is huge near the camera and a speck far away.
+    /// Fitting each pose's box rather than one box round the whole motion leaves out the
+    /// empty corners of a diagonal path, and the eye is offset sideways so the margins are
+    /// equal (the frustum is as tight as the poses allow).
     pub fn framing(poses: &[Bounds], up: DVec3, aspect: f64) -> Camera {
         let bounds = poses.iter().copied().fold(Bounds::EMPTY, Bounds::union);
+        let corners: Vec<DVec3> = poses.iter().flat_map(|p| p.corners()).collect();
         let fov_y = FIELD_OF_VIEW_Y_DEGREES.to_radians();
-        let tan_y = (fov_y * 0.5).tan();
+        let tan_y = (fov_y * 0.5).tan() / MARGIN;
         let tan_x = tan_y * aspect;
         let centre = bounds.centre();
         let radius = (bounds.size().length() * 0.5).max(1e-6);
-        // The four horizontal directions, in a fixed order so ties go the same way: for +Y
-        // up the first is +Z, the side a BVH figure conventionally faces.
+        // Horizontal directions every 22.5°, the coordinate axes first so that ties go to
+        // them: for +Y up the first is +Z, the side a BVH figure conventionally faces.
         let (a, b) = horizontal_axes(up);
+        let mut directions: Vec<DVec3> = vec![a, -a, b, -b];
+        for k in 0..16 {
+            let angle = f64::from(k) * std::f64::consts::PI / 8.0;
+            if k % 4 != 0 {
+                directions.push(a * angle.cos() + b * angle.sin());
+            }
+        }
         let mut best: Option<(f64, Camera)> = None;
-        for back in [a, -a, b, -b] {
+        for back in directions {
             let right = up.cross(back);
             let orientation = DQuat::from_mat3(&glam::DMat3::from_cols(right, up, back));
-            let mut distance: f64 = 0.0;
-            for corner in bounds.corners() {
+            // A point at (x, y, z) in this frame, relative to the centre, is in view from an
+            // eye at (cx, cy, d) when |x − cx| ≤ tan_x (d − z), and likewise for y: the least
+            // d is (A + B) / 2tan with cx = (A − B) / 2, A = max(tan·z + x), B = max(tan·z − x).
+            let mut reach = [f64::NEG_INFINITY; 4];
+            for &corner in &corners {
                 let p = corner - centre;
                 let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
-                distance = distance
-                    .max(z + MARGIN * x.abs() / tan_x)
-                    .max(z + MARGIN * y.abs() / tan_y);
+                reach[0] = reach[0].max(tan_x * z + x);
+                reach[1] = reach[1].max(tan_x * z - x);
+                reach[2] = reach[2].max(tan_y * z + y);
+                reach[3] = reach[3].max(tan_y * z - y);
             }
-            let distance = distance.max(radius * 1e-3);
+            let (cx, cy) = ((reach[0] - reach[1]) * 0.5, (reach[2] - reach[3]) * 0.5);
+            let distance = ((reach[0] + reach[1]) / (2.0 * tan_x))
+                .max((reach[2] + reach[3]) / (2.0 * tan_y))
+                .max(radius * 1e-3);
             let camera = Camera {
-                eye: centre + back * distance,
+                eye: centre + right * cx + up * cy + back * distance,
                 orientation,
                 target: centre,
                 up,
                 fov_y,
                 framed_aspect: aspect,
                 near: radius * 0.01,
-                far: (distance + radius) * 20.0,
+                far: (distance + 2.0 * radius) * 20.0,
             };
             let smallest = poses
                 .iter()
                 .map(|pose| camera.projected_extent(pose, aspect))
                 .fold(f64::INFINITY, f64::min);
             // Strictly larger by a relative margin, so a mirror-image tie keeps the first.
-            if best.as_ref().is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-9)) {
+            if best.as_ref().is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-6)) {
                 best = Some((smallest, camera));
             }
         }
-        best.expect("four candidate directions").1
+        best.expect("candidate directions").1
     }
 
     /// The larger side of the 2D box of `bounds`' projected corners, in picture heights.
