@@ -182,7 +182,10 @@ impl Camera {
                 .map(|pose| camera.projected_extent(pose, aspect))
                 .fold(f64::INFINITY, f64::min);
             // Strictly larger by a relative margin, so a mirror-image tie keeps the first.
-            if best.as_ref().is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-6)) {
+            if best
+                .as_ref()
+                .is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-6))
+            {
                 best = Some((smallest, camera));
             }
         }

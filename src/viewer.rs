@@ -1,11 +1,400 @@
-//! The viewer window (SPEC §6).
+//! The viewer window (SPEC §6): winit 0.30's `ApplicationHandler` over the
+//! [`WindowRenderer`], with the keys of §6, a wall-clock playback clock, mouse orbit and zoom,
+//! and a title that shows frame, playback speed, skin mode, draw mode and frame time.
 
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
 
-use crate::cli::Config;
+use glam::DVec3;
+use winit::application::ApplicationHandler;
+use winit::dpi::{PhysicalPosition, PhysicalSize};
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::window::{Window, WindowId};
+
+use crate::camera::Camera;
+use crate::cli::{Config, DrawMode};
 use crate::error::{Error, Result};
+use crate::headless::{initial_camera, push_constants, VALIDATION_FAILED};
+use crate::outputs::write_outputs;
+use crate::pose::Poser;
+use crate::render::core::validation_error_reported;
+use crate::render::window::{DrawOutcome, FrameTimings, WindowRenderer};
 use crate::scene::Scene;
+use crate::skinning::SkinMethod;
 
-pub fn run_viewer(_config: &Config, _scene: &Scene) -> Result<ExitCode> {
-    Err(Error::Usage("the window is not built yet".into()))
+/// §6: camera translation per arrow or i/I press, in scene units.
+const STEP: f64 = 0.1;
+/// §6: camera rotation per t/T, a/A, c/C press.
+const TURN_DEGREES: f64 = 10.0;
+/// Mouse orbit: radians per pixel dragged.
+const ORBIT_PER_PIXEL: f64 = 0.01;
+/// How often the title is refreshed while playing (X servers dislike a title per frame).
+const TITLE_INTERVAL: Duration = Duration::from_millis(250);
+
+/// Which pose is shown, and how it advances (§6 `p`, `P`, `s`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Playback {
+    /// The rest pose (at start and after `s`).
+    Rest,
+    /// Frozen at a motion frame (after `P`).
+    Paused(usize),
+    /// Playing in a loop: `first` was shown at `since`, then `fps` frames a second.
+    Playing { first: usize, since: Instant },
+}
+
+impl Playback {
+    /// The motion frame shown now (`None`: rest pose).
+    fn frame(&self, fps: f64, frame_count: usize, now: Instant) -> Option<usize> {
+        match *self {
+            Playback::Rest => None,
+            Playback::Paused(f) => Some(f),
+            Playback::Playing { first, since } => {
+                let advanced = (now.duration_since(since).as_secs_f64() * fps) as usize;
+                Some((first + advanced) % frame_count.max(1))
+            }
+        }
+    }
+}
+
+/// Everything the benchmark needs to drive the real per-frame path.
+pub struct BenchPlan {
+    /// Frames to draw while playing, after a few to warm up.
+    pub frames: usize,
+    pub timings: Vec<FrameTimings>,
+}
+
+struct Viewer<'a> {
+    config: &'a Config,
+    scene: &'a Scene,
+    poser: Poser<'a>,
+    initial_camera: Camera,
+    camera: Camera,
+    playback: Playback,
+    skin: SkinMethod,
+    mode: DrawMode,
+    // The renderer is declared (and dropped) before the window it draws into.
+    renderer: Option<WindowRenderer>,
+    window: Option<Window>,
+    failure: Option<Error>,
+    frame_time: Option<Duration>,
+    title_shown: Instant,
+    drag: Option<PhysicalPosition<f64>>,
+    cursor: PhysicalPosition<f64>,
+    bench: Option<&'a mut BenchPlan>,
+}
+
+/// Opens the window and runs until `q` or the window is closed. Exit status 0, or 3 when
+/// `--validate` saw a validation error (§9).
+pub fn run_viewer(config: &Config, scene: &Scene) -> Result<ExitCode> {
+    run(config, scene, None)
+}
+
+/// Runs the viewer playing from the first frame, drawing `plan.frames` frames (recording
+/// their timings) and then exiting: the benchmark's use of the real per-frame path.
+pub fn run_viewer_benchmark(config: &Config, scene: &Scene, plan: &mut BenchPlan) -> Result<()> {
+    run(config, scene, Some(plan)).map(|_| ())
+}
+
+fn run(config: &Config, scene: &Scene, bench: Option<&mut BenchPlan>) -> Result<ExitCode> {
+    let event_loop = EventLoop::new().map_err(|e| {
+        Error::Usage(format!(
+            "cannot open a window ({e}); is DISPLAY set? (--render and --write need no window)"
+        ))
+    })?;
+    let poser = Poser::new(scene);
+    let camera = initial_camera(scene, &poser, config.size);
+    let playback = if bench.is_some() {
+        Playback::Playing {
+            first: 0,
+            since: Instant::now(),
+        }
+    } else {
+        Playback::Rest
+    };
+    let mut viewer = Viewer {
+        config,
+        scene,
+        poser,
+        initial_camera: camera,
+        camera,
+        playback,
+        skin: config.skin,
+        mode: config.mode,
+        renderer: None,
+        window: None,
+        failure: None,
+        frame_time: None,
+        title_shown: Instant::now(),
+        drag: None,
+        cursor: PhysicalPosition::new(0.0, 0.0),
+        bench,
+    };
+    let ran = event_loop.run_app(&mut viewer);
+    // Tear the renderer down before the window, and before reading the validation flag, so
+    // that messages at teardown count too.
+    viewer.renderer = None;
+    viewer.window = None;
+    if let Some(failure) = viewer.failure {
+        return Err(failure);
+    }
+    ran.map_err(|e| Error::Usage(format!("the window's event loop failed: {e}")))?;
+    if config.validate && validation_error_reported() {
+        return Ok(ExitCode::from(VALIDATION_FAILED));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+impl Viewer<'_> {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, error: Error) {
+        self.failure.get_or_insert(error);
+        event_loop.exit();
+    }
+
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let attributes = Window::default_attributes()
+            .with_title("personviewer")
+            .with_inner_size(PhysicalSize::new(self.config.size.0, self.config.size.1));
+        let window = event_loop
+            .create_window(attributes)
+            .map_err(|e| Error::Usage(format!("cannot open a window: {e}")))?;
+        let handle_error = |e| Error::Usage(format!("the window has no usable handle: {e}"));
+        let display = window.display_handle().map_err(handle_error)?.as_raw();
+        let raw_window = window.window_handle().map_err(handle_error)?.as_raw();
+        // SAFETY: the handles come from `window`, which `self` keeps until after the renderer
+        // is dropped (run() drops the renderer first).
+        let renderer = unsafe {
+            WindowRenderer::new(
+                self.config.validate,
+                display,
+                raw_window,
+                self.scene.mesh.positions.len(),
+                self.scene.skeleton.bones.len(),
+                &self.scene.triangles,
+                &self.scene.edges,
+            )
+        }?;
+        self.renderer = Some(renderer);
+        self.window = Some(window);
+        self.update_title(true);
+        Ok(())
+    }
+
+    fn shown_frame(&self) -> Option<usize> {
+        self.playback
+            .frame(self.config.fps, self.scene.bvh.frame_count, Instant::now())
+    }
+
+    fn update_title(&mut self, now: bool) {
+        if !now && self.title_shown.elapsed() < TITLE_INTERVAL {
+            return;
+        }
+        let Some(window) = &self.window else { return };
+        let count = self.scene.bvh.frame_count;
+        let frame = match self.shown_frame() {
+            None => "rest pose".to_string(),
+            Some(f) => format!("frame {f}/{count}"),
+        };
+        let state = match self.playback {
+            Playback::Playing { .. } => format!("playing {} fps", self.config.fps),
+            Playback::Paused(_) => "paused".into(),
+            Playback::Rest => "stopped".into(),
+        };
+        let time = self
+            .frame_time
+            .map_or("-".into(), |t| format!("{:.1} ms", t.as_secs_f64() * 1e3));
+        window.set_title(&format!(
+            "personviewer — {frame} — {state} — {} — {} — {time}",
+            self.skin.name(),
+            self.mode.name()
+        ));
+        self.title_shown = Instant::now();
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let (Some(window), Some(renderer)) = (&self.window, self.renderer.as_mut()) else {
+            return;
+        };
+        let size = window.inner_size();
+        let frame =
+            self.playback
+                .frame(self.config.fps, self.scene.bvh.frame_count, Instant::now());
+        let (poser, skin, camera, mode) = (&self.poser, self.skin, self.camera, self.mode);
+        let drawn = renderer.draw(
+            (size.width, size.height),
+            mode,
+            |out| poser.pose_into(skin, frame, out),
+            |w, h| push_constants(&camera, (w, h), mode),
+        );
+        match drawn {
+            Ok(DrawOutcome::Drawn(timings)) => {
+                // Smoothed so the title is readable.
+                let t = timings.total;
+                self.frame_time = Some(match self.frame_time {
+                    None => t,
+                    Some(old) => old.mul_f64(0.9) + t.mul_f64(0.1),
+                });
+                if let Some(plan) = self.bench.as_mut() {
+                    plan.timings.push(timings);
+                    if plan.timings.len() >= plan.frames {
+                        event_loop.exit();
+                    }
+                }
+                self.update_title(false);
+            }
+            Ok(DrawOutcome::Retry) => window.request_redraw(),
+            Ok(DrawOutcome::NoArea) => {}
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn key(&mut self, event_loop: &ActiveEventLoop, key: &Key) {
+        let now = Instant::now();
+        match key {
+            Key::Named(NamedKey::ArrowLeft) => self.camera.translate(DVec3::X * -STEP),
+            Key::Named(NamedKey::ArrowRight) => self.camera.translate(DVec3::X * STEP),
+            Key::Named(NamedKey::ArrowDown) => self.camera.translate(DVec3::Y * -STEP),
+            Key::Named(NamedKey::ArrowUp) => self.camera.translate(DVec3::Y * STEP),
+            Key::Character(text) => match text.as_str() {
+                "p" => {
+                    let first = match self.playback {
+                        Playback::Rest => 0,
+                        Playback::Paused(f) => f,
+                        Playback::Playing { .. } => return,
+                    };
+                    self.playback = Playback::Playing { first, since: now };
+                }
+                "P" => {
+                    if let Some(f) = self.shown_frame() {
+                        self.playback = Playback::Paused(f);
+                    }
+                }
+                "s" => {
+                    self.playback = Playback::Rest;
+                    self.camera = self.initial_camera;
+                }
+                "q" => {
+                    event_loop.exit();
+                    return;
+                }
+                "b" => self.skin = SkinMethod::Linear,
+                "B" => self.skin = SkinMethod::Spherical,
+                "D" => self.skin = SkinMethod::DualQuaternion,
+                "L" => self.mode = DrawMode::Solid,
+                "l" => self.mode = DrawMode::Wire,
+                "w" => self.write_files(),
+                "i" => self.camera.translate(DVec3::Z * -STEP),
+                "I" => self.camera.translate(DVec3::Z * STEP),
+                "t" => self.camera.rotate(DVec3::X, -TURN_DEGREES),
+                "T" => self.camera.rotate(DVec3::X, TURN_DEGREES),
+                "a" => self.camera.rotate(DVec3::Y, -TURN_DEGREES),
+                "A" => self.camera.rotate(DVec3::Y, TURN_DEGREES),
+                "c" => self.camera.rotate(DVec3::Z, -TURN_DEGREES),
+                "C" => self.camera.rotate(DVec3::Z, TURN_DEGREES),
+                _ => return,
+            },
+            _ => return,
+        }
+        self.update_title(true);
+        if let Some(window) = &self.window {
+            window.request_redraw();
+        }
+    }
+
+    /// §5 via `w`: the files listed on stdout; a failure is one line on stderr and the
+    /// viewer keeps running.
+    fn write_files(&self) {
+        let scene = self.scene;
+        match write_outputs(&self.config.out_dir, &scene.mesh, &scene.bvh, &scene.rig) {
+            Ok(paths) => {
+                for path in paths {
+                    println!("{}", path.display());
+                }
+            }
+            Err(e) => eprintln!("personviewer: {e}"),
+        }
+    }
+}
+
+impl ApplicationHandler for Viewer<'_> {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_none() {
+            if let Err(e) = self.open(event_loop) {
+                self.fail(event_loop, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(_) => {
+                if let Some(renderer) = self.renderer.as_mut() {
+                    renderer.resized();
+                }
+                if let Some(window) = &self.window {
+                    window.request_redraw();
+                }
+            }
+            WindowEvent::RedrawRequested => self.redraw(event_loop),
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                // logical_key is the typed character: Shift and Caps Lock are applied (§6).
+                self.key(event_loop, &event.logical_key);
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                self.drag = (state == ElementState::Pressed).then_some(self.cursor);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = position;
+                if let Some(from) = self.drag {
+                    let (dx, dy) = (position.x - from.x, position.y - from.y);
+                    self.camera
+                        .orbit(-dx * ORBIT_PER_PIXEL, -dy * ORBIT_PER_PIXEL);
+                    self.drag = Some(position);
+                    if let Some(window) = &self.window {
+                        window.request_redraw();
+                    }
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => f64::from(y),
+                    MouseScrollDelta::PixelDelta(p) => p.y / 40.0,
+                };
+                self.camera.zoom(steps);
+                if let Some(window) = &self.window {
+                    window.request_redraw();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let has_area = self
+            .window
+            .as_ref()
+            .is_some_and(|w| w.inner_size().width > 0 && w.inner_size().height > 0);
+        match (self.playback, has_area) {
+            // Playing: draw continuously; presentation paces the loop.
+            (Playback::Playing { .. }, true) => {
+                event_loop.set_control_flow(ControlFlow::Poll);
+                if let Some(window) = &self.window {
+                    window.request_redraw();
+                }
+            }
+            // Still, or minimised: sleep until an event (no spinning).
+            _ => event_loop.set_control_flow(ControlFlow::Wait),
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        self.renderer = None;
+    }
 }

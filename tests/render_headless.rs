@@ -26,8 +26,16 @@ fn render_rest_at(mode: &str, size: &str, dir: &Path) -> Picture {
     let file = dir.join(format!("tiny-rest-{mode}-{size}.png"));
     let file_text = file.to_str().expect("UTF-8 scratch path");
     let output = run_ok(&[
-        MESH_TINY, MOTION, "--render", file_text, "--mode", mode, "--size", size,
-        "--validate", "--quiet",
+        MESH_TINY,
+        MOTION,
+        "--render",
+        file_text,
+        "--mode",
+        mode,
+        "--size",
+        size,
+        "--validate",
+        "--quiet",
     ]);
     assert!(
         output.stdout.is_empty(),
@@ -73,7 +81,11 @@ fn assert_white_on_black(picture: &Picture, what: &str) {
             );
         }
     }
-    assert_eq!(picture.pixel(0, 0), [0, 0, 0], "{what}: the background is black");
+    assert_eq!(
+        picture.pixel(0, 0),
+        [0, 0, 0],
+        "{what}: the background is black"
+    );
     assert!(picture.lit_count() > 500, "{what}: the figure is drawn");
 }
 
@@ -143,11 +155,19 @@ fn every_frame_of_the_motion_is_framed() {
         "--validate",
     ]);
     let listed = String::from_utf8_lossy(&output.stdout);
-    assert_eq!(listed.lines().count(), 43, "one picture per frame 0, 10, …, 420:\n{listed}");
+    assert_eq!(
+        listed.lines().count(),
+        43,
+        "one picture per frame 0, 10, …, 420:\n{listed}"
+    );
     for frame in (0..427).step_by(10) {
         let path = dir.join(format!("frame-{frame}.png"));
         let picture = Picture::read(&path);
-        assert_eq!((picture.width, picture.height), (800, 600), "default size 800x600");
+        assert_eq!(
+            (picture.width, picture.height),
+            (800, 600),
+            "default size 800x600"
+        );
         let (x0, y0, x1, y1) = picture
             .lit_bounds()
             .unwrap_or_else(|| panic!("frame {frame}: the figure is not in the picture"));
@@ -179,12 +199,23 @@ fn frames_beyond_the_motion_are_refused() {
         args.extend(&extra);
         let output = run_program(&args);
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{extra:?} exits 2:\n{stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{extra:?}: one line on stderr:\n{stderr}");
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{extra:?} exits 2:\n{stderr}"
+        );
+        assert_eq!(
+            stderr.lines().count(),
+            1,
+            "{extra:?}: one line on stderr:\n{stderr}"
+        );
         assert!(
             stderr.starts_with("personviewer: ") && stderr.contains(expected),
             "{extra:?}: the message should say '{expected}', got: {stderr}"
         );
-        assert!(!Path::new(file).exists(), "{extra:?}: no picture is written");
+        assert!(
+            !Path::new(file).exists(),
+            "{extra:?}: no picture is written"
+        );
     }
 }

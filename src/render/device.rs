@@ -299,6 +299,15 @@ pub struct GpuBuffer {
 }
 
 impl GpuBuffer {
+    /// No buffer (destroying it is a no-op).
+    pub fn null() -> GpuBuffer {
+        GpuBuffer {
+            buffer: vk::Buffer::null(),
+            size: 0,
+            allocation: None,
+        }
+    }
+
     /// The persistently mapped bytes (host-visible buffers only). gpu-allocator gives
     /// `CpuToGpu` and `GpuToCpu` memory that is HOST_COHERENT, so writes need no flush and
     /// reads after a fence wait need no invalidate.

@@ -89,6 +89,20 @@ impl FigureBuffers {
         Ok(figure)
     }
 
+    /// Holds nothing; a placeholder while its owner is being built (destroying it is a no-op).
+    pub fn new_empty() -> FigureBuffers {
+        FigureBuffers {
+            vertices: GpuBuffer::null(),
+            mesh_vertex_count: 0,
+            bone_count: 0,
+            slice_len: 0,
+            triangle_indices: GpuBuffer::null(),
+            triangle_index_count: 0,
+            line_indices: GpuBuffer::null(),
+            line_index_count: 0,
+        }
+    }
+
     /// The vertices of frame-in-flight `k`: mesh vertices `[..V]`, bone endpoints `[V..]`.
     /// The caller must have waited for that frame's fence (the GPU may read it until then).
     pub fn slice_mut(&mut self, k: usize) -> &mut [Vertex] {

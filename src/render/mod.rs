@@ -13,6 +13,7 @@ pub mod frames;
 pub mod offscreen;
 pub mod pipelines;
 pub mod swapchain;
+pub mod window;
 
 use ash::vk;
 

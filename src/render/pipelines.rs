@@ -112,6 +112,15 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
+    /// Null handles, a placeholder while the owner is being built (destroying them is a no-op).
+    pub fn null() -> Pipelines {
+        Pipelines {
+            layout: vk::PipelineLayout::null(),
+            line: vk::Pipeline::null(),
+            mesh: vk::Pipeline::null(),
+        }
+    }
+
     pub fn new(device: &ash::Device, render_pass: vk::RenderPass) -> Result<Pipelines> {
         let ranges = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,

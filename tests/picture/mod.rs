@@ -6,9 +6,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-pub const MESH_TINY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/person-tiny.obj");
-pub const MESH_SMALL: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/person-small.obj");
+pub const MESH_TINY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/data/person-tiny.obj"
+);
+pub const MESH_SMALL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/data/person-small.obj"
+);
 pub const MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/rundive.bvh");
 pub const BINARY: &str = env!("CARGO_BIN_EXE_personviewer");
 
@@ -58,7 +63,10 @@ impl Picture {
     }
 
     pub fn lit_count(&self) -> usize {
-        self.rgb.chunks_exact(3).filter(|p| p.iter().any(|&c| c > LIT)).count()
+        self.rgb
+            .chunks_exact(3)
+            .filter(|p| p.iter().any(|&c| c > LIT))
+            .count()
     }
 
     /// The box of lit pixels: (x0, y0, x1, y1) inclusive, or None for a black picture.
@@ -113,7 +121,11 @@ impl Picture {
         self.rgb
             .chunks_exact(3)
             .zip(other.rgb.chunks_exact(3))
-            .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > tolerance))
+            .filter(|(a, b)| {
+                a.iter()
+                    .zip(b.iter())
+                    .any(|(x, y)| x.abs_diff(*y) > tolerance)
+            })
             .count()
     }
 

@@ -1,0 +1,358 @@
+//! The windowed renderer: the layers of [`super`] over a window surface, with two frames in
+//! flight. Each frame: wait for its fence, acquire an image, let the caller write the vertex
+//! slice, record, submit, present. Out-of-date and suboptimal swapchains are rebuilt before
+//! the next acquire; a window with no area draws nothing until it has one again.
+
+use std::time::{Duration, Instant};
+
+use ash::vk;
+use winit::raw_window_handle::{RawDisplayHandle, RawWindowHandle};
+
+use super::core::Core;
+use super::device::Base;
+use super::frames::{FigureBuffers, Frame, FRAMES_IN_FLIGHT};
+use super::offscreen::cmd_begin_figure_pass;
+use super::pipelines::{create_render_pass, Pipelines, PushConstants};
+use super::swapchain::{choose_surface_format, SurfaceTarget, SwapchainState};
+use super::vk_error;
+use crate::cli::DrawMode;
+use crate::error::Result;
+use crate::frame::Vertex;
+
+/// Where one frame's time went (the benchmark's split).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameTimings {
+    /// Waiting for this frame-in-flight's previous submission (GPU work) to finish.
+    pub gpu_wait: Duration,
+    /// vkAcquireNextImageKHR.
+    pub acquire: Duration,
+    /// The caller's fill of the mapped vertex slice: skinning, written straight into the
+    /// host-visible buffer, so this is also the upload.
+    pub skinning: Duration,
+    /// Recording the command buffer.
+    pub record: Duration,
+    /// vkQueueSubmit and vkQueuePresentKHR.
+    pub present: Duration,
+    pub total: Duration,
+}
+
+/// What a draw call did.
+#[derive(Clone, Copy, Debug)]
+pub enum DrawOutcome {
+    Drawn(FrameTimings),
+    /// The window has no area (minimised): nothing drawn, nothing to do until it is resized.
+    NoArea,
+    /// The swapchain was out of date; it is rebuilt on the next call.
+    Retry,
+}
+
+pub struct WindowRenderer {
+    frames: Vec<Frame>,
+    figure: FigureBuffers,
+    pipelines: Pipelines,
+    swapchain: Option<SwapchainState>,
+    render_pass: vk::RenderPass,
+    format: vk::SurfaceFormatKHR,
+    present_mode: vk::PresentModeKHR,
+    swapchain_loader: ash::khr::swapchain::Device,
+    surface: vk::SurfaceKHR,
+    surface_loader: ash::khr::surface::Instance,
+    next_frame: usize,
+    needs_rebuild: bool,
+    base: Base,
+    core: Core,
+}
+
+impl WindowRenderer {
+    /// # Safety
+    /// `display` and `window` are valid handles of a window that outlives the renderer.
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn new(
+        validate: bool,
+        display: RawDisplayHandle,
+        window: RawWindowHandle,
+        mesh_vertex_count: usize,
+        bone_count: usize,
+        triangles: &[[u32; 3]],
+        edges: &[[u32; 2]],
+    ) -> Result<WindowRenderer> {
+        let extensions = ash_window::enumerate_required_extensions(display)
+            .map_err(vk_error("finding the window system's Vulkan extensions"))?;
+        let core = Core::new(validate, extensions)?;
+        let surface_loader = ash::khr::surface::Instance::new(&core.entry, &core.instance);
+        // SAFETY: the caller guarantees the handles are valid and outlive the renderer.
+        let surface = unsafe {
+            ash_window::create_surface(&core.entry, &core.instance, display, window, None)
+        }
+        .map_err(vk_error("creating the window surface"))?;
+        let can_present = |physical: vk::PhysicalDevice, family: u32| {
+            // SAFETY: plain Vulkan query.
+            unsafe { surface_loader.get_physical_device_surface_support(physical, family, surface) }
+                .unwrap_or(false)
+        };
+        let base = match Base::new(&core, true, &can_present) {
+            Ok(b) => b,
+            Err(e) => {
+                // SAFETY: the surface is unused.
+                unsafe { surface_loader.destroy_surface(surface, None) };
+                return Err(e);
+            }
+        };
+        let swapchain_loader = ash::khr::swapchain::Device::new(&core.instance, &base.device);
+        // SAFETY: plain Vulkan queries.
+        let (formats, modes) = unsafe {
+            (
+                surface_loader
+                    .get_physical_device_surface_formats(base.physical_device, surface)
+                    .unwrap_or_default(),
+                surface_loader
+                    .get_physical_device_surface_present_modes(base.physical_device, surface)
+                    .unwrap_or_default(),
+            )
+        };
+        let format = choose_surface_format(&formats);
+        // FIFO paces the loop by the display and is always there; MAILBOX, where offered,
+        // keeps that pacing with less latency.
+        let present_mode = if modes.contains(&vk::PresentModeKHR::MAILBOX) {
+            vk::PresentModeKHR::MAILBOX
+        } else {
+            vk::PresentModeKHR::FIFO
+        };
+        let mut renderer = WindowRenderer {
+            frames: Vec::new(),
+            figure: FigureBuffers::new_empty(),
+            pipelines: Pipelines::null(),
+            swapchain: None,
+            render_pass: vk::RenderPass::null(),
+            format,
+            present_mode,
+            swapchain_loader,
+            surface,
+            surface_loader,
+            next_frame: 0,
+            needs_rebuild: true,
+            base,
+            core,
+        };
+        // From here on, Drop tears down whatever was made if a step fails.
+        renderer.render_pass = create_render_pass(
+            &renderer.base.device,
+            format.format,
+            renderer.base.depth_format,
+            vk::ImageLayout::PRESENT_SRC_KHR,
+        )?;
+        renderer.pipelines = Pipelines::new(&renderer.base.device, renderer.render_pass)?;
+        renderer.figure = FigureBuffers::new(
+            &mut renderer.base,
+            mesh_vertex_count,
+            bone_count,
+            triangles,
+            edges,
+        )?;
+        for _ in 0..FRAMES_IN_FLIGHT {
+            let frame = Frame::new(&renderer.base)?;
+            renderer.frames.push(frame);
+        }
+        Ok(renderer)
+    }
+
+    pub fn device_name(&self) -> &str {
+        &self.base.device_name
+    }
+
+    /// The window changed size: rebuild the swapchain before the next acquire.
+    pub fn resized(&mut self) {
+        self.needs_rebuild = true;
+    }
+
+    /// The current drawing size (the swapchain's extent), if there is one.
+    pub fn extent(&self) -> Option<(u32, u32)> {
+        self.swapchain
+            .as_ref()
+            .map(|s| (s.extent.width, s.extent.height))
+    }
+
+    fn rebuild(&mut self, window_size: (u32, u32)) -> Result<()> {
+        // SAFETY: plain Vulkan call; after it no frame uses the old swapchain's objects.
+        unsafe { self.base.device.device_wait_idle() }
+            .map_err(vk_error("waiting for the device"))?;
+        let old = self.swapchain.take();
+        let target = SurfaceTarget {
+            loader: &self.swapchain_loader,
+            surface_loader: &self.surface_loader,
+            surface: self.surface,
+            format: self.format,
+            present_mode: self.present_mode,
+            render_pass: self.render_pass,
+        };
+        let made = SwapchainState::new(
+            &mut self.base,
+            &target,
+            window_size,
+            old.as_ref()
+                .map_or(vk::SwapchainKHR::null(), |s| s.swapchain),
+        );
+        if let Some(mut old) = old {
+            // SAFETY: the device is idle; the new swapchain has taken over the surface.
+            unsafe { old.destroy(&mut self.base, &self.swapchain_loader) };
+        }
+        self.swapchain = made?;
+        self.needs_rebuild = false;
+        Ok(())
+    }
+
+    /// Draws one frame. `fill` writes the figure into the frame's vertex slice (mesh
+    /// `[..V]`, bone endpoints `[V..]`); `push` gives the push constants for the drawing
+    /// size (width, height).
+    pub fn draw(
+        &mut self,
+        window_size: (u32, u32),
+        mode: DrawMode,
+        fill: impl FnOnce(&mut [Vertex]),
+        push: impl FnOnce(u32, u32) -> PushConstants,
+    ) -> Result<DrawOutcome> {
+        let start = Instant::now();
+        if window_size.0 == 0 || window_size.1 == 0 {
+            // Minimised: acquiring would fail or block; the caller waits for a resize.
+            self.needs_rebuild = true;
+            return Ok(DrawOutcome::NoArea);
+        }
+        if self.needs_rebuild || self.swapchain.is_none() {
+            self.rebuild(window_size)?;
+        }
+        let Some(swapchain) = self.swapchain.as_ref() else {
+            return Ok(DrawOutcome::NoArea);
+        };
+        let device = &self.base.device;
+        let frame = &self.frames[self.next_frame];
+        let mut timings = FrameTimings::default();
+
+        let t = Instant::now();
+        // SAFETY: plain Vulkan call.
+        unsafe { device.wait_for_fences(&[frame.fence], true, u64::MAX) }
+            .map_err(vk_error("waiting for a frame"))?;
+        timings.gpu_wait = t.elapsed();
+
+        let t = Instant::now();
+        // SAFETY: plain Vulkan call; the semaphore is unsignalled (its last wait completed
+        // with the fence above).
+        let acquired = unsafe {
+            self.swapchain_loader.acquire_next_image(
+                swapchain.swapchain,
+                u64::MAX,
+                frame.image_available,
+                vk::Fence::null(),
+            )
+        };
+        timings.acquire = t.elapsed();
+        let image = match acquired {
+            Ok((image, suboptimal)) => {
+                // Drawn anyway; rebuilt before the next acquire.
+                self.needs_rebuild |= suboptimal;
+                image as usize
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.needs_rebuild = true;
+                return Ok(DrawOutcome::Retry);
+            }
+            Err(e) => return Err(vk_error("acquiring a swapchain image")(e)),
+        };
+
+        let t = Instant::now();
+        fill(self.figure.slice_mut(self.next_frame));
+        timings.skinning = t.elapsed();
+
+        let t = Instant::now();
+        let extent = swapchain.extent;
+        let push = push(extent.width, extent.height);
+        let cb = frame.command_buffer;
+        // SAFETY: plain Vulkan calls; the fence wait above means the command buffer is no
+        // longer in use.
+        unsafe {
+            device
+                .reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_error("resetting a command buffer"))?;
+            device
+                .begin_command_buffer(
+                    cb,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(vk_error("beginning a command buffer"))?;
+            cmd_begin_figure_pass(
+                device,
+                cb,
+                self.render_pass,
+                swapchain.framebuffers[image],
+                extent,
+            );
+            self.figure
+                .cmd_draw(device, cb, &self.pipelines, self.next_frame, mode, &push);
+            device.cmd_end_render_pass(cb);
+            device
+                .end_command_buffer(cb)
+                .map_err(vk_error("ending a command buffer"))?;
+        }
+        timings.record = t.elapsed();
+
+        let t = Instant::now();
+        let wait = [frame.image_available];
+        let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
+        let signal = [swapchain.render_finished[image]];
+        let cbs = [cb];
+        let submit = [vk::SubmitInfo::default()
+            .wait_semaphores(&wait)
+            .wait_dst_stage_mask(&stages)
+            .command_buffers(&cbs)
+            .signal_semaphores(&signal)];
+        let swapchains = [swapchain.swapchain];
+        let indices = [image as u32];
+        // SAFETY: plain Vulkan calls. The fence is reset only now that a submission that
+        // signals it is certain to follow (an early return above leaves it signalled).
+        let presented = unsafe {
+            device
+                .reset_fences(&[frame.fence])
+                .map_err(vk_error("resetting a fence"))?;
+            device
+                .queue_submit(self.base.queue, &submit, frame.fence)
+                .map_err(vk_error("submitting a frame"))?;
+            self.swapchain_loader.queue_present(
+                self.base.queue,
+                &vk::PresentInfoKHR::default()
+                    .wait_semaphores(&signal)
+                    .swapchains(&swapchains)
+                    .image_indices(&indices),
+            )
+        };
+        timings.present = t.elapsed();
+        match presented {
+            Ok(suboptimal) => self.needs_rebuild |= suboptimal,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_rebuild = true,
+            Err(e) => return Err(vk_error("presenting a frame")(e)),
+        }
+        self.next_frame = (self.next_frame + 1) % FRAMES_IN_FLIGHT;
+        timings.total = start.elapsed();
+        Ok(DrawOutcome::Drawn(timings))
+    }
+}
+
+impl Drop for WindowRenderer {
+    fn drop(&mut self) {
+        // SAFETY: after the idle wait nothing is in use; objects go in reverse creation order,
+        // then `base` (allocator, pool, device) and `core` (messenger, instance) drop.
+        unsafe {
+            let _ = self.base.device.device_wait_idle();
+            for frame in &mut self.frames {
+                frame.destroy(&self.base);
+            }
+            if let Some(mut swapchain) = self.swapchain.take() {
+                swapchain.destroy(&mut self.base, &self.swapchain_loader);
+            }
+            self.figure.destroy(&mut self.base);
+            self.pipelines.destroy(&self.base.device);
+            self.base.device.destroy_render_pass(self.render_pass, None);
+            self.surface_loader.destroy_surface(self.surface, None);
+        }
+        let _ = &self.core;
+    }
+}
