@@ -1,0 +1,359 @@
+//! The real viewer window under Xvfb, driven by real key presses (xdotool, XTEST) with the
+//! validation layer on (SPEC §6, §10): playback, stop, draw modes, camera keys, `w`, resize
+//! and `q`, each checked on screenshots of the window (ImageMagick `import`).
+//!
+//! Needs `Xvfb`, `xdotool` and `import` (the README's test command installs them); fails
+//! with a message naming what is missing.
+
+mod picture;
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use picture::{scratch_dir, Picture, BINARY, MESH_TINY, MOTION};
+
+const PATIENCE: Duration = Duration::from_secs(10);
+
+fn require_tool(name: &str) {
+    let found = std::env::var_os("PATH")
+        .map(|paths| std::env::split_paths(&paths).any(|dir| dir.join(name).is_file()))
+        .unwrap_or(false);
+    assert!(
+        found,
+        "the window tests need `{name}` on PATH (Debian: xvfb, xdotool, imagemagick; the README's test command installs them)"
+    );
+}
+
+/// Polls `check` every 50 ms until it gives a value or `PATIENCE` runs out.
+fn wait_for<T>(what: &str, mut check: impl FnMut() -> Option<T>) -> T {
+    let start = Instant::now();
+    loop {
+        if let Some(value) = check() {
+            return value;
+        }
+        assert!(
+            start.elapsed() < PATIENCE,
+            "timed out after {PATIENCE:?} waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// An Xvfb server on a display of its own, stopped on drop.
+struct Display {
+    server: Child,
+    name: String,
+}
+
+impl Display {
+    fn start() -> Display {
+        require_tool("Xvfb");
+        // A display number from the process id, skipping any that is taken.
+        let mut number = 200 + std::process::id() % 500;
+        while Path::new(&format!("/tmp/.X{number}-lock")).exists()
+            || Path::new(&format!("/tmp/.X11-unix/X{number}")).exists()
+        {
+            number += 1;
+        }
+        let name = format!(":{number}");
+        let server = Command::new("Xvfb")
+            .args([&name, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb starts");
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        wait_for("Xvfb's socket", || socket.exists().then_some(()));
+        Display { server, name }
+    }
+
+    fn tool(&self, program: &str, args: &[&str]) -> std::process::Output {
+        Command::new(program)
+            .args(args)
+            .env("DISPLAY", &self.name)
+            .output()
+            .unwrap_or_else(|e| panic!("{program} runs: {e}"))
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}
+
+/// The viewer process, its window, and its stdout lines as they come.
+struct Viewer<'a> {
+    display: &'a Display,
+    process: Child,
+    window: String,
+    stdout: mpsc::Receiver<String>,
+    /// Drained as it comes, so a chatty stderr cannot fill the pipe and stall the viewer.
+    stderr: Option<std::thread::JoinHandle<String>>,
+}
+
+impl<'a> Viewer<'a> {
+    fn start(display: &'a Display, out_dir: &Path) -> Viewer<'a> {
+        require_tool("xdotool");
+        require_tool("import");
+        let mut process = Command::new(BINARY)
+            .args([MESH_TINY, MOTION, "--validate", "--out-dir"])
+            .arg(out_dir)
+            .env("DISPLAY", &display.name)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the viewer starts");
+        let (sender, stdout) = mpsc::channel();
+        let pipe = process.stdout.take().expect("piped stdout");
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                let _ = sender.send(line);
+            }
+        });
+        let mut errors = process.stderr.take().expect("piped stderr");
+        let stderr = std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = std::io::Read::read_to_string(&mut errors, &mut text);
+            text
+        });
+        let output = display.tool("xdotool", &["search", "--sync", "--name", "personviewer"]);
+        let window = String::from_utf8_lossy(&output.stdout)
+            .lines()
+            .next()
+            .unwrap_or_else(|| panic!("the viewer's window appears (xdotool: {output:?})"))
+            .to_string();
+        // XTEST key presses go to the focused window; with no window manager, focus it.
+        display.tool("xdotool", &["windowfocus", "--sync", &window]);
+        Viewer {
+            display,
+            process,
+            window,
+            stdout,
+            stderr: Some(stderr),
+        }
+    }
+
+    fn key(&self, key: &str, times: usize) {
+        let times = times.to_string();
+        let output = self
+            .display
+            .tool("xdotool", &["key", "--delay", "5", "--repeat", &times, key]);
+        assert!(output.status.success(), "xdotool key {key}: {output:?}");
+    }
+
+    fn screenshot(&self) -> Picture {
+        let output = self
+            .display
+            .tool("import", &["-window", &self.window, "png:-"]);
+        assert!(
+            output.status.success(),
+            "import of the window works: {output:?}"
+        );
+        Picture::decode(&output.stdout)
+    }
+
+    /// Waits until the window shows the same picture twice 150 ms apart, and returns it.
+    fn settled(&self) -> Picture {
+        let mut last = self.screenshot();
+        wait_for("the picture to settle", || {
+            std::thread::sleep(Duration::from_millis(150));
+            let now = self.screenshot();
+            let same = now == last && now.lit_count() > 0;
+            last = now;
+            same.then(|| last.clone())
+        })
+    }
+
+    fn title(&self) -> String {
+        let output = self
+            .display
+            .tool("xdotool", &["getwindowname", &self.window]);
+        String::from_utf8_lossy(&output.stdout).trim().to_string()
+    }
+}
+
+impl Drop for Viewer<'_> {
+    fn drop(&mut self) {
+        let _ = self.process.kill();
+        let _ = self.process.wait();
+    }
+}
+
+fn centre(picture: &Picture, what: &str) -> (f64, f64) {
+    picture
+        .lit_centre()
+        .unwrap_or_else(|| panic!("{what}: the figure is not in the window"))
+}
+
+#[test]
+fn the_window_obeys_the_keys_of_section_6() {
+    let display = Display::start();
+    let out_dir = scratch_dir("window-out");
+    let viewer = Viewer::start(&display, &out_dir);
+
+    let rest = viewer.settled();
+    assert!(rest.lit_count() > 500, "the rest pose is drawn at start");
+    assert!(
+        viewer.title().contains("rest pose"),
+        "title: {}",
+        viewer.title()
+    );
+
+    // p: the picture changes over time; P: it freezes.
+    viewer.key("p", 1);
+    std::thread::sleep(Duration::from_millis(300));
+    let playing_a = viewer.screenshot();
+    std::thread::sleep(Duration::from_millis(300));
+    let playing_b = viewer.screenshot();
+    assert!(
+        playing_a != rest,
+        "p starts the motion: the picture leaves the rest pose"
+    );
+    assert!(
+        playing_a != playing_b,
+        "while playing the picture changes over time"
+    );
+    let title = viewer.title();
+    for part in ["frame", "linear", "solid", "ms"] {
+        assert!(title.contains(part), "the title shows {part}: {title}");
+    }
+    viewer.key("P", 1);
+    let paused = viewer.settled();
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(viewer.screenshot() == paused, "P freezes the picture");
+    assert!(
+        viewer.title().contains("paused"),
+        "title: {}",
+        viewer.title()
+    );
+
+    // s: the first picture again (rest pose, initial camera).
+    viewer.key("s", 1);
+    wait_for("s to bring back the first picture", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+
+    // l: wire frame (white lines only), L: solid again.
+    viewer.key("l", 1);
+    let wire = viewer.settled();
+    assert!(wire != rest, "l switches to the wire frame");
+    for p in wire.rgb.chunks_exact(3) {
+        assert!(
+            p == [0, 0, 0] || p == [255, 255, 255],
+            "wire is white on black, found {p:?}"
+        );
+    }
+    viewer.key("L", 1);
+    wait_for("L to bring back the solid picture", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+
+    let (x0, y0) = centre(&rest, "rest");
+    // →: the camera moves +x, the figure left.
+    viewer.key("Right", 20);
+    let moved = viewer.settled();
+    let (x, y) = centre(&moved, "after →");
+    assert!(
+        x < x0 - 3.0 && (y - y0).abs() < 2.0,
+        "→ moves the figure left: ({x0},{y0}) to ({x},{y})"
+    );
+    viewer.key("s", 1);
+    wait_for("s after →", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+    // ↑: the camera moves +y, the figure down (larger row numbers).
+    viewer.key("Up", 20);
+    let moved = viewer.settled();
+    let (x, y) = centre(&moved, "after ↑");
+    assert!(
+        y > y0 + 3.0 && (x - x0).abs() < 2.0,
+        "↑ moves the figure down: ({x0},{y0}) to ({x},{y})"
+    );
+    viewer.key("s", 1);
+    wait_for("s after ↑", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+    // i: closer, so larger.
+    viewer.key("i", 60);
+    let closer = viewer.settled();
+    assert!(
+        closer.lit_count() as f64 > 1.05 * rest.lit_count() as f64,
+        "i makes the figure larger: {} lit pixels, {} before",
+        closer.lit_count(),
+        rest.lit_count()
+    );
+    viewer.key("s", 1);
+    wait_for("s after i", || (viewer.screenshot() == rest).then_some(()));
+    // a: the camera turns 10° about its y (to the right): the figure pans left.
+    viewer.key("a", 1);
+    let panned = viewer.settled();
+    let (x, y) = centre(&panned, "after a");
+    assert!(
+        x < x0 - 30.0 && (y - y0).abs() < 0.5 * (x0 - x),
+        "a pans: the figure moves sideways, ({x0},{y0}) to ({x},{y})"
+    );
+
+    // w: the seven §5 files, listed on stdout.
+    viewer.key("w", 1);
+    let mut listed = Vec::new();
+    wait_for("w to list seven files", || {
+        while let Ok(line) = viewer.stdout.try_recv() {
+            listed.push(line);
+        }
+        (listed.len() >= 7).then_some(())
+    });
+    for name in [
+        "meshout.obj",
+        "motionout.bvh",
+        "S.out",
+        "C.out",
+        "h.out",
+        "L.out",
+        "W.out",
+    ] {
+        let path = out_dir.join(name);
+        assert!(
+            listed.iter().any(|l| l.ends_with(name)) && path.is_file(),
+            "w writes and lists {name}; listed {listed:?}"
+        );
+    }
+
+    // Resizing keeps drawing, at the new size.
+    viewer.key("s", 1);
+    display.tool("xdotool", &["windowsize", &viewer.window, "500", "700"]);
+    let resized = wait_for("the window to redraw at 500x700", || {
+        let shot = viewer.screenshot();
+        (shot.width == 500 && shot.height == 700 && shot.lit_count() > 200).then_some(shot)
+    });
+    let (bx0, by0, bx1, by1) = resized.lit_bounds().expect("figure drawn after resize");
+    assert!(
+        bx0 > 0 && by0 > 0 && bx1 < 499 && by1 < 699,
+        "nothing is lost in a narrower window: box ({bx0},{by0})–({bx1},{by1})"
+    );
+
+    // q: exit status 0, and no validation error all along (teardown included).
+    viewer.key("q", 1);
+    let mut viewer = viewer;
+    let status = wait_for("q to end the viewer", || {
+        viewer.process.try_wait().ok().flatten()
+    });
+    let stderr = viewer
+        .stderr
+        .take()
+        .map(|reader| reader.join().unwrap_or_default())
+        .unwrap_or_default();
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages:\n{stderr}"
+    );
+    assert_eq!(
+        status.code(),
+        Some(0),
+        "q exits with status 0; stderr:\n{stderr}"
+    );
+}
