@@ -36,6 +36,13 @@ fn run() -> Result<ExitCode, Error> {
     let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
     match &config.action {
         Action::Write => write_files(&config, &scene),
+        Action::PoseOut { .. } => {
+            let written = personviewer::skinning::write_pose(&config, &scene)?;
+            if !config.quiet {
+                println!("{}", written.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         _ => Err(Error::Usage(format!(
             "{:?} is not available in this build",
             config.action

@@ -1,5 +1,39 @@
 //! Smooth skinning (SPEC §7): deforms the rest-pose positions and normals for one motion frame
 //! and writes them straight into the renderer's per-frame vertex slice. Free of Vulkan.
+//!
+//! Three deformations, each given the bone transforms `M_b(t) = G_p(t) · G_p(rest)⁻¹` of §3
+//! (rigid: BVH has no scale):
+//!
+//! - `b` ([`SkinMethod::Linear`]): linear blend skinning, `v' = Σ_j W_ij M_j v`, normals by the
+//!   blended linear part, renormalised.
+//! - `B` ([`SkinMethod::Spherical`]): spherical blend skinning (Kavan & Žára, I3D 2005), see
+//!   [`spherical`].
+//! - `D` ([`SkinMethod::DualQuaternion`]): dual quaternion skinning (Kavan, Collins, Žára &
+//!   O'Sullivan 2007), see [`dual_quaternion`].
+//!
+//! W arrives dense and column-major from the rig; [`Skinning::new`] converts it once into
+//! sparse rows: each row drops its smallest weights while they sum to at most
+//! [`WEIGHT_PRUNE_TOTAL`] and is renormalised to sum 1 (the issue allows this when the posed figure stays within 1e-6 of its
+//! height of the full-W result; `tests/skinning_person.rs` checks that on person-small). Each
+//! row is stored heaviest bone first, which `D` needs for its sign alignment.
+//!
+//! Two paths per method share that data: [`Skinning::skin_into`] in f32 for the renderer
+//! (per-frame bone data prepared once, vertices in parallel chunks written in place), and
+//! [`Skinning::skin_f64`] in f64 for tests, `--pose-out` and the camera framing.
+
+mod dual_quaternion;
+mod linear;
+mod pose_out;
+mod spherical;
+
+use glam::{DMat4, DVec3};
+use rayon::prelude::*;
+
+use crate::frame::Vertex;
+use crate::rig::Rig;
+use crate::scene::Scene;
+
+pub use pose_out::{posed_obj_text, write_pose};
 
 /// The three deformations of §6/§7.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,4 +54,277 @@ impl SkinMethod {
             SkinMethod::DualQuaternion => "dq",
         }
     }
+
+    /// All three, in the order of the keys `b`, `B`, `D`.
+    pub const ALL: [SkinMethod; 3] = [
+        SkinMethod::Linear,
+        SkinMethod::Spherical,
+        SkinMethod::DualQuaternion,
+    ];
+}
+
+/// Each sparse row of W drops its smallest weights as long as together they sum to at most
+/// this, then is renormalised. Heat-diffusion weights (§4) decay smoothly away from a bone and
+/// never reach exactly zero, so without pruning every vertex would blend every bone. Bounding
+/// the dropped *total* (rather than each weight, as a 1e-6 cut-off per weight would) bounds
+/// the change of every posed vertex by 1e-7 × the largest distance between the points two of
+/// its bones carry it to: on person-small + rundive about 1e-8 of the figure's height, well
+/// inside the 1e-6 allowed, at 8.0 weights per vertex (a 1e-6 cut-off per weight keeps 6.5 but
+/// moves vertices by 1.01e-6 of the height at frame 213: over the limit).
+pub const WEIGHT_PRUNE_TOTAL: f64 = 1e-7;
+
+/// `B` keeps at most this many bones per vertex (§7).
+pub const SPHERICAL_MAX_BONES: usize = 4;
+
+/// `B` keeps only weights at least this large (§7).
+pub const SPHERICAL_MIN_WEIGHT: f64 = 0.01;
+
+/// Vertices per parallel task: large enough that scheduling costs nothing next to the work,
+/// small enough that both cores stay busy to the end of the mesh.
+const CHUNK_VERTICES: usize = 4096;
+
+/// Sparse rows of W: vertex i's influences are `start[i]..start[i + 1]` of `bone`/`weight`,
+/// heaviest first, summing to 1.
+#[derive(Clone, Debug, Default)]
+struct Influences {
+    start: Vec<u32>,
+    bone: Vec<u32>,
+    weight: Vec<f64>,
+    /// `weight` rounded to f32, for the render path.
+    weight_f32: Vec<f32>,
+}
+
+impl Influences {
+    fn range(&self, vertex: usize) -> std::ops::Range<usize> {
+        self.start[vertex] as usize..self.start[vertex + 1] as usize
+    }
+
+    /// From a dense column-major W (`weights[j * V + i]`): each row loses its smallest
+    /// weights while together they stay within [`WEIGHT_PRUNE_TOTAL`], then is renormalised.
+    fn from_dense(weights: &[f64], vertex_count: usize, bone_count: usize) -> Influences {
+        let mut influences = Influences {
+            start: Vec::with_capacity(vertex_count + 1),
+            ..Influences::default()
+        };
+        influences.start.push(0);
+        let mut row: Vec<(u32, f64)> = Vec::with_capacity(bone_count);
+        for i in 0..vertex_count {
+            row.clear();
+            row.extend(
+                (0..bone_count)
+                    .map(|j| (j as u32, weights[j * vertex_count + i]))
+                    .filter(|&(_, w)| w != 0.0),
+            );
+            // Heaviest first (ties by bone id, so the order is deterministic).
+            row.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()).then(a.0.cmp(&b.0)));
+            let mut dropped = 0.0;
+            while let Some(&(_, w)) = row.last() {
+                if dropped + w.abs() > WEIGHT_PRUNE_TOTAL {
+                    break;
+                }
+                dropped += w.abs();
+                row.pop();
+            }
+            let total: f64 = row.iter().map(|&(_, w)| w).sum();
+            // A row with no usable weight (it cannot come from the rig, whose rows sum to 1,
+            // but a hand-made W can have one) stays empty: that vertex keeps its rest pose.
+            if total.is_finite() && total > 0.0 {
+                for &(j, w) in &row {
+                    let w = w / total;
+                    influences.bone.push(j);
+                    influences.weight.push(w);
+                    influences.weight_f32.push(w as f32);
+                }
+            }
+            influences.start.push(influences.bone.len() as u32);
+        }
+        influences
+    }
+}
+
+/// Everything the three deformations need from the rest pose and W, prepared once.
+pub struct Skinning {
+    vertex_count: usize,
+    bone_count: usize,
+    rest_positions: Vec<DVec3>,
+    rest_normals: Vec<DVec3>,
+    /// The rest pose in f32, for the render path.
+    rest: Vec<Vertex>,
+    influences: Influences,
+    spherical: spherical::SphericalBinding,
+}
+
+impl Skinning {
+    /// From a rigged scene: its mesh positions, per-vertex rest normals and W.
+    pub fn new(scene: &Scene) -> Skinning {
+        Skinning::from_parts(&scene.mesh.positions, &scene.rest_normals, &scene.rig)
+    }
+
+    /// From rest positions, rest unit normals (one per vertex) and a rig over them.
+    pub fn from_parts(positions: &[DVec3], normals: &[DVec3], rig: &Rig) -> Skinning {
+        assert_eq!(
+            rig.vertex_count,
+            positions.len(),
+            "the rig must be made for these vertices"
+        );
+        Skinning::from_weights(positions, normals, &rig.weights, rig.bone_count)
+    }
+
+    /// From rest positions, rest unit normals and a dense column-major W
+    /// (`weights[j * V + i]`, V × `bone_count`).
+    pub fn from_weights(
+        positions: &[DVec3],
+        normals: &[DVec3],
+        weights: &[f64],
+        bone_count: usize,
+    ) -> Skinning {
+        let vertex_count = positions.len();
+        assert_eq!(normals.len(), vertex_count, "one rest normal per vertex");
+        assert_eq!(
+            weights.len(),
+            vertex_count * bone_count,
+            "W must be V × B, column-major"
+        );
+        let rest = positions
+            .iter()
+            .zip(normals)
+            .map(|(p, n)| Vertex {
+                position: p.as_vec3().into(),
+                normal: n.as_vec3().into(),
+            })
+            .collect();
+        Skinning {
+            vertex_count,
+            bone_count,
+            rest_positions: positions.to_vec(),
+            rest_normals: normals.to_vec(),
+            rest,
+            influences: Influences::from_dense(weights, vertex_count, bone_count),
+            spherical: spherical::SphericalBinding::new(weights, positions, bone_count),
+        }
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.vertex_count
+    }
+
+    pub fn bone_count(&self) -> usize {
+        self.bone_count
+    }
+
+    /// Number of (vertex, bone) weights kept after pruning.
+    pub fn influence_count(&self) -> usize {
+        self.influences.bone.len()
+    }
+
+    /// Number of distinct bone sets of `B` (each gets one centre of rotation per frame).
+    pub fn spherical_set_count(&self) -> usize {
+        self.spherical.set_count()
+    }
+
+    /// The kept weights of `vertex` as (bone, weight), heaviest first, summing to 1.
+    pub fn influences_of(&self, vertex: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let range = self.influences.range(vertex);
+        self.influences.bone[range.clone()]
+            .iter()
+            .zip(&self.influences.weight[range])
+            .map(|(&b, &w)| (b as usize, w))
+    }
+
+    /// Writes V vertices (skinned position + unit normal, f32) for the given bone transforms M_b.
+    pub fn skin_into(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
+        self.check_sizes(bone_transforms);
+        assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
+        match method {
+            SkinMethod::Linear => {
+                let pose = linear::Pose32::new(bone_transforms);
+                self.for_chunks(out, |first, chunk| {
+                    linear::skin_chunk(self, &pose, first, chunk)
+                });
+            }
+            SkinMethod::Spherical => {
+                let pose = self.spherical.pose(bone_transforms).to_f32();
+                self.for_chunks(out, |first, chunk| {
+                    spherical::skin_chunk(self, &pose, first, chunk)
+                });
+            }
+            SkinMethod::DualQuaternion => {
+                let pose = dual_quaternion::Pose32::new(bone_transforms);
+                self.for_chunks(out, |first, chunk| {
+                    dual_quaternion::skin_chunk(self, &pose, first, chunk)
+                });
+            }
+        }
+    }
+
+    /// The same deformation in f64: skinned positions and unit normals of every vertex.
+    pub fn skin_f64(
+        &self,
+        method: SkinMethod,
+        bone_transforms: &[DMat4],
+    ) -> (Vec<DVec3>, Vec<DVec3>) {
+        let pose = self.pose_f64(method, bone_transforms);
+        (0..self.vertex_count)
+            .into_par_iter()
+            .with_min_len(CHUNK_VERTICES)
+            .map(|i| self.deform_f64(&pose, i, self.rest_positions[i], self.rest_normals[i]))
+            .unzip()
+    }
+
+    /// Only the skinned positions, f64 (for the camera framing of §6, which needs no normals).
+    pub fn skin_positions_f64(&self, method: SkinMethod, bone_transforms: &[DMat4]) -> Vec<DVec3> {
+        self.skin_f64(method, bone_transforms).0
+    }
+
+    fn check_sizes(&self, bone_transforms: &[DMat4]) {
+        assert_eq!(
+            bone_transforms.len(),
+            self.bone_count,
+            "one transform per bone"
+        );
+    }
+
+    fn for_chunks(&self, out: &mut [Vertex], skin: impl Fn(usize, &mut [Vertex]) + Sync) {
+        out.par_chunks_mut(CHUNK_VERTICES)
+            .enumerate()
+            .for_each(|(c, chunk)| skin(c * CHUNK_VERTICES, chunk));
+    }
+
+    /// Per-frame data of the f64 path for `method`.
+    fn pose_f64(&self, method: SkinMethod, bone_transforms: &[DMat4]) -> Pose64 {
+        self.check_sizes(bone_transforms);
+        match method {
+            SkinMethod::Linear => Pose64::Linear(bone_transforms.to_vec()),
+            SkinMethod::Spherical => Pose64::Spherical(self.spherical.pose(bone_transforms)),
+            SkinMethod::DualQuaternion => {
+                Pose64::DualQuaternion(dual_quaternion::Pose64::new(bone_transforms))
+            }
+        }
+    }
+
+    /// Vertex `i`'s deformation applied to `position` and `normal` (normally its own rest
+    /// position and normal; `--pose-out` also skins a file normal `vn` with the weights of a
+    /// vertex that uses it). The normal keeps its length (1 for the rest normals).
+    fn deform_f64(
+        &self,
+        pose: &Pose64,
+        i: usize,
+        position: DVec3,
+        normal: DVec3,
+    ) -> (DVec3, DVec3) {
+        match pose {
+            Pose64::Linear(matrices) => linear::deform_f64(self, matrices, i, position, normal),
+            Pose64::Spherical(sets) => self.spherical.deform_f64(sets, i, position, normal),
+            Pose64::DualQuaternion(bones) => {
+                dual_quaternion::deform_f64(self, bones, i, position, normal)
+            }
+        }
+    }
+}
+
+/// Per-frame data of the f64 path.
+enum Pose64 {
+    Linear(Vec<DMat4>),
+    Spherical(spherical::Pose64),
+    DualQuaternion(dual_quaternion::Pose64),
 }
