@@ -17,11 +17,10 @@
 //! The least-squares system is singular more often than not: for two bones, `R_a − R_b` has
 //! the relative rotation axis as its null space (any point of that axis through the joint is
 //! a valid centre, and the result does not depend on which), and with all rotations equal it
-//! vanishes (any point works). We therefore solve the normal equations with a tiny Tikhonov
-//! term pulling `r_c` towards the centroid of the set's rest vertices: the well-determined
-//! directions are solved to ~1e-9 relative, the undetermined ones take the centroid's
-//! coordinate, which keeps `v − r_c` small (good for the f32 path) and is continuous in the
-//! pose (no rank threshold to jump across).
+//! vanishes (any point works). So the normal equations are solved in their eigenbasis (a
+//! pseudo-inverse): determined directions to rounding, undetermined ones keeping the
+//! coordinate of a reference point, the centroid of the set's rest vertices, which keeps
+//! `v − r_c` small (good for the f32 path).
 
 use std::collections::HashMap;
 
@@ -31,12 +30,14 @@ use super::dual_quaternion::{rotate_f32, rotate_f64};
 use super::{Skinning, SPHERICAL_MAX_BONES, SPHERICAL_MIN_WEIGHT};
 use crate::frame::Vertex;
 
-/// Relative size of the Tikhonov term in the centre solve (see the module docs).
-const CENTRE_REGULARISATION: f64 = 1e-9;
+/// Eigenvalues of the centre's normal matrix below this fraction of the largest count as zero:
+/// rounding leaves a true zero near 1e-16 of the largest, and along a direction this weakly
+/// determined the deformation hardly depends on the centre.
+const CENTRE_RANK_TOLERANCE: f64 = 1e-9;
 
-/// Below this trace of the normal matrix the set's rotations are equal for all purposes and
-/// the centre is the reference point (the result does not depend on it).
-const CENTRE_TRACE_FLOOR: f64 = 1e-24;
+/// Below this largest eigenvalue (rotations within ~1e-12 rad of each other) the set's
+/// rotations are equal for all purposes and the centre is the reference point.
+const CENTRE_RANK_FLOOR: f64 = 1e-24;
 
 /// `vertex_set` entries: set index in the low bits, the slot of the heaviest bone in the top two.
 const HEAVIEST_SHIFT: u32 = 30;
@@ -214,8 +215,10 @@ impl SphericalBinding {
     }
 }
 
-/// Least-squares centre of rotation of a bone set (module docs): the normal equations of
-/// `(R_a − R_b) r = t_b − t_a` over all pairs, with a Tikhonov pull towards `reference`.
+/// Least-squares centre of rotation of a bone set (module docs): the normal equations
+/// `N r = g` of `(R_a − R_b) r = t_b − t_a` over all pairs, solved in N's eigenbasis. Along
+/// eigenvectors with an eigenvalue below [`CENTRE_RANK_TOLERANCE`] of the largest (the
+/// undetermined directions) `r` keeps the reference's coordinate.
 fn centre_of_rotation(
     bones: &[u32],
     rotations: &[DMat3],
@@ -233,18 +236,67 @@ fn centre_of_rotation(
             right_side += difference.transpose() * offset;
         }
     }
-    let trace = normal_matrix.x_axis.x + normal_matrix.y_axis.y + normal_matrix.z_axis.z;
-    if !(trace > CENTRE_TRACE_FLOOR) {
+    let (values, vectors) = symmetric_eigen(normal_matrix);
+    let largest = values.iter().copied().fold(0.0, f64::max);
+    if !(largest > CENTRE_RANK_FLOOR) {
         return reference;
     }
-    let lambda = CENTRE_REGULARISATION * trace;
-    let system = normal_matrix + DMat3::from_diagonal(DVec3::splat(lambda));
-    let centre = system.inverse() * (right_side + lambda * reference);
+    // Solve for the step from the reference, so that dropped directions leave it unchanged.
+    let residual = right_side - normal_matrix * reference;
+    let mut centre = reference;
+    for (&value, &vector) in values.iter().zip(&vectors) {
+        if value > CENTRE_RANK_TOLERANCE * largest {
+            centre += vector * (vector.dot(residual) / value);
+        }
+    }
     if centre.is_finite() {
         centre
     } else {
         reference
     }
+}
+
+/// Eigenvalues and unit eigenvectors of a symmetric 3×3 matrix by cyclic Jacobi rotations
+/// (Numerical Recipes §11.1): accurate to rounding even for (near-)repeated or zero
+/// eigenvalues, which a closed-form inverse of the near-singular `N` is not.
+fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
+    // Row-major copy (m is symmetric, so rows and columns agree).
+    let mut a = m.to_cols_array_2d();
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..50 {
+        let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        let diagonal = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+        if off <= 1e-40 * diagonal || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = if theta >= 0.0 { 1.0 } else { -1.0 } / (theta.abs() + theta.hypot(1.0));
+            let c = 1.0 / t.hypot(1.0);
+            let s = t * c;
+            for row in &mut a {
+                let (kp, kq) = (row[p], row[q]);
+                row[p] = c * kp - s * kq;
+                row[q] = s * kp + c * kq;
+            }
+            let (row_p, row_q) = (a[p], a[q]);
+            for k in 0..3 {
+                a[p][k] = c * row_p[k] - s * row_q[k];
+                a[q][k] = s * row_p[k] + c * row_q[k];
+            }
+            for row in &mut v {
+                let (kp, kq) = (row[p], row[q]);
+                row[p] = c * kp - s * kq;
+                row[q] = s * kp + c * kq;
+            }
+        }
+    }
+    let values = [a[0][0], a[1][1], a[2][2]];
+    let vectors = [0, 1, 2].map(|k| DVec3::new(v[0][k], v[1][k], v[2][k]));
+    (values, vectors)
 }
 
 /// One set's per-frame data, f64.
