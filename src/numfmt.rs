@@ -26,9 +26,17 @@ pub fn push_f64(out: &mut String, value: f64) {
     let text = buffer.format_finite(value);
     // Between 1e-5 and 1e16 ryu writes plain decimals, as `{}` does but for a trailing ".0" on
     // whole numbers; only ties (rare, exact midpoints) need the slow path there.
-    if !text.as_bytes().contains(&b'e') {
+    let bytes = text.as_bytes();
+    if !bytes.iter().any(|&c| c == b'e') {
         let plain = text.strip_suffix(".0").unwrap_or(text);
-        if !might_tie(plain.as_bytes()) || !is_exact_tie_text(plain, value.abs()) {
+        // The decimal exponent k of the last digit: −(digits after the point), or the number
+        // of trailing zeros of a whole number. A tie needs 2·value's power of two to equal k,
+        // which almost every value fails at once; only the rest get the exact check.
+        let k = match plain.bytes().position(|c| c == b'.') {
+            Some(dot) => -((plain.len() - dot - 1) as i32),
+            None => plain.bytes().rev().take_while(|&c| c == b'0').count() as i32,
+        };
+        if two_adic_order_of_double(value) != k || !is_exact_tie_text(plain, value.abs()) {
             out.push_str(plain);
             return;
         }
@@ -64,7 +72,10 @@ pub fn push_f64(out: &mut String, value: f64) {
         end -= 1;
     }
     let digits = &digits[start..end];
-    if digits.len() >= 16 && is_exact_tie(digits, point, value.abs()) {
+    if digits.len() >= 16
+        && two_adic_order_of_double(value) == point - digits.len() as i32
+        && is_exact_tie(digits, point, value.abs())
+    {
         // Two shortest candidates read back to `value`: ryu and core::fmt may break the tie
         // differently (half-even against half-up), so let core::fmt decide.
         use std::fmt::Write as _;
@@ -94,14 +105,17 @@ pub fn push_f64(out: &mut String, value: f64) {
     }
 }
 
-/// At least 16 significant digits: with fewer, two candidates are too far apart to tie.
-fn might_tie(text: &[u8]) -> bool {
-    let significant = text
-        .iter()
-        .skip_while(|&&c| c == b'0' || c == b'.' || c == b'-')
-        .filter(|c| c.is_ascii_digit())
-        .count();
-    significant >= 16
+/// The power of two in 2·|value| = m·2^(e+1) with m odd.
+fn two_adic_order_of_double(value: f64) -> i32 {
+    let bits = value.to_bits();
+    let exponent_bits = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exponent_bits == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), exponent_bits - 1075)
+    };
+    m.trailing_zeros() as i32 + e + 1
 }
 
 /// [`is_exact_tie`] for a plain decimal text (no exponent).

@@ -209,17 +209,25 @@ fn attach_vertex(
         let q = closest_point_on_segment(p, bone.head, bone.tail);
         order.push((p.distance(q), j as u32, q));
     }
-    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let d_min = order[0].0;
-    let mut closest: Vec<u32> = order
+    let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+    let closest: Vec<u32> = order
         .iter()
-        .take_while(|e| ties(d_min, e.0))
+        .filter(|e| ties(d_min, e.0))
         .map(|e| e.1)
         .collect();
-    closest.sort_unstable();
     let mut visible = Vec::new();
     let mut visible_distance = None;
-    for &(d, j, q) in order.iter() {
+    // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
+    // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
+    loop {
+        let Some((k, &(d, j, q))) = order
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.0.is_finite())
+            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
+        else {
+            break;
+        };
         if let Some(dv) = visible_distance {
             if !ties(dv, d) {
                 break;
@@ -230,6 +238,7 @@ fn attach_vertex(
             visible.push(j);
             visible_distance.get_or_insert(d);
         }
+        order[k].0 = f64::INFINITY;
     }
     visible.sort_unstable();
     VertexAttachment {
