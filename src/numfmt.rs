@@ -27,7 +27,7 @@ pub fn push_f64(out: &mut String, value: f64) {
     // Between 1e-5 and 1e16 ryu writes plain decimals, as `{}` does but for a trailing ".0" on
     // whole numbers; only ties (rare, exact midpoints) need the slow path there.
     let bytes = text.as_bytes();
-    if !bytes.iter().any(|&c| c == b'e') {
+    if !bytes.contains(&b'e') {
         let plain = text.strip_suffix(".0").unwrap_or(text);
         // The decimal exponent k of the last digit: −(digits after the point), or the number
         // of trailing zeros of a whole number. A tie needs 2·value's power of two to equal k,

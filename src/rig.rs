@@ -219,15 +219,12 @@ fn attach_vertex(
     let mut visible_distance = None;
     // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
     // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
-    loop {
-        let Some((k, &(d, j, q))) = order
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.0.is_finite())
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
-        else {
-            break;
-        };
+    while let Some((k, &(d, j, q))) = order
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.0.is_finite())
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
+    {
         if let Some(dv) = visible_distance {
             if !ties(dv, d) {
                 break;
