@@ -9,6 +9,7 @@
 pub mod bvh;
 pub mod cli;
 pub mod error;
+pub mod figure;
 pub mod frame;
 pub mod obj;
 pub mod occlusion;
