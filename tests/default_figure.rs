@@ -229,8 +229,34 @@ fn figure_mesh_is_one_closed_outward_component_with_unit_gradient_normals() {
             );
         }
     }
-    let outside = DVec3::new(0.0, 9.0, 0.0) + DVec3::X * 30.0;
-    assert!(winding_number(p, &triangles, outside).abs() < 1e-6);
+    // The limbs stand apart in the rest pose (so the rig does not glue them together): the
+    // gap between the knees, and under each upper arm, is outside the mesh.
+    let rest = skeleton.rest_positions();
+    let bvh = figure_motion();
+    let at = |name: &str| rest[bvh.nodes.iter().position(|n| n.name == name).unwrap()];
+    let gaps = [
+        ("between the knees", (at("LeftLeg") + at("RightLeg")) / 2.0),
+        (
+            "between the thighs",
+            (at("LeftLeg") + at("RightLeg")) / 2.0 + 2.0 * DVec3::Y,
+        ),
+        (
+            "under the left upper arm",
+            at("LeftArm").lerp(at("LeftForeArm"), 0.5) - 1.5 * DVec3::Y,
+        ),
+        (
+            "under the right upper arm",
+            at("RightArm").lerp(at("RightForeArm"), 0.5) - 1.5 * DVec3::Y,
+        ),
+        ("far away", DVec3::new(30.0, 9.0, 0.0)),
+    ];
+    for (what, q) in gaps {
+        let w = winding_number(p, &triangles, q);
+        assert!(
+            w.abs() < 1e-6,
+            "expected {q} ({what}) outside the mesh, winding number {w}"
+        );
+    }
 }
 
 #[test]
