@@ -42,7 +42,7 @@ const STEP_CYCLE: usize = 240;
 /// gives about 5 000 vertices.
 pub const GRID_STEP: f64 = 0.2;
 /// Width of the smooth union (units): large enough to round the joints into one skin, small
-/// enough that the thighs (0.74 apart at the crotch) and the arms stay apart.
+/// enough that the thighs (0.58 apart at the crotch) and the arms stay apart.
 const BLEND: f64 = 0.35;
 /// Rounds of tangential relaxation of the surface-nets vertices (see [`surface_nets`]).
 const RELAXATION_ROUNDS: usize = 6;
@@ -282,9 +282,9 @@ fn fill_motion(bvh: &mut Bvh, j: &Joints) {
     }
 }
 
-/// A round cone: the points within a radius, varying linearly from `ra` at `a` to `rb` at `b`,
-/// of the segment `a`–`b`, measured after dividing offsets from `a` by `scale` (a flattened
-/// cross-section for the torso and the hands).
+/// A round cone: the convex hull of a sphere of radius `ra` at `a` and one of radius `rb` at
+/// `b`, measured after dividing offsets from `a` by `scale` (a flattened cross-section for the
+/// torso and the hands).
 #[derive(Clone, Copy, Debug)]
 struct RoundCone {
     a: DVec3,
@@ -312,19 +312,48 @@ impl RoundCone {
         }
     }
 
-    /// Signed distance-like value: negative inside, zero on the surface, about the distance
-    /// outside (exact for a capsule; a close, continuous approximation otherwise).
+    /// Signed distance to the round cone (Quilez, "sdRoundCone"; exact when not scaled):
+    /// negative inside. Its sides are tangent to both end spheres, so round cones chained
+    /// end to end with matching radii join without a crease or a bulge.
     fn value(&self, p: DVec3) -> f64 {
-        let p = (p - self.a) * self.inverse_scale;
-        let ab = (self.b - self.a) * self.inverse_scale;
-        let t = (p.dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-        let radius = self.ra + (self.rb - self.ra) * t;
-        (p - ab * t).length() - radius
+        let pa = (p - self.a) * self.inverse_scale;
+        let ba = (self.b - self.a) * self.inverse_scale;
+        let l2 = ba.length_squared();
+        let rr = self.ra - self.rb;
+        let a2 = l2 - rr * rr;
+        let il2 = 1.0 / l2;
+        let y = pa.dot(ba);
+        let z = y - l2;
+        let x2 = (pa * l2 - ba * y).length_squared();
+        let y2 = y * y * l2;
+        let z2 = z * z * l2;
+        let k = sign(rr) * rr * rr * x2;
+        if sign(z) * a2 * z2 > k {
+            // Beyond b: the sphere at b.
+            (x2 + z2).sqrt() * il2 - self.rb
+        } else if sign(y) * a2 * y2 < k {
+            // Before a: the sphere at a.
+            (x2 + y2).sqrt() * il2 - self.ra
+        } else {
+            // The conical side.
+            ((x2 * a2 * il2).sqrt() + y * rr) * il2 - self.ra
+        }
     }
 
     fn bounds(&self) -> (DVec3, DVec3) {
         let r = self.ra.max(self.rb) / self.inverse_scale;
         (self.a.min(self.b) - r, self.a.max(self.b) + r)
+    }
+}
+
+/// GLSL's `sign`: 0 at 0 (Rust's `signum` gives ±1 there, which the round cone must not see).
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
     }
 }
 
@@ -350,9 +379,12 @@ fn smooth_min(a: f64, b: f64, k: f64) -> f64 {
     a.min(b) - h * h * k * 0.25
 }
 
-/// The implicit body around the rest-pose skeleton: negative inside.
+/// The implicit body around the rest-pose skeleton: negative inside. Each part is a chain of
+/// round cones joined by a plain union (they meet tangentially, so the chain is smooth without
+/// help, and a smooth union along it would put a bulging ring at every joint); the parts are
+/// joined by a smooth union, which rounds the creases where a limb meets the torso.
 struct Body {
-    cones: Vec<RoundCone>,
+    parts: Vec<Vec<RoundCone>>,
     head: Ellipsoid,
     min: DVec3,
     max: DVec3,
@@ -368,39 +400,52 @@ impl Body {
         let up = DVec3::Y;
         // Torso cross-sections are wider than deep.
         let torso = DVec3::new(1.0, 1.0, 0.72);
-        let mut cones = vec![
-            RoundCone::new(rest[j.hips] - 0.2 * up, rest[j.spine], 1.45, 1.3).scaled(torso),
-            RoundCone::new(rest[j.spine], rest[j.chest], 1.3, 1.5).scaled(torso),
-            RoundCone::new(rest[j.chest], rest[j.chest] + 0.9 * up, 1.5, 1.2).scaled(torso),
+        let mut parts = vec![
+            vec![
+                RoundCone::new(rest[j.hips] - 0.2 * up, rest[j.spine], 1.45, 1.3).scaled(torso),
+                RoundCone::new(rest[j.spine], rest[j.chest], 1.3, 1.5).scaled(torso),
+                RoundCone::new(rest[j.chest], rest[j.chest] + 0.9 * up, 1.5, 1.2).scaled(torso),
+            ],
             // Shoulder girdle, from one shoulder joint to the other.
-            RoundCone::new(rest[j.arm[1]], rest[j.arm[0]], 0.6, 0.6),
-            RoundCone::new(rest[j.neck] - 0.4 * up, rest[j.head] + 0.3 * up, 0.5, 0.45),
+            vec![RoundCone::new(rest[j.arm[1]], rest[j.arm[0]], 0.6, 0.6)],
+            vec![RoundCone::new(
+                rest[j.neck] - 0.4 * up,
+                rest[j.head] + 0.3 * up,
+                0.5,
+                0.45,
+            )],
             // Nose: shows which way the figure faces.
-            RoundCone::new(
+            vec![RoundCone::new(
                 rest[j.head] + DVec3::new(0.0, 0.85, 1.0),
                 rest[j.head] + DVec3::new(0.0, 0.75, 1.12),
                 0.2,
                 0.22,
-            ),
+            )],
         ];
         for side in 0..2 {
             let s = if side == 0 { 1.0 } else { -1.0 };
             let heel = rest[j.foot[side]] + DVec3::new(0.0, -0.3, -0.3);
-            cones.extend([
-                RoundCone::new(rest[j.up_leg[side]], rest[j.leg[side]], 0.78, 0.5),
-                RoundCone::new(rest[j.leg[side]], rest[j.foot[side]], 0.5, 0.36),
-                RoundCone::new(heel, rest[j.toe[side]], 0.4, 0.33),
-                RoundCone::new(rest[j.toe[side]], rest[j.toe_end[side]], 0.33, 0.28),
-                RoundCone::new(rest[j.arm[side]], rest[j.fore_arm[side]], 0.55, 0.42),
-                RoundCone::new(rest[j.fore_arm[side]], rest[j.hand[side]], 0.42, 0.32),
+            parts.extend([
+                vec![
+                    RoundCone::new(rest[j.up_leg[side]], rest[j.leg[side]], 0.85, 0.55),
+                    RoundCone::new(rest[j.leg[side]], rest[j.foot[side]], 0.55, 0.37),
+                ],
+                vec![
+                    RoundCone::new(heel, rest[j.toe[side]], 0.4, 0.33),
+                    RoundCone::new(rest[j.toe[side]], rest[j.toe_end[side]], 0.33, 0.28),
+                ],
+                vec![
+                    RoundCone::new(rest[j.arm[side]], rest[j.fore_arm[side]], 0.55, 0.42),
+                    RoundCone::new(rest[j.fore_arm[side]], rest[j.hand[side]], 0.42, 0.32),
+                ],
                 // A mitten, palm down: flattened vertically.
-                RoundCone::new(
+                vec![RoundCone::new(
                     rest[j.hand[side]],
                     rest[j.hand_end[side]] - DVec3::new(0.15 * s, 0.0, 0.0),
                     0.38,
                     0.36,
                 )
-                .scaled(DVec3::new(1.0, 0.6, 1.0)),
+                .scaled(DVec3::new(1.0, 0.6, 1.0))],
             ]);
         }
         let head = Ellipsoid {
@@ -408,13 +453,13 @@ impl Body {
             radii: DVec3::new(0.95, 1.2, 1.05),
         };
         let (mut min, mut max) = (head.centre - head.radii, head.centre + head.radii);
-        for cone in &cones {
+        for cone in parts.iter().flatten() {
             let (lo, hi) = cone.bounds();
             min = min.min(lo);
             max = max.max(hi);
         }
         Body {
-            cones,
+            parts,
             head,
             min,
             max,
@@ -423,8 +468,12 @@ impl Body {
 
     fn value(&self, p: DVec3) -> f64 {
         let mut value = self.head.value(p);
-        for cone in &self.cones {
-            value = smooth_min(value, cone.value(p), BLEND);
+        for part in &self.parts {
+            let part_value = part
+                .iter()
+                .map(|cone| cone.value(p))
+                .fold(f64::INFINITY, f64::min);
+            value = smooth_min(value, part_value, BLEND);
         }
         value
     }
