@@ -4,7 +4,7 @@
 //!
 //! - Skeleton: ROOT `Hips` (6 channels) with two legs (hip, knee, ankle, toe, End Site), a
 //!   spine (spine, chest, neck, head, End Site) and two arms (collar, shoulder, elbow, wrist,
-//!   End Site), standing along +Y in a T-pose, facing +Z, about 16.8 units tall (the course
+//!   End Site), standing along +Y in a T-pose, facing +Z, about 16.5 units tall (the course
 //!   data is about 15). Every joint rotates `Zrotation Yrotation Xrotation`, as the course data
 //!   does (SPEC §3: R = Rz·Ry·Rx).
 //! - Motion: four seconds at 120 frames per second of marching in place: knees lifted to 90°,
