@@ -702,3 +702,56 @@ fn smallest_angle_cosine_complement(corners: [DVec3; 3]) -> f64 {
         })
         .fold(f64::INFINITY, f64::min)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The round cone is the union of the balls along its axis with linearly varying radius
+    /// (the convex hull of its end spheres), so outside it its value is the smallest
+    /// `|p − c(t)| − r(t)`, and inside it is negative.
+    #[test]
+    fn round_cone_is_the_distance_to_the_hull_of_its_end_spheres() {
+        let cones = [
+            RoundCone::new(DVec3::ZERO, DVec3::new(0.0, 4.0, 0.0), 1.0, 0.5),
+            RoundCone::new(DVec3::new(1.0, 2.0, 3.0), DVec3::new(-2.0, 0.5, 3.5), 0.3, 0.8),
+            RoundCone::new(DVec3::ZERO, DVec3::X, 0.4, 0.4),
+        ];
+        for cone in cones {
+            let brute = |p: DVec3| {
+                (0..=20_000)
+                    .map(|k| {
+                        let t = k as f64 / 20_000.0;
+                        p.distance(cone.a.lerp(cone.b, t)) - (cone.ra + (cone.rb - cone.ra) * t)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            for i in 0..9 {
+                for j in 0..9 {
+                    for k in 0..9 {
+                        let p = DVec3::new(i as f64, j as f64, k as f64) * 0.9
+                            - DVec3::new(3.6, 1.5, 1.0);
+                        let expected = brute(p);
+                        let value = cone.value(p);
+                        if expected > 0.0 {
+                            assert!(
+                                (value - expected).abs() < 1e-6,
+                                "{cone:?} at {p}: expected distance {expected}, found {value}"
+                            );
+                        } else {
+                            assert!(value <= 1e-9, "{cone:?} at {p}: inside, found {value}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_min_only_touches_values_closer_than_its_width() {
+        assert_eq!(smooth_min(1.0, 2.0, 0.5), 1.0);
+        assert_eq!(smooth_min(-3.0, 0.0, 0.5), -3.0);
+        // Equal values: the crease is rounded by k/4.
+        assert!((smooth_min(1.0, 1.0, 0.4) - 0.9).abs() < 1e-12);
+    }
+}
