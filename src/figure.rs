@@ -714,7 +714,12 @@ mod tests {
     fn round_cone_is_the_distance_to_the_hull_of_its_end_spheres() {
         let cones = [
             RoundCone::new(DVec3::ZERO, DVec3::new(0.0, 4.0, 0.0), 1.0, 0.5),
-            RoundCone::new(DVec3::new(1.0, 2.0, 3.0), DVec3::new(-2.0, 0.5, 3.5), 0.3, 0.8),
+            RoundCone::new(
+                DVec3::new(1.0, 2.0, 3.0),
+                DVec3::new(-2.0, 0.5, 3.5),
+                0.3,
+                0.8,
+            ),
             RoundCone::new(DVec3::ZERO, DVec3::X, 0.4, 0.4),
         ];
         for cone in cones {
