@@ -36,10 +36,17 @@ fn run() -> Result<ExitCode, Error> {
     let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
     match &config.action {
         Action::Write => write_files(&config, &scene),
-        _ => Err(Error::Usage(format!(
-            "{:?} is not available in this build",
-            config.action
-        ))),
+        Action::Render { file } => personviewer::headless::render_pictures(&config, &scene, file),
+        Action::View => personviewer::viewer::run_viewer(&config, &scene),
+        Action::PoseOut { .. } => {
+            let written = personviewer::skinning::write_pose(&config, &scene)?;
+            if !config.quiet {
+                println!("{}", written.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        // Answered before anything was read.
+        Action::Help | Action::Version => Ok(ExitCode::SUCCESS),
     }
 }
 
