@@ -122,6 +122,7 @@ fn end_to_end(mesh_name: &str, runs: usize) {
     let mut parse = Vec::new();
     let mut rigging = Vec::new();
     let mut write = Vec::new();
+    let mut split = [Vec::new(), Vec::new(), Vec::new()];
     let mut last: Option<Rig> = None;
     for _ in 0..runs {
         let t0 = Instant::now();
@@ -137,15 +138,22 @@ fn end_to_end(mesh_name: &str, runs: usize) {
         rigging.push(t2 - t1);
         write.push(t3 - t2);
         total.push(t3 - t0);
+        split[0].push(r.timings.visibility);
+        split[1].push(r.timings.factorisation);
+        split[2].push(r.timings.solves);
         last = Some(r);
     }
     let r = last.expect("at least one run");
+    let [visibility, factorisation, solves] = split;
     println!(
-        "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} |",
+        "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
         r.vertex_count,
         ms(median(total)),
         ms(median(parse)),
         ms(median(rigging)),
+        ms(median(visibility)),
+        ms(median(factorisation)),
+        ms(median(solves)),
         ms(median(write)),
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -176,10 +184,52 @@ fn rig_alone(mesh: &ObjMesh, skeleton: &Skeleton, runs: usize, label: &str) {
     );
 }
 
+/// FNV-1a over every bit the rig hands on (S, C, h, L, W), to show that a faster build gives
+/// the same rig on the large meshes, where the §5 files are too big to keep for `cmp`.
+fn rig_digest(r: &Rig) -> u64 {
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: u64| {
+        for byte in x.to_le_bytes() {
+            hash = (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for sets in [&r.closest, &r.visible] {
+        sets.start
+            .iter()
+            .chain(&sets.bones)
+            .for_each(|&x| eat(x as u64));
+    }
+    r.heat.iter().for_each(|x| eat(x.to_bits()));
+    r.laplacian.row_start.iter().for_each(|&x| eat(x as u64));
+    r.laplacian.columns.iter().for_each(|&x| eat(x as u64));
+    r.laplacian.values.iter().for_each(|x| eat(x.to_bits()));
+    r.weights.iter().for_each(|x| eat(x.to_bits()));
+    hash
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
-    println!("| what | runs | median total ms | parse ms | rig ms | write ms |");
-    println!("| --- | --- | --- | --- | --- | --- |");
+    if std::env::args().any(|a| a == "--end-to-end") {
+        // Only the two `--write` rows (seconds, not minutes, for comparing two versions).
+        println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
+        end_to_end("person-tiny.obj", 21);
+        end_to_end("person-small.obj", 21);
+        return;
+    }
+    if std::env::args().any(|a| a == "--digest") {
+        // `cargo bench --bench rig -- --digest`: the digest of the ×25 rig (and ×289 unless
+        // --quick), to compare two versions bit for bit.
+        let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
+        let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+        let factors: &[u32] = if quick { &[5] } else { &[5, 17] };
+        for &n in factors {
+            let r = rig(&subdivide(&small, n), &skeleton, &mut |_| {}).expect("rig");
+            println!("×{}: {:016x}", n * n, rig_digest(&r));
+        }
+        return;
+    }
+    println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     end_to_end("person-tiny.obj", 21);
     end_to_end("person-small.obj", 21);
     println!();

@@ -6,6 +6,24 @@
 //! faster; we only lay them out as `{}` does (no exponent). A test compares the two on
 //! millions of values.
 
+/// Zeros to pad with: the longest run `{}` prints is 323, after the point of 5e-324.
+const ZEROS: &str = concat!(
+    "0000000000000000000000000000000000000000000000000000000000000000",
+    "0000000000000000000000000000000000000000000000000000000000000000",
+    "0000000000000000000000000000000000000000000000000000000000000000",
+    "0000000000000000000000000000000000000000000000000000000000000000",
+    "0000000000000000000000000000000000000000000000000000000000000000",
+    "0000000000000000000000000000000000000000000000000000000000000000",
+);
+
+fn push_zeros(out: &mut String, mut count: usize) {
+    while count > 0 {
+        let run = count.min(ZEROS.len());
+        out.push_str(&ZEROS[..run]);
+        count -= run;
+    }
+}
+
 /// Appends `value` to `out` exactly as `format!("{value}")` would.
 pub fn push_f64(out: &mut String, value: f64) {
     if !value.is_finite() {
@@ -23,45 +41,39 @@ pub fn push_f64(out: &mut String, value: f64) {
         return;
     }
     let mut buffer = ryu::Buffer::new();
-    let text = buffer.format_finite(value);
-    // Between 1e-5 and 1e16 ryu writes plain decimals, as `{}` does but for a trailing ".0" on
-    // whole numbers; only ties (rare, exact midpoints) need the slow path there.
-    let bytes = text.as_bytes();
-    if !bytes.contains(&b'e') {
-        let plain = text.strip_suffix(".0").unwrap_or(text);
-        // The decimal exponent k of the last digit: −(digits after the point), or the number
-        // of trailing zeros of a whole number. A tie needs 2·value's power of two to equal k,
-        // which almost every value fails at once; only the rest get the exact check.
-        let k = match plain.bytes().position(|c| c == b'.') {
-            Some(dot) => -((plain.len() - dot - 1) as i32),
-            None => plain.bytes().rev().take_while(|&c| c == b'0').count() as i32,
-        };
-        if two_adic_order_of_double(value) != k || !is_exact_tie_text(plain, value.abs()) {
-            out.push_str(plain);
-            return;
-        }
-        use std::fmt::Write as _;
-        let _ = write!(out, "{value}");
-        return;
-    }
-    let (negative, text) = match text.strip_prefix('-') {
-        Some(rest) => (true, rest),
-        None => (false, text),
-    };
-    let (mantissa, exponent) = match text.split_once('e') {
-        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
-        None => (text, 0),
-    };
-    // Digits without the point, and where the point goes (digits before it).
-    let (whole, fraction) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-    let mut digits = [0u8; 40];
+    let text = buffer.format_finite(value).as_bytes();
+    // ryu writes `[-]digits[.digits][e[-]exponent]`; one pass collects the significant digits
+    // and the decimal point's place (digits before it), which is all `{}` needs: it never
+    // uses an exponent. (Splitting the text with str methods cost more than ryu itself.)
+    let mut digits = [0u8; 32];
     let mut count = 0;
-    for &b in whole.as_bytes().iter().chain(fraction.as_bytes()) {
-        digits[count] = b;
-        count += 1;
+    let mut point: Option<i32> = None;
+    let mut at = usize::from(text[0] == b'-');
+    while at < text.len() {
+        match text[at] {
+            b'.' => point = Some(count as i32),
+            b'e' => break,
+            c => {
+                digits[count] = c;
+                count += 1;
+            }
+        }
+        at += 1;
     }
-    let mut point = whole.len() as i32 + exponent;
-    // Strip leading zeros (each moves the point left) and trailing zeros.
+    let mut point = point.unwrap_or(count as i32);
+    if at < text.len() {
+        // The exponent: `e` then an optional `-` and at most three digits.
+        let (negative, first) = if text[at + 1] == b'-' {
+            (true, at + 2)
+        } else {
+            (false, at + 1)
+        };
+        let exponent = text[first..]
+            .iter()
+            .fold(0i32, |acc, &c| acc * 10 + (c - b'0') as i32);
+        point += if negative { -exponent } else { exponent };
+    }
+    // Leading zeros (`0.000123`) each move the point left; trailing ones (`100.0`) go.
     let mut start = 0;
     while start < count && digits[start] == b'0' {
         start += 1;
@@ -72,36 +84,35 @@ pub fn push_f64(out: &mut String, value: f64) {
         end -= 1;
     }
     let digits = &digits[start..end];
-    if digits.len() >= 16
-        && two_adic_order_of_double(value) == point - digits.len() as i32
+    // A tie needs 2·value's power of two to equal the exponent of the last digit, which
+    // almost every value fails at once; the rest get the exact check. There two shortest
+    // candidates read back to `value`, and ryu (half-even) and core::fmt (half-up) may choose
+    // differently, so core::fmt decides.
+    if two_adic_order_of_double(value) == point - digits.len() as i32
         && is_exact_tie(digits, point, value.abs())
     {
-        // Two shortest candidates read back to `value`: ryu and core::fmt may break the tie
-        // differently (half-even against half-up), so let core::fmt decide.
         use std::fmt::Write as _;
         let _ = write!(out, "{value}");
         return;
     }
-    if negative {
+    // ASCII digits: valid UTF-8 by construction.
+    let digit_text = std::str::from_utf8(digits).unwrap_or_default();
+    if value < 0.0 {
         out.push('-');
     }
     let n = digits.len() as i32;
     if point <= 0 {
         out.push_str("0.");
-        for _ in 0..-point {
-            out.push('0');
-        }
-        out.push_str(std::str::from_utf8(digits).unwrap_or_default());
+        push_zeros(out, (-point) as usize);
+        out.push_str(digit_text);
     } else if point >= n {
-        out.push_str(std::str::from_utf8(digits).unwrap_or_default());
-        for _ in 0..point - n {
-            out.push('0');
-        }
+        out.push_str(digit_text);
+        push_zeros(out, (point - n) as usize);
     } else {
-        let (a, b) = digits.split_at(point as usize);
-        out.push_str(std::str::from_utf8(a).unwrap_or_default());
+        let (a, b) = digit_text.split_at(point as usize);
+        out.push_str(a);
         out.push('.');
-        out.push_str(std::str::from_utf8(b).unwrap_or_default());
+        out.push_str(b);
     }
 }
 
@@ -116,24 +127,6 @@ fn two_adic_order_of_double(value: f64) -> i32 {
         (fraction | (1u64 << 52), exponent_bits - 1075)
     };
     m.trailing_zeros() as i32 + e + 1
-}
-
-/// [`is_exact_tie`] for a plain decimal text (no exponent).
-fn is_exact_tie_text(text: &str, value: f64) -> bool {
-    let text = text.strip_prefix('-').unwrap_or(text);
-    let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
-    let mut digits = [0u8; 40];
-    let mut count = 0;
-    let mut point = whole.len() as i32;
-    for &b in whole.as_bytes().iter().chain(fraction.as_bytes()) {
-        if count == 0 && b == b'0' {
-            point -= 1;
-            continue;
-        }
-        digits[count] = b;
-        count += 1;
-    }
-    is_exact_tie(&digits[..count], point, value)
 }
 
 /// True when `value` lies exactly halfway between the n-digit decimal `digits`·10^k and one of
