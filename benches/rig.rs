@@ -2,7 +2,9 @@
 //! the rig alone on person-small subdivided to about 100 000 and 1 000 000 vertices, with the
 //! split between visibility, factorisation and solves. Medians of several runs.
 //!
-//! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh).
+//! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh, `--large-only`
+//! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
+//! hash of every bit of the large rigs instead of timing them).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -209,6 +211,7 @@ fn rig_digest(r: &Rig) -> u64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let large_only = std::env::args().any(|a| a == "--large-only");
     if std::env::args().any(|a| a == "--end-to-end") {
         // Only the two `--write` rows (seconds, not minutes, for comparing two versions).
         println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
@@ -228,11 +231,13 @@ fn main() {
         }
         return;
     }
-    println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-    end_to_end("person-tiny.obj", 21);
-    end_to_end("person-small.obj", 21);
-    println!();
+    if !large_only {
+        println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        end_to_end("person-tiny.obj", 21);
+        end_to_end("person-small.obj", 21);
+        println!();
+    }
     let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
     let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
     println!("| what | runs | median total ms | visibility ms | factorisation ms | solves ms | peak RSS MiB so far |");

@@ -8,6 +8,7 @@
 //! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Triangles at most per leaf.
 const LEAF_SIZE: usize = 4;
@@ -51,10 +52,40 @@ struct Node {
     count: u32,
 }
 
+/// Below this many triangles a subtree is built on one thread: splitting the work further
+/// costs more in copying and joining than it saves.
+const PARALLEL_BUILD_MIN: usize = 8192;
+
+/// A triangle as the hit test uses it: a corner, the two edges from it and their lengths,
+/// computed once here exactly as the test would compute them for every query (so the
+/// answers are the same bits as [`segment_hits_triangle`] on the corners).
+#[derive(Clone, Copy, Debug)]
+struct Triangle {
+    origin: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+    e1_length: f64,
+    e2_length: f64,
+}
+
+impl Triangle {
+    fn new(corners: &[DVec3; 3]) -> Triangle {
+        let e1 = corners[1] - corners[0];
+        let e2 = corners[2] - corners[0];
+        Triangle {
+            origin: corners[0],
+            e1,
+            e2,
+            e1_length: e1.length(),
+            e2_length: e2.length(),
+        }
+    }
+}
+
 /// The triangles of a mesh, arranged for segment queries.
 pub struct Occluders {
-    /// Corner positions of each triangle, in the order of the tree's leaves.
-    corners: Vec<[DVec3; 3]>,
+    /// Each triangle ready for the hit test, in the order of the tree's leaves.
+    triangles: Vec<Triangle>,
     /// Corner vertex indices of each triangle, same order (to skip the query vertex's own).
     vertices: Vec<[u32; 3]>,
     nodes: Vec<Node>,
@@ -63,15 +94,15 @@ pub struct Occluders {
 impl Occluders {
     pub fn new(positions: &[DVec3], triangles: &[[u32; 3]]) -> Occluders {
         let tri_corners: Vec<[DVec3; 3]> = triangles
-            .iter()
+            .par_iter()
             .map(|t| t.map(|v| positions[v as usize]))
             .collect();
         let centroids: Vec<DVec3> = tri_corners
-            .iter()
+            .par_iter()
             .map(|c| (c[0] + c[1] + c[2]) / 3.0)
             .collect();
         let boxes: Vec<Aabb> = tri_corners
-            .iter()
+            .par_iter()
             .map(|c| {
                 let mut b = Aabb::EMPTY;
                 for p in c {
@@ -81,46 +112,11 @@ impl Occluders {
             })
             .collect();
         let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * triangles.len() / LEAF_SIZE + 1);
         let mut root_box = Aabb::EMPTY;
         for b in &boxes {
             root_box.merge(b);
         }
-        nodes.push(Node {
-            bounds: root_box,
-            first: 0,
-            count: triangles.len() as u32,
-        });
-        // Split nodes breadth-last with an explicit stack; children are allocated in pairs.
-        let mut stack = vec![0usize];
-        while let Some(n) = stack.pop() {
-            let Node { first, count, .. } = nodes[n];
-            if (count as usize) <= LEAF_SIZE {
-                continue;
-            }
-            let range = first as usize..(first + count) as usize;
-            let Some(mid) = split(&mut order[range.clone()], &centroids, &boxes) else {
-                continue;
-            };
-            let left = range.start..range.start + mid;
-            let right = range.start + mid..range.end;
-            let child = nodes.len();
-            for part in [left, right] {
-                let mut b = Aabb::EMPTY;
-                for &t in &order[part.clone()] {
-                    b.merge(&boxes[t as usize]);
-                }
-                nodes.push(Node {
-                    bounds: b,
-                    first: part.start as u32,
-                    count: part.len() as u32,
-                });
-            }
-            nodes[n].first = child as u32;
-            nodes[n].count = 0;
-            stack.push(child);
-            stack.push(child + 1);
-        }
+        let mut nodes = build_subtree(&mut order, 0, root_box, &centroids, &boxes);
         // Pad every box outwards by a little more than rounding, so the box test can only
         // err on the side of testing a triangle; the triangle test alone decides a hit.
         let scale = root_box
@@ -135,7 +131,10 @@ impl Occluders {
             node.bounds.max += pad;
         }
         Occluders {
-            corners: order.iter().map(|&t| tri_corners[t as usize]).collect(),
+            triangles: order
+                .par_iter()
+                .map(|&t| Triangle::new(&tri_corners[t as usize]))
+                .collect(),
             vertices: order.iter().map(|&t| triangles[t as usize]).collect(),
             nodes,
         }
@@ -144,10 +143,11 @@ impl Occluders {
     /// True when the open segment from `from` (the position of vertex `vertex`) to `to` meets
     /// a triangle that does not contain `vertex`, under the hit rule of §4.
     pub fn blocked(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
-        if self.corners.is_empty() {
+        if self.triangles.is_empty() {
             return false;
         }
         let dir = to - from;
+        let dir_length = dir.length();
         let inv_dir = dir.recip();
         if segment_enters_box(from, inv_dir, &self.nodes[0].bounds).is_none() {
             return false;
@@ -194,7 +194,7 @@ impl Occluders {
                     if self.vertices[t].contains(&vertex) {
                         continue;
                     }
-                    if segment_hits_triangle(from, dir, &self.corners[t]) {
+                    if hits(from, dir, dir_length, &self.triangles[t]) {
                         return true;
                     }
                 }
@@ -205,11 +205,128 @@ impl Occluders {
 
     fn blocked_brute_force(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
         let dir = to - from;
-        self.corners
+        let dir_length = dir.length();
+        self.triangles
             .iter()
             .zip(&self.vertices)
-            .any(|(c, v)| !v.contains(&vertex) && segment_hits_triangle(from, dir, c))
+            .any(|(t, v)| !v.contains(&vertex) && hits(from, dir, dir_length, t))
     }
+}
+
+/// The tree over `order` (triangles `offset..offset + order.len()` of the final order),
+/// rearranging `order`; node 0 is the root, children of an inner node are adjacent, and node
+/// indices are local to the returned list. Large subtrees build their halves on both cores.
+fn build_subtree(
+    order: &mut [u32],
+    offset: usize,
+    bounds: Aabb,
+    centroids: &[DVec3],
+    boxes: &[Aabb],
+) -> Vec<Node> {
+    if order.len() < PARALLEL_BUILD_MIN {
+        return build_sequential(order, offset, bounds, centroids, boxes);
+    }
+    let Some(mid) = split(order, centroids, boxes) else {
+        return vec![Node {
+            bounds,
+            first: offset as u32,
+            count: order.len() as u32,
+        }];
+    };
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let bounds_of = |part: &[u32]| {
+        let mut b = Aabb::EMPTY;
+        for &t in part {
+            b.merge(&boxes[t as usize]);
+        }
+        b
+    };
+    let (left_box, right_box) = (bounds_of(left_order), bounds_of(right_order));
+    let (left, right) = rayon::join(
+        || build_subtree(left_order, offset, left_box, centroids, boxes),
+        || build_subtree(right_order, offset + mid, right_box, centroids, boxes),
+    );
+    // Root, the two child roots side by side, then the rest of each child's nodes.
+    let (left_count, right_count) = (left.len(), right.len());
+    let left_index = |k: u32| if k == 0 { 1 } else { k + 2 };
+    let right_index = |k: u32| {
+        if k == 0 {
+            2
+        } else {
+            k + left_count as u32 + 1
+        }
+    };
+    let remap = |node: &Node, index: &dyn Fn(u32) -> u32| {
+        let mut node = *node;
+        if node.count == 0 {
+            node.first = index(node.first);
+        }
+        node
+    };
+    let mut nodes = Vec::with_capacity(1 + left_count + right_count);
+    nodes.push(Node {
+        bounds,
+        first: 1,
+        count: 0,
+    });
+    nodes.push(remap(&left[0], &left_index));
+    nodes.push(remap(&right[0], &right_index));
+    nodes.extend(left[1..].iter().map(|n| remap(n, &left_index)));
+    nodes.extend(right[1..].iter().map(|n| remap(n, &right_index)));
+    nodes
+}
+
+/// [`build_subtree`] on one thread: nodes split with an explicit stack, children allocated in
+/// pairs.
+fn build_sequential(
+    order: &mut [u32],
+    offset: usize,
+    bounds: Aabb,
+    centroids: &[DVec3],
+    boxes: &[Aabb],
+) -> Vec<Node> {
+    let mut nodes = Vec::with_capacity(2 * order.len() / LEAF_SIZE + 1);
+    nodes.push(Node {
+        bounds,
+        first: 0,
+        count: order.len() as u32,
+    });
+    let mut stack = vec![0usize];
+    while let Some(n) = stack.pop() {
+        let Node { first, count, .. } = nodes[n];
+        if (count as usize) <= LEAF_SIZE {
+            continue;
+        }
+        let range = first as usize..(first + count) as usize;
+        let Some(mid) = split(&mut order[range.clone()], centroids, boxes) else {
+            continue;
+        };
+        let left = range.start..range.start + mid;
+        let right = range.start + mid..range.end;
+        let child = nodes.len();
+        for part in [left, right] {
+            let mut b = Aabb::EMPTY;
+            for &t in &order[part.clone()] {
+                b.merge(&boxes[t as usize]);
+            }
+            nodes.push(Node {
+                bounds: b,
+                first: part.start as u32,
+                count: part.len() as u32,
+            });
+        }
+        nodes[n].first = child as u32;
+        nodes[n].count = 0;
+        stack.push(child);
+        stack.push(child + 1);
+    }
+    // Leaves name their triangles by place in the whole order.
+    for node in &mut nodes {
+        if node.count > 0 {
+            node.first += offset as u32;
+        }
+    }
+    nodes
 }
 
 /// Binned SAH split of `order` in place; returns the size of the left part, or None when
@@ -307,19 +424,30 @@ fn segment_enters_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> Option<f64> {
 /// (triangle closed, segment open); a segment parallel to the triangle's plane never hits.
 /// Möller–Trumbore, in f64.
 pub fn segment_hits_triangle(from: DVec3, dir: DVec3, corners: &[DVec3; 3]) -> bool {
-    let e1 = corners[1] - corners[0];
-    let e2 = corners[2] - corners[0];
+    hits(from, dir, dir.length(), &Triangle::new(corners))
+}
+
+/// [`segment_hits_triangle`] with the segment's length and the triangle's edges given.
+#[inline]
+fn hits(from: DVec3, dir: DVec3, dir_length: f64, triangle: &Triangle) -> bool {
+    let Triangle {
+        origin,
+        e1,
+        e2,
+        e1_length,
+        e2_length,
+    } = *triangle;
     let p = dir.cross(e2);
     let det = e1.dot(p);
     // Parallel: det is the triple product dir · (e2 × e1); compare it with the product of the
     // lengths so the test does not depend on the mesh's units. A degenerate (zero-area)
     // triangle has det = 0 as well and hits nothing.
-    let scale = dir.length() * e1.length() * e2.length();
+    let scale = dir_length * e1_length * e2_length;
     if det.abs() <= scale * 1e-12 || scale == 0.0 {
         return false;
     }
     let inv = 1.0 / det;
-    let s = from - corners[0];
+    let s = from - origin;
     let beta = s.dot(p) * inv;
     if !(0.0..=1.0).contains(&beta) {
         return false;
@@ -418,11 +546,23 @@ mod tests {
     #[test]
     fn tree_agrees_with_brute_force_on_a_grid_of_triangles() {
         // A wavy sheet of 2·20·20 triangles and segments crossing it in many directions.
-        let n = 21;
+        tree_agrees_with_brute_force_on_a_sheet(21);
+    }
+
+    #[test]
+    fn tree_built_on_both_cores_agrees_with_brute_force() {
+        // 2·90·90 = 16 200 triangles: the top of the tree is built by the parallel path.
+        const { assert!(2 * 90 * 90 > PARALLEL_BUILD_MIN) };
+        tree_agrees_with_brute_force_on_a_sheet(91);
+    }
+
+    /// A wavy n×n sheet over [0, (n−1)/10]² and segments crossing it in many directions.
+    fn tree_agrees_with_brute_force_on_a_sheet(n: usize) {
+        let spacing = 2.0 / (n - 1) as f64;
         let mut positions = Vec::new();
         for j in 0..n {
             for i in 0..n {
-                let (x, y) = (i as f64 / 10.0, j as f64 / 10.0);
+                let (x, y) = (i as f64 * spacing, j as f64 * spacing);
                 positions.push(DVec3::new(x, y, 0.1 * (3.0 * x).sin() * (2.0 * y).cos()));
             }
         }

@@ -42,17 +42,6 @@ impl BoneSets {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-
-    fn from_rows(rows: &[Vec<u32>]) -> BoneSets {
-        let mut start = Vec::with_capacity(rows.len() + 1);
-        let mut bones = Vec::with_capacity(rows.iter().map(Vec::len).sum());
-        start.push(0);
-        for row in rows {
-            bones.extend_from_slice(row);
-            start.push(bones.len() as u32);
-        }
-        BoneSets { start, bones }
-    }
 }
 
 /// L = Δ(A·1) − A in compressed rows (columns ascending, diagonal included where nonzero).
@@ -105,19 +94,11 @@ impl Laplacian {
                 values[k] = d as f64;
             }
         }
-        // Sort each row by column (rows are short: insertion order is almost sorted).
+        // Sort each row by column in place (rows are short and insertion order is almost
+        // sorted: only the diagonal, appended last, is usually out of place).
         for i in 0..vertex_count {
             let range = row_start[i]..row_start[i + 1];
-            let mut pairs: Vec<(u32, f64)> = columns[range.clone()]
-                .iter()
-                .copied()
-                .zip(values[range.clone()].iter().copied())
-                .collect();
-            pairs.sort_unstable_by_key(|p| p.0);
-            for (k, (c, v)) in range.zip(pairs) {
-                columns[k] = c;
-                values[k] = v;
-            }
+            sort_by_index(&mut columns[range.clone()], &mut values[range]);
         }
         Laplacian {
             row_start,
@@ -188,34 +169,95 @@ fn ties(smaller: f64, d: f64) -> bool {
     d - smaller <= TIE_TOLERANCE * d
 }
 
-struct VertexAttachment {
-    closest: Vec<u32>,
-    visible: Vec<u32>,
-    closest_distance: f64,
-    visible_distance: Option<f64>,
+/// Sorts `index` ascending, moving `value` along: insertion sort, linear on the nearly sorted
+/// short rows it gets, and no allocation (a million rows each collected into a Vec of pairs
+/// cost more than the sort).
+fn sort_by_index<I: Copy + Ord>(index: &mut [I], value: &mut [f64]) {
+    for k in 1..index.len() {
+        let (key, v) = (index[k], value[k]);
+        let mut at = k;
+        while at > 0 && index[at - 1] > key {
+            index[at] = index[at - 1];
+            value[at] = value[at - 1];
+            at -= 1;
+        }
+        index[at] = key;
+        value[at] = v;
+    }
 }
 
-/// S, C and the distances for one vertex: bones in order of distance, visibility tested from
-/// the nearest outwards until the first visible bone and the bones tied with it are known.
+/// S and C of a run of vertices in flat form, with each vertex's distance to its closest bone
+/// and to its closest visible bone (None when it sees none).
+#[derive(Default)]
+struct Attachments {
+    closest: BoneSets,
+    visible: BoneSets,
+    closest_distance: Vec<f64>,
+    visible_distance: Vec<Option<f64>>,
+}
+
+impl Attachments {
+    fn with_capacity(vertices: usize) -> Attachments {
+        let sets = || BoneSets {
+            start: {
+                let mut start = Vec::with_capacity(vertices + 1);
+                start.push(0);
+                start
+            },
+            bones: Vec::with_capacity(vertices + vertices / 4),
+        };
+        Attachments {
+            closest: sets(),
+            visible: sets(),
+            closest_distance: Vec::with_capacity(vertices),
+            visible_distance: Vec::with_capacity(vertices),
+        }
+    }
+
+    /// The attachments of consecutive runs of vertices as one.
+    fn concatenate(pieces: Vec<Attachments>) -> Attachments {
+        let vertices = pieces.iter().map(|p| p.closest_distance.len()).sum();
+        let mut all = Attachments::with_capacity(vertices);
+        for piece in pieces {
+            for (sets, part) in [
+                (&mut all.closest, &piece.closest),
+                (&mut all.visible, &piece.visible),
+            ] {
+                let base = sets.bones.len() as u32;
+                sets.bones.extend_from_slice(&part.bones);
+                sets.start.extend(part.start[1..].iter().map(|&s| s + base));
+            }
+            all.closest_distance
+                .extend_from_slice(&piece.closest_distance);
+            all.visible_distance
+                .extend_from_slice(&piece.visible_distance);
+        }
+        all
+    }
+}
+
+/// Appends S, C and the distances of one vertex to `out`: bones in order of distance,
+/// visibility tested from the nearest outwards until the first visible bone and the bones
+/// tied with it are known.
 fn attach_vertex(
     vertex: u32,
     p: DVec3,
     skeleton: &Skeleton,
     occluders: &Occluders,
     order: &mut Vec<(f64, u32, DVec3)>,
-) -> VertexAttachment {
+    out: &mut Attachments,
+) {
     order.clear();
     for (j, bone) in skeleton.bones.iter().enumerate() {
         let q = closest_point_on_segment(p, bone.head, bone.tail);
         order.push((p.distance(q), j as u32, q));
     }
     let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
-    let closest: Vec<u32> = order
-        .iter()
-        .filter(|e| ties(d_min, e.0))
-        .map(|e| e.1)
-        .collect();
-    let mut visible = Vec::new();
+    out.closest
+        .bones
+        .extend(order.iter().filter(|e| ties(d_min, e.0)).map(|e| e.1));
+    out.closest.start.push(out.closest.bones.len() as u32);
+    let visible_first = out.visible.bones.len();
     let mut visible_distance = None;
     // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
     // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
@@ -232,18 +274,15 @@ fn attach_vertex(
         }
         // A bone at distance 0 is visible (§4).
         if d == 0.0 || !occluders.blocked(vertex, p, q) {
-            visible.push(j);
+            out.visible.bones.push(j);
             visible_distance.get_or_insert(d);
         }
         order[k].0 = f64::INFINITY;
     }
-    visible.sort_unstable();
-    VertexAttachment {
-        closest,
-        visible,
-        closest_distance: d_min,
-        visible_distance,
-    }
+    out.visible.bones[visible_first..].sort_unstable();
+    out.visible.start.push(out.visible.bones.len() as u32);
+    out.closest_distance.push(d_min);
+    out.visible_distance.push(visible_distance);
 }
 
 /// Computes S, C, h, L and W for `mesh` bound to `skeleton`. `progress` gets a line for each
@@ -267,17 +306,28 @@ pub fn rig(
     }
     let triangles = mesh.triangles();
     let occluders = Occluders::new(&mesh.positions, &triangles);
-    let attachments: Vec<VertexAttachment> = mesh
+    // Runs of vertices on both cores, each into flat S and C (not two Vecs per vertex: a
+    // million vertices would mean two million allocations).
+    const RUN: usize = 512;
+    let pieces: Vec<Attachments> = mesh
         .positions
-        .par_iter()
+        .par_chunks(RUN)
         .enumerate()
-        .map_init(Vec::new, |order, (i, &p)| {
-            attach_vertex(i as u32, p, skeleton, &occluders, order)
+        .map(|(run, positions)| {
+            let mut out = Attachments::with_capacity(positions.len());
+            let mut order = Vec::with_capacity(bone_count);
+            for (k, &p) in positions.iter().enumerate() {
+                let vertex = (run * RUN + k) as u32;
+                attach_vertex(vertex, p, skeleton, &occluders, &mut order, &mut out);
+            }
+            out
         })
         .collect();
+    let attachments = Attachments::concatenate(pieces);
     let heat: Vec<f64> = attachments
+        .visible_distance
         .iter()
-        .map(|a| match a.visible_distance {
+        .map(|a| match a {
             Some(d) => 1.0 / (d * d),
             None => 0.0,
         })
@@ -295,8 +345,8 @@ pub fn rig(
     let component = connected_components(vertex_count, &edges);
     let component_count = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut component_sees = vec![false; component_count];
-    for (i, a) in attachments.iter().enumerate() {
-        if a.visible_distance.is_some() {
+    for (i, a) in attachments.visible_distance.iter().enumerate() {
+        if a.is_some() {
             component_sees[component[i] as usize] = true;
         }
     }
@@ -308,16 +358,16 @@ pub fn rig(
     for i in 0..vertex_count {
         if uses_fallback[i] {
             fallback_vertices += 1;
-            let d = attachments[i].closest_distance;
+            let d = attachments.closest_distance[i];
             solve_heat[i] = 1.0 / (d * d);
         }
     }
     let fallback_components = component_sees.iter().filter(|&&s| !s).count();
     let solve_bones = |i: usize| -> &[u32] {
         if uses_fallback[i] {
-            &attachments[i].closest
+            attachments.closest.row(i)
         } else {
-            &attachments[i].visible
+            attachments.visible.row(i)
         }
     };
 
@@ -384,16 +434,7 @@ pub fn rig(
     // was pushed in column order; fix each column's order.
     for u in 0..n {
         let range = col_ptr[u]..col_ptr[u + 1];
-        let mut pairs: Vec<(usize, f64)> = row_idx[range.clone()]
-            .iter()
-            .copied()
-            .zip(values[range.clone()].iter().copied())
-            .collect();
-        pairs.sort_unstable_by_key(|p| p.0);
-        for (k, (r, v)) in range.zip(pairs) {
-            row_idx[k] = r;
-            values[k] = v;
-        }
+        sort_by_index(&mut row_idx[range.clone()], &mut values[range]);
     }
 
     let mut factorisation = started.elapsed();
@@ -411,7 +452,17 @@ pub fn rig(
             progress(&format!("rigging: {bone_count} solves…"));
         }
         let started_solves = Instant::now();
-        llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut rhs, n, bone_count));
+        // The B columns are independent: solve them in as many blocks as there are threads,
+        // each block on its own core. faer's solve walks the supernodes in order and their
+        // dense blocks are too small on a mesh for its own threads to help. A column's
+        // arithmetic is the same whichever block it is in (the digests of benches/rig.rs and
+        // the §5 files agree bit for bit).
+        let blocks = rayon::current_num_threads().clamp(1, bone_count);
+        let block_columns = bone_count.div_ceil(blocks);
+        rhs.par_chunks_mut(block_columns * n).for_each(|block| {
+            let columns = block.len() / n;
+            llt.solve_in_place(MatMut::from_column_major_slice_mut(block, n, columns));
+        });
         if n == vertex_count {
             // No vertex is fixed: the solution already has W's layout.
             weights = rhs;
@@ -429,13 +480,11 @@ pub fn rig(
         factorisation,
         solves,
     };
-    let closest: Vec<Vec<u32>> = attachments.iter().map(|a| a.closest.clone()).collect();
-    let visible: Vec<Vec<u32>> = attachments.into_iter().map(|a| a.visible).collect();
     Ok(Rig {
         vertex_count,
         bone_count,
-        closest: BoneSets::from_rows(&closest),
-        visible: BoneSets::from_rows(&visible),
+        closest: attachments.closest,
+        visible: attachments.visible,
         heat,
         laplacian,
         weights,
