@@ -338,7 +338,11 @@ fn split(order: &mut [u32], centroids: &[DVec3], boxes: &[Aabb]) -> Option<usize
     }
     let extent = centre_box.max - centre_box.min;
     let mut best: Option<(f64, usize, f64)> = None; // (cost, axis, split position)
-    for axis in 0..3 {
+                                                    // Only the longest axis of the centroids is binned: a third of the build's work, and on
+                                                    // a body mesh the trees answer queries as fast (benches/rig.rs). The tree's shape never
+                                                    // changes an answer, only how many boxes a query opens.
+    let longest = extent.max_position();
+    for axis in [longest] {
         if extent[axis] <= 0.0 {
             continue;
         }
