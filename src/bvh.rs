@@ -185,6 +185,10 @@ impl<'a> Tokens<'a> {
 /// The deepest nesting of joints we accept (README "Limits"); deeper means a broken file.
 const MAX_DEPTH: usize = 1000;
 
+/// The most words we accept before MOTION (README "Limits"): a skeleton of 1000 joints has
+/// about 20 000. This bounds the word list a hostile file can make us build.
+const MAX_HIERARCHY_WORDS: usize = 1_000_000;
+
 /// Reads a BVH file.
 pub fn read_bvh(path: &Path) -> Result<Bvh> {
     let text = read_text_file(path)?;
@@ -197,8 +201,9 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
     let mut tokens = Vec::new();
     let mut motion_line = None;
     let mut last_line = 1;
-    let all_lines: Vec<(usize, &str)> = lines(text).collect();
-    for &(line_no, line) in &all_lines {
+    // Lines are walked twice rather than collected: a file of a billion empty lines must not
+    // make us allocate for a billion (line, &str) pairs (README "Limits").
+    for (line_no, line) in lines(text) {
         last_line = line_no;
         let mut words = line.split_ascii_whitespace().peekable();
         if words.peek() == Some(&"MOTION") {
@@ -220,6 +225,13 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
             break;
         }
         for word in words {
+            if tokens.len() == MAX_HIERARCHY_WORDS {
+                return Err(Error::parse(
+                    path,
+                    line_no,
+                    format!("expected 'MOTION' within the first {MAX_HIERARCHY_WORDS} words of the hierarchy, found more words"),
+                ));
+            }
             tokens.push(Token {
                 text: word,
                 line: line_no,
@@ -242,14 +254,22 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
             ))
         }
         Some(first) if first.text != "HIERARCHY" => {
+            // The commonest mistake: the two files given the other way round.
+            let looks_like_obj = first.text.starts_with('#')
+                || ["v", "vn", "vt", "f", "o", "g", "s", "mtllib", "usemtl"].contains(&first.text);
+            let hint = if looks_like_obj {
+                " (this looks like an OBJ mesh: the motion comes second, personviewer MESH.obj MOTION.bvh)"
+            } else {
+                ""
+            };
             return Err(Error::parse(
                 path,
                 first.line,
                 format!(
-                    "expected 'HIERARCHY' (a BVH file), found '{}'",
+                    "expected 'HIERARCHY' (a BVH file), found '{}'{hint}",
                     printable(first.text)
                 ),
-            ))
+            ));
         }
         Some(_) => {
             tokens.next += 1;
@@ -271,6 +291,13 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
                 &mut channel_count,
             )?,
             "MOTION" => break,
+            "}" => {
+                return Err(Error::parse(
+                    path,
+                    token.line,
+                    "expected 'ROOT' or 'MOTION', found '}' with no node open (unbalanced braces)",
+                ))
+            }
             other => {
                 return Err(Error::parse(
                     path,
@@ -290,9 +317,7 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
     let motion_line = motion_line.unwrap_or(last_line);
 
     // MOTION: "Frames: N", "Frame Time: t", then N rows of channel_count numbers each.
-    let mut rest = all_lines
-        .iter()
-        .copied()
+    let mut rest = lines(text)
         .skip_while(|&(n, _)| n <= motion_line)
         .filter(|(_, line)| !line.trim().is_empty());
     let (frames_line_no, frames_line) = rest
@@ -320,7 +345,16 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
         )
     })?;
     let time = parse_header(path, time_line_no, time_line, "Frame Time:")?;
-    let frame_time = parse_finite(path, time_line_no, time)?;
+    let frame_time = parse_finite(path, time_line_no, time).map_err(|_| {
+        Error::parse(
+            path,
+            time_line_no,
+            format!(
+                "expected a frame time (a finite number of seconds > 0), found '{}'",
+                printable(time)
+            ),
+        )
+    })?;
     if frame_time <= 0.0 {
         return Err(Error::parse(
             path,
@@ -340,12 +374,25 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
             return Err(Error::parse(
                 path,
                 line_no,
-                format!("the header says {frame_count} frames, but more motion rows follow"),
+                format!(
+                    "the header says {}, but more motion rows follow",
+                    frames_text(frame_count)
+                ),
             ));
         }
         row_values.clear();
         for field in line.split_ascii_whitespace() {
-            row_values.push(parse_finite(path, line_no, field)?);
+            let value = parse_finite(path, line_no, field).map_err(|_| {
+                Error::parse(
+                    path,
+                    line_no,
+                    format!(
+                        "expected a motion value (a finite number), found '{}'",
+                        printable(field)
+                    ),
+                )
+            })?;
+            row_values.push(value);
         }
         if row_values.len() != channel_count {
             return Err(Error::parse(
@@ -365,7 +412,10 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
         return Err(Error::parse(
             path,
             last_row_line.max(last_line.saturating_sub(1)).max(1),
-            format!("the header says {frame_count} frames, but the file ends after {rows}"),
+            format!(
+                "the header says {}, but the file ends after {rows}",
+                frames_text(frame_count)
+            ),
         ));
     }
 
@@ -376,6 +426,15 @@ pub fn parse_bvh(path: &Path, text: &str) -> Result<Bvh> {
         motion,
         frame_count,
     })
+}
+
+/// "1 frame", "3 frames".
+fn frames_text(count: usize) -> String {
+    if count == 1 {
+        "1 frame".to_string()
+    } else {
+        format!("{count} frames")
+    }
 }
 
 /// `Frames: 427` → "427"; the label's words may be separated by any blanks.
@@ -462,7 +521,7 @@ fn parse_node(
                     return Err(Error::parse(
                         path,
                         token.line,
-                        "a second OFFSET in one node",
+                        "expected one OFFSET per node, found a second",
                     ));
                 }
                 seen_offset = true;
@@ -476,7 +535,7 @@ fn parse_node(
                     return Err(Error::parse(
                         path,
                         token.line,
-                        "a second CHANNELS in one node",
+                        "expected one CHANNELS per node, found a second",
                     ));
                 }
                 seen_channels = true;
@@ -504,21 +563,36 @@ fn parse_node(
                         ));
                     };
                     let Some(channel) = Channel::from_name(token.text) else {
-                        return Err(Error::parse(
-                            path,
-                            token.line,
+                        // On the CHANNELS line an unknown word is a misspelt channel; on a
+                        // later line the names ran out before the count.
+                        let message = if token.line == count_token.line {
                             format!(
-                                "CHANNELS {count} lists {} channel names; expected a channel name (Xposition … Zrotation), found '{}'",
-                                channels.len(),
+                                "expected a channel name (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation), found '{}'",
                                 printable(token.text)
-                            ),
-                        ));
+                            )
+                        } else {
+                            format!(
+                                "CHANNELS {count} needs {count} channel names, found {} (then '{}' on line {})",
+                                channels.len(),
+                                printable(token.text),
+                                token.line
+                            )
+                        };
+                        let line = if token.line == count_token.line {
+                            token.line
+                        } else {
+                            count_token.line
+                        };
+                        return Err(Error::parse(path, line, message));
                     };
                     if channels.contains(&channel) {
                         return Err(Error::parse(
                             path,
                             token.line,
-                            format!("channel {} listed twice", channel.name()),
+                            format!(
+                                "expected each channel at most once, found {} twice",
+                                channel.name()
+                            ),
                         ));
                     }
                     channels.push(channel);
@@ -526,11 +600,16 @@ fn parse_node(
                 }
                 if let Some(token) = tokens.peek() {
                     if token.line == count_token.line && Channel::from_name(token.text).is_some() {
+                        let more = tokens.tokens[tokens.next..]
+                            .iter()
+                            .take_while(|t| t.line == count_token.line)
+                            .count();
                         return Err(Error::parse(
                             path,
                             token.line,
                             format!(
-                                "CHANNELS {count} is followed by more than {count} channel names"
+                                "CHANNELS {count} needs {count} channel names, found {}",
+                                count + more
                             ),
                         ));
                     }
@@ -591,7 +670,17 @@ fn parse_node(
         }
     }
     if !seen_offset {
-        return Err(Error::parse(path, line, "node has no OFFSET"));
+        let node = &nodes[index];
+        let what = match node.kind {
+            NodeKind::Root => format!("ROOT '{}'", printable(&node.name)),
+            NodeKind::Joint => format!("JOINT '{}'", printable(&node.name)),
+            NodeKind::EndSite => "End Site".to_string(),
+        };
+        return Err(Error::parse(
+            path,
+            line,
+            format!("expected an OFFSET in {what}, found none before its '}}'"),
+        ));
     }
     Ok(())
 }

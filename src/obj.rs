@@ -206,11 +206,15 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
             }
             "vn" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "vn", "x y z")?;
-                if fields.next().is_some() {
+                let extra = fields.count();
+                if extra > 0 {
                     return Err(Error::parse(
                         path,
                         line_no,
-                        "a 'vn' line has exactly 3 numbers, found more",
+                        format!(
+                            "a 'vn' line needs exactly 3 numbers (x y z), found {}",
+                            3 + extra
+                        ),
                     ));
                 }
                 mesh.normals.push(DVec3::from_array(xyz));
@@ -256,11 +260,17 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
                 });
             }
             _ => {
+                // The commonest mistake: the two files given the other way round.
+                let hint = if keyword == "HIERARCHY" {
+                    " (a BVH file: the mesh comes first, personviewer MESH.obj MOTION.bvh)"
+                } else {
+                    ""
+                };
                 return Err(Error::parse(
                     path,
                     line_no,
                     format!(
-                        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'",
+                        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'{hint}",
                         shorten(keyword)
                     ),
                 ));
@@ -285,6 +295,13 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
                 check_index(path, line_no, vn, mesh.normals.len(), "normal")?;
             }
         }
+    }
+    if text.trim().is_empty() {
+        return Err(Error::parse(
+            path,
+            1,
+            "expected an OBJ mesh, found an empty file",
+        ));
     }
     if mesh.positions.is_empty() {
         return Err(Error::parse(
@@ -324,11 +341,20 @@ fn check_index(path: &Path, line: usize, index: u32, count: usize, what: &str) -
             path,
             line,
             format!(
-                "face refers to {what} {}, but the file has {count} {what}{}",
+                "face refers to {what} {}, but the file has {count} {}",
                 index as u64 + 1,
-                if count == 1 { "" } else { "s" }
+                plural(what, count)
             ),
         ))
+    }
+}
+
+/// "1 vertex", "8 vertices", "3 normals".
+fn plural(what: &str, count: usize) -> String {
+    match (what, count) {
+        (_, 1) => what.to_string(),
+        ("vertex", _) => "vertices".to_string(),
+        _ => format!("{what}s"),
     }
 }
 
@@ -435,6 +461,14 @@ fn resolve_index(
     field: &str,
 ) -> Result<u32> {
     let Ok(index) = text.parse::<i64>() else {
+        let digits = text.strip_prefix('-').unwrap_or(text);
+        if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(Error::parse(
+                path,
+                line,
+                format!("{what} index {} is out of range", shorten(text)),
+            ));
+        }
         return Err(Error::parse(
             path,
             line,

@@ -43,10 +43,12 @@ pub fn write_atomically_with(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
     if !dir.is_dir() {
-        return Err(Error::io_msg(
-            path,
-            format!("cannot write: directory {} does not exist", dir.display()),
-        ));
+        let why = if dir.exists() {
+            format!("cannot write: {} is not a directory", dir.display())
+        } else {
+            format!("cannot write: directory {} does not exist", dir.display())
+        };
+        return Err(Error::io_msg(path, why));
     }
     let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {

@@ -3,30 +3,61 @@
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
+use crate::error::{describe_io, Error, Result};
 
 /// The largest input file we read (README "Limits"). Both readers hold the file in memory once,
 /// so this bounds what a file can make us allocate before its contents are checked.
 pub const MAX_FILE_BYTES: u64 = 2 << 30;
 
+/// How much is read at a time; each piece is checked for NUL bytes as it arrives, so binary
+/// garbage (or a sparse 1 GiB file of zeros) is rejected after one piece, not after all of it.
+const READ_CHUNK_BYTES: usize = 1 << 20;
+
 /// Reads a whole text file: it must exist, be a regular file, be at most [`MAX_FILE_BYTES`],
 /// and be UTF-8 without NUL bytes (binary garbage is reported at the line it starts on).
 pub fn read_text_file(path: &Path) -> Result<String> {
-    let metadata = std::fs::metadata(path).map_err(|e| Error::io(path, &e))?;
+    use std::io::Read as _;
+    let cannot_read =
+        |e: std::io::Error| Error::io_msg(path, format!("cannot read: {}", describe_io(&e)));
+    let metadata = std::fs::metadata(path).map_err(cannot_read)?;
     if metadata.is_dir() {
         return Err(Error::io_msg(path, "is a directory, expected a file"));
     }
-    if metadata.len() > MAX_FILE_BYTES {
-        return Err(Error::io_msg(
+    let too_big = |size: u64| {
+        Error::io_msg(
             path,
-            format!(
-                "file is {} bytes, more than the limit of {} bytes",
-                metadata.len(),
-                MAX_FILE_BYTES
-            ),
-        ));
+            format!("file is {size} bytes, more than the limit of {MAX_FILE_BYTES} bytes"),
+        )
+    };
+    if metadata.len() > MAX_FILE_BYTES {
+        return Err(too_big(metadata.len()));
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    let file = std::fs::File::open(path).map_err(cannot_read)?;
+    // `take` enforces the limit even where the size on record is wrong (pipes, /proc files).
+    let mut reader = file.take(MAX_FILE_BYTES + 1);
+    let mut bytes = Vec::new();
+    loop {
+        let start = bytes.len();
+        bytes.resize(start + READ_CHUNK_BYTES, 0);
+        let got = loop {
+            match reader.read(&mut bytes[start..]) {
+                Ok(n) => break n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(cannot_read(e)),
+            }
+        };
+        bytes.truncate(start + got);
+        if got == 0 {
+            break;
+        }
+        if bytes[start..].contains(&0) {
+            // Not text: stop reading; `text_from_bytes` names the line of the first NUL.
+            return text_from_bytes(path, bytes);
+        }
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(too_big(bytes.len() as u64));
+        }
+    }
     text_from_bytes(path, bytes)
 }
 
