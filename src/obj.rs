@@ -173,8 +173,12 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     // Positive indices may refer to vertices defined later in the file; they are checked once
     // the counts are known. (face number, line) of each face, for those messages.
     let mut face_lines: Vec<usize> = Vec::new();
+    // The last line that is not blank: where a message about the whole file points.
     let mut last_line = 0;
     for (line_no, line) in lines(text) {
+        if !line.trim().is_empty() {
+            last_line = line_no;
+        }
         let content = match line.find('#') {
             Some(cut) => &line[..cut],
             None => line,
@@ -183,7 +187,6 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         let Some(keyword) = fields.next() else {
             continue;
         };
-        last_line = line_no;
         match keyword {
             "v" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;

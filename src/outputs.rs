@@ -122,6 +122,15 @@ fn heat_row(rig: &Rig, i: usize, out: &mut String) {
     out.push('\n');
 }
 
+/// The whole text of `h.out` (for tests and small meshes; the writer streams rows instead).
+pub fn heat_text(rig: &Rig) -> String {
+    let mut out = String::new();
+    for i in 0..rig.vertex_count {
+        heat_row(rig, i, &mut out);
+    }
+    out
+}
+
 /// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
 fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
     push_index(out, i + 1);
