@@ -2,42 +2,25 @@
 //! endpoints of every bone, for the rest pose or one motion frame; and the box of the skinned
 //! mesh over the whole motion, which the initial camera frames.
 
-use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
 use crate::camera::Bounds;
 use crate::frame::Vertex;
 use crate::scene::Scene;
 use crate::skeleton::world_transforms;
-use crate::skinning::SkinMethod;
+use crate::skinning::{SkinMethod, Skinning};
 
 /// Skins a scene's mesh and places its bones, frame by frame.
 pub struct Poser<'a> {
     scene: &'a Scene,
-    /// Per vertex, its bones with nonzero weight: `start[i]..start[i+1]` into `bones`.
-    start: Vec<usize>,
-    bones: Vec<(usize, f64)>,
+    skinning: Skinning,
 }
 
 impl<'a> Poser<'a> {
     pub fn new(scene: &'a Scene) -> Poser<'a> {
-        let rig = &scene.rig;
-        let mut start = Vec::with_capacity(rig.vertex_count + 1);
-        let mut bones = Vec::new();
-        for i in 0..rig.vertex_count {
-            start.push(bones.len());
-            for j in 0..rig.bone_count {
-                let w = rig.weight(i, j);
-                if w != 0.0 {
-                    bones.push((j, w));
-                }
-            }
-        }
-        start.push(bones.len());
         Poser {
             scene,
-            start,
-            bones,
+            skinning: Skinning::new(scene),
         }
     }
 
@@ -50,7 +33,8 @@ impl<'a> Poser<'a> {
         self.len() == 0
     }
 
-    /// Writes the figure at `frame` (`None`: rest pose) into `out` (length [`Self::len`]).
+    /// Writes the figure at `frame` (`None`: rest pose) into `out` (length [`Self::len`]):
+    /// the skinned mesh, then the parent and child node positions of every bone.
     pub fn pose_into(&self, method: SkinMethod, frame: Option<usize>, out: &mut [Vertex]) {
         let scene = self.scene;
         let world = world_transforms(&scene.bvh, frame.map(|f| scene.bvh.frame(f)));
@@ -60,7 +44,7 @@ impl<'a> Poser<'a> {
             None => self.rest_into(mesh),
             Some(_) => {
                 let transforms = scene.skeleton.bone_transforms(&world);
-                self.skin_into(method, &transforms, mesh);
+                self.skinning.skin_into(method, &transforms, mesh);
             }
         }
         for (b, bone) in scene.skeleton.bones.iter().enumerate() {
@@ -73,7 +57,7 @@ impl<'a> Poser<'a> {
         }
     }
 
-    /// The rest pose as read: positions and the rest normals.
+    /// The rest pose exactly as read (every skinning method leaves it unchanged, §3).
     fn rest_into(&self, out: &mut [Vertex]) {
         let scene = self.scene;
         for ((vertex, p), n) in out
@@ -88,39 +72,29 @@ impl<'a> Poser<'a> {
         }
     }
 
-    /// Linear blend skinning (§7 `b`): `v' = Σ_j W_ij M_j v`, the normal by the blended
-    /// matrix's linear part, renormalised. Stand-in for `skinning::Skinning` until it lands;
-    /// every method draws linear until then.
-    fn skin_into(&self, _method: SkinMethod, transforms: &[DMat4], out: &mut [Vertex]) {
-        let scene = self.scene;
-        out.par_iter_mut().enumerate().for_each(|(i, vertex)| {
-            let mut blended = DMat4::ZERO;
-            for &(j, w) in &self.bones[self.start[i]..self.start[i + 1]] {
-                blended += transforms[j] * w;
-            }
-            let p = blended.transform_point3(scene.mesh.positions[i]);
-            let n = blended
-                .transform_vector3(scene.rest_normals[i])
-                .normalize_or_zero();
-            *vertex = Vertex {
-                position: p.as_vec3().to_array(),
-                normal: n.as_vec3().to_array(),
-            };
-        });
-    }
-
-    /// The box of the skinned mesh (linear skinning) and bones in the rest pose and in every
-    /// motion frame, in that order: what §6's initial camera must keep in view.
+    /// The box of the linearly skinned mesh (f64) and the bones in the rest pose and in
+    /// every motion frame, in that order: what §6's initial camera must keep in view.
     pub fn pose_bounds(&self) -> Vec<Bounds> {
+        let scene = self.scene;
         let frames: Vec<Option<usize>> = std::iter::once(None)
-            .chain((0..self.scene.bvh.frame_count).map(Some))
+            .chain((0..scene.bvh.frame_count).map(Some))
             .collect();
         frames
             .par_iter()
             .map(|&frame| {
-                let mut out = vec![Vertex::default(); self.len()];
-                self.pose_into(SkinMethod::Linear, frame, &mut out);
-                Bounds::of(out.iter().map(|v| DVec3::from(v.position.map(f64::from))))
+                let world = world_transforms(&scene.bvh, frame.map(|f| scene.bvh.frame(f)));
+                let nodes = Bounds::of(world.iter().map(|m| m.w_axis.truncate()));
+                let mesh = match frame {
+                    None => Bounds::of(scene.mesh.positions.iter().copied()),
+                    Some(_) => {
+                        let transforms = scene.skeleton.bone_transforms(&world);
+                        Bounds::of(
+                            self.skinning
+                                .skin_positions_f64(SkinMethod::Linear, &transforms),
+                        )
+                    }
+                };
+                mesh.union(nodes)
             })
             .collect()
     }
