@@ -61,9 +61,10 @@ impl Playback {
 
 /// Everything the benchmark needs to drive the real per-frame path.
 pub struct BenchPlan {
-    /// Frames to draw while playing, after a few to warm up.
+    /// Frames to draw while playing; then the viewer exits.
     pub frames: usize,
-    pub timings: Vec<FrameTimings>,
+    /// Each drawn frame's split, and when its draw ended (for the frame period).
+    pub timings: Vec<(FrameTimings, Instant)>,
 }
 
 struct Viewer<'a> {
@@ -237,7 +238,7 @@ impl Viewer<'_> {
                     Some(old) => old.mul_f64(0.9) + t.mul_f64(0.1),
                 });
                 if let Some(plan) = self.bench.as_mut() {
-                    plan.timings.push(timings);
+                    plan.timings.push((timings, Instant::now()));
                     if plan.timings.len() >= plan.frames {
                         event_loop.exit();
                     }

@@ -219,3 +219,30 @@ fn frames_beyond_the_motion_are_refused() {
         );
     }
 }
+
+/// §8: no Vulkan driver at all (the loader pointed at none): one line naming the package.
+#[test]
+fn no_vulkan_device_is_one_line_naming_the_package() {
+    let dir = scratch_dir("no-device");
+    let file = dir.join("x.png");
+    let output = std::process::Command::new(picture::BINARY)
+        .args([MESH_TINY, MOTION, "--render"])
+        .arg(&file)
+        .arg("--quiet")
+        .env("VK_DRIVER_FILES", dir.join("no-such-driver.json"))
+        .env("VK_ICD_FILENAMES", dir.join("no-such-driver.json"))
+        .output()
+        .expect("the personviewer binary runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "no device exits 2:\n{stderr}"
+    );
+    assert_eq!(
+        stderr.trim_end(),
+        "personviewer: no Vulkan device found; install a Vulkan driver (Debian: mesa-vulkan-drivers provides lavapipe)",
+        "the one line of §8"
+    );
+    assert!(!file.exists(), "no picture is written");
+}

@@ -1,0 +1,153 @@
+//! Frame time of the viewer on its real per-frame path (SPEC §10, issue 3): person-small +
+//! rundive playing in a real window under its own Xvfb server, at 800×600 and 1280×720, wire
+//! and solid, with the split of each frame (GPU wait, acquire, skinning written straight into
+//! the mapped vertex slice, command recording, submit + present).
+//!
+//! `cargo bench --bench frame_time`. Each configuration runs in a fresh process (winit allows
+//! one event loop per process) RUNS times; each run draws FRAMES frames after WARM_UP. Printed:
+//! the median over runs of each run's median, in milliseconds, and frames per second.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use personviewer::cli::{parse_args, DrawMode};
+use personviewer::scene::{load_scene, Reporter};
+use personviewer::viewer::{run_viewer_benchmark, BenchPlan};
+
+const RUNS: usize = 5;
+const WARM_UP: usize = 60;
+const FRAMES: usize = 400;
+const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
+
+fn data(name: &str) -> String {
+    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) * 0.5
+    }
+}
+
+/// The columns: what each number is.
+const COLUMNS: [&str; 7] = [
+    "period", "draw", "gpu wait", "acquire", "skinning", "record", "present",
+];
+
+/// In the child: run the viewer and print one line per frame, the COLUMNS in ms.
+fn child(spec: &str) {
+    let (size, mode) = spec.split_once(' ').expect("child spec is 'WxH mode'");
+    let args = [
+        data("person-small.obj"),
+        data("rundive.bvh"),
+        "--size".into(),
+        size.into(),
+        "--mode".into(),
+        mode.into(),
+        "--quiet".into(),
+    ];
+    let config = parse_args(args).expect("benchmark arguments are valid");
+    let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
+        .expect("the course data loads");
+    let mut plan = BenchPlan {
+        frames: WARM_UP + FRAMES,
+        timings: Vec::new(),
+    };
+    run_viewer_benchmark(&config, &scene, &mut plan).expect("the viewer runs");
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for pair in plan.timings[WARM_UP - 1..].windows(2) {
+        let ((_, before), (t, end)) = (pair[0], pair[1]);
+        println!(
+            "{} {} {} {} {} {} {}",
+            ms(end - before),
+            ms(t.total),
+            ms(t.gpu_wait),
+            ms(t.acquire),
+            ms(t.skinning),
+            ms(t.record),
+            ms(t.present)
+        );
+    }
+}
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn main() {
+    if let Ok(spec) = std::env::var(CHILD) {
+        child(&spec);
+        return;
+    }
+    let mut number = 700 + std::process::id() % 200;
+    while PathBuf::from(format!("/tmp/.X11-unix/X{number}")).exists() {
+        number += 1;
+    }
+    let display = format!(":{number}");
+    let server = Command::new("Xvfb")
+        .args([&display, "-screen", "0", "1920x1080x24", "-nolisten", "tcp"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("Xvfb starts (Debian: xvfb)");
+    let _server = Xvfb(server);
+    let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+    let start = Instant::now();
+    while !socket.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "Xvfb did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let exe = std::env::current_exe().expect("the bench knows its own path");
+    println!(
+        "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
+    );
+    println!("| size | mode | {} | fps (1/period) |", COLUMNS.join(" | "));
+    println!("|---|---|{}---|", "---|".repeat(COLUMNS.len()));
+    for size in ["800x600", "1280x720"] {
+        for mode in [DrawMode::Wire, DrawMode::Solid] {
+            let mut per_run: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
+            for _ in 0..RUNS {
+                let output = Command::new(&exe)
+                    .env(CHILD, format!("{size} {}", mode.name()))
+                    .env("DISPLAY", &display)
+                    .output()
+                    .expect("the benchmark child runs");
+                assert!(
+                    output.status.success(),
+                    "benchmark child failed: {}",
+                    String::from_utf8_lossy(&output.stderr)
+                );
+                let mut columns: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
+                for line in String::from_utf8_lossy(&output.stdout).lines() {
+                    for (k, value) in line.split(' ').enumerate() {
+                        columns[k].push(value.parse().expect("a number"));
+                    }
+                }
+                for (k, column) in columns.iter_mut().enumerate() {
+                    per_run[k].push(median(column));
+                }
+            }
+            let medians: Vec<f64> = per_run.iter_mut().map(|runs| median(runs)).collect();
+            let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
+            println!(
+                "| {size} | {} | {} | {:.0} |",
+                mode.name(),
+                cells.join(" | "),
+                1e3 / medians[0]
+            );
+        }
+    }
+}
