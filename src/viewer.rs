@@ -79,6 +79,9 @@ struct Viewer<'a> {
     // The renderer is declared (and dropped) before the window it draws into.
     renderer: Option<WindowRenderer>,
     window: Option<Window>,
+    /// The window's inner size as last reported by Resized (asking X each frame is a round
+    /// trip to the server).
+    size: PhysicalSize<u32>,
     failure: Option<Error>,
     frame_time: Option<Duration>,
     title_shown: Instant,
@@ -126,6 +129,7 @@ fn run(config: &Config, scene: &Scene, bench: Option<&mut BenchPlan>) -> Result<
         mode: config.mode,
         renderer: None,
         window: None,
+        size: PhysicalSize::new(config.size.0, config.size.1),
         failure: None,
         frame_time: None,
         title_shown: Instant::now(),
@@ -177,6 +181,7 @@ impl Viewer<'_> {
                 &self.scene.edges,
             )
         }?;
+        self.size = window.inner_size();
         self.renderer = Some(renderer);
         self.window = Some(window);
         self.update_title(true);
@@ -331,7 +336,8 @@ impl ApplicationHandler for Viewer<'_> {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(_) => {
+            WindowEvent::Resized(size) => {
+                self.size = size;
                 if let Some(renderer) = self.renderer.as_mut() {
                     renderer.resized();
                 }
@@ -378,10 +384,7 @@ impl ApplicationHandler for Viewer<'_> {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        let has_area = self
-            .window
-            .as_ref()
-            .is_some_and(|w| w.inner_size().width > 0 && w.inner_size().height > 0);
+        let has_area = self.window.is_some() && self.size.width > 0 && self.size.height > 0;
         match (self.playback, has_area) {
             // Playing: draw continuously; presentation paces the loop.
             (Playback::Playing { .. }, true) => {
