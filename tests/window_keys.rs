@@ -253,6 +253,14 @@ fn the_window_obeys_the_keys_of_section_6() {
         (viewer.screenshot() == rest).then_some(())
     });
 
+    // b/B/D: the skin mode in the title.
+    for (key, name) in [("B", "spherical"), ("D", "dq"), ("b", "linear")] {
+        viewer.key(key, 1);
+        wait_for(&format!("{key} to show {name} in the title"), || {
+            viewer.title().contains(name).then_some(())
+        });
+    }
+
     let (x0, y0) = centre(&rest, "rest");
     // →: the camera moves +x, the figure left.
     viewer.key("Right", 20);

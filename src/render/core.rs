@@ -160,3 +160,43 @@ unsafe extern "system" fn debug_callback(
     eprintln!("personviewer: validation {level} [{id_name} {id_number:#x}]: {message}");
     vk::FALSE
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The exit status 3 of `--validate` rests on this: an ERROR message sets the flag.
+    #[test]
+    fn an_error_message_is_remembered() {
+        let message = c"a test error";
+        let id = c"Test-Id";
+        let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
+            .message(message)
+            .message_id_name(id);
+        // SAFETY: `data` is a valid callback-data struct with NUL-terminated strings.
+        let warning = unsafe {
+            debug_callback(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+                vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+                &data,
+                std::ptr::null_mut(),
+            )
+        };
+        assert_eq!(
+            warning,
+            vk::FALSE,
+            "the call being validated is not aborted"
+        );
+        assert!(!validation_error_reported(), "a warning is not an error");
+        // SAFETY: as above.
+        unsafe {
+            debug_callback(
+                vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+                &data,
+                std::ptr::null_mut(),
+            )
+        };
+        assert!(validation_error_reported(), "an error sets the flag");
+    }
+}

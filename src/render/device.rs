@@ -189,11 +189,16 @@ impl Base {
                 allocation_error(name)(e)
             })?;
         // SAFETY: plain Vulkan call; the allocation satisfies the buffer's requirements.
-        unsafe {
+        let bound = unsafe {
             self.device
                 .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
+        };
+        if let Err(e) = bound {
+            // SAFETY: the buffer is unused.
+            unsafe { self.device.destroy_buffer(buffer, None) };
+            let _ = self.allocator.free(allocation);
+            return Err(vk_error("binding buffer memory")(e));
         }
-        .map_err(vk_error("binding buffer memory"))?;
         Ok(GpuBuffer {
             buffer,
             size,
@@ -248,17 +253,29 @@ impl Base {
         let view = unsafe {
             self.device
                 .bind_image_memory(image, allocation.memory(), allocation.offset())
-                .map_err(vk_error("binding image memory"))?;
-            self.device.create_image_view(
-                &vk::ImageViewCreateInfo::default()
-                    .image(image)
-                    .view_type(vk::ImageViewType::TYPE_2D)
-                    .format(format)
-                    .subresource_range(subresource_range(aspect)),
-                None,
-            )
-        }
-        .map_err(vk_error("creating an image view"))?;
+                .map_err(vk_error("binding image memory"))
+                .and_then(|()| {
+                    self.device
+                        .create_image_view(
+                            &vk::ImageViewCreateInfo::default()
+                                .image(image)
+                                .view_type(vk::ImageViewType::TYPE_2D)
+                                .format(format)
+                                .subresource_range(subresource_range(aspect)),
+                            None,
+                        )
+                        .map_err(vk_error("creating an image view"))
+                })
+        };
+        let view = match view {
+            Ok(view) => view,
+            Err(e) => {
+                // SAFETY: the image is unused.
+                unsafe { self.device.destroy_image(image, None) };
+                let _ = self.allocator.free(allocation);
+                return Err(e);
+            }
+        };
         Ok(GpuImage {
             image,
             view,
@@ -338,6 +355,15 @@ pub struct GpuImage {
 }
 
 impl GpuImage {
+    /// No image (destroying it is a no-op).
+    pub fn null() -> GpuImage {
+        GpuImage {
+            image: vk::Image::null(),
+            view: vk::ImageView::null(),
+            allocation: None,
+        }
+    }
+
     /// # Safety
     /// The device must no longer use the image.
     pub unsafe fn destroy(&mut self, base: &mut Base) {

@@ -29,32 +29,52 @@ pub struct OffscreenTarget {
 
 impl OffscreenTarget {
     pub fn new(base: &mut Base, extent: vk::Extent2D) -> Result<OffscreenTarget> {
-        let render_pass = create_render_pass(
+        let mut target = OffscreenTarget {
+            extent,
+            render_pass: vk::RenderPass::null(),
+            colour: GpuImage::null(),
+            depth: GpuImage::null(),
+            framebuffer: vk::Framebuffer::null(),
+            readback: GpuBuffer::null(),
+        };
+        match target.create_parts(base) {
+            Ok(()) => Ok(target),
+            Err(e) => {
+                // SAFETY: nothing was submitted; null parts are skipped.
+                unsafe { target.destroy(base) };
+                Err(e)
+            }
+        }
+    }
+
+    fn create_parts(&mut self, base: &mut Base) -> Result<()> {
+        let extent = self.extent;
+        self.render_pass = create_render_pass(
             &base.device,
             COLOUR_FORMAT,
             base.depth_format,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
         )?;
-        let colour = base.create_image(
+        self.colour = base.create_image(
             "offscreen colour",
             extent,
             COLOUR_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
-        let depth = base.create_image(
+        self.depth = base.create_image(
             "offscreen depth",
             extent,
             base.depth_format,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
         )?;
-        let views = [colour.view, depth.view];
+        let views = [self.colour.view, self.depth.view];
         // SAFETY: plain Vulkan call.
-        let framebuffer = unsafe {
+        self.framebuffer = unsafe {
             base.device.create_framebuffer(
                 &vk::FramebufferCreateInfo::default()
-                    .render_pass(render_pass)
+                    .render_pass(self.render_pass)
                     .attachments(&views)
                     .width(extent.width)
                     .height(extent.height)
@@ -63,20 +83,13 @@ impl OffscreenTarget {
             )
         }
         .map_err(vk_error("creating the offscreen framebuffer"))?;
-        let readback = base.create_buffer(
+        self.readback = base.create_buffer(
             "offscreen readback",
             u64::from(extent.width) * u64::from(extent.height) * 4,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        Ok(OffscreenTarget {
-            extent,
-            render_pass,
-            colour,
-            depth,
-            framebuffer,
-            readback,
-        })
+        Ok(())
     }
 
     /// # Safety
@@ -120,9 +133,8 @@ impl HeadlessRenderer {
             width: size.0,
             height: size.1,
         };
-        // Each step that fails leaves what was made to `base`'s and `core`'s Drop; the leaf
-        // objects made so far are small and the process exits on the error anyway, but the
-        // device must not be destroyed with them alive under --validate, so free them here.
+        // A step that fails frees what the earlier steps made before `base` and `core` drop:
+        // the device must not be destroyed with objects alive (--validate would say so).
         let mut target = OffscreenTarget::new(&mut base, extent)?;
         let mut pipelines = match Pipelines::new(&base.device, target.render_pass) {
             Ok(p) => p,

@@ -98,13 +98,18 @@ impl SwapchainState {
         // SAFETY: plain Vulkan query on the swapchain just made.
         let images = unsafe { target.loader.get_swapchain_images(swapchain) }
             .map_err(vk_error("listing swapchain images"))?;
-        let depth = base.create_image(
-            "window depth",
-            extent,
-            base.depth_format,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            vk::ImageAspectFlags::DEPTH,
-        )?;
+        let depth = base
+            .create_image(
+                "window depth",
+                extent,
+                base.depth_format,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageAspectFlags::DEPTH,
+            )
+            .inspect_err(|_| {
+                // SAFETY: the new swapchain has not been used.
+                unsafe { target.loader.destroy_swapchain(swapchain, None) };
+            })?;
         let mut state = SwapchainState {
             swapchain,
             extent,
