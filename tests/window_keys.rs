@@ -194,7 +194,7 @@ fn centre(picture: &Picture, what: &str) -> (f64, f64) {
 fn the_window_obeys_the_keys_of_section_6() {
     let display = Display::start();
     let out_dir = scratch_dir("window-out");
-    let viewer = Viewer::start(&display, &out_dir);
+    let mut viewer = Viewer::start(&display, &out_dir);
 
     let rest = viewer.settled();
     assert!(rest.lit_count() > 500, "the rest pose is drawn at start");
@@ -331,6 +331,23 @@ fn the_window_obeys_the_keys_of_section_6() {
         );
     }
 
+    // Hidden (unmapped) while playing, then shown again: it keeps drawing, without errors.
+    viewer.key("p", 1);
+    display.tool("xdotool", &["windowunmap", "--sync", &viewer.window]);
+    std::thread::sleep(Duration::from_millis(300));
+    display.tool("xdotool", &["windowmap", "--sync", &viewer.window]);
+    display.tool("xdotool", &["windowfocus", "--sync", &viewer.window]);
+    let first = viewer.screenshot();
+    wait_for("the window to draw again after being hidden", || {
+        std::thread::sleep(Duration::from_millis(100));
+        let shot = viewer.screenshot();
+        (shot.lit_count() > 200 && shot != first).then_some(())
+    });
+    assert!(
+        viewer.process.try_wait().ok().flatten().is_none(),
+        "the viewer survives being hidden"
+    );
+
     // Resizing keeps drawing, at the new size.
     viewer.key("s", 1);
     display.tool("xdotool", &["windowsize", &viewer.window, "500", "700"]);
@@ -346,7 +363,7 @@ fn the_window_obeys_the_keys_of_section_6() {
 
     // q: exit status 0, and no validation error all along (teardown included).
     viewer.key("q", 1);
-    let mut viewer = viewer;
+
     let status = wait_for("q to end the viewer", || {
         viewer.process.try_wait().ok().flatten()
     });
