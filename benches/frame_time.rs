@@ -116,38 +116,44 @@ fn main() {
     );
     println!("| size | mode | {} | fps (1/period) |", COLUMNS.join(" | "));
     println!("|---|---|{}---|", "---|".repeat(COLUMNS.len()));
-    for size in ["800x600", "1280x720"] {
-        for mode in [DrawMode::Wire, DrawMode::Solid] {
-            let mut per_run: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
-            for _ in 0..RUNS {
-                let output = Command::new(&exe)
-                    .env(CHILD, format!("{size} {}", mode.name()))
-                    .env("DISPLAY", &display)
-                    .output()
-                    .expect("the benchmark child runs");
-                assert!(
-                    output.status.success(),
-                    "benchmark child failed: {}",
-                    String::from_utf8_lossy(&output.stderr)
-                );
-                let mut columns: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
-                for line in String::from_utf8_lossy(&output.stdout).lines() {
-                    for (k, value) in line.split(' ').enumerate() {
-                        columns[k].push(value.parse().expect("a number"));
-                    }
-                }
-                for (k, column) in columns.iter_mut().enumerate() {
-                    per_run[k].push(median(column));
+    let configurations: Vec<(&str, DrawMode)> = ["800x600", "1280x720"]
+        .into_iter()
+        .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
+        .collect();
+    // per_run[configuration][column][run]. The runs of the configurations are interleaved,
+    // so that a change in the machine's load (it is shared) falls on all of them alike.
+    let mut per_run = vec![vec![Vec::new(); COLUMNS.len()]; configurations.len()];
+    for _ in 0..RUNS {
+        for (c, (size, mode)) in configurations.iter().enumerate() {
+            let output = Command::new(&exe)
+                .env(CHILD, format!("{size} {}", mode.name()))
+                .env("DISPLAY", &display)
+                .output()
+                .expect("the benchmark child runs");
+            assert!(
+                output.status.success(),
+                "benchmark child failed: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
+            for line in String::from_utf8_lossy(&output.stdout).lines() {
+                for (k, value) in line.split(' ').enumerate() {
+                    columns[k].push(value.parse().expect("a number"));
                 }
             }
-            let medians: Vec<f64> = per_run.iter_mut().map(|runs| median(runs)).collect();
-            let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
-            println!(
-                "| {size} | {} | {} | {:.0} |",
-                mode.name(),
-                cells.join(" | "),
-                1e3 / medians[0]
-            );
+            for (k, column) in columns.iter_mut().enumerate() {
+                per_run[c][k].push(median(column));
+            }
         }
+    }
+    for ((size, mode), runs) in configurations.iter().zip(&mut per_run) {
+        let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
+        let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
+        println!(
+            "| {size} | {} | {} | {:.0} |",
+            mode.name(),
+            cells.join(" | "),
+            1e3 / medians[0]
+        );
     }
 }
