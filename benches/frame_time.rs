@@ -5,7 +5,8 @@
 //!
 //! `cargo bench --bench frame_time`. Each configuration runs in a fresh process (winit allows
 //! one event loop per process) RUNS times; each run draws FRAMES frames after WARM_UP. Printed:
-//! the median over runs of each run's median, in milliseconds, and frames per second.
+//! the median over runs of each run's median, in milliseconds, frames per second, and the
+//! median over runs of each run's 90th percentile of the frame period.
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -22,6 +23,13 @@ const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
 
 fn data(name: &str) -> String {
     format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `q` quantile (0..1) by nearest rank.
+fn quantile(values: &mut [f64], q: f64) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let rank = ((values.len() as f64 * q).ceil() as usize).clamp(1, values.len());
+    values[rank - 1]
 }
 
 fn median(values: &mut [f64]) -> f64 {
@@ -114,8 +122,8 @@ fn main() {
     println!(
         "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
     );
-    println!("| size | mode | {} | fps (1/period) |", COLUMNS.join(" | "));
-    println!("|---|---|{}---|", "---|".repeat(COLUMNS.len()));
+    println!("| size | mode | {} | fps (1/period) | period p90 |", COLUMNS.join(" | "));
+    println!("|---|---|{}---|---|", "---|".repeat(COLUMNS.len()));
     let configurations: Vec<(&str, DrawMode)> = ["800x600", "1280x720"]
         .into_iter()
         .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
@@ -123,6 +131,8 @@ fn main() {
     // per_run[configuration][column][run]. The runs of the configurations are interleaved,
     // so that a change in the machine's load (it is shared) falls on all of them alike.
     let mut per_run = vec![vec![Vec::new(); COLUMNS.len()]; configurations.len()];
+    // Each run's 90th percentile of the period: "sustained" means the slow frames too.
+    let mut slow = vec![Vec::new(); configurations.len()];
     for _ in 0..RUNS {
         for (c, (size, mode)) in configurations.iter().enumerate() {
             let output = Command::new(&exe)
@@ -141,19 +151,21 @@ fn main() {
                     columns[k].push(value.parse().expect("a number"));
                 }
             }
+            slow[c].push(quantile(&mut columns[0], 0.9));
             for (k, column) in columns.iter_mut().enumerate() {
                 per_run[c][k].push(median(column));
             }
         }
     }
-    for ((size, mode), runs) in configurations.iter().zip(&mut per_run) {
+    for (((size, mode), runs), slow) in configurations.iter().zip(&mut per_run).zip(&mut slow) {
         let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
         let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
         println!(
-            "| {size} | {} | {} | {:.0} |",
+            "| {size} | {} | {} | {:.0} | {:.3} |",
             mode.name(),
             cells.join(" | "),
-            1e3 / medians[0]
+            1e3 / medians[0],
+            median(slow)
         );
     }
 }
