@@ -62,11 +62,24 @@ fn child(spec: &str) {
     let config = parse_args(args).expect("benchmark arguments are valid");
     let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
         .expect("the course data loads");
+    // CPU time of this process (all its threads: skinning, lavapipe's rasteriser, the WSI)
+    // over the measured frames: unlike wall time, it hardly depends on the machine's load.
+    let cpu = std::rc::Rc::new(std::cell::Cell::new((0.0, 0.0)));
+    let hook_cpu = cpu.clone();
     let mut plan = BenchPlan {
         frames: WARM_UP + FRAMES,
         timings: Vec::new(),
+        on_frame: Some(Box::new(move |drawn| {
+            if drawn == WARM_UP {
+                hook_cpu.set((cpu_seconds("self"), 0.0));
+            } else if drawn == WARM_UP + FRAMES {
+                hook_cpu.set((hook_cpu.get().0, cpu_seconds("self")));
+            }
+        })),
     };
     run_viewer_benchmark(&config, &scene, &mut plan).expect("the viewer runs");
+    let (cpu_start, cpu_end) = cpu.get();
+    eprintln!("cpu {}", (cpu_end - cpu_start) * 1e3 / FRAMES as f64);
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     for pair in plan.timings[WARM_UP - 1..].windows(2) {
         let ((_, before), (t, end)) = (pair[0], pair[1]);
@@ -81,6 +94,22 @@ fn child(spec: &str) {
             ms(t.present)
         );
     }
+}
+
+/// User + system CPU seconds of a process (`self` or a pid), all threads, from /proc.
+fn cpu_seconds(process: &str) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{process}/stat")).unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |k: usize| {
+        fields
+            .get(k)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    // Linux reports in USER_HZ, 100 on every mainstream configuration.
+    (ticks(11) + ticks(12)) / 100.0
 }
 
 struct Xvfb(Child);
@@ -108,6 +137,7 @@ fn main() {
         .stderr(Stdio::null())
         .spawn()
         .expect("Xvfb starts (Debian: xvfb)");
+    let xvfb_pid = server.id().to_string();
     let _server = Xvfb(server);
     let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
     let start = Instant::now();
@@ -122,8 +152,11 @@ fn main() {
     println!(
         "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
     );
-    println!("| size | mode | {} | fps (1/period) | period p90 |", COLUMNS.join(" | "));
-    println!("|---|---|{}---|---|", "---|".repeat(COLUMNS.len()));
+    println!(
+        "| size | mode | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
+        COLUMNS.join(" | ")
+    );
+    println!("|---|---|{}---|---|---|---|", "---|".repeat(COLUMNS.len()));
     let configurations: Vec<(&str, DrawMode)> = ["800x600", "1280x720"]
         .into_iter()
         .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
@@ -133,13 +166,28 @@ fn main() {
     let mut per_run = vec![vec![Vec::new(); COLUMNS.len()]; configurations.len()];
     // Each run's 90th percentile of the period: "sustained" means the slow frames too.
     let mut slow = vec![Vec::new(); configurations.len()];
+    // Each run's CPU ms per frame: the viewer's, and the X server's (which receives every
+    // frame's pixels from lavapipe's software presentation).
+    let mut cpu = vec![Vec::new(); configurations.len()];
+    let mut server_cpu = vec![Vec::new(); configurations.len()];
     for _ in 0..RUNS {
         for (c, (size, mode)) in configurations.iter().enumerate() {
+            let server_before = cpu_seconds(&xvfb_pid);
             let output = Command::new(&exe)
                 .env(CHILD, format!("{size} {}", mode.name()))
                 .env("DISPLAY", &display)
                 .output()
                 .expect("the benchmark child runs");
+            let server_ms = (cpu_seconds(&xvfb_pid) - server_before) * 1e3;
+            server_cpu[c].push(server_ms / (WARM_UP + FRAMES) as f64);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            if let Some(ms) = stderr
+                .lines()
+                .find_map(|l| l.strip_prefix("cpu "))
+                .and_then(|v| v.parse::<f64>().ok())
+            {
+                cpu[c].push(ms);
+            }
             assert!(
                 output.status.success(),
                 "benchmark child failed: {}",
@@ -157,15 +205,22 @@ fn main() {
             }
         }
     }
-    for (((size, mode), runs), slow) in configurations.iter().zip(&mut per_run).zip(&mut slow) {
+    for (c, (((size, mode), runs), slow)) in configurations
+        .iter()
+        .zip(&mut per_run)
+        .zip(&mut slow)
+        .enumerate()
+    {
         let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
         let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
         println!(
-            "| {size} | {} | {} | {:.0} | {:.3} |",
+            "| {size} | {} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
             mode.name(),
             cells.join(" | "),
             1e3 / medians[0],
-            median(slow)
+            median(slow),
+            median(&mut cpu[c]),
+            median(&mut server_cpu[c])
         );
     }
 }

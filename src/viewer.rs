@@ -65,6 +65,8 @@ pub struct BenchPlan {
     pub frames: usize,
     /// Each drawn frame's split, and when its draw ended (for the frame period).
     pub timings: Vec<(FrameTimings, Instant)>,
+    /// Called after each drawn frame with the number drawn so far (e.g. to read CPU time).
+    pub on_frame: Option<Box<dyn FnMut(usize)>>,
 }
 
 struct Viewer<'a> {
@@ -244,6 +246,10 @@ impl Viewer<'_> {
                 });
                 if let Some(plan) = self.bench.as_mut() {
                     plan.timings.push((timings, Instant::now()));
+                    let drawn = plan.timings.len();
+                    if let Some(hook) = plan.on_frame.as_mut() {
+                        hook(drawn);
+                    }
                     if plan.timings.len() >= plan.frames {
                         event_loop.exit();
                     }
