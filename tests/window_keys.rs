@@ -260,6 +260,17 @@ fn the_window_obeys_the_keys_of_section_6() {
             viewer.title().contains(name).then_some(())
         });
     }
+    // Keys are typed characters: with Caps Lock on, the d key types D.
+    viewer.key("Caps_Lock", 1);
+    viewer.key("d", 1);
+    wait_for("Caps Lock + d to select dual quaternions", || {
+        viewer.title().contains("dq").then_some(())
+    });
+    viewer.key("Caps_Lock", 1);
+    viewer.key("b", 1);
+    wait_for("b to select linear again", || {
+        viewer.title().contains("linear").then_some(())
+    });
 
     let (x0, y0) = centre(&rest, "rest");
     // →: the camera moves +x, the figure left.
