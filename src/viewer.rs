@@ -61,9 +61,12 @@ impl Playback {
 
 /// Everything the benchmark needs to drive the real per-frame path.
 pub struct BenchPlan {
-    /// Frames to draw while playing, after a few to warm up.
+    /// Frames to draw while playing; then the viewer exits.
     pub frames: usize,
-    pub timings: Vec<FrameTimings>,
+    /// Each drawn frame's split, and when its draw ended (for the frame period).
+    pub timings: Vec<(FrameTimings, Instant)>,
+    /// Called after each drawn frame with the number drawn so far (e.g. to read CPU time).
+    pub on_frame: Option<Box<dyn FnMut(usize)>>,
 }
 
 struct Viewer<'a> {
@@ -78,6 +81,9 @@ struct Viewer<'a> {
     // The renderer is declared (and dropped) before the window it draws into.
     renderer: Option<WindowRenderer>,
     window: Option<Window>,
+    /// The window's inner size as last reported by Resized (asking X each frame is a round
+    /// trip to the server).
+    size: PhysicalSize<u32>,
     failure: Option<Error>,
     frame_time: Option<Duration>,
     title_shown: Instant,
@@ -125,6 +131,7 @@ fn run(config: &Config, scene: &Scene, bench: Option<&mut BenchPlan>) -> Result<
         mode: config.mode,
         renderer: None,
         window: None,
+        size: PhysicalSize::new(config.size.0, config.size.1),
         failure: None,
         frame_time: None,
         title_shown: Instant::now(),
@@ -176,6 +183,7 @@ impl Viewer<'_> {
                 &self.scene.edges,
             )
         }?;
+        self.size = window.inner_size();
         self.renderer = Some(renderer);
         self.window = Some(window);
         self.update_title(true);
@@ -237,7 +245,11 @@ impl Viewer<'_> {
                     Some(old) => old.mul_f64(0.9) + t.mul_f64(0.1),
                 });
                 if let Some(plan) = self.bench.as_mut() {
-                    plan.timings.push(timings);
+                    plan.timings.push((timings, Instant::now()));
+                    let drawn = plan.timings.len();
+                    if let Some(hook) = plan.on_frame.as_mut() {
+                        hook(drawn);
+                    }
                     if plan.timings.len() >= plan.frames {
                         event_loop.exit();
                     }
@@ -330,7 +342,8 @@ impl ApplicationHandler for Viewer<'_> {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(_) => {
+            WindowEvent::Resized(size) => {
+                self.size = size;
                 if let Some(renderer) = self.renderer.as_mut() {
                     renderer.resized();
                 }
@@ -377,10 +390,7 @@ impl ApplicationHandler for Viewer<'_> {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        let has_area = self
-            .window
-            .as_ref()
-            .is_some_and(|w| w.inner_size().width > 0 && w.inner_size().height > 0);
+        let has_area = self.window.is_some() && self.size.width > 0 && self.size.height > 0;
         match (self.playback, has_area) {
             // Playing: draw continuously; presentation paces the loop.
             (Playback::Playing { .. }, true) => {

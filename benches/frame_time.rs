@@ -1,0 +1,226 @@
+//! Frame time of the viewer on its real per-frame path (SPEC §10, issue 3): person-small +
+//! rundive playing in a real window under its own Xvfb server, at 800×600 and 1280×720, wire
+//! and solid, with the split of each frame (GPU wait, acquire, skinning written straight into
+//! the mapped vertex slice, command recording, submit + present).
+//!
+//! `cargo bench --bench frame_time`. Each configuration runs in a fresh process (winit allows
+//! one event loop per process) RUNS times; each run draws FRAMES frames after WARM_UP. Printed:
+//! the median over runs of each run's median, in milliseconds, frames per second, and the
+//! median over runs of each run's 90th percentile of the frame period.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use personviewer::cli::{parse_args, DrawMode};
+use personviewer::scene::{load_scene, Reporter};
+use personviewer::viewer::{run_viewer_benchmark, BenchPlan};
+
+const RUNS: usize = 5;
+const WARM_UP: usize = 60;
+const FRAMES: usize = 400;
+const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
+
+fn data(name: &str) -> String {
+    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `q` quantile (0..1) by nearest rank.
+fn quantile(values: &mut [f64], q: f64) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let rank = ((values.len() as f64 * q).ceil() as usize).clamp(1, values.len());
+    values[rank - 1]
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) * 0.5
+    }
+}
+
+/// The columns: what each number is.
+const COLUMNS: [&str; 7] = [
+    "period", "draw", "gpu wait", "acquire", "skinning", "record", "present",
+];
+
+/// In the child: run the viewer and print one line per frame, the COLUMNS in ms.
+fn child(spec: &str) {
+    let (size, mode) = spec.split_once(' ').expect("child spec is 'WxH mode'");
+    let args = [
+        data("person-small.obj"),
+        data("rundive.bvh"),
+        "--size".into(),
+        size.into(),
+        "--mode".into(),
+        mode.into(),
+        "--quiet".into(),
+    ];
+    let config = parse_args(args).expect("benchmark arguments are valid");
+    let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
+        .expect("the course data loads");
+    // CPU time of this process (all its threads: skinning, lavapipe's rasteriser, the WSI)
+    // over the measured frames: unlike wall time, it hardly depends on the machine's load.
+    let cpu = std::rc::Rc::new(std::cell::Cell::new((0.0, 0.0)));
+    let hook_cpu = cpu.clone();
+    let mut plan = BenchPlan {
+        frames: WARM_UP + FRAMES,
+        timings: Vec::new(),
+        on_frame: Some(Box::new(move |drawn| {
+            if drawn == WARM_UP {
+                hook_cpu.set((cpu_seconds("self"), 0.0));
+            } else if drawn == WARM_UP + FRAMES {
+                hook_cpu.set((hook_cpu.get().0, cpu_seconds("self")));
+            }
+        })),
+    };
+    run_viewer_benchmark(&config, &scene, &mut plan).expect("the viewer runs");
+    let (cpu_start, cpu_end) = cpu.get();
+    eprintln!("cpu {}", (cpu_end - cpu_start) * 1e3 / FRAMES as f64);
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for pair in plan.timings[WARM_UP - 1..].windows(2) {
+        let ((_, before), (t, end)) = (pair[0], pair[1]);
+        println!(
+            "{} {} {} {} {} {} {}",
+            ms(end - before),
+            ms(t.total),
+            ms(t.gpu_wait),
+            ms(t.acquire),
+            ms(t.skinning),
+            ms(t.record),
+            ms(t.present)
+        );
+    }
+}
+
+/// User + system CPU seconds of a process (`self` or a pid), all threads, from /proc.
+fn cpu_seconds(process: &str) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{process}/stat")).unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |k: usize| {
+        fields
+            .get(k)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    // Linux reports in USER_HZ, 100 on every mainstream configuration.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn main() {
+    if let Ok(spec) = std::env::var(CHILD) {
+        child(&spec);
+        return;
+    }
+    let mut number = 700 + std::process::id() % 200;
+    while PathBuf::from(format!("/tmp/.X11-unix/X{number}")).exists() {
+        number += 1;
+    }
+    let display = format!(":{number}");
+    let server = Command::new("Xvfb")
+        .args([&display, "-screen", "0", "1920x1080x24", "-nolisten", "tcp"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("Xvfb starts (Debian: xvfb)");
+    let xvfb_pid = server.id().to_string();
+    let _server = Xvfb(server);
+    let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+    let start = Instant::now();
+    while !socket.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "Xvfb did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let exe = std::env::current_exe().expect("the bench knows its own path");
+    println!(
+        "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
+    );
+    println!(
+        "| size | mode | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
+        COLUMNS.join(" | ")
+    );
+    println!("|---|---|{}---|---|---|---|", "---|".repeat(COLUMNS.len()));
+    let configurations: Vec<(&str, DrawMode)> = ["800x600", "1280x720"]
+        .into_iter()
+        .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
+        .collect();
+    // per_run[configuration][column][run]. The runs of the configurations are interleaved,
+    // so that a change in the machine's load (it is shared) falls on all of them alike.
+    let mut per_run = vec![vec![Vec::new(); COLUMNS.len()]; configurations.len()];
+    // Each run's 90th percentile of the period: "sustained" means the slow frames too.
+    let mut slow = vec![Vec::new(); configurations.len()];
+    // Each run's CPU ms per frame: the viewer's, and the X server's (which receives every
+    // frame's pixels from lavapipe's software presentation).
+    let mut cpu = vec![Vec::new(); configurations.len()];
+    let mut server_cpu = vec![Vec::new(); configurations.len()];
+    for _ in 0..RUNS {
+        for (c, (size, mode)) in configurations.iter().enumerate() {
+            let server_before = cpu_seconds(&xvfb_pid);
+            let output = Command::new(&exe)
+                .env(CHILD, format!("{size} {}", mode.name()))
+                .env("DISPLAY", &display)
+                .output()
+                .expect("the benchmark child runs");
+            let server_ms = (cpu_seconds(&xvfb_pid) - server_before) * 1e3;
+            server_cpu[c].push(server_ms / (WARM_UP + FRAMES) as f64);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            if let Some(ms) = stderr
+                .lines()
+                .find_map(|l| l.strip_prefix("cpu "))
+                .and_then(|v| v.parse::<f64>().ok())
+            {
+                cpu[c].push(ms);
+            }
+            assert!(
+                output.status.success(),
+                "benchmark child failed: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
+            for line in String::from_utf8_lossy(&output.stdout).lines() {
+                for (k, value) in line.split(' ').enumerate() {
+                    columns[k].push(value.parse().expect("a number"));
+                }
+            }
+            slow[c].push(quantile(&mut columns[0], 0.9));
+            for (k, column) in columns.iter_mut().enumerate() {
+                per_run[c][k].push(median(column));
+            }
+        }
+    }
+    for (c, (((size, mode), runs), slow)) in configurations
+        .iter()
+        .zip(&mut per_run)
+        .zip(&mut slow)
+        .enumerate()
+    {
+        let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
+        let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
+        println!(
+            "| {size} | {} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
+            mode.name(),
+            cells.join(" | "),
+            1e3 / medians[0],
+            median(slow),
+            median(&mut cpu[c]),
+            median(&mut server_cpu[c])
+        );
+    }
+}
