@@ -24,6 +24,8 @@
 mod dual_quaternion;
 mod linear;
 mod pose_out;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 mod spherical;
 
 use glam::{DMat4, DVec3};
@@ -90,9 +92,22 @@ struct Influences {
     start: Vec<u32>,
     bone: Vec<u32>,
     weight: Vec<f64>,
-    /// `weight` rounded to f32, for the render path.
+    /// `weight` rounded to f32, for the portable render path.
     weight_f32: Vec<f32>,
+    /// Bone and weight in one word for the AVX2 render path, which is bound by memory
+    /// traffic at a million vertices: bone in bits 0–7, weight × [`PACKED_WEIGHT_ONE`] in bits
+    /// 8–31, each row's quantised weights summing to exactly [`PACKED_WEIGHT_ONE`] (so
+    /// the blended transform stays affine). Steps of 6e-8 are as fine as f32's own rounding
+    /// of a weight near 1. Empty when a bone id does not fit 8 bits or a weight is outside
+    /// [0, 1] (a hand-made W); the portable kernels serve those.
+    packed: Vec<u32>,
 }
+
+/// The packed weight that stands for 1 (24 bits).
+const PACKED_WEIGHT_ONE: u32 = (1 << 24) - 1;
+
+/// Bone ids that fit the packed influences.
+const PACKED_MAX_BONES: usize = 256;
 
 impl Influences {
     fn range(&self, vertex: usize) -> std::ops::Range<usize> {
@@ -138,7 +153,39 @@ impl Influences {
             }
             influences.start.push(influences.bone.len() as u32);
         }
+        influences.packed = influences.pack(bone_count).unwrap_or_default();
         influences
+    }
+
+    /// The packed words (see `packed`), or `None` when some row cannot be packed.
+    fn pack(&self, bone_count: usize) -> Option<Vec<u32>> {
+        if bone_count > PACKED_MAX_BONES {
+            return None;
+        }
+        let mut packed = Vec::with_capacity(self.bone.len());
+        for i in 0..self.start.len() - 1 {
+            let range = self.range(i);
+            let first = packed.len();
+            let mut total: i64 = 0;
+            for (&bone, &w) in self.bone[range.clone()].iter().zip(&self.weight[range]) {
+                if !(0.0..=1.0).contains(&w) {
+                    return None;
+                }
+                let q = (w * PACKED_WEIGHT_ONE as f64).round() as u32;
+                total += i64::from(q);
+                packed.push(bone | (q << 8));
+            }
+            if packed.len() > first {
+                // Rounding leaves the row a few steps off 1: the heaviest weight takes them.
+                let residual = i64::from(PACKED_WEIGHT_ONE) - total;
+                let heaviest = i64::from(packed[first] >> 8) + residual;
+                if !(0..=i64::from(PACKED_WEIGHT_ONE)).contains(&heaviest) {
+                    return None;
+                }
+                packed[first] = (packed[first] & 0xFF) | ((heaviest as u32) << 8);
+            }
+        }
+        Some(packed)
     }
 }
 
@@ -235,6 +282,24 @@ impl Skinning {
     pub fn skin_into(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
         self.check_sizes(bone_transforms);
         assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
+        #[cfg(target_arch = "x86_64")]
+        if simd::available() && !self.influences.packed.is_empty() {
+            self.skin_into_avx2(method, bone_transforms, out);
+            return;
+        }
+        self.skin_into_portable(method, bone_transforms, out);
+    }
+
+    /// [`Skinning::skin_into`] with the portable kernels (any CPU; also the reference the
+    /// AVX2 kernels are tested against).
+    pub fn skin_into_portable(
+        &self,
+        method: SkinMethod,
+        bone_transforms: &[DMat4],
+        out: &mut [Vertex],
+    ) {
+        self.check_sizes(bone_transforms);
+        assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
         match method {
             SkinMethod::Linear => {
                 let pose = linear::Pose32::new(bone_transforms);
@@ -252,6 +317,32 @@ impl Skinning {
                 let pose = dual_quaternion::Pose32::new(bone_transforms);
                 self.for_chunks(out, |first, chunk| {
                     dual_quaternion::skin_chunk(self, &pose, first, chunk)
+                });
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn skin_into_avx2(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
+        // SAFETY (all three calls): `simd::available()` said this CPU has AVX2 and FMA, the
+        // only precondition of the `#[target_feature]` kernels.
+        match method {
+            SkinMethod::Linear => {
+                let bones = simd::linear_bones(bone_transforms);
+                self.for_chunks(out, |first, chunk| unsafe {
+                    simd::linear_chunk(self, &bones, first, chunk)
+                });
+            }
+            SkinMethod::Spherical => {
+                let pose = self.spherical.pose(bone_transforms).to_f32();
+                self.for_chunks(out, |first, chunk| unsafe {
+                    simd::spherical_chunk(self, &pose, first, chunk)
+                });
+            }
+            SkinMethod::DualQuaternion => {
+                let pose = simd::dual_pose(bone_transforms);
+                self.for_chunks(out, |first, chunk| unsafe {
+                    simd::dual_quaternion_chunk(self, &pose, first, chunk)
                 });
             }
         }

@@ -213,26 +213,32 @@ fn render_path_agrees_with_the_f64_path_for_all_three() {
         let transforms = scene.skeleton.bone_transforms_at(&scene.bvh, Some(frame));
         for method in SkinMethod::ALL {
             let (positions, normals) = skinning.skin_f64(method, &transforms);
-            out.fill(Vertex::default());
-            skinning.skin_into(method, &transforms, &mut out);
-            let mut position_error: f64 = 0.0;
-            let mut normal_error: f64 = 0.0;
-            let mut unit_error: f64 = 0.0;
-            for (i, vertex) in out.iter().enumerate() {
-                let p = DVec3::from(vertex.position.map(f64::from));
-                let n = DVec3::from(vertex.normal.map(f64::from));
-                position_error = position_error.max(p.distance(positions[i]));
-                normal_error = normal_error.max(n.distance(normals[i]));
-                unit_error = unit_error.max((n.length() - 1.0).abs());
-            }
-            // f32 carries about 7 digits: 1e-5 of the height is a generous bound on its
-            // rounding, and far below any real difference between methods or frames.
-            assert!(
+            for (path, portable) in [("fastest", false), ("portable", true)] {
+                out.fill(Vertex::default());
+                if portable {
+                    skinning.skin_into_portable(method, &transforms, &mut out);
+                } else {
+                    skinning.skin_into(method, &transforms, &mut out);
+                }
+                let mut position_error: f64 = 0.0;
+                let mut normal_error: f64 = 0.0;
+                let mut unit_error: f64 = 0.0;
+                for (i, vertex) in out.iter().enumerate() {
+                    let p = DVec3::from(vertex.position.map(f64::from));
+                    let n = DVec3::from(vertex.normal.map(f64::from));
+                    position_error = position_error.max(p.distance(positions[i]));
+                    normal_error = normal_error.max(n.distance(normals[i]));
+                    unit_error = unit_error.max((n.length() - 1.0).abs());
+                }
+                // f32 carries about 7 digits: 1e-5 of the height is a generous bound on its
+                // rounding, and far below any real difference between methods or frames.
+                assert!(
                 position_error <= 1e-5 * height && normal_error <= 1e-4 && unit_error <= 1e-5,
-                "frame {frame}, {}: the f32 render path should match the f64 path (positions within {:e}, normals within 1e-4 and unit), differs by {position_error:e}, {normal_error:e}, |n|−1 up to {unit_error:e}",
+                "frame {frame}, {} ({path} kernel): the f32 render path should match the f64 path (positions within {:e}, normals within 1e-4 and unit), differs by {position_error:e}, {normal_error:e}, |n|−1 up to {unit_error:e}",
                 method.name(),
                 1e-5 * height
             );
+            }
         }
     }
 }

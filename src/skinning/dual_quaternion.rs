@@ -35,6 +35,11 @@ impl DualQuaternion64 {
             dual: DVec4::from(dual),
         }
     }
+
+    /// Real and dual parts, (x, y, z, w) each.
+    pub(super) fn parts(&self) -> (DVec4, DVec4) {
+        (self.real, self.dual)
+    }
 }
 
 /// Rotates `v` by the unit quaternion `q` (x, y, z, w): `v + 2 q⃗ × (q⃗ × v + w v)`.

@@ -238,7 +238,7 @@ fn centre_of_rotation(
     }
     let (values, vectors) = symmetric_eigen(normal_matrix);
     let largest = values.iter().copied().fold(0.0, f64::max);
-    if !(largest > CENTRE_RANK_FLOOR) {
+    if largest.is_nan() || largest <= CENTRE_RANK_FLOOR {
         return reference;
     }
     // Solve for the step from the reference, so that dropped directions leave it unchanged.
@@ -343,6 +343,7 @@ impl Pose64 {
 }
 
 /// Skins vertices `first..first + out.len()` into `out`.
+#[inline(always)]
 pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: &mut [Vertex]) {
     let binding = &skinning.spherical;
     let range = first..first + out.len();

@@ -1,0 +1,226 @@
+//! Per-frame skinning time (`Skinning::skin_into`, positions and normals, f32, all cores) for
+//! meshes of about 10 000, 100 000 and 1 000 000 vertices and the three methods, each next to
+//! a copy of the same number of output bytes measured in the same run (the machine's
+//! streaming bandwidth for that size).
+//!
+//! The meshes are person-small rigged to rundive (our own rig), then subdivided here: every
+//! triangle cut into n² by splitting each edge into n (vertices on shared edges shared), the
+//! positions, normals and rows of W interpolated barycentrically at the new vertices. Skinning
+//! does not look at faces, so only the vertices are made.
+//!
+//! `cargo bench --bench skinning [-- FRAMES]`: FRAMES motion frames spread over rundive
+//! (default 40), timed one after another, methods and copies interleaved frame by frame so
+//! that all see the same machine; medians reported.
+
+use std::collections::HashMap;
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use glam::{DMat4, DVec3};
+use personviewer::frame::Vertex;
+use personviewer::scene::{load_scene, Reporter, Scene};
+use personviewer::skinning::{SkinMethod, Skinning};
+use rayon::prelude::*;
+
+const MESH: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/data/person-small.obj"
+);
+const MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/rundive.bvh");
+
+/// Edge splits giving about 14 000, 88 000 and 1 010 000 vertices from person-small.
+const SUBDIVISIONS: [usize; 3] = [2, 5, 17];
+
+/// Warm-up calls of each kernel before timing (page faults, caches, thread pool).
+const WARM_UP: usize = 3;
+
+/// The vertices of `scene`'s mesh with every triangle split into n² (n ≥ 1).
+struct Subdivided {
+    positions: Vec<DVec3>,
+    normals: Vec<DVec3>,
+    /// Dense column-major W over the new vertices.
+    weights: Vec<f64>,
+}
+
+fn subdivide(scene: &Scene, n: usize) -> Subdivided {
+    let v = scene.mesh.positions.len();
+    let b = scene.rig.bone_count;
+    // New vertices as barycentric combinations (vertex, weight) of the original ones.
+    let mut recipes: Vec<[(u32, f64); 3]> = (0..v as u32)
+        .map(|i| [(i, 1.0), (i, 0.0), (i, 0.0)])
+        .collect();
+    let mut edge_start: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut edge_points = |recipes: &mut Vec<[(u32, f64); 3]>, a: u32, c: u32| -> u32 {
+        let key = (a.min(c), a.max(c));
+        *edge_start.entry(key).or_insert_with(|| {
+            let start = recipes.len() as u32;
+            for t in 1..n {
+                let s = t as f64 / n as f64;
+                recipes.push([(key.0, 1.0 - s), (key.1, s), (key.0, 0.0)]);
+            }
+            start
+        })
+    };
+    for &[a, c, d] in &scene.triangles {
+        // The edges' points are made once, shared by both triangles along them.
+        edge_points(&mut recipes, a, c);
+        edge_points(&mut recipes, c, d);
+        edge_points(&mut recipes, d, a);
+        for i in 1..n {
+            for j in 1..n - i {
+                let k = n - i - j;
+                let (fi, fj, fk) = (i as f64, j as f64, k as f64);
+                let nf = n as f64;
+                recipes.push([(a, fi / nf), (c, fj / nf), (d, fk / nf)]);
+            }
+        }
+    }
+    let count = recipes.len();
+    let positions: Vec<DVec3> = recipes
+        .par_iter()
+        .map(|r| {
+            r.iter()
+                .map(|&(i, w)| w * scene.mesh.positions[i as usize])
+                .sum()
+        })
+        .collect();
+    let normals: Vec<DVec3> = recipes
+        .par_iter()
+        .map(|r| {
+            r.iter()
+                .map(|&(i, w)| w * scene.rest_normals[i as usize])
+                .sum::<DVec3>()
+                .normalize_or(DVec3::Y)
+        })
+        .collect();
+    let mut weights = vec![0.0; count * b];
+    weights
+        .par_chunks_mut(count)
+        .enumerate()
+        .for_each(|(j, column)| {
+            for (slot, r) in column.iter_mut().zip(&recipes) {
+                *slot = r
+                    .iter()
+                    .map(|&(i, w)| w * scene.rig.weight(i as usize, j))
+                    .sum();
+            }
+        });
+    Subdivided {
+        positions,
+        normals,
+        weights,
+    }
+}
+
+fn median(samples: &mut [f64]) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    let m = samples.len() / 2;
+    if samples.len() % 2 == 1 {
+        samples[m]
+    } else {
+        0.5 * (samples[m - 1] + samples[m])
+    }
+}
+
+fn time_ms(f: impl FnOnce()) -> f64 {
+    let started = Instant::now();
+    f();
+    started.elapsed().as_secs_f64() * 1e3
+}
+
+/// Copies `from` into `to` on all cores, in chunks as the skinning writes its output.
+fn parallel_copy(from: &[Vertex], to: &mut [Vertex]) {
+    to.par_chunks_mut(4096)
+        .zip(from.par_chunks(4096))
+        .for_each(|(t, f)| t.copy_from_slice(f));
+}
+
+fn main() {
+    let frame_count: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(40);
+    let scene = load_scene(
+        Path::new(MESH),
+        Path::new(MOTION),
+        &Reporter { quiet: true },
+    )
+    .expect("person-small and rundive load and rig");
+    let frames: Vec<usize> = (0..frame_count)
+        .map(|k| k * scene.bvh.frame_count / frame_count)
+        .collect();
+    let transforms: Vec<Vec<DMat4>> = frames
+        .iter()
+        .map(|&f| scene.skeleton.bone_transforms_at(&scene.bvh, Some(f)))
+        .collect();
+    println!(
+        "skinning bench: person-small ({} vertices) subdivided, rundive, {} frames per kernel, {} threads",
+        scene.mesh.positions.len(),
+        frame_count,
+        rayon::current_num_threads()
+    );
+    println!();
+    println!("| vertices | weights/vertex | B sets | copy 1 thread | copy all threads | b | B | D | b / copy | B / b | D / b |");
+    println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+    for n in SUBDIVISIONS {
+        let mesh = subdivide(&scene, n);
+        let skinning = Skinning::from_weights(
+            &mesh.positions,
+            &mesh.normals,
+            &mesh.weights,
+            scene.rig.bone_count,
+        );
+        drop(mesh.weights);
+        let v = skinning.vertex_count();
+        let source: Vec<Vertex> = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(p, n)| Vertex {
+                position: p.as_vec3().into(),
+                normal: n.as_vec3().into(),
+            })
+            .collect();
+        let mut out = vec![Vertex::default(); v];
+        for _ in 0..WARM_UP {
+            out.copy_from_slice(&source);
+            parallel_copy(&source, &mut out);
+            for method in SkinMethod::ALL {
+                skinning.skin_into(method, &transforms[0], &mut out);
+            }
+        }
+        // Samples: [copy 1 thread, copy all threads, b, B, D], interleaved frame by frame.
+        let mut samples: [Vec<f64>; 5] = Default::default();
+        for t in &transforms {
+            samples[0].push(time_ms(|| out.copy_from_slice(black_box(&source))));
+            black_box(&out);
+            samples[1].push(time_ms(|| parallel_copy(black_box(&source), &mut out)));
+            black_box(&out);
+            for (k, method) in SkinMethod::ALL.into_iter().enumerate() {
+                samples[2 + k].push(time_ms(|| skinning.skin_into(method, t, &mut out)));
+                black_box(&out);
+            }
+        }
+        let [copy1, copy, linear, spherical, dual] = samples.map(|mut s| median(&mut s));
+        println!(
+            "| {} | {:.2} | {} | {:.3} ms | {:.3} ms | {:.3} ms | {:.3} ms | {:.3} ms | {:.2} | {:.2} | {:.2} |",
+            v,
+            skinning.influence_count() as f64 / v as f64,
+            skinning.spherical_set_count(),
+            copy1,
+            copy,
+            linear,
+            spherical,
+            dual,
+            linear / copy,
+            spherical / linear,
+            dual / linear
+        );
+    }
+    println!();
+    println!(
+        "medians over {frame_count} frames; copy = {} bytes per vertex (one output Vertex) read and written",
+        std::mem::size_of::<Vertex>()
+    );
+}
