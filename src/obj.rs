@@ -12,6 +12,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::numfmt::push_f64;
 use crate::text::{lines, parse_finite, read_text_file};
 
 /// One corner of a face: 0-based indices into the mesh's `v`, `vt` and `vn` lists.
@@ -174,7 +175,6 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     let mut face_lines: Vec<usize> = Vec::new();
     let mut last_line = 0;
     for (line_no, line) in lines(text) {
-        last_line = line_no;
         let content = match line.find('#') {
             Some(cut) => &line[..cut],
             None => line,
@@ -183,6 +183,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         let Some(keyword) = fields.next() else {
             continue;
         };
+        last_line = line_no;
         match keyword {
             "v" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;
@@ -271,18 +272,24 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     // Forward references: now that every list is complete, every index must name an entry.
     for (f, &line_no) in face_lines.iter().enumerate() {
         for c in mesh.face(f) {
-            check_index(path, line_no, c.v, mesh.positions.len(), "vertex")?;
+            check_index(
+                path,
+                line_no,
+                c.v,
+                mesh.positions.len(),
+                ("vertex", "vertices"),
+            )?;
             if let Some(vt) = c.vt {
                 check_index(
                     path,
                     line_no,
                     vt,
                     mesh.texcoords.len(),
-                    "texture coordinate",
+                    ("texture coordinate", "texture coordinates"),
                 )?;
             }
             if let Some(vn) = c.vn {
-                check_index(path, line_no, vn, mesh.normals.len(), "normal")?;
+                check_index(path, line_no, vn, mesh.normals.len(), ("normal", "normals"))?;
             }
         }
     }
@@ -316,7 +323,13 @@ fn check_count(path: &Path, line: usize, count: usize, what: &str) -> Result<()>
     }
 }
 
-fn check_index(path: &Path, line: usize, index: u32, count: usize, what: &str) -> Result<()> {
+fn check_index(
+    path: &Path,
+    line: usize,
+    index: u32,
+    count: usize,
+    (one, many): (&str, &str),
+) -> Result<()> {
     if (index as usize) < count {
         Ok(())
     } else {
@@ -324,9 +337,9 @@ fn check_index(path: &Path, line: usize, index: u32, count: usize, what: &str) -
             path,
             line,
             format!(
-                "face refers to {what} {}, but the file has {count} {what}{}",
+                "face refers to {one} {}, but the file has {count} {}",
                 index as u64 + 1,
-                if count == 1 { "" } else { "s" }
+                if count == 1 { one } else { many }
             ),
         ))
     }
@@ -492,23 +505,34 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
     out.push_str("# written by personviewer\n");
     let mut extras = mesh.position_extras.iter().peekable();
     for (i, p) in positions.iter().enumerate() {
-        let _ = write!(out, "v {} {} {}", p.x, p.y, p.z);
+        out.push('v');
+        for value in [p.x, p.y, p.z] {
+            out.push(' ');
+            push_f64(&mut out, value);
+        }
         if let Some((_, extra)) = extras.next_if(|(index, _)| *index as usize == i) {
-            for value in extra {
-                let _ = write!(out, " {value}");
+            for &value in extra {
+                out.push(' ');
+                push_f64(&mut out, value);
             }
         }
         out.push('\n');
     }
     for uvw in &mesh.texcoords {
         out.push_str("vt");
-        for value in uvw {
-            let _ = write!(out, " {value}");
+        for &value in uvw {
+            out.push(' ');
+            push_f64(&mut out, value);
         }
         out.push('\n');
     }
     for n in normals {
-        let _ = writeln!(out, "vn {} {} {}", n.x, n.y, n.z);
+        out.push_str("vn");
+        for value in [n.x, n.y, n.z] {
+            out.push(' ');
+            push_f64(&mut out, value);
+        }
+        out.push('\n');
     }
     let mut statements = mesh.passthrough.iter().peekable();
     for f in 0..=mesh.face_count() {
