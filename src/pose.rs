@@ -9,35 +9,19 @@ use crate::camera::Bounds;
 use crate::frame::Vertex;
 use crate::scene::Scene;
 use crate::skeleton::world_transforms;
-use crate::skinning::SkinMethod;
+use crate::skinning::{SkinMethod, Skinning};
 
 /// Skins a scene's mesh and places its bones, frame by frame.
 pub struct Poser<'a> {
     scene: &'a Scene,
-    /// Per vertex, its bones with nonzero weight: `start[i]..start[i+1]` into `bones`.
-    start: Vec<usize>,
-    bones: Vec<(usize, f64)>,
+    skinning: Skinning,
 }
 
 impl<'a> Poser<'a> {
     pub fn new(scene: &'a Scene) -> Poser<'a> {
-        let rig = &scene.rig;
-        let mut start = Vec::with_capacity(rig.vertex_count + 1);
-        let mut bones = Vec::new();
-        for i in 0..rig.vertex_count {
-            start.push(bones.len());
-            for j in 0..rig.bone_count {
-                let w = rig.weight(i, j);
-                if w != 0.0 {
-                    bones.push((j, w));
-                }
-            }
-        }
-        start.push(bones.len());
         Poser {
             scene,
-            start,
-            bones,
+            skinning: Skinning::new(scene),
         }
     }
 
@@ -88,25 +72,9 @@ impl<'a> Poser<'a> {
         }
     }
 
-    /// Linear blend skinning (§7 `b`): `v' = Σ_j W_ij M_j v`, the normal by the blended
-    /// matrix's linear part, renormalised. Stand-in for `skinning::Skinning` until it lands;
-    /// every method draws linear until then.
-    fn skin_into(&self, _method: SkinMethod, transforms: &[DMat4], out: &mut [Vertex]) {
-        let scene = self.scene;
-        out.par_iter_mut().enumerate().for_each(|(i, vertex)| {
-            let mut blended = DMat4::ZERO;
-            for &(j, w) in &self.bones[self.start[i]..self.start[i + 1]] {
-                blended += transforms[j] * w;
-            }
-            let p = blended.transform_point3(scene.mesh.positions[i]);
-            let n = blended
-                .transform_vector3(scene.rest_normals[i])
-                .normalize_or_zero();
-            *vertex = Vertex {
-                position: p.as_vec3().to_array(),
-                normal: n.as_vec3().to_array(),
-            };
-        });
+    /// The mesh skinned with `method` (§7), straight into the frame's vertex slice.
+    fn skin_into(&self, method: SkinMethod, transforms: &[DMat4], out: &mut [Vertex]) {
+        self.skinning.skin_into(method, transforms, out);
     }
 
     /// The box of the skinned mesh (linear skinning) and bones in the rest pose and in every
