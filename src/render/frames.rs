@@ -201,40 +201,54 @@ pub struct Frame {
 impl Frame {
     pub fn new(base: &Base) -> Result<Frame> {
         let device = &base.device;
+        let mut frame = Frame {
+            fence: vk::Fence::null(),
+            image_available: vk::Semaphore::null(),
+            command_buffer: vk::CommandBuffer::null(),
+        };
         // SAFETY: plain Vulkan calls.
-        unsafe {
-            let fence = device
-                .create_fence(
-                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
-                    None,
-                )
-                .map_err(vk_error("creating a fence"))?;
-            let image_available = device
-                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-                .map_err(vk_error("creating a semaphore"))?;
-            let command_buffer = device
-                .allocate_command_buffers(
-                    &vk::CommandBufferAllocateInfo::default()
-                        .command_pool(base.command_pool)
-                        .level(vk::CommandBufferLevel::PRIMARY)
-                        .command_buffer_count(1),
-                )
-                .map_err(vk_error("allocating a command buffer"))?[0];
-            Ok(Frame {
-                fence,
-                image_available,
-                command_buffer,
-            })
+        let made = unsafe {
+            (|| -> Result<()> {
+                frame.fence = device
+                    .create_fence(
+                        &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
+                        None,
+                    )
+                    .map_err(vk_error("creating a fence"))?;
+                frame.image_available = device
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+                    .map_err(vk_error("creating a semaphore"))?;
+                frame.command_buffer = device
+                    .allocate_command_buffers(
+                        &vk::CommandBufferAllocateInfo::default()
+                            .command_pool(base.command_pool)
+                            .level(vk::CommandBufferLevel::PRIMARY)
+                            .command_buffer_count(1),
+                    )
+                    .map_err(vk_error("allocating a command buffer"))?[0];
+                Ok(())
+            })()
+        };
+        match made {
+            Ok(()) => Ok(frame),
+            Err(e) => {
+                // SAFETY: nothing was submitted; null handles are skipped.
+                unsafe { frame.destroy(base) };
+                Err(e)
+            }
         }
     }
 
     /// # Safety
     /// The frame's submission must be complete (its fence waited on).
     pub unsafe fn destroy(&mut self, base: &Base) {
-        // SAFETY: plain Vulkan calls; the caller guarantees nothing is pending.
+        // SAFETY: plain Vulkan calls; the caller guarantees nothing is pending. Destroying a
+        // null fence or semaphore is allowed; a null command buffer is not freed.
         unsafe {
-            base.device
-                .free_command_buffers(base.command_pool, &[self.command_buffer]);
+            if self.command_buffer != vk::CommandBuffer::null() {
+                base.device
+                    .free_command_buffers(base.command_pool, &[self.command_buffer]);
+            }
             base.device.destroy_semaphore(self.image_available, None);
             base.device.destroy_fence(self.fence, None);
         }

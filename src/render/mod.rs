@@ -2,7 +2,8 @@
 //! (hypermine style): [`core::Core`] (entry, instance, validation messenger) →
 //! [`device::Base`] (physical device, device, queue, allocator) → [`swapchain::SwapchainState`]
 //! or [`offscreen::OffscreenTarget`] → [`pipelines::Pipelines`] → [`frames`] (frames in flight
-//! and the host-visible vertex ring the skinning writes into).
+//! and the host-visible vertex ring the skinning writes into). [`window::WindowRenderer`] and
+//! [`offscreen::HeadlessRenderer`] own a whole stack each.
 //!
 //! The renderer knows nothing of OBJ or BVH: it draws a triangle list and a line list over
 //! [`crate::frame::Vertex`] records that the caller fills every frame.
