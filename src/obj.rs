@@ -173,8 +173,12 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     // Positive indices may refer to vertices defined later in the file; they are checked once
     // the counts are known. (face number, line) of each face, for those messages.
     let mut face_lines: Vec<usize> = Vec::new();
+    // The last line that is not blank: where a message about the whole file points.
     let mut last_line = 0;
     for (line_no, line) in lines(text) {
+        if !line.trim().is_empty() {
+            last_line = line_no;
+        }
         let content = match line.find('#') {
             Some(cut) => &line[..cut],
             None => line,
@@ -183,7 +187,6 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         let Some(keyword) = fields.next() else {
             continue;
         };
-        last_line = line_no;
         match keyword {
             "v" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;
@@ -207,11 +210,15 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
             }
             "vn" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "vn", "x y z")?;
-                if fields.next().is_some() {
+                let extra = fields.count();
+                if extra > 0 {
                     return Err(Error::parse(
                         path,
                         line_no,
-                        "a 'vn' line has exactly 3 numbers, found more",
+                        format!(
+                            "a 'vn' line needs exactly 3 numbers (x y z), found {}",
+                            3 + extra
+                        ),
                     ));
                 }
                 mesh.normals.push(DVec3::from_array(xyz));
@@ -257,11 +264,17 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
                 });
             }
             _ => {
+                // The commonest mistake: the two files given the other way round.
+                let hint = if keyword == "HIERARCHY" {
+                    " (a BVH file: the mesh comes first, personviewer MESH.obj MOTION.bvh)"
+                } else {
+                    ""
+                };
                 return Err(Error::parse(
                     path,
                     line_no,
                     format!(
-                        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'",
+                        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'{hint}",
                         shorten(keyword)
                     ),
                 ));
@@ -292,6 +305,13 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
                 check_index(path, line_no, vn, mesh.normals.len(), ("normal", "normals"))?;
             }
         }
+    }
+    if text.trim().is_empty() {
+        return Err(Error::parse(
+            path,
+            1,
+            "expected an OBJ mesh, found an empty file",
+        ));
     }
     if mesh.positions.is_empty() {
         return Err(Error::parse(
@@ -345,6 +365,7 @@ fn check_index(
     }
 }
 
+/// "1 vertex", "8 vertices", "3 normals".
 fn shorten(text: &str) -> String {
     let mut out: String = text.chars().take(24).collect();
     if out.len() < text.len() {
@@ -448,6 +469,14 @@ fn resolve_index(
     field: &str,
 ) -> Result<u32> {
     let Ok(index) = text.parse::<i64>() else {
+        let digits = text.strip_prefix('-').unwrap_or(text);
+        if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(Error::parse(
+                path,
+                line,
+                format!("{what} index {} is out of range", shorten(text)),
+            ));
+        }
         return Err(Error::parse(
             path,
             line,
