@@ -317,6 +317,53 @@ fn the_window_obeys_the_keys_of_section_6() {
         "a pans: the figure moves sideways, ({x0},{y0}) to ({x},{y})"
     );
 
+    viewer.key("s", 1);
+    wait_for("s after a", || (viewer.screenshot() == rest).then_some(()));
+
+    // Mouse: a drag orbits (the picture changes), the wheel zooms in (the figure grows).
+    let window = viewer.window.clone();
+    display.tool(
+        "xdotool",
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "400",
+            "300",
+            "mousedown",
+            "1",
+        ],
+    );
+    display.tool(
+        "xdotool",
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "460",
+            "300",
+            "mouseup",
+            "1",
+        ],
+    );
+    let orbited = viewer.settled();
+    assert!(
+        orbited != rest,
+        "dragging with the left button orbits the camera"
+    );
+    viewer.key("s", 1);
+    wait_for("s after the drag", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+    display.tool("xdotool", &["click", "--repeat", "3", "4"]);
+    let zoomed = viewer.settled();
+    assert!(
+        zoomed.lit_count() as f64 > 1.1 * rest.lit_count() as f64,
+        "the wheel zooms in: {} lit pixels, {} before",
+        zoomed.lit_count(),
+        rest.lit_count()
+    );
+
     // w: the seven §5 files, listed on stdout.
     viewer.key("w", 1);
     let mut listed = Vec::new();
