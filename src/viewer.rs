@@ -408,3 +408,38 @@ impl ApplicationHandler for Viewer<'_> {
         self.renderer = None;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// §6: 120 motion frames per second by wall clock, looping to the first frame.
+    #[test]
+    fn playback_follows_the_wall_clock_and_wraps() {
+        let now = Instant::now();
+        let since = now
+            .checked_sub(Duration::from_millis(100))
+            .expect("the clock is past 100 ms");
+        let playing = Playback::Playing { first: 420, since };
+        assert_eq!(
+            playing.frame(120.0, 427, now),
+            Some(5),
+            "0.1 s at 120 fps is 12 frames on from 420, wrapping past 426 to 5"
+        );
+        assert_eq!(
+            playing.frame(30.0, 427, now),
+            Some(423),
+            "--fps 30: 3 frames on"
+        );
+        assert_eq!(
+            Playback::Paused(7).frame(120.0, 427, now),
+            Some(7),
+            "paused stays"
+        );
+        assert_eq!(
+            Playback::Rest.frame(120.0, 427, now),
+            None,
+            "stopped is the rest pose"
+        );
+    }
+}
