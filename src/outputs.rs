@@ -45,10 +45,12 @@ pub fn write_atomically_with(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
     if !dir.is_dir() {
-        return Err(Error::io_msg(
-            path,
-            format!("cannot write: directory {} does not exist", dir.display()),
-        ));
+        let why = if dir.exists() {
+            format!("cannot write: {} is not a directory", dir.display())
+        } else {
+            format!("cannot write: directory {} does not exist", dir.display())
+        };
+        return Err(Error::io_msg(path, why));
     }
     let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {
@@ -118,6 +120,15 @@ fn heat_row(rig: &Rig, i: usize, out: &mut String) {
     out.push(' ');
     push_f64(out, rig.heat[i]);
     out.push('\n');
+}
+
+/// The whole text of `h.out` (for tests and small meshes; the writer streams rows instead).
+pub fn heat_text(rig: &Rig) -> String {
+    let mut out = String::new();
+    for i in 0..rig.vertex_count {
+        heat_row(rig, i, &mut out);
+    }
+    out
 }
 
 /// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
