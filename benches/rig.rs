@@ -227,7 +227,12 @@ fn main() {
         let factors: &[u32] = if quick { &[5] } else { &[5, 17] };
         for &n in factors {
             let r = rig(&subdivide(&small, n), &skeleton, &mut |_| {}).expect("rig");
-            println!("×{}: {:016x}", n * n, rig_digest(&r));
+            println!(
+                "×{}: {:016x} (peak RSS so far {:.0} MiB)",
+                n * n,
+                rig_digest(&r),
+                peak_rss_mib()
+            );
         }
         return;
     }

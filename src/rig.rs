@@ -324,6 +324,10 @@ pub fn rig(
         })
         .collect();
     let attachments = Attachments::concatenate(pieces);
+    // The tree and its triangles (a quarter of a GB at a million vertices) are done with;
+    // free them before the factorisation's peak.
+    drop(occluders);
+    drop(triangles);
     let heat: Vec<f64> = attachments
         .visible_distance
         .iter()
@@ -381,15 +385,6 @@ pub fn rig(
         }
     }
     let n = unknowns.len();
-    let mut weights = vec![0.0; vertex_count * bone_count];
-    for i in 0..vertex_count {
-        if !solve_heat[i].is_finite() {
-            let bones = solve_bones(i);
-            for &j in bones {
-                weights[j as usize * vertex_count + i] = 1.0 / bones.len() as f64;
-            }
-        }
-    }
 
     // The lower triangle of (L + Δh) over the unknowns, by columns (= rows, it is symmetric),
     // and the right-hand sides Δh·C + A·W_fixed.
@@ -408,9 +403,13 @@ pub fn rig(
                 values.push(value + solve_heat[i]);
                 diagonal_done = true;
             } else if unknown_index[k] == u32::MAX {
-                // −L_ik · W_k moves to the right-hand side.
-                for j in 0..bone_count {
-                    rhs[j * n + u] -= value * weights[j * vertex_count + k];
+                // −L_ik · W_k moves to the right-hand side. W_k is 1/|C_k| on the bones of
+                // C_k and 0 elsewhere; the zero terms are skipped, which changes no bit: every
+                // term of the right-hand side is ≥ 0, so it never holds a −0 to flip.
+                let bones = solve_bones(k);
+                let weight = 1.0 / bones.len() as f64;
+                for &j in bones {
+                    rhs[j as usize * n + u] -= value * weight;
                 }
             } else if unknown_index[k] as usize > u {
                 row_idx.push(unknown_index[k] as usize);
@@ -463,17 +462,31 @@ pub fn rig(
             let columns = block.len() / n;
             llt.solve_in_place(MatMut::from_column_major_slice_mut(block, n, columns));
         });
-        if n == vertex_count {
-            // No vertex is fixed: the solution already has W's layout.
-            weights = rhs;
-        } else {
-            for j in 0..bone_count {
-                for (u, &i) in unknowns.iter().enumerate() {
-                    weights[j * vertex_count + i as usize] = rhs[j * n + u];
-                }
+        solves = started_solves.elapsed();
+    }
+    // W in the solution's place (at a million vertices a second V×B array is 240 MB): when
+    // vertices are fixed, each column's unknowns spread out to their vertices and the fixed
+    // rows get C, back to front, so that nothing is overwritten before it has moved (the
+    // destination j·V + i is never before the source j·n + u).
+    let mut weights = rhs;
+    if n < vertex_count {
+        weights.resize(vertex_count * bone_count, 0.0);
+        for j in (0..bone_count).rev() {
+            let mut u = n;
+            for i in (0..vertex_count).rev() {
+                weights[j * vertex_count + i] = if unknown_index[i] != u32::MAX {
+                    u -= 1;
+                    weights[j * n + u]
+                } else {
+                    let bones = solve_bones(i);
+                    if bones.contains(&(j as u32)) {
+                        1.0 / bones.len() as f64
+                    } else {
+                        0.0
+                    }
+                };
             }
         }
-        solves = started_solves.elapsed();
     }
     let timings = RigTimings {
         visibility,
