@@ -1,8 +1,9 @@
 //! Visibility queries for the attachment (SPEC §4): does the open segment from a vertex to a
 //! point on a bone meet a triangle of the mesh?
 //!
-//! A bounding volume hierarchy over the triangles (binned surface-area heuristic, f64 boxes)
-//! makes a query cost about log F instead of F. We wrote our own rather than take a crate: the
+//! A bounding volume hierarchy over the triangles (binned surface-area heuristic along the
+//! longest axis, f64 boxes, the two halves of large nodes built on both cores) makes a query
+//! cost about log F instead of F. We wrote our own rather than take a crate: the
 //! hit rule is exact and peculiar (closed triangle, open segment, triangles that contain the
 //! query vertex skipped, parallel segments never hit), the queries are segments rather than
 //! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
