@@ -115,7 +115,7 @@ pub struct RigTimings {
     pub visibility: Duration,
     /// Building L and the system, ordering and Cholesky factorisation.
     pub factorisation: Duration,
-    /// The B triangular solves.
+    /// The B triangular solves, and W laid out from their solution.
     pub solves: Duration,
 }
 
@@ -468,6 +468,7 @@ pub fn rig(
     // vertices are fixed, each column's unknowns spread out to their vertices and the fixed
     // rows get C, back to front, so that nothing is overwritten before it has moved (the
     // destination j·V + i is never before the source j·n + u).
+    let started_spread = Instant::now();
     let mut weights = rhs;
     if n < vertex_count {
         weights.resize(vertex_count * bone_count, 0.0);
@@ -488,6 +489,8 @@ pub fn rig(
             }
         }
     }
+    // Counted with the solves, as the copy into W was.
+    solves += started_spread.elapsed();
     let timings = RigTimings {
         visibility,
         factorisation,
