@@ -433,7 +433,9 @@ pub fn segment_hits_triangle(from: DVec3, dir: DVec3, corners: &[DVec3; 3]) -> b
 }
 
 /// [`segment_hits_triangle`] with the segment's length and the triangle's edges given.
-#[inline]
+/// Always inlined: it is the inner loop of every leaf, and a call per triangle showed up in
+/// profiles.
+#[inline(always)]
 fn hits(from: DVec3, dir: DVec3, dir_length: f64, triangle: &Triangle) -> bool {
     let Triangle {
         origin,

@@ -188,7 +188,6 @@ fn sort_by_index<I: Copy + Ord>(index: &mut [I], value: &mut [f64]) {
 
 /// S and C of a run of vertices in flat form, with each vertex's distance to its closest bone
 /// and to its closest visible bone (None when it sees none).
-#[derive(Default)]
 struct Attachments {
     closest: BoneSets,
     visible: BoneSets,
