@@ -31,8 +31,22 @@ fuzz_target!(|data: &[u8]| {
     assert_eq!(again.nodes.len(), bvh.nodes.len(), "same number of nodes");
     for (a, b) in again.nodes.iter().zip(&bvh.nodes) {
         assert_eq!(
-            (a.kind, &a.name, a.parent, a.offset, &a.channels, a.first_channel),
-            (b.kind, &b.name, b.parent, b.offset, &b.channels, b.first_channel),
+            (
+                a.kind,
+                &a.name,
+                a.parent,
+                a.offset,
+                &a.channels,
+                a.first_channel
+            ),
+            (
+                b.kind,
+                &b.name,
+                b.parent,
+                b.offset,
+                &b.channels,
+                b.first_channel
+            ),
             "node must read back"
         );
     }

@@ -29,6 +29,9 @@ fuzz_target!(|data: &[u8]| {
     let _ = mesh.vertex_normals();
     let written = personviewer::obj::write_obj_text(&mesh);
     let again = parse_obj(path, &written).expect("meshout.obj must read back");
-    assert_eq!(again.positions, mesh.positions, "positions must read back bit for bit");
+    assert_eq!(
+        again.positions, mesh.positions,
+        "positions must read back bit for bit"
+    );
     assert_eq!(again.corners, mesh.corners, "faces must read back");
 });
