@@ -209,17 +209,22 @@ fn attach_vertex(
         let q = closest_point_on_segment(p, bone.head, bone.tail);
         order.push((p.distance(q), j as u32, q));
     }
-    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let d_min = order[0].0;
-    let mut closest: Vec<u32> = order
+    let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+    let closest: Vec<u32> = order
         .iter()
-        .take_while(|e| ties(d_min, e.0))
+        .filter(|e| ties(d_min, e.0))
         .map(|e| e.1)
         .collect();
-    closest.sort_unstable();
     let mut visible = Vec::new();
     let mut visible_distance = None;
-    for &(d, j, q) in order.iter() {
+    // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
+    // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
+    while let Some((k, &(d, j, q))) = order
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.0.is_finite())
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
+    {
         if let Some(dv) = visible_distance {
             if !ties(dv, d) {
                 break;
@@ -230,6 +235,7 @@ fn attach_vertex(
             visible.push(j);
             visible_distance.get_or_insert(d);
         }
+        order[k].0 = f64::INFINITY;
     }
     visible.sort_unstable();
     VertexAttachment {
@@ -406,9 +412,14 @@ pub fn rig(
         }
         let started_solves = Instant::now();
         llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut rhs, n, bone_count));
-        for j in 0..bone_count {
-            for (u, &i) in unknowns.iter().enumerate() {
-                weights[j * vertex_count + i as usize] = rhs[j * n + u];
+        if n == vertex_count {
+            // No vertex is fixed: the solution already has W's layout.
+            weights = rhs;
+        } else {
+            for j in 0..bone_count {
+                for (u, &i) in unknowns.iter().enumerate() {
+                    weights[j * vertex_count + i as usize] = rhs[j * n + u];
+                }
             }
         }
         solves = started_solves.elapsed();
@@ -453,14 +464,14 @@ pub fn connected_components(vertex_count: usize, edges: &[[u32; 2]]) -> Vec<u32>
     }
     let mut label = vec![u32::MAX; vertex_count];
     let mut next = 0;
-    let mut component = vec![0u32; vertex_count];
-    for i in 0..vertex_count {
-        let root = find(&mut parent, i as u32) as usize;
-        if label[root] == u32::MAX {
-            label[root] = next;
-            next += 1;
-        }
-        component[i] = label[root];
-    }
-    component
+    (0..vertex_count as u32)
+        .map(|i| {
+            let root = find(&mut parent, i) as usize;
+            if label[root] == u32::MAX {
+                label[root] = next;
+                next += 1;
+            }
+            label[root]
+        })
+        .collect()
 }
