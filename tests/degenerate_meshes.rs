@@ -10,7 +10,7 @@ use std::path::Path;
 
 use personviewer::bvh::parse_bvh;
 use personviewer::obj::parse_obj;
-use personviewer::outputs::heat_text;
+use personviewer::outputs::write_outputs;
 use personviewer::rig::{rig, Rig};
 use personviewer::skeleton::Skeleton;
 
@@ -61,10 +61,19 @@ Frame Time: 0.01
 ";
 
 fn rig_of(obj: &str, bvh: &str) -> Rig {
+    rig_with_files(obj, bvh, None)
+}
+
+/// Rigs the figure; with `out_dir`, also writes the §5 files there.
+fn rig_with_files(obj: &str, bvh: &str, out_dir: Option<&Path>) -> Rig {
     let mesh = parse_obj(Path::new("test.obj"), obj).expect("the test mesh is valid OBJ");
     let motion = parse_bvh(Path::new("test.bvh"), bvh).expect("the test motion is valid BVH");
     let skeleton = Skeleton::new(&motion);
-    rig(&mesh, &skeleton, &mut |_| {}).expect("a degenerate but valid mesh must rig")
+    let rig = rig(&mesh, &skeleton, &mut |_| {}).expect("a degenerate but valid mesh must rig");
+    if let Some(dir) = out_dir {
+        write_outputs(dir, &mesh, &motion, &rig).expect("write the §5 files");
+    }
+    rig
 }
 
 /// Every weight finite and every row summing to 1 (SPEC §4), with the vertex named on failure.
@@ -149,7 +158,13 @@ fn a_vertex_exactly_on_a_bone_has_infinite_heat_and_its_c_row_as_weights() {
          f 9 10 11\n\
          f 12 13 14\n"
     );
-    let rig = rig_of(&obj, TWO_BONES);
+    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("degenerate_meshes-on-bone-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir).expect("create the output directory");
+    let rig = rig_with_files(&obj, TWO_BONES, Some(&out_dir));
+    let h_out = std::fs::read_to_string(out_dir.join("h.out")).expect("read h.out");
+    let w_out = std::fs::read_to_string(out_dir.join("W.out")).expect("read W.out");
+    let _ = std::fs::remove_dir_all(&out_dir);
     assert_weights_finite_and_rows_sum_to_one(&rig);
     assert_eq!(
         rig.heat[8],
@@ -172,10 +187,13 @@ fn a_vertex_exactly_on_a_bone_has_infinite_heat_and_its_c_row_as_weights() {
         vec![0.5, 0.5],
         "vertex 12 on the joint: W row = C row"
     );
-    let h_out = heat_text(&rig);
     assert!(
         h_out.lines().any(|line| line == "9 inf"),
-        "h.out should print inf for vertex 9, found:\n{h_out}"
+        "h.out should print inf for vertex 9 (SPEC §4), found:\n{h_out}"
+    );
+    assert!(
+        w_out.lines().any(|line| line == "9 1 0") && w_out.lines().any(|line| line == "12 0.5 0.5"),
+        "W.out should hold C's rows for vertices 9 and 12, found:\n{w_out}"
     );
 }
 

@@ -11,6 +11,8 @@
 pub mod bvh;
 #[path = "../../src/error.rs"]
 pub mod error;
+#[path = "../../src/numfmt.rs"]
+pub mod numfmt;
 #[path = "../../src/obj.rs"]
 pub mod obj;
 #[path = "../../src/skeleton.rs"]
