@@ -13,7 +13,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::numfmt::push_f64;
-use crate::text::{lines, parse_finite, printable, read_text_file};
+use crate::text::{check_coordinate, lines, parse_finite, printable, read_text_file};
 
 /// A channel of a node: a translation or a rotation (degrees) about one axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -526,9 +526,13 @@ fn parse_node(
                     ));
                 }
                 seen_offset = true;
-                let x = tokens.number("OFFSET x")?;
-                let y = tokens.number("OFFSET y")?;
-                let z = tokens.number("OFFSET z")?;
+                let mut xyz = [0.0; 3];
+                for (value, what) in xyz.iter_mut().zip(["OFFSET x", "OFFSET y", "OFFSET z"]) {
+                    *value = tokens.number(what)?;
+                    let line = tokens.tokens[tokens.next - 1].line;
+                    check_coordinate(path, line, "an OFFSET", *value)?;
+                }
+                let [x, y, z] = xyz;
                 nodes[index].offset = DVec3::new(x, y, z);
             }
             "CHANNELS" => {

@@ -13,7 +13,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::numfmt::push_f64;
-use crate::text::{lines, parse_finite, read_text_file};
+use crate::text::{check_coordinate, lines, parse_finite, read_text_file};
 
 /// One corner of a face: 0-based indices into the mesh's `v`, `vt` and `vn` lists.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -187,6 +187,9 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         match keyword {
             "v" => {
                 let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;
+                for value in xyz {
+                    check_coordinate(path, line_no, "a vertex coordinate", value)?;
+                }
                 let extra = rest_numbers(path, line_no, fields, "v")?;
                 if extra.len() > 4 {
                     return Err(Error::parse(

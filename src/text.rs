@@ -85,6 +85,25 @@ pub fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .map(|(k, line)| (k + 1, line.strip_suffix('\r').unwrap_or(line)))
 }
 
+/// The largest coordinate magnitude accepted for mesh vertices and skeleton offsets (README
+/// "Limits"). The rig squares distances (h = 1/d², SPEC §4): past about 1e154 they overflow
+/// to infinity, h becomes 0 everywhere and W silently 0. 1e100 leaves room for sums of
+/// offsets down a deep skeleton.
+pub const MAX_COORDINATE: f64 = 1e100;
+
+/// `value` (a coordinate read on `line`) if its magnitude is at most [`MAX_COORDINATE`].
+pub fn check_coordinate(path: &Path, line: usize, what: &str, value: f64) -> Result<f64> {
+    if value.abs() <= MAX_COORDINATE {
+        Ok(value)
+    } else {
+        Err(Error::parse(
+            path,
+            line,
+            format!("expected {what} within ±{MAX_COORDINATE:e} (distances are squared in f64), found {value:e}"),
+        ))
+    }
+}
+
 /// A finite decimal number; `nan`, `inf` and anything that is not a number are errors.
 pub fn parse_finite(path: &Path, line: usize, field: &str) -> Result<f64> {
     match field.parse::<f64>() {
