@@ -53,7 +53,7 @@ fn spherical_turns_three_bones_about_their_common_centre() {
     let mut blend = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
     for (q, &w) in quaternions.iter().zip(&row) {
         let q = if q.dot(quaternions[0]) < 0.0 { -*q } else { *q };
-        blend = blend + q * w;
+        blend += q * w;
     }
     let blend = blend.normalize();
     for i in 0..v {
@@ -108,7 +108,7 @@ fn spherical_uses_the_least_squares_centre_of_four_unrelated_bones() {
     let mut carried = DVec3::ZERO;
     for ((q, m), &w) in quaternions.iter().zip(&transforms).zip(&row) {
         let q = if q.dot(quaternions[0]) < 0.0 { -*q } else { *q };
-        blend = blend + q * w;
+        blend += q * w;
         carried += w * m.transform_point3(centre);
     }
     let expected = blend.normalize() * (position - centre) + carried;

@@ -93,6 +93,32 @@ fn unpack(word: u32) -> (usize, f32) {
     )
 }
 
+/// Vertices ahead of the current one whose input and output lines are requested.
+const PREFETCH_VERTICES: usize = 48;
+
+/// Requests the cache lines of the vertex `PREFETCH_VERTICES` ahead: its rest record, its
+/// output record and its influence words. The four streams of a kernel are more than the
+/// hardware prefetcher keeps up with at a million vertices.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn prefetch_streams(
+    influences: &super::Influences,
+    rest: &[Vertex],
+    out: &[Vertex],
+    k: usize,
+    row_start: usize,
+) {
+    let ahead = k + PREFETCH_VERTICES;
+    if ahead < rest.len() {
+        // A prefetch is only a hint: it cannot fault and changes no memory.
+        _mm_prefetch::<_MM_HINT_T0>((&rest[ahead] as *const Vertex).cast());
+        _mm_prefetch::<_MM_HINT_T0>((&out[ahead] as *const Vertex).cast());
+    }
+    if let Some(word) = influences.packed.get(row_start + 8 * PREFETCH_VERTICES) {
+        _mm_prefetch::<_MM_HINT_T0>((word as *const u32).cast());
+    }
+}
+
 /// The low and high halves of an 8-lane register as 4-lane vectors.
 #[target_feature(enable = "avx2,fma")]
 fn halves(v: __m256) -> (__m128, __m128) {
@@ -110,7 +136,9 @@ pub(super) fn linear_chunk(
     let influences = &skinning.influences;
     let rest = &skinning.rest[first..first + out.len()];
     let starts = &influences.start[first..=first + out.len()];
-    for (k, (out_vertex, rest_vertex)) in out.iter_mut().zip(rest).enumerate() {
+    for k in 0..out.len() {
+        prefetch_streams(influences, rest, out, k, starts[k] as usize);
+        let (out_vertex, rest_vertex) = (&mut out[k], &rest[k]);
         let range = starts[k] as usize..starts[k + 1] as usize;
         if range.is_empty() {
             *out_vertex = *rest_vertex;
@@ -177,7 +205,9 @@ pub(super) fn dual_quaternion_chunk(
     let bone_count = skinning.bone_count;
     let rest = &skinning.rest[first..first + out.len()];
     let starts = &influences.start[first..=first + out.len()];
-    for (k, (out_vertex, rest_vertex)) in out.iter_mut().zip(rest).enumerate() {
+    for k in 0..out.len() {
+        prefetch_streams(influences, rest, out, k, starts[k] as usize);
+        let (out_vertex, rest_vertex) = (&mut out[k], &rest[k]);
         let range = starts[k] as usize..starts[k + 1] as usize;
         if range.is_empty() {
             *out_vertex = *rest_vertex;
@@ -219,8 +249,12 @@ pub(super) fn dual_quaternion_chunk(
     }
 }
 
+/// Vertices per block of `B`, whose successor's lines are requested before it is skinned.
+const SPHERICAL_BLOCK: usize = 64;
+
 /// `B` for vertices `first..first + out.len()` (see `spherical::skin_chunk`): the same code,
-/// compiled with FMA and AVX encodings.
+/// compiled with AVX encodings, run block by block with the next block's rest records,
+/// output records and set words requested ahead (as `prefetch_streams` does for `b` and `D`).
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn spherical_chunk(
     skinning: &Skinning,
@@ -228,5 +262,29 @@ pub(super) fn spherical_chunk(
     first: usize,
     out: &mut [Vertex],
 ) {
-    spherical::skin_chunk(skinning, pose, first, out);
+    let count = out.len();
+    // Only an address for the prefetches below; never dereferenced.
+    let out_base = out.as_ptr();
+    let mut start = 0;
+    for block in out.chunks_mut(SPHERICAL_BLOCK) {
+        let next = start + SPHERICAL_BLOCK;
+        if next < count {
+            let end = (next + SPHERICAL_BLOCK).min(count);
+            let rest = &skinning.rest[first + next..first + end];
+            // 64-byte lines: every third 24-byte record starts a new one, or nearly.
+            for (i, vertex) in rest.iter().enumerate().step_by(2) {
+                // A prefetch is only a hint: it cannot fault and changes no memory.
+                _mm_prefetch::<_MM_HINT_T0>((vertex as *const Vertex).cast());
+                _mm_prefetch::<_MM_HINT_T0>(out_base.wrapping_add(next + i).cast());
+            }
+            skinning
+                .spherical
+                .prefetch(first + next..first + end, |line| {
+                    _mm_prefetch::<_MM_HINT_T0>(line);
+                });
+        }
+        let next_out = start + SPHERICAL_BLOCK;
+        spherical::skin_chunk(skinning, pose, first + start, block);
+        start = next_out;
+    }
 }

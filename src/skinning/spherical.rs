@@ -141,6 +141,22 @@ impl SphericalBinding {
         binding
     }
 
+    /// Calls `request` with an address in every cache line of the per-vertex data of
+    /// `vertices` (set words and weights), for a prefetch.
+    #[cfg(target_arch = "x86_64")]
+    pub(super) fn prefetch(
+        &self,
+        vertices: std::ops::Range<usize>,
+        mut request: impl FnMut(*const i8),
+    ) {
+        for w in self.weights_f32[vertices.clone()].iter().step_by(4) {
+            request((w as *const [f32; SPHERICAL_MAX_BONES]).cast());
+        }
+        for s in self.vertex_set[vertices].iter().step_by(16) {
+            request((s as *const u32).cast());
+        }
+    }
+
     pub(super) fn set_count(&self) -> usize {
         self.sets.len()
     }
