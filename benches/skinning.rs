@@ -8,8 +8,8 @@
 //! positions, normals and rows of W interpolated barycentrically at the new vertices. Skinning
 //! does not look at faces, so only the vertices are made.
 //!
-//! `cargo bench --bench skinning [-- FRAMES]`: FRAMES motion frames spread over rundive
-//! (default 40), timed one after another, methods and copies interleaved frame by frame so
+//! `cargo bench --bench skinning [-- FRAMES [N...]]`: FRAMES motion frames spread over rundive
+//! (default 40), on the meshes of edge splits N (default 2 5 17), timed one after another, methods and copies interleaved frame by frame so
 //! that all see the same machine; medians reported.
 
 use std::collections::HashMap;
@@ -137,10 +137,17 @@ fn parallel_copy(from: &[Vertex], to: &mut [Vertex]) {
 }
 
 fn main() {
-    let frame_count: usize = std::env::args()
+    // Numbers after the bench name: FRAMES, then optionally the edge splits to run.
+    let numbers: Vec<usize> = std::env::args()
         .skip(1)
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(40);
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let frame_count = numbers.first().copied().unwrap_or(40).max(1);
+    let subdivisions: Vec<usize> = if numbers.len() > 1 {
+        numbers[1..].iter().map(|&n| n.max(1)).collect()
+    } else {
+        SUBDIVISIONS.to_vec()
+    };
     let scene = load_scene(
         Path::new(MESH),
         Path::new(MOTION),
@@ -163,7 +170,7 @@ fn main() {
     println!();
     println!("| vertices | weights/vertex | B sets | copy 1 thread | copy all threads | b | B | D | b / copy | B / b | D / b |");
     println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
-    for n in SUBDIVISIONS {
+    for n in subdivisions {
         let mesh = subdivide(&scene, n);
         let skinning = Skinning::from_weights(
             &mesh.positions,
