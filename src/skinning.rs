@@ -13,13 +13,15 @@
 //!
 //! W arrives dense and column-major from the rig; [`Skinning::new`] converts it once into
 //! sparse rows: each row drops its smallest weights while they sum to at most
-//! [`WEIGHT_PRUNE_TOTAL`] and is renormalised to sum 1 (the issue allows this when the posed figure stays within 1e-6 of its
-//! height of the full-W result; `tests/skinning_person.rs` checks that on person-small). Each
-//! row is stored heaviest bone first, which `D` needs for its sign alignment.
+//! [`WEIGHT_PRUNE_TOTAL`] and is renormalised to sum 1 (the issue allows this when the posed
+//! figure stays within 1e-6 of its height of the full-W result; `tests/skinning_person.rs`
+//! checks that on person-small). Each row is stored heaviest bone first, which `D` needs for
+//! its sign alignment.
 //!
 //! Two paths per method share that data: [`Skinning::skin_into`] in f32 for the renderer
-//! (per-frame bone data prepared once, vertices in parallel chunks written in place), and
-//! [`Skinning::skin_f64`] in f64 for tests, `--pose-out` and the camera framing.
+//! (per-frame bone data prepared once, vertices in parallel chunks written in place; AVX2+FMA
+//! kernels where the CPU has them, see `simd`), and [`Skinning::skin_f64`] in f64 for tests,
+//! `--pose-out` and the camera framing.
 
 mod dual_quaternion;
 mod linear;
