@@ -10,7 +10,7 @@ use std::arch::x86_64::*;
 
 use glam::{DMat4, Vec3A, Vec4, Vec4Swizzles};
 
-use super::dual_quaternion::{rotate_f32, DualQuaternion64};
+use super::dual_quaternion::DualQuaternion64;
 use super::spherical;
 use super::{Skinning, PACKED_WEIGHT_ONE};
 use crate::frame::Vertex;
@@ -226,25 +226,27 @@ pub(super) fn dual_quaternion_chunk(
             blend = _mm256_fmadd_ps(_mm256_set1_ps(w * signs[bone]), q, blend);
         }
         let (real, dual) = halves(blend);
-        let (real, dual) = (Vec4::from(real), Vec4::from(dual));
-        let length = real.length();
-        let (real, dual) = if length > 0.0 {
-            (real / length, dual / length)
-        } else {
-            (
-                Vec4::from_slice(&heaviest_lanes[..4]),
-                Vec4::from_slice(&heaviest_lanes[4..]),
-            )
-        };
+        let (mut real, mut dual) = (Vec4::from(real), Vec4::from(dual));
+        let mut length2 = real.length_squared();
+        if length2.is_nan() || length2 <= 0.0 {
+            // Unreachable with the positive, sign-aligned weights of the rig; a safe default.
+            real = Vec4::from_slice(&heaviest_lanes[..4]);
+            dual = Vec4::from_slice(&heaviest_lanes[4..]);
+            length2 = 1.0;
+        }
+        // Algorithm 1 of Kavan et al. with c₀ = real/|real|, c_ε = dual/|real| folded into one
+        // factor 2/|real|², so neither a square root nor a normalisation is needed.
+        let scale = 2.0 / length2;
         let position = Vec3A::from(rest_vertex.position);
         let normal = Vec3A::from(rest_vertex.normal);
         let real_axis = Vec3A::from(real.xyz());
         let dual_axis = Vec3A::from(dual.xyz());
         let translation =
-            2.0 * (real.w * dual_axis - dual.w * real_axis + real_axis.cross(dual_axis));
+            scale * (real.w * dual_axis - dual.w * real_axis + real_axis.cross(dual_axis));
+        let rotate = |v: Vec3A| v + scale * real_axis.cross(real_axis.cross(v) + real.w * v);
         *out_vertex = Vertex {
-            position: (rotate_f32(real, position) + translation).into(),
-            normal: rotate_f32(real, normal).into(),
+            position: (rotate(position) + translation).into(),
+            normal: rotate(normal).into(),
         };
     }
 }
