@@ -194,7 +194,7 @@ fn centre(picture: &Picture, what: &str) -> (f64, f64) {
 fn the_window_obeys_the_keys_of_section_6() {
     let display = Display::start();
     let out_dir = scratch_dir("window-out");
-    let viewer = Viewer::start(&display, &out_dir);
+    let mut viewer = Viewer::start(&display, &out_dir);
 
     let rest = viewer.settled();
     assert!(rest.lit_count() > 500, "the rest pose is drawn at start");
@@ -253,6 +253,25 @@ fn the_window_obeys_the_keys_of_section_6() {
         (viewer.screenshot() == rest).then_some(())
     });
 
+    // b/B/D: the skin mode in the title.
+    for (key, name) in [("B", "spherical"), ("D", "dq"), ("b", "linear")] {
+        viewer.key(key, 1);
+        wait_for(&format!("{key} to show {name} in the title"), || {
+            viewer.title().contains(name).then_some(())
+        });
+    }
+    // Keys are typed characters: with Caps Lock on, the d key types D.
+    viewer.key("Caps_Lock", 1);
+    viewer.key("d", 1);
+    wait_for("Caps Lock + d to select dual quaternions", || {
+        viewer.title().contains("dq").then_some(())
+    });
+    viewer.key("Caps_Lock", 1);
+    viewer.key("b", 1);
+    wait_for("b to select linear again", || {
+        viewer.title().contains("linear").then_some(())
+    });
+
     let (x0, y0) = centre(&rest, "rest");
     // →: the camera moves +x, the figure left.
     viewer.key("Right", 20);
@@ -298,6 +317,53 @@ fn the_window_obeys_the_keys_of_section_6() {
         "a pans: the figure moves sideways, ({x0},{y0}) to ({x},{y})"
     );
 
+    viewer.key("s", 1);
+    wait_for("s after a", || (viewer.screenshot() == rest).then_some(()));
+
+    // Mouse: a drag orbits (the picture changes), the wheel zooms in (the figure grows).
+    let window = viewer.window.clone();
+    display.tool(
+        "xdotool",
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "400",
+            "300",
+            "mousedown",
+            "1",
+        ],
+    );
+    display.tool(
+        "xdotool",
+        &[
+            "mousemove",
+            "--window",
+            &window,
+            "460",
+            "300",
+            "mouseup",
+            "1",
+        ],
+    );
+    let orbited = viewer.settled();
+    assert!(
+        orbited != rest,
+        "dragging with the left button orbits the camera"
+    );
+    viewer.key("s", 1);
+    wait_for("s after the drag", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+    display.tool("xdotool", &["click", "--repeat", "3", "4"]);
+    let zoomed = viewer.settled();
+    assert!(
+        zoomed.lit_count() as f64 > 1.1 * rest.lit_count() as f64,
+        "the wheel zooms in: {} lit pixels, {} before",
+        zoomed.lit_count(),
+        rest.lit_count()
+    );
+
     // w: the seven §5 files, listed on stdout.
     viewer.key("w", 1);
     let mut listed = Vec::new();
@@ -323,6 +389,23 @@ fn the_window_obeys_the_keys_of_section_6() {
         );
     }
 
+    // Hidden (unmapped) while playing, then shown again: it keeps drawing, without errors.
+    viewer.key("p", 1);
+    display.tool("xdotool", &["windowunmap", "--sync", &viewer.window]);
+    std::thread::sleep(Duration::from_millis(300));
+    display.tool("xdotool", &["windowmap", "--sync", &viewer.window]);
+    display.tool("xdotool", &["windowfocus", "--sync", &viewer.window]);
+    let first = viewer.screenshot();
+    wait_for("the window to draw again after being hidden", || {
+        std::thread::sleep(Duration::from_millis(100));
+        let shot = viewer.screenshot();
+        (shot.lit_count() > 200 && shot != first).then_some(())
+    });
+    assert!(
+        viewer.process.try_wait().ok().flatten().is_none(),
+        "the viewer survives being hidden"
+    );
+
     // Resizing keeps drawing, at the new size.
     viewer.key("s", 1);
     display.tool("xdotool", &["windowsize", &viewer.window, "500", "700"]);
@@ -338,7 +421,7 @@ fn the_window_obeys_the_keys_of_section_6() {
 
     // q: exit status 0, and no validation error all along (teardown included).
     viewer.key("q", 1);
-    let mut viewer = viewer;
+
     let status = wait_for("q to end the viewer", || {
         viewer.process.try_wait().ok().flatten()
     });

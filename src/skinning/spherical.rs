@@ -141,6 +141,22 @@ impl SphericalBinding {
         binding
     }
 
+    /// Calls `request` with an address in every cache line of the per-vertex data of
+    /// `vertices` (set words and weights), for a prefetch.
+    #[cfg(target_arch = "x86_64")]
+    pub(super) fn prefetch(
+        &self,
+        vertices: std::ops::Range<usize>,
+        mut request: impl FnMut(*const i8),
+    ) {
+        for w in self.weights_f32[vertices.clone()].iter().step_by(4) {
+            request((w as *const [f32; SPHERICAL_MAX_BONES]).cast());
+        }
+        for s in self.vertex_set[vertices].iter().step_by(16) {
+            request((s as *const u32).cast());
+        }
+    }
+
     pub(super) fn set_count(&self) -> usize {
         self.sets.len()
     }
@@ -238,7 +254,7 @@ fn centre_of_rotation(
     }
     let (values, vectors) = symmetric_eigen(normal_matrix);
     let largest = values.iter().copied().fold(0.0, f64::max);
-    if !(largest > CENTRE_RANK_FLOOR) {
+    if largest.is_nan() || largest <= CENTRE_RANK_FLOOR {
         return reference;
     }
     // Solve for the step from the reference, so that dropped directions leave it unchanged.
@@ -343,6 +359,7 @@ impl Pose64 {
 }
 
 /// Skins vertices `first..first + out.len()` into `out`.
+#[inline(always)]
 pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: &mut [Vertex]) {
     let binding = &skinning.spherical;
     let range = first..first + out.len();
