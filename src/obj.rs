@@ -113,7 +113,10 @@ impl ObjMesh {
                 }
             }
         }
-        edges.sort_unstable();
+        // As one u64 key (a·2³² + b sorts as (a, b) does), on both cores: this sort was a
+        // tenth of the rig of a 100 000-vertex mesh.
+        use rayon::slice::ParallelSliceMut as _;
+        edges.par_sort_unstable_by_key(|&[a, b]| (u64::from(a) << 32) | u64::from(b));
         edges.dedup();
         edges
     }
