@@ -84,8 +84,13 @@ fn write_rows(
             .into_par_iter()
             .step_by(CHUNK)
             .map(|first| {
-                let mut text = String::with_capacity(64 * CHUNK);
-                for i in first..(first + CHUNK).min(batch_end) {
+                // Sized from the chunk's first row: growing by doubling copied each chunk
+                // several times and touched fresh pages each time.
+                let last = (first + CHUNK).min(batch_end);
+                let mut text = String::new();
+                row(first, &mut text);
+                text.reserve((text.len() + text.len() / 4 + 16) * (last - first));
+                for i in first + 1..last {
                     row(i, &mut text);
                 }
                 text

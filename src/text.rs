@@ -35,10 +35,18 @@ pub fn read_text_file(path: &Path) -> Result<String> {
     let file = std::fs::File::open(path).map_err(cannot_read)?;
     // `take` enforces the limit even where the size on record is wrong (pipes, /proc files).
     let mut reader = file.take(MAX_FILE_BYTES + 1);
-    let mut bytes = Vec::new();
+    // Sized from the file's length (and only grown past it for files whose size on record is
+    // wrong): no reallocation, no copy, and no page touched that the file does not fill.
+    let expected = metadata.len() as usize;
+    let mut bytes = Vec::with_capacity(expected + 1);
     loop {
         let start = bytes.len();
-        bytes.resize(start + READ_CHUNK_BYTES, 0);
+        let piece = if start < expected {
+            READ_CHUNK_BYTES.min(expected - start + 1)
+        } else {
+            READ_CHUNK_BYTES
+        };
+        bytes.resize(start + piece, 0);
         let got = loop {
             match reader.read(&mut bytes[start..]) {
                 Ok(n) => break n,
