@@ -35,10 +35,11 @@ pub fn read_text_file(path: &Path) -> Result<String> {
     let file = std::fs::File::open(path).map_err(cannot_read)?;
     // `take` enforces the limit even where the size on record is wrong (pipes, /proc files).
     let mut reader = file.take(MAX_FILE_BYTES + 1);
-    // Sized from the file's length (and only grown past it for files whose size on record is
-    // wrong): no reallocation, no copy, and no page touched that the file does not fill.
+    // Sized from the file's length, up to 64 MiB, so that a small file is read without a
+    // reallocation; a large one grows as its pieces arrive and are checked (a sparse file of
+    // zeros claiming a GiB must not get a GiB before its first piece is found to be binary).
     let expected = metadata.len() as usize;
-    let mut bytes = Vec::with_capacity(expected + 1);
+    let mut bytes = Vec::with_capacity(expected.min(64 << 20) + 1);
     loop {
         let start = bytes.len();
         let piece = if start < expected {
