@@ -167,13 +167,16 @@ pub fn write_outputs(
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
+    // The two copies of the input are laid out together on both cores, then written first,
+    // in order, like the rest.
+    let (obj_text, bvh_text) = rayon::join(|| write_obj_text(mesh), || write_bvh_text(bvh));
     let mut written = Vec::with_capacity(OUTPUT_FILES.len());
     let v = rig.vertex_count;
     for name in OUTPUT_FILES {
         let path = dir.join(name);
         match name {
-            "meshout.obj" => write_atomically(&path, write_obj_text(mesh).as_bytes())?,
-            "motionout.bvh" => write_atomically(&path, write_bvh_text(bvh).as_bytes())?,
+            "meshout.obj" => write_atomically(&path, obj_text.as_bytes())?,
+            "motionout.bvh" => write_atomically(&path, bvh_text.as_bytes())?,
             "S.out" => write_atomically_with(&path, |f| {
                 write_rows(f, v, &|i, out| bone_row(&rig.closest, i, out))
             })?,

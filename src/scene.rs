@@ -40,8 +40,9 @@ impl Reporter {
 
 /// Reads and checks both files, then rigs the mesh.
 pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> Result<Scene> {
-    let mesh = read_obj(mesh_path)?;
-    let bvh = read_bvh(motion_path)?;
+    // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
+    let (mesh, bvh) = rayon::join(|| read_obj(mesh_path), || read_bvh(motion_path));
+    let (mesh, bvh) = (mesh?, bvh?);
     let skeleton = Skeleton::new(&bvh);
     if skeleton.bones.is_empty() {
         let line = bvh.nodes.first().map_or(1, |n| n.line);
