@@ -84,13 +84,9 @@ pub fn push_f64(out: &mut String, value: f64) {
         end -= 1;
     }
     let digits = &digits[start..end];
-    // A tie needs 2·value's power of two to equal the exponent of the last digit, which
-    // almost every value fails at once; the rest get the exact check. There two shortest
-    // candidates read back to `value`, and ryu (half-even) and core::fmt (half-up) may choose
-    // differently, so core::fmt decides.
-    if two_adic_order_of_double(value) == point - digits.len() as i32
-        && is_exact_tie(digits, point, value.abs())
-    {
+    // At an exact tie two shortest candidates read back to `value`, and ryu (half-even) and
+    // core::fmt (half-up) may choose differently: core::fmt decides.
+    if is_exact_tie(digits, point, value.abs()) {
         use std::fmt::Write as _;
         let _ = write!(out, "{value}");
         return;
@@ -116,27 +112,11 @@ pub fn push_f64(out: &mut String, value: f64) {
     }
 }
 
-/// The power of two in 2·|value| = m·2^(e+1) with m odd.
-fn two_adic_order_of_double(value: f64) -> i32 {
-    let bits = value.to_bits();
-    let exponent_bits = ((bits >> 52) & 0x7ff) as i32;
-    let fraction = bits & ((1u64 << 52) - 1);
-    let (m, e) = if exponent_bits == 0 {
-        (fraction, -1074)
-    } else {
-        (fraction | (1u64 << 52), exponent_bits - 1075)
-    };
-    m.trailing_zeros() as i32 + e + 1
-}
-
 /// True when `value` lies exactly halfway between the n-digit decimal `digits`·10^k and one of
 /// its neighbours (k = point − n): the only case where two shortest candidates tie, and ryu
 /// (half-even) and core::fmt (half-up) may choose differently. Exact integer arithmetic:
 /// 2·value = (2D ± 1)·10^k with value = m·2^e.
 fn is_exact_tie(digits: &[u8], point: i32, value: f64) -> bool {
-    let d = digits
-        .iter()
-        .fold(0u128, |acc, &c| acc * 10 + (c - b'0') as u128);
     let k = point - digits.len() as i32;
     let bits = value.to_bits();
     let exponent_bits = ((bits >> 52) & 0x7ff) as i32;
@@ -147,11 +127,15 @@ fn is_exact_tie(digits: &[u8], point: i32, value: f64) -> bool {
         (fraction | (1u64 << 52), exponent_bits - 1075)
     };
     let twos = m.trailing_zeros() as i32;
-    let m_odd = (m >> twos) as u128;
-    // Power of two of 2·value is twos + e + 1; of (2D ± 1)·10^k it is k.
+    // Power of two of 2·value is twos + e + 1; of (2D ± 1)·10^k it is k. Almost every value
+    // fails here, before any wide arithmetic.
     if twos + e + 1 != k {
         return false;
     }
+    let m_odd = (m >> twos) as u128;
+    let d = digits
+        .iter()
+        .fold(0u128, |acc, &c| acc * 10 + (c - b'0') as u128);
     for t in [2 * d + 1, 2 * d - 1] {
         // Odd parts: m_odd·5^(−k) = t when k < 0, m_odd = t·5^k when k ≥ 0.
         let matches = if k >= 0 {

@@ -92,12 +92,15 @@ impl ObjMesh {
     pub fn triangles(&self) -> Vec<[u32; 3]> {
         let mut triangles =
             Vec::with_capacity(self.corners.len().saturating_sub(2 * self.face_count()));
-        for face in self.faces() {
-            for k in 1..face.len() - 1 {
-                triangles.push([face[0].v, face[k].v, face[k + 1].v]);
-            }
-        }
+        triangles.extend(self.fan_triangles());
         triangles
+    }
+
+    /// [`ObjMesh::triangles`] one at a time, for a pass that needs no list of them.
+    pub fn fan_triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
+        self.faces().flat_map(|face| {
+            (1..face.len() - 1).map(move |k| [face[0].v, face[k].v, face[k + 1].v])
+        })
     }
 
     /// Every mesh edge once (0-based vertex pairs, smaller index first, sorted): the sides of
@@ -137,7 +140,9 @@ impl ObjMesh {
                 }
             }
         }
-        for [a, b, c] in self.triangles() {
+        // Usually every vertex has its `vn` and the area pass has nothing to add.
+        let area_normals_needed = from_file.iter().any(|&f| !f);
+        for [a, b, c] in self.fan_triangles().filter(|_| area_normals_needed) {
             let (pa, pb, pc) = (
                 self.positions[a as usize],
                 self.positions[b as usize],

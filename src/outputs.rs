@@ -1,6 +1,6 @@
 //! The seven files of SPEC §5, each written atomically: a temporary file in the same
-//! directory, flushed to disk, then renamed over the target, so a reader (or a crash) never
-//! sees a half-written file.
+//! directory, then renamed over the target, so a reader (or a failed write) never sees a
+//! half-written file.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -127,15 +127,6 @@ fn heat_row(rig: &Rig, i: usize, out: &mut String) {
     out.push('\n');
 }
 
-/// The whole text of `h.out` (for tests and small meshes; the writer streams rows instead).
-pub fn heat_text(rig: &Rig) -> String {
-    let mut out = String::new();
-    for i in 0..rig.vertex_count {
-        heat_row(rig, i, &mut out);
-    }
-    out
-}
-
 /// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
 fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
     push_index(out, i + 1);
@@ -170,28 +161,21 @@ pub fn write_outputs(
     // The two copies of the input are laid out together on both cores, then written first,
     // in order, like the rest.
     let (obj_text, bvh_text) = rayon::join(|| write_obj_text(mesh), || write_bvh_text(bvh));
-    let mut written = Vec::with_capacity(OUTPUT_FILES.len());
     let v = rig.vertex_count;
-    for name in OUTPUT_FILES {
+    let rows: [&(dyn Fn(usize, &mut String) + Sync); 5] = [
+        &|i, out| bone_row(&rig.closest, i, out),
+        &|i, out| bone_row(&rig.visible, i, out),
+        &|i, out| heat_row(rig, i, out),
+        &|i, out| laplacian_row(rig, i, out),
+        &|i, out| weight_row(rig, i, out),
+    ];
+    let mut written = Vec::with_capacity(OUTPUT_FILES.len());
+    for (k, name) in OUTPUT_FILES.into_iter().enumerate() {
         let path = dir.join(name);
-        match name {
-            "meshout.obj" => write_atomically(&path, obj_text.as_bytes())?,
-            "motionout.bvh" => write_atomically(&path, bvh_text.as_bytes())?,
-            "S.out" => write_atomically_with(&path, |f| {
-                write_rows(f, v, &|i, out| bone_row(&rig.closest, i, out))
-            })?,
-            "C.out" => write_atomically_with(&path, |f| {
-                write_rows(f, v, &|i, out| bone_row(&rig.visible, i, out))
-            })?,
-            "h.out" => {
-                write_atomically_with(&path, |f| write_rows(f, v, &|i, out| heat_row(rig, i, out)))?
-            }
-            "L.out" => write_atomically_with(&path, |f| {
-                write_rows(f, v, &|i, out| laplacian_row(rig, i, out))
-            })?,
-            _ => write_atomically_with(&path, |f| {
-                write_rows(f, v, &|i, out| weight_row(rig, i, out))
-            })?,
+        match k {
+            0 => write_atomically(&path, obj_text.as_bytes())?,
+            1 => write_atomically(&path, bvh_text.as_bytes())?,
+            _ => write_atomically_with(&path, |f| write_rows(f, v, rows[k - 2]))?,
         }
         written.push(path);
     }

@@ -291,6 +291,18 @@ pub fn rig(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
+    rig_with_topology(mesh, &mesh.triangles(), &mesh.edges(), skeleton, progress)
+}
+
+/// [`rig`] with the mesh's `triangles()` and `edges()` already made (the scene keeps them for
+/// drawing, so they are built once).
+pub fn rig_with_topology(
+    mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    skeleton: &Skeleton,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Rig, Error> {
     let vertex_count = mesh.vertex_count();
     let bone_count = skeleton.bones.len();
     if bone_count == 0 {
@@ -303,8 +315,7 @@ pub fn rig(
             "rigging {vertex_count} vertices to {bone_count} bones: visibility…"
         ));
     }
-    let triangles = mesh.triangles();
-    let occluders = Occluders::new(&mesh.positions, &triangles);
+    let occluders = Occluders::new(&mesh.positions, triangles);
     // Runs of vertices on both cores, each into flat S and C (not two Vecs per vertex: a
     // million vertices would mean two million allocations).
     const RUN: usize = 512;
@@ -323,10 +334,9 @@ pub fn rig(
         })
         .collect();
     let attachments = Attachments::concatenate(pieces);
-    // The tree and its triangles (a quarter of a GB at a million vertices) are done with;
-    // free them before the factorisation's peak.
+    // The tree (a quarter of a GB at a million vertices) is done with; free it before the
+    // factorisation's peak.
     drop(occluders);
-    drop(triangles);
     let heat: Vec<f64> = attachments
         .visible_distance
         .iter()
@@ -341,11 +351,10 @@ pub fn rig(
     if large {
         progress("rigging: factorising the system…");
     }
-    let edges = mesh.edges();
-    let laplacian = Laplacian::from_edges(vertex_count, &edges);
+    let laplacian = Laplacian::from_edges(vertex_count, edges);
 
     // Pieces in which no vertex sees a bone would make the system singular (§4).
-    let component = connected_components(vertex_count, &edges);
+    let component = connected_components(vertex_count, edges);
     let component_count = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut component_sees = vec![false; component_count];
     for (i, a) in attachments.visible_distance.iter().enumerate() {

@@ -8,7 +8,7 @@ use glam::DVec3;
 use crate::bvh::{read_bvh, Bvh};
 use crate::error::{Error, Result};
 use crate::obj::{read_obj, ObjMesh};
-use crate::rig::{rig, Rig};
+use crate::rig::{rig_with_topology, Rig};
 use crate::skeleton::Skeleton;
 
 /// A rigged figure.
@@ -55,7 +55,11 @@ pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> 
     if let Some(warning) = skeleton_outside_mesh(&mesh, &skeleton) {
         reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
     }
-    let rig = rig(&mesh, &skeleton, &mut |line| reporter.say(line))?;
+    let triangles = mesh.triangles();
+    let edges = mesh.edges();
+    let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
+        reporter.say(line)
+    })?;
     if rig.fallback_components > 0 {
         reporter.say(&format!(
             "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (SPEC §4)",
@@ -67,8 +71,6 @@ pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> 
         ));
     }
     let rest_normals = mesh.vertex_normals();
-    let triangles = mesh.triangles();
-    let edges = mesh.edges();
     Ok(Scene {
         mesh,
         bvh,
