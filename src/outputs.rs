@@ -68,12 +68,15 @@ pub fn write_atomically_with(
     })
 }
 
+/// Appends row i of a `.out` file to the text.
+type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
+
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
 /// W.out (~700 MB) never has to be in memory at once.
 fn write_rows(
     file: &mut std::fs::File,
     count: usize,
-    row: &(dyn Fn(usize, &mut String) + Sync),
+    row: RowWriter,
 ) -> std::io::Result<()> {
     const CHUNK: usize = 2048;
     const BATCH: usize = 64 * CHUNK;
@@ -162,7 +165,7 @@ pub fn write_outputs(
     // in order, like the rest.
     let (obj_text, bvh_text) = rayon::join(|| write_obj_text(mesh), || write_bvh_text(bvh));
     let v = rig.vertex_count;
-    let rows: [&(dyn Fn(usize, &mut String) + Sync); 5] = [
+    let rows: [RowWriter; 5] = [
         &|i, out| bone_row(&rig.closest, i, out),
         &|i, out| bone_row(&rig.visible, i, out),
         &|i, out| heat_row(rig, i, out),
