@@ -110,6 +110,20 @@ impl Bvh {
         &self.motion[f * self.channel_count..(f + 1) * self.channel_count]
     }
 
+    /// An error unless `frame` (0-based) is one of the motion's frames; the one message for
+    /// `--frame`, `--frames` and `--pose-out`.
+    pub fn check_frame(&self, frame: usize) -> Result<()> {
+        if frame < self.frame_count {
+            Ok(())
+        } else {
+            Err(Error::Usage(format!(
+                "frame {frame} is beyond the motion, which has frames 0 to {} ({} frames)",
+                self.frame_count.saturating_sub(1),
+                self.frame_count
+            )))
+        }
+    }
+
     /// Children of each node, in order.
     pub fn children(&self) -> Vec<Vec<usize>> {
         let mut children = vec![Vec::new(); self.nodes.len()];

@@ -32,9 +32,10 @@ pub enum Action {
     Render {
         file: PathBuf,
     },
-    /// `--pose-out FILE.obj`: the skinned mesh at `--frame`, no window.
+    /// `--pose-out FILE.obj --frame N`: the skinned mesh at frame N, no window.
     PoseOut {
         file: PathBuf,
+        frame: usize,
     },
     Help,
     Version,
@@ -230,10 +231,10 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
     } else if let Some(file) = render {
         Action::Render { file }
     } else if let Some(file) = pose_out {
-        if frame.is_none() {
+        let Some(frame) = frame else {
             return Err(usage_error("--pose-out needs --frame N"));
-        }
-        Action::PoseOut { file }
+        };
+        Action::PoseOut { file, frame }
     } else {
         Action::View
     };

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use crate::bvh::Bvh;
 use crate::camera::{figure_up, Camera};
 use crate::cli::{Config, DrawMode, FrameSelection};
 use crate::error::{Error, Result};
@@ -18,28 +19,17 @@ use crate::scene::Scene;
 pub const VALIDATION_FAILED: u8 = 3;
 
 /// The frames `selection` asks for (`None`: rest pose), checked against the motion.
-pub fn selected_frames(
-    selection: FrameSelection,
-    frame_count: usize,
-) -> Result<Vec<Option<usize>>> {
-    let beyond = |f: usize| {
-        Error::Usage(format!(
-            "frame {f} is beyond the motion, which has frames 0 to {} ({frame_count} frames)",
-            frame_count.saturating_sub(1)
-        ))
-    };
+pub fn selected_frames(selection: FrameSelection, bvh: &Bvh) -> Result<Vec<Option<usize>>> {
     match selection {
         FrameSelection::Rest => Ok(vec![None]),
-        FrameSelection::One(f) if f >= frame_count => Err(beyond(f)),
-        FrameSelection::One(f) => Ok(vec![Some(f)]),
+        FrameSelection::One(f) => bvh.check_frame(f).map(|()| vec![Some(f)]),
         FrameSelection::Range { start, end, step } => {
             let frames: Vec<Option<usize>> = (start..end).step_by(step).map(Some).collect();
-            match frames.last() {
+            match frames.last().copied().flatten() {
                 None => Err(Error::Usage(format!(
                     "--frames {start}:{end}:{step} selects no frame (START must be below END)"
                 ))),
-                Some(&Some(last)) if last >= frame_count => Err(beyond(last)),
-                _ => Ok(frames),
+                Some(last) => bvh.check_frame(last).map(|()| frames),
             }
         }
     }
@@ -103,7 +93,7 @@ pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
 /// `--render`: every selected frame to its PNG, listed on stdout. Exit 3 if `--validate`
 /// saw an error, also one reported while tearing the renderer down.
 pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result<ExitCode> {
-    let frames = selected_frames(config.frames, scene.bvh.frame_count)?;
+    let frames = selected_frames(config.frames, &scene.bvh)?;
     if frames.len() > 1 && !pattern.to_string_lossy().contains("{}") {
         return Err(Error::Usage(format!(
             "--frames makes {} pictures: put {{}} in the file name ({}) for the frame number",

@@ -38,10 +38,10 @@ fn run() -> Result<ExitCode, Error> {
         Action::Write => write_files(&config, &scene),
         Action::Render { file } => personviewer::headless::render_pictures(&config, &scene, file),
         Action::View => personviewer::viewer::run_viewer(&config, &scene),
-        Action::PoseOut { .. } => {
-            let written = personviewer::skinning::write_pose(&config, &scene)?;
+        Action::PoseOut { file, frame } => {
+            personviewer::skinning::write_pose(file, &scene, config.skin, *frame)?;
             if !config.quiet {
-                println!("{}", written.display());
+                println!("{}", file.display());
             }
             Ok(ExitCode::SUCCESS)
         }

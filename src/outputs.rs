@@ -73,11 +73,7 @@ type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
 
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
 /// W.out (~700 MB) never has to be in memory at once.
-fn write_rows(
-    file: &mut std::fs::File,
-    count: usize,
-    row: RowWriter,
-) -> std::io::Result<()> {
+fn write_rows(file: &mut std::fs::File, count: usize, row: RowWriter) -> std::io::Result<()> {
     const CHUNK: usize = 2048;
     const BATCH: usize = 64 * CHUNK;
     let mut batch_start = 0;

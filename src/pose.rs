@@ -2,6 +2,9 @@
 //! endpoints of every bone, for the rest pose or one motion frame; and the box of the skinned
 //! mesh over the whole motion, which the initial camera frames.
 
+use std::borrow::Cow;
+
+use glam::DMat4;
 use rayon::prelude::*;
 
 use crate::camera::Bounds;
@@ -24,24 +27,16 @@ impl<'a> Poser<'a> {
         }
     }
 
-    /// Vertices per frame: V mesh vertices, then 2 per bone.
-    pub fn len(&self) -> usize {
-        self.scene.mesh.positions.len() + 2 * self.scene.skeleton.bones.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// Writes the figure at `frame` (`None`: rest pose) into `out` (length [`Self::len`]):
+    /// Writes the figure at `frame` (`None`: rest pose) into `out` (V mesh vertices, then 2 per bone):
     /// the skinned mesh, then the parent and child node positions of every bone.
     pub fn pose_into(&self, method: SkinMethod, frame: Option<usize>, out: &mut [Vertex]) {
         let scene = self.scene;
-        let world = world_transforms(&scene.bvh, frame.map(|f| scene.bvh.frame(f)));
+        let world = self.world(frame);
         let v = scene.mesh.positions.len();
         let (mesh, bone_ends) = out.split_at_mut(v);
         match frame {
-            None => self.rest_into(mesh),
+            // The rest pose exactly as read (every skinning method leaves it unchanged, §3).
+            None => mesh.copy_from_slice(self.skinning.rest_vertices()),
             Some(_) => {
                 let transforms = scene.skeleton.bone_transforms(&world);
                 self.skinning.skin_into(method, &transforms, mesh);
@@ -57,18 +52,12 @@ impl<'a> Poser<'a> {
         }
     }
 
-    /// The rest pose exactly as read (every skinning method leaves it unchanged, §3).
-    fn rest_into(&self, out: &mut [Vertex]) {
+    /// World transforms of the nodes at `frame`; the rest pose's are the skeleton's own.
+    fn world(&self, frame: Option<usize>) -> Cow<'a, [DMat4]> {
         let scene = self.scene;
-        for ((vertex, p), n) in out
-            .iter_mut()
-            .zip(&scene.mesh.positions)
-            .zip(&scene.rest_normals)
-        {
-            *vertex = Vertex {
-                position: p.as_vec3().to_array(),
-                normal: n.as_vec3().to_array(),
-            };
+        match frame {
+            None => Cow::Borrowed(&scene.skeleton.rest_world),
+            Some(f) => Cow::Owned(world_transforms(&scene.bvh, Some(scene.bvh.frame(f)))),
         }
     }
 
@@ -82,7 +71,7 @@ impl<'a> Poser<'a> {
         frames
             .par_iter()
             .map(|&frame| {
-                let world = world_transforms(&scene.bvh, frame.map(|f| scene.bvh.frame(f)));
+                let world = self.world(frame);
                 let nodes = Bounds::of(world.iter().map(|m| m.w_axis.truncate()));
                 let mesh = match frame {
                     None => Bounds::of(scene.mesh.positions.iter().copied()),

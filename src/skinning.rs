@@ -257,8 +257,9 @@ impl Skinning {
         self.vertex_count
     }
 
-    pub fn bone_count(&self) -> usize {
-        self.bone_count
+    /// The rest pose as the render path draws it (f32): what every method gives back there.
+    pub fn rest_vertices(&self) -> &[Vertex] {
+        &self.rest
     }
 
     /// Number of (vertex, bone) weights kept after pruning.
@@ -364,9 +365,18 @@ impl Skinning {
             .unzip()
     }
 
-    /// Only the skinned positions, f64 (for the camera framing of §6, which needs no normals).
+    /// Only the skinned positions, f64 (for the camera framing of §6, which needs no normals:
+    /// it skins every frame of the motion, so no list of normals is made to be dropped).
     pub fn skin_positions_f64(&self, method: SkinMethod, bone_transforms: &[DMat4]) -> Vec<DVec3> {
-        self.skin_f64(method, bone_transforms).0
+        let pose = self.pose_f64(method, bone_transforms);
+        (0..self.vertex_count)
+            .into_par_iter()
+            .with_min_len(CHUNK_VERTICES)
+            .map(|i| {
+                self.deform_f64(&pose, i, self.rest_positions[i], self.rest_normals[i])
+                    .0
+            })
+            .collect()
     }
 
     fn check_sizes(&self, bone_transforms: &[DMat4]) {
@@ -384,10 +394,10 @@ impl Skinning {
     }
 
     /// Per-frame data of the f64 path for `method`.
-    fn pose_f64(&self, method: SkinMethod, bone_transforms: &[DMat4]) -> Pose64 {
+    fn pose_f64<'a>(&self, method: SkinMethod, bone_transforms: &'a [DMat4]) -> Pose64<'a> {
         self.check_sizes(bone_transforms);
         match method {
-            SkinMethod::Linear => Pose64::Linear(bone_transforms.to_vec()),
+            SkinMethod::Linear => Pose64::Linear(bone_transforms),
             SkinMethod::Spherical => Pose64::Spherical(self.spherical.pose(bone_transforms)),
             SkinMethod::DualQuaternion => {
                 Pose64::DualQuaternion(dual_quaternion::Pose64::new(bone_transforms))
@@ -400,7 +410,7 @@ impl Skinning {
     /// vertex that uses it). The normal keeps its length (1 for the rest normals).
     fn deform_f64(
         &self,
-        pose: &Pose64,
+        pose: &Pose64<'_>,
         i: usize,
         position: DVec3,
         normal: DVec3,
@@ -415,9 +425,9 @@ impl Skinning {
     }
 }
 
-/// Per-frame data of the f64 path.
-enum Pose64 {
-    Linear(Vec<DMat4>),
+/// Per-frame data of the f64 path (the linear one is the bone transforms themselves).
+enum Pose64<'a> {
+    Linear(&'a [DMat4]),
     Spherical(spherical::Pose64),
     DualQuaternion(dual_quaternion::Pose64),
 }

@@ -222,13 +222,11 @@ impl Viewer<'_> {
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        // The size from the last Resized (asking X for it every frame is a round trip).
+        let (size, frame) = (self.size, self.shown_frame());
         let (Some(window), Some(renderer)) = (&self.window, self.renderer.as_mut()) else {
             return;
         };
-        let size = window.inner_size();
-        let frame =
-            self.playback
-                .frame(self.config.fps, self.scene.bvh.frame_count, Instant::now());
         let (poser, skin, camera, mode) = (&self.poser, self.skin, self.camera, self.mode);
         let drawn = renderer.draw(
             (size.width, size.height),

@@ -156,20 +156,9 @@ impl WindowRenderer {
         Ok(renderer)
     }
 
-    pub fn device_name(&self) -> &str {
-        &self.base.device_name
-    }
-
     /// The window changed size: rebuild the swapchain before the next acquire.
     pub fn resized(&mut self) {
         self.needs_rebuild = true;
-    }
-
-    /// The current drawing size (the swapchain's extent), if there is one.
-    pub fn extent(&self) -> Option<(u32, u32)> {
-        self.swapchain
-            .as_ref()
-            .map(|s| (s.extent.width, s.extent.height))
     }
 
     fn rebuild(&mut self, window_size: (u32, u32)) -> Result<()> {

@@ -6,14 +6,13 @@
 //! the corners), which is the vertex it belongs to in any mesh whose normals are per vertex.
 //! A `vn` that no corner uses stays as it is. Everything is f64.
 
-use std::path::PathBuf;
+use std::path::Path;
 
 use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
 use super::{SkinMethod, Skinning};
-use crate::cli::{Action, Config, FrameSelection};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::obj::{write_obj_text_with, ObjMesh};
 use crate::outputs::write_atomically;
 use crate::scene::Scene;
@@ -56,42 +55,17 @@ impl Skinning {
 /// frames there are.
 pub fn posed_obj_text(scene: &Scene, method: SkinMethod, frame: Option<usize>) -> Result<String> {
     if let Some(f) = frame {
-        let count = scene.bvh.frame_count;
-        if f >= count {
-            return Err(Error::Usage(if count == 0 {
-                format!("--frame {f}: the motion has no frames")
-            } else {
-                format!(
-                    "--frame {f} is past the end of the motion: it has {count} frames, 0 to {}",
-                    count - 1
-                )
-            }));
-        }
+        scene.bvh.check_frame(f)?;
     }
     let bone_transforms = scene.skeleton.bone_transforms_at(&scene.bvh, frame);
     let skinning = Skinning::new(scene);
-    let (positions, _) = skinning.skin_f64(method, &bone_transforms);
+    let positions = skinning.skin_positions_f64(method, &bone_transforms);
     let normals = skinning.skin_file_normals(&scene.mesh, method, &bone_transforms);
     Ok(write_obj_text_with(&scene.mesh, &positions, &normals))
 }
 
-/// `--pose-out`: writes the posed mesh atomically and returns the path written.
-pub fn write_pose(config: &Config, scene: &Scene) -> Result<PathBuf> {
-    let Action::PoseOut { file } = &config.action else {
-        return Err(Error::Usage(
-            "write_pose needs a --pose-out invocation".into(),
-        ));
-    };
-    let frame = match config.frames {
-        FrameSelection::Rest => None,
-        FrameSelection::One(f) => Some(f),
-        FrameSelection::Range { .. } => {
-            return Err(Error::Usage(
-                "--pose-out writes one frame: give --frame N, not --frames".into(),
-            ))
-        }
-    };
-    let text = posed_obj_text(scene, config.skin, frame)?;
-    write_atomically(file, text.as_bytes())?;
-    Ok(file.clone())
+/// `--pose-out FILE --frame N`: writes the posed mesh to `file` atomically.
+pub fn write_pose(file: &Path, scene: &Scene, method: SkinMethod, frame: usize) -> Result<()> {
+    let text = posed_obj_text(scene, method, Some(frame))?;
+    write_atomically(file, text.as_bytes())
 }
