@@ -322,19 +322,32 @@ mod tests {
 
     #[test]
     fn bad_options_are_refused_with_a_reason() {
-        for args in [
-            vec!["a.obj"],
-            vec!["a.obj", "b.bvh", "--frames", "1:2:0"],
-            vec!["a.obj", "b.bvh", "--size", "0x10"],
-            vec!["a.obj", "b.bvh", "--fps", "nan"],
-            vec!["a.obj", "b.bvh", "--bogus"],
-            vec!["a.obj", "b.bvh", "--pose-out", "p.obj"],
-            vec!["a.obj", "b.bvh", "--write", "--render", "x.png"],
+        for (args, reason) in [
+            (vec!["a.obj"], "expected two files"),
+            (vec!["a.obj", "b.bvh", "--frames", "1:2:0"], "STEP ≥ 1"),
+            (vec!["a.obj", "b.bvh", "--size", "0x10"], "1 to 8192"),
+            (
+                vec!["a.obj", "b.bvh", "--fps", "nan"],
+                "frames per second > 0",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--bogus"],
+                "unknown option '--bogus'",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--pose-out", "p.obj"],
+                "needs --frame N",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--write", "--render", "x.png"],
+                "each run alone",
+            ),
         ] {
             let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
+            let message = err.to_string();
             assert!(
-                err.to_string().contains("try --help"),
-                "message for {args:?} should point to --help, got: {err}"
+                message.contains(reason) && message.contains("try --help"),
+                "message for {args:?} should say '{reason}' and point to --help, got: {message}"
             );
         }
     }

@@ -548,6 +548,9 @@ mod tests {
         // no hit), and a segment from elsewhere through the triangle is blocked.
         assert!(!occluders.blocked(7, positions[0], DVec3::new(0.3, 0.3, -1.0)));
         assert!(occluders.blocked(7, DVec3::new(0.25, 0.25, 1.0), DVec3::new(0.25, 0.25, -1.0)));
+        // That same crossing segment is not blocked for vertex 0: only the exclusion of the
+        // triangles that contain the query vertex tells the two apart.
+        assert!(!occluders.blocked(0, DVec3::new(0.25, 0.25, 1.0), DVec3::new(0.25, 0.25, -1.0)));
     }
 
     #[test]
@@ -585,21 +588,32 @@ mod tests {
         let mut hits_seen = 0;
         for k in 0..2000 {
             let t = k as f64;
-            let from = DVec3::new(
-                (t * 0.37).sin() + 1.0,
-                (t * 0.11).cos() + 1.0,
-                0.5 * (t * 0.7).sin(),
-            );
+            // Odd k: the segment starts at a vertex of the sheet, so the tree's skipping of
+            // that vertex's own triangles is compared with brute force's too.
+            let vertex = if k % 2 == 1 {
+                ((k * 7919) % (n * n)) as u32
+            } else {
+                u32::MAX
+            };
+            let from = if vertex == u32::MAX {
+                DVec3::new(
+                    (t * 0.37).sin() + 1.0,
+                    (t * 0.11).cos() + 1.0,
+                    0.5 * (t * 0.7).sin(),
+                )
+            } else {
+                positions[vertex as usize]
+            };
             let to = DVec3::new(
                 (t * 0.23).cos() + 1.0,
                 (t * 0.53).sin() + 1.0,
                 -0.5 * (t * 0.3).cos(),
             );
-            let fast = occluders.blocked(u32::MAX, from, to);
-            let slow = occluders.blocked_brute_force(u32::MAX, from, to);
+            let fast = occluders.blocked(vertex, from, to);
+            let slow = occluders.blocked_brute_force(vertex, from, to);
             assert_eq!(
                 fast, slow,
-                "tree and brute force disagree for segment {from} → {to}"
+                "tree and brute force disagree for segment {from} → {to} from vertex {vertex}"
             );
             hits_seen += fast as usize;
         }

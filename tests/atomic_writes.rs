@@ -5,52 +5,17 @@
 //! read-only case is checked too where the permissions hold.)
 
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use personviewer::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
 
-const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
-
-struct TempDir(PathBuf);
-
-/// Tests run in parallel threads of one process: each directory gets its own number.
-fn next_number() -> usize {
-    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-}
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-            "atomic_writes-{name}-{}-{}",
-            std::process::id(),
-            next_number()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create a temporary directory");
-        TempDir(dir)
-    }
-
-    fn entries(&self) -> Vec<String> {
-        let mut names: Vec<String> = std::fs::read_dir(&self.0)
-            .expect("read the directory")
-            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{TempDir, CORPUS};
 
 #[test]
 fn a_write_that_fails_halfway_keeps_the_old_file_and_leaves_no_temporary() {
-    let dir = TempDir::new("halfway");
+    let dir = TempDir::new("atomic_writes-halfway");
     let path = dir.0.join("W.out");
     std::fs::write(&path, "1 0.5 0.5\n2 1 0\n").expect("write the old W.out");
     let new_text = "1 0.25 0.75\n2 0 1\n".repeat(1000);
@@ -80,7 +45,7 @@ fn a_write_that_fails_halfway_keeps_the_old_file_and_leaves_no_temporary() {
 
 #[test]
 fn a_write_that_fails_halfway_where_there_was_no_file_leaves_nothing() {
-    let dir = TempDir::new("nothing");
+    let dir = TempDir::new("atomic_writes-nothing");
     let path = dir.0.join("S.out");
     let err = write_atomically_with(&path, |file| {
         file.write_all(b"1 1\n2 ")?;
@@ -96,7 +61,7 @@ fn a_write_that_fails_halfway_where_there_was_no_file_leaves_nothing() {
 
 #[test]
 fn a_successful_write_replaces_the_file_whole_and_leaves_no_temporary() {
-    let dir = TempDir::new("success");
+    let dir = TempDir::new("atomic_writes-success");
     let path = dir.0.join("h.out");
     std::fs::write(&path, "old contents, longer than the new ones\n").expect("write old h.out");
     write_atomically(&path, b"1 4\n").expect("write h.out");
@@ -110,7 +75,7 @@ fn a_successful_write_replaces_the_file_whole_and_leaves_no_temporary() {
 
 #[test]
 fn writing_into_a_missing_directory_names_the_file_and_why() {
-    let dir = TempDir::new("missing");
+    let dir = TempDir::new("atomic_writes-missing");
     let path = dir.0.join("no-such-dir").join("L.out");
     let err = write_atomically(&path, b"1\n").expect_err("the directory does not exist");
     assert_eq!(
@@ -138,7 +103,7 @@ fn run_write(cwd: &Path, out_dir: &str) -> std::process::Output {
 
 #[test]
 fn write_into_a_missing_out_dir_exits_2_naming_the_file() {
-    let dir = TempDir::new("cli-missing");
+    let dir = TempDir::new("atomic_writes-cli-missing");
     for name in ["ok.obj", "ok.bvh"] {
         std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
     }
@@ -161,7 +126,7 @@ fn write_into_a_missing_out_dir_exits_2_naming_the_file() {
 
 #[test]
 fn write_into_an_out_dir_that_is_a_file_exits_2_naming_the_file() {
-    let dir = TempDir::new("cli-file");
+    let dir = TempDir::new("atomic_writes-cli-file");
     for name in ["ok.obj", "ok.bvh"] {
         std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
     }
@@ -187,11 +152,16 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
     // S.out is a directory: renaming a file over it fails (EISDIR), as a file the user cannot
     // replace would. The two files before it are complete, S.out is as it was, nothing after
     // it is written, and no temporary file is left.
-    let dir = TempDir::new("cli-midway");
+    let dir = TempDir::new("atomic_writes-cli-midway");
     for name in ["ok.obj", "ok.bvh"] {
         std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
     }
     std::fs::create_dir_all(dir.0.join("out/S.out")).expect("make S.out a directory");
+    // Old versions of the files after S.out: they must come through untouched.
+    let later = ["C.out", "h.out", "L.out", "W.out"];
+    for name in later {
+        std::fs::write(dir.0.join("out").join(name), format!("old {name}\n")).expect("old file");
+    }
     let output = run_write(&dir.0, "out");
     assert_eq!(
         output.status.code(),
@@ -211,8 +181,30 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
     left.sort();
     assert_eq!(
         left,
-        ["S.out", "meshout.obj", "motionout.bvh"],
-        "files before S.out only"
+        [
+            "C.out",
+            "L.out",
+            "S.out",
+            "W.out",
+            "h.out",
+            "meshout.obj",
+            "motionout.bvh"
+        ],
+        "the files before S.out written, the old ones after it still there, no temporary"
+    );
+    for name in later {
+        assert_eq!(
+            std::fs::read_to_string(dir.0.join("out").join(name)).expect("old file"),
+            format!("old {name}\n"),
+            "{name} comes after the failing S.out and must be as it was"
+        );
+    }
+    assert!(
+        std::fs::read_dir(dir.0.join("out/S.out"))
+            .expect("S.out is still a directory")
+            .next()
+            .is_none(),
+        "S.out is as it was: an empty directory"
     );
     assert_eq!(OUTPUT_FILES[..3], ["meshout.obj", "motionout.bvh", "S.out"]);
     // The ones written are whole: they read back.
@@ -224,7 +216,7 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
 #[test]
 fn writing_into_a_read_only_directory_fails_where_permissions_hold() {
     use std::os::unix::fs::PermissionsExt as _;
-    let dir = TempDir::new("readonly");
+    let dir = TempDir::new("atomic_writes-readonly");
     let locked = dir.0.join("locked");
     std::fs::create_dir(&locked).expect("make the directory");
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).expect("chmod 555");

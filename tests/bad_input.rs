@@ -8,43 +8,16 @@
 //! limit, an unreadable file, a skeleton nested too deep) are built here in temporary
 //! directories.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
-
-/// A fresh empty directory under the target directory, removed when dropped.
-struct TempDir(PathBuf);
-
-/// Tests run in parallel threads of one process: each directory gets its own number.
-fn next_number() -> usize {
-    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-}
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-            "bad_input-{name}-{}-{}",
-            std::process::id(),
-            next_number()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create a temporary directory");
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{TempDir, CORPUS};
 
 /// Runs the binary in `cwd` with `args` plus `--write --out-dir OUT` (OUT a fresh directory),
 /// and returns its output and the names of whatever it left in OUT.
 fn run_with_write(cwd: &Path, args: &[&str], shell_prefix: Option<&str>) -> (Output, Vec<String>) {
-    let out_dir = TempDir::new("out");
+    let out_dir = TempDir::new("bad_input-out");
     let binary = env!("CARGO_BIN_EXE_personviewer");
     let output = match shell_prefix {
         // `ulimit` needs a shell; the binary is exec'd so the limit applies to it alone.
@@ -237,7 +210,7 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
 
 #[test]
 fn a_sparse_1_gib_file_is_rejected_at_line_1_without_reading_it_all() {
-    let dir = TempDir::new("sparse");
+    let dir = TempDir::new("bad_input-sparse");
     let file = std::fs::File::create(dir.0.join("big.obj")).expect("create big.obj");
     // All NUL bytes and no disk blocks: a 1 GiB hole.
     file.set_len(1 << 30).expect("make big.obj 1 GiB long");
@@ -254,7 +227,7 @@ fn a_sparse_1_gib_file_is_rejected_at_line_1_without_reading_it_all() {
 
 #[test]
 fn a_file_over_the_size_limit_is_refused_before_reading() {
-    let dir = TempDir::new("limit");
+    let dir = TempDir::new("bad_input-limit");
     let size = personviewer::text::MAX_FILE_BYTES + 1;
     let file = std::fs::File::create(dir.0.join("huge.bvh")).expect("create huge.bvh");
     file.set_len(size).expect("make huge.bvh sparse");
@@ -285,7 +258,7 @@ fn four_billion_frames_with_one_row_allocates_nothing_for_them() {
 
 #[test]
 fn a_skeleton_nested_deeper_than_the_limit_is_an_error_not_a_stack_overflow() {
-    let dir = TempDir::new("deep");
+    let dir = TempDir::new("bad_input-deep");
     let depth = 5000;
     let mut text = String::from("HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\n");
     for k in 1..depth {
@@ -316,7 +289,7 @@ fn an_unreadable_file_says_why() {
     }
 
     // chmod 000, where it works (not as root).
-    let dir = TempDir::new("unreadable");
+    let dir = TempDir::new("bad_input-unreadable");
     let locked = dir.0.join("locked.obj");
     std::fs::copy(Path::new(CORPUS).join("ok.obj"), &locked).expect("copy ok.obj");
     std::fs::copy(Path::new(CORPUS).join("ok.bvh"), dir.0.join("ok.bvh")).expect("copy ok.bvh");

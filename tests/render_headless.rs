@@ -81,11 +81,25 @@ fn assert_white_on_black(picture: &Picture, what: &str) {
             );
         }
     }
-    assert_eq!(
-        picture.pixel(0, 0),
-        [0, 0, 0],
-        "{what}: the background is black"
-    );
+    // The figure is framed with a margin: the whole border is background, and black.
+    for x in 0..picture.width {
+        for y in [0, picture.height - 1] {
+            assert_eq!(
+                picture.pixel(x, y),
+                [0, 0, 0],
+                "{what}: border pixel ({x},{y}) is black"
+            );
+        }
+    }
+    for y in 0..picture.height {
+        for x in [0, picture.width - 1] {
+            assert_eq!(
+                picture.pixel(x, y),
+                [0, 0, 0],
+                "{what}: border pixel ({x},{y}) is black"
+            );
+        }
+    }
     assert!(picture.lit_count() > 500, "{what}: the figure is drawn");
 }
 

@@ -2,12 +2,24 @@
 
 use std::path::Path;
 
+use glam::DVec3;
 use personviewer::bvh::parse_bvh;
 use personviewer::obj::parse_obj;
 use personviewer::occlusion::segment_hits_triangle;
-use personviewer::rig::{closest_point_on_segment, rig, TIE_TOLERANCE};
+use personviewer::rig::{rig, TIE_TOLERANCE};
 use personviewer::scene::{load_scene, Reporter, Scene};
 use personviewer::skeleton::Skeleton;
+
+/// The closest point of segment a–b to p, written here rather than borrowed from the rig, so
+/// that a mistake in the rig's own clamp would show as a disagreement.
+fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    if ab.length_squared() == 0.0 {
+        return a;
+    }
+    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+    a + ab * t
+}
 
 fn data(name: &str) -> String {
     format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -75,8 +87,31 @@ fn laplacian_rows_sum_to_zero_and_it_is_symmetric() {
             i + 1
         );
     }
-    // A: vertices sharing an edge of some face; degree on the diagonal.
+    // A: vertices sharing an edge of some face, −1 each; the degree on the diagonal.
     let edges = scene.mesh.edges();
+    let edge_set: std::collections::HashSet<[u32; 2]> = edges.iter().copied().collect();
+    for i in 0..v {
+        let neighbours = l.row(i).filter(|&(k, _)| k as usize != i).count();
+        for (k, x) in l.row(i) {
+            if k as usize == i {
+                assert_eq!(
+                    x,
+                    neighbours as f64,
+                    "L[{0},{0}] is the degree of vertex {0}",
+                    i + 1
+                );
+            } else {
+                assert_eq!(x, -1.0, "L[{},{}] off the diagonal is −1", i + 1, k + 1);
+                let pair = [(i as u32).min(k), (i as u32).max(k)];
+                assert!(
+                    edge_set.contains(&pair),
+                    "L[{},{}] is set but they share no edge",
+                    i + 1,
+                    k + 1
+                );
+            }
+        }
+    }
     let off_diagonal = entries.iter().filter(|(&(i, k), _)| i != k).count();
     assert_eq!(
         off_diagonal,
@@ -183,9 +218,16 @@ fn person_small_blind_pieces_still_get_weights() {
         (2, 16),
         "person-small's blind pieces (components, vertices)"
     );
+    let mut blind_rows = 0;
     for i in 0..scene.rig.vertex_count {
         if scene.rig.visible.row(i).is_empty() {
+            blind_rows += 1;
             assert_eq!(scene.rig.heat[i], 0.0);
+            assert!(
+                scene.rig.weight_row(i).iter().all(|w| w.is_finite()),
+                "vertex {} that sees no bone has a non-finite weight",
+                i + 1
+            );
             let sum: f64 = scene.rig.weight_row(i).iter().sum();
             assert!(
                 (sum - 1.0).abs() < 1e-9,
@@ -194,6 +236,11 @@ fn person_small_blind_pieces_still_get_weights() {
             );
         }
     }
+    assert!(
+        blind_rows >= scene.rig.fallback_vertices,
+        "every fallback vertex has a bare C row: found {blind_rows} bare rows for {} fallback vertices",
+        scene.rig.fallback_vertices
+    );
 }
 
 /// Two bones from one joint, at right angles; every vertex of the mesh lies on the mirror

@@ -158,6 +158,14 @@ fn pose_out_refuses_a_frame_past_the_end_of_the_motion() {
         "a frame past the end should exit with status 2, stderr: {stderr}"
     );
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    // person-tiny's note about its blind pieces comes first; the error is one line after it.
+    assert!(
+        lines.len() <= 2
+            && lines[..lines.len().saturating_sub(1)]
+                .iter()
+                .all(|l| l.contains("see no bone")),
+        "one error line (after the note on blind pieces), got: {stderr}"
+    );
     let last = lines.last().copied().unwrap_or("");
     assert!(
         last.starts_with("personviewer: ") && last.contains("427") && last.contains("0 to 426"),

@@ -402,7 +402,11 @@ fn the_window_obeys_the_keys_of_section_6() {
         (shot.lit_count() > 200 && shot != first).then_some(())
     });
     assert!(
-        viewer.process.try_wait().ok().flatten().is_none(),
+        viewer
+            .process
+            .try_wait()
+            .expect("poll the viewer")
+            .is_none(),
         "the viewer survives being hidden"
     );
 
