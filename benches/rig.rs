@@ -166,20 +166,23 @@ fn rig_alone(mesh: &ObjMesh, skeleton: &Skeleton, runs: usize, label: &str) {
     let mut visibility = Vec::new();
     let mut factorisation = Vec::new();
     let mut solves = Vec::new();
+    let mut graph = Vec::new();
     for _ in 0..runs {
         let t0 = Instant::now();
         let r = rig(mesh, skeleton, &mut |_| {}).expect("rig");
         total.push(t0.elapsed());
+        graph.push(r.timings.graph);
         visibility.push(r.timings.visibility);
         factorisation.push(r.timings.factorisation);
         solves.push(r.timings.solves);
     }
     println!(
-        "| rig {label} ({} vertices, {} triangles) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} |",
+        "| rig {label} ({} vertices, {} triangles) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} |",
         mesh.vertex_count(),
         mesh.face_count(),
         ms(median(total)),
         ms(median(visibility)),
+        ms(median(graph)),
         ms(median(factorisation)),
         ms(median(solves)),
         peak_rss_mib(),
@@ -245,9 +248,11 @@ fn main() {
     }
     let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
     let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
-    println!("| what | runs | median total ms | visibility ms | factorisation ms | solves ms | peak RSS MiB so far |");
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    println!("| what | runs | median total ms | visibility ms | (graph ms, beside it) | factorisation ms | solves ms | peak RSS MiB so far |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    // n = 5 and n = 6 bracket 100 000 vertices (87 765 and 126 316).
     rig_alone(&subdivide(&small, 5), &skeleton, 5, "person-small ×25");
+    rig_alone(&subdivide(&small, 6), &skeleton, 5, "person-small ×36");
     if !quick {
         rig_alone(&subdivide(&small, 17), &skeleton, 3, "person-small ×289");
     }

@@ -8,9 +8,10 @@
 
 use std::time::{Duration, Instant};
 
-use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -18,6 +19,14 @@ use crate::error::Error;
 use crate::obj::ObjMesh;
 use crate::occlusion::Occluders;
 use crate::skeleton::Skeleton;
+
+/// The parallelism of faer's numeric factorisation and solves: none. On a surface mesh the
+/// supernodes are small, and faer's default (rayon, all threads) spent the time waking and
+/// parking threads around them: the numeric factorisation at 87 765 vertices took 190 ms with
+/// it and 91 ms without, back to back. faer's dense kernels split their work between threads
+/// by output blocks, so each entry gets the same arithmetic either way; the `--digest` hashes
+/// of benches/rig.rs (×25 and ×289) and the §5 files are unchanged.
+const FACTOR_PAR: Par = Par::Seq;
 
 /// Two distances tie when they differ by at most this fraction of the larger (§4).
 pub const TIE_TOLERANCE: f64 = 1e-9;
@@ -111,9 +120,14 @@ impl Laplacian {
 /// Where the time of a rig went.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RigTimings {
-    /// Distances, S, C and h (the visibility queries dominate).
+    /// Distances, S, C and h (the visibility queries dominate), with [`RigTimings::graph`]
+    /// beside them: the wall time until both are done.
     pub visibility: Duration,
-    /// Building L and the system, ordering and Cholesky factorisation.
+    /// L, the mesh's pieces, and the ordering and symbolic factorisation of the system's
+    /// pattern: run beside the visibility, so inside [`RigTimings::visibility`]'s wall time.
+    pub graph: Duration,
+    /// After the visibility: the system's values and right-hand sides, and the numeric
+    /// Cholesky factorisation.
     pub factorisation: Duration,
     /// The B triangular solves, and W laid out from their solution.
     pub solves: Duration,
@@ -284,6 +298,95 @@ fn attach_vertex(
     out.visible_distance.push(visible_distance);
 }
 
+/// S, C and the distances of every vertex: the visibility queries on all cores, in runs of
+/// vertices each into flat S and C (not two Vecs per vertex: a million vertices would mean two
+/// million allocations).
+fn attach_all(mesh: &ObjMesh, triangles: &[[u32; 3]], skeleton: &Skeleton) -> Attachments {
+    let occluders = Occluders::new(&mesh.positions, triangles);
+    const RUN: usize = 512;
+    let pieces: Vec<Attachments> = mesh
+        .positions
+        .par_chunks(RUN)
+        .enumerate()
+        .map(|(run, positions)| {
+            let mut out = Attachments::with_capacity(positions.len());
+            let mut order = Vec::with_capacity(skeleton.bones.len());
+            for (k, &p) in positions.iter().enumerate() {
+                let vertex = (run * RUN + k) as u32;
+                attach_vertex(vertex, p, skeleton, &occluders, &mut order, &mut out);
+            }
+            out
+        })
+        .collect();
+    // The tree (a quarter of a GB at a million vertices) is dropped here, before the
+    // factorisation's peak.
+    Attachments::concatenate(pieces)
+}
+
+/// The lower triangle of L over the unknowns, by columns (= rows: it is symmetric), in faer's
+/// compressed-column form: the diagonal first in each column (an isolated vertex gets a 0 there
+/// for h to be added to), then the rows below it ascending.
+struct LowerSystem {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl LowerSystem {
+    /// `unknowns`: the vertices that are unknowns, ascending (unknown u is vertex
+    /// `unknowns[u]`); the others are left out of the system.
+    fn new(laplacian: &Laplacian, unknowns: &[u32], vertex_count: usize) -> LowerSystem {
+        let n = unknowns.len();
+        let all = n == vertex_count;
+        let mut unknown_index = Vec::new();
+        if !all {
+            unknown_index = vec![u32::MAX; vertex_count];
+            for (u, &i) in unknowns.iter().enumerate() {
+                unknown_index[i as usize] = u as u32;
+            }
+        }
+        let capacity = laplacian.columns.len() / 2 + n;
+        let mut col_ptr: Vec<usize> = Vec::with_capacity(n + 1);
+        let mut row_idx: Vec<usize> = Vec::with_capacity(capacity);
+        let mut values: Vec<f64> = Vec::with_capacity(capacity);
+        col_ptr.push(0);
+        for (u, &i) in unknowns.iter().enumerate() {
+            let i = i as usize;
+            row_idx.push(u);
+            values.push(0.0);
+            // Row i of L is sorted by vertex and unknown numbers ascend with vertex numbers,
+            // so the rows below the diagonal come out ascending.
+            for (k, value) in laplacian.row(i) {
+                let k = k as usize;
+                if k == i {
+                    values[col_ptr[u]] = value;
+                } else if k > i {
+                    let row = if all { k as u32 } else { unknown_index[k] };
+                    if row != u32::MAX {
+                        row_idx.push(row as usize);
+                        values.push(value);
+                    }
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        LowerSystem {
+            col_ptr,
+            row_idx,
+            values,
+        }
+    }
+
+    /// faer's ordering (AMD) and symbolic Cholesky factorisation of the pattern: what
+    /// `sp_cholesky` does before the numeric factorisation, so the factor is the same.
+    fn symbolic(&self) -> Result<SymbolicCholesky<usize>, faer::sparse::FaerError> {
+        let n = self.col_ptr.len() - 1;
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        factorize_symbolic_cholesky(pattern, Side::Lower, Default::default(), Default::default())
+    }
+}
+
 /// Computes S, C, h, L and W for `mesh` bound to `skeleton`. `progress` gets a line for each
 /// stage of a large rig (§9: progress for steps that take over about a second).
 pub fn rig(
@@ -309,52 +412,49 @@ pub fn rig_with_topology(
         return Err(Error::Usage("the skeleton has no bones".into()));
     }
     let large = vertex_count >= 200_000;
-    let started = Instant::now();
     if large {
         progress(&format!(
-            "rigging {vertex_count} vertices to {bone_count} bones: visibility…"
+            "rigging {vertex_count} vertices to {bone_count} bones: visibility and ordering…"
         ));
     }
-    let occluders = Occluders::new(&mesh.positions, triangles);
-    // Runs of vertices on both cores, each into flat S and C (not two Vecs per vertex: a
-    // million vertices would mean two million allocations).
-    const RUN: usize = 512;
-    let pieces: Vec<Attachments> = mesh
-        .positions
-        .par_chunks(RUN)
-        .enumerate()
-        .map(|(run, positions)| {
-            let mut out = Attachments::with_capacity(positions.len());
-            let mut order = Vec::with_capacity(bone_count);
-            for (k, &p) in positions.iter().enumerate() {
-                let vertex = (run * RUN + k) as u32;
-                attach_vertex(vertex, p, skeleton, &occluders, &mut order, &mut out);
-            }
-            out
-        })
-        .collect();
-    let attachments = Attachments::concatenate(pieces);
-    // The tree (a quarter of a GB at a million vertices) is done with; free it before the
-    // factorisation's peak.
-    drop(occluders);
-    let heat: Vec<f64> = attachments
-        .visible_distance
-        .iter()
-        .map(|a| match a {
-            Some(d) => 1.0 / (d * d),
-            None => 0.0,
-        })
-        .collect();
+    // The visibility (both cores) and everything that depends only on the mesh graph — L, its
+    // pieces, and faer's fill-reducing ordering and symbolic Cholesky factorisation of the
+    // system's pattern (single-threaded) — at once: the symbolic part fills the second core
+    // while the first one's share of the queries would otherwise wait on it later. The pattern
+    // is that of every vertex unknown; only a vertex on a bone (h = ∞) takes its row out, and
+    // then the pattern is redone after the visibility (rare: no course mesh has one).
+    let started = Instant::now();
+    let ((attachments, heat), graph) = rayon::join(
+        || {
+            let attachments = attach_all(mesh, triangles, skeleton);
+            let heat: Vec<f64> = attachments
+                .visible_distance
+                .iter()
+                .map(|a| match a {
+                    Some(d) => 1.0 / (d * d),
+                    None => 0.0,
+                })
+                .collect();
+            (attachments, heat)
+        },
+        || {
+            let started = Instant::now();
+            let laplacian = Laplacian::from_edges(vertex_count, edges);
+            let component = connected_components(vertex_count, edges);
+            let all_unknown: Vec<u32> = (0..vertex_count as u32).collect();
+            let pattern = LowerSystem::new(&laplacian, &all_unknown, vertex_count);
+            let symbolic = pattern.symbolic();
+            (laplacian, component, pattern, symbolic, started.elapsed())
+        },
+    );
     let visibility = started.elapsed();
+    let (laplacian, component, full_pattern, full_symbolic, graph_time) = graph;
 
     let started = Instant::now();
     if large {
         progress("rigging: factorising the system…");
     }
-    let laplacian = Laplacian::from_edges(vertex_count, edges);
-
     // Pieces in which no vertex sees a bone would make the system singular (§4).
-    let component = connected_components(vertex_count, edges);
     let component_count = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut component_sees = vec![false; component_count];
     for (i, a) in attachments.visible_distance.iter().enumerate() {
@@ -393,82 +493,97 @@ pub fn rig_with_topology(
         }
     }
     let n = unknowns.len();
+    let (mut system, symbolic) = if n == vertex_count {
+        (full_pattern, full_symbolic)
+    } else {
+        drop(full_pattern);
+        let system = LowerSystem::new(&laplacian, &unknowns, vertex_count);
+        let symbolic = system.symbolic();
+        (system, symbolic)
+    };
 
-    // The lower triangle of (L + Δh) over the unknowns, by columns (= rows, it is symmetric),
-    // and the right-hand sides Δh·C + A·W_fixed.
-    let mut col_ptr: Vec<usize> = Vec::with_capacity(n + 1);
-    let mut row_idx: Vec<usize> = Vec::with_capacity(laplacian.columns.len() / 2 + n);
-    let mut values: Vec<f64> = Vec::with_capacity(laplacian.columns.len() / 2 + n);
+    // The right-hand sides Δh·C + A·W_fixed, and h added to the diagonal of L: the lower
+    // triangle of (L + Δh) over the unknowns.
     let mut rhs = vec![0.0; n * bone_count];
-    col_ptr.push(0);
     for (u, &i) in unknowns.iter().enumerate() {
         let i = i as usize;
-        let mut diagonal_done = false;
-        for (k, value) in laplacian.row(i) {
-            let k = k as usize;
-            if k == i {
-                row_idx.push(u);
-                values.push(value + solve_heat[i]);
-                diagonal_done = true;
-            } else if unknown_index[k] == u32::MAX {
-                // −L_ik · W_k moves to the right-hand side. W_k is 1/|C_k| on the bones of
-                // C_k and 0 elsewhere; the zero terms are skipped, which changes no bit: every
-                // term of the right-hand side is ≥ 0, so it never holds a −0 to flip.
-                let bones = solve_bones(k);
-                let weight = 1.0 / bones.len() as f64;
-                for &j in bones {
-                    rhs[j as usize * n + u] -= value * weight;
+        if n < vertex_count {
+            for (k, value) in laplacian.row(i) {
+                let k = k as usize;
+                if k != i && unknown_index[k] == u32::MAX {
+                    // −L_ik · W_k moves to the right-hand side. W_k is 1/|C_k| on the bones of
+                    // C_k and 0 elsewhere; the zero terms are skipped, which changes no bit:
+                    // every term of the right-hand side is ≥ 0, so it never holds a −0 to flip.
+                    let bones = solve_bones(k);
+                    let weight = 1.0 / bones.len() as f64;
+                    for &j in bones {
+                        rhs[j as usize * n + u] -= value * weight;
+                    }
                 }
-            } else if unknown_index[k] as usize > u {
-                row_idx.push(unknown_index[k] as usize);
-                values.push(value);
             }
         }
-        if !diagonal_done {
-            // An isolated vertex: its row of L is empty, so the diagonal is h alone. Sorted
-            // order needs it first in its column, which it is (no other entries).
-            row_idx.push(u);
-            values.push(solve_heat[i]);
-        }
+        // The diagonal comes first in its column. An isolated vertex has no L_ii, and its
+        // diagonal is h alone: 0 + h is h, bit for bit (h ≥ 0).
+        let diagonal = system.col_ptr[u];
+        system.values[diagonal] += solve_heat[i];
         let bones = solve_bones(i);
         for &j in bones {
             rhs[j as usize * n + u] += solve_heat[i] / bones.len() as f64;
         }
-        col_ptr.push(row_idx.len());
-    }
-    // Row indices of each column must ascend with the diagonal first: the Laplacian row is
-    // sorted by vertex index and unknown indices ascend with vertex index, but the diagonal
-    // was pushed in column order; fix each column's order.
-    for u in 0..n {
-        let range = col_ptr[u]..col_ptr[u + 1];
-        sort_by_index(&mut row_idx[range.clone()], &mut values[range]);
     }
 
     let mut factorisation = started.elapsed();
     let mut solves = Duration::ZERO;
     if n > 0 {
-        let symbolic = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let matrix = SparseColMatRef::new(symbolic, &values);
-        let llt = matrix.sp_cholesky(Side::Lower).map_err(|e| {
+        let cannot = |e: &dyn std::fmt::Debug| {
             Error::Usage(format!(
                 "the weight system could not be factorised ({e:?}); the mesh may have non-finite or coincident data"
             ))
-        })?;
+        };
+        let symbolic = symbolic.map_err(|e| cannot(&e))?;
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(n, n, &system.col_ptr, None, &system.row_idx);
+        let matrix = SparseColMatRef::new(pattern, &system.values);
+        // What faer's `sp_cholesky` does, with the parallelism chosen here (see FACTOR_PAR).
+        let mut factor_values = vec![0.0; symbolic.len_val()];
+        let mut scratch = MemBuffer::try_new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(FACTOR_PAR, Default::default()),
+        )
+        .map_err(|e| cannot(&e))?;
+        let llt = symbolic
+            .factorize_numeric_llt::<f64>(
+                &mut factor_values,
+                matrix,
+                Side::Lower,
+                Default::default(),
+                FACTOR_PAR,
+                MemStack::new(&mut scratch),
+                Default::default(),
+            )
+            .map_err(|e| cannot(&e))?;
+        drop(scratch);
         factorisation = started.elapsed();
         if large {
             progress(&format!("rigging: {bone_count} solves…"));
         }
         let started_solves = Instant::now();
         // The B columns are independent: solve them in as many blocks as there are threads,
-        // each block on its own core. faer's solve walks the supernodes in order and their
-        // dense blocks are too small on a mesh for its own threads to help. A column's
-        // arithmetic is the same whichever block it is in (the digests of benches/rig.rs and
-        // the §5 files agree bit for bit).
+        // each block on its own core, each block's solve on that core alone. faer's solve
+        // walks the supernodes in order and their dense blocks are too small on a mesh for
+        // its own threads to help. A column's arithmetic is the same whichever block it is in
+        // (the digests of benches/rig.rs and the §5 files agree bit for bit).
         let blocks = rayon::current_num_threads().clamp(1, bone_count);
         let block_columns = bone_count.div_ceil(blocks);
         rhs.par_chunks_mut(block_columns * n).for_each(|block| {
             let columns = block.len() / n;
-            llt.solve_in_place(MatMut::from_column_major_slice_mut(block, n, columns));
+            let mut scratch =
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(columns, FACTOR_PAR));
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(block, n, columns),
+                FACTOR_PAR,
+                MemStack::new(&mut scratch),
+            );
         });
         solves = started_solves.elapsed();
     }
@@ -501,6 +616,7 @@ pub fn rig_with_topology(
     solves += started_spread.elapsed();
     let timings = RigTimings {
         visibility,
+        graph: graph_time,
         factorisation,
         solves,
     };
