@@ -106,21 +106,44 @@ impl ObjMesh {
     /// Every mesh edge once (0-based vertex pairs, smaller index first, sorted): the sides of
     /// each face polygon. This is the adjacency A of SPEC §4 and the wire frame of §6.
     pub fn edges(&self) -> Vec<[u32; 2]> {
-        let mut edges = Vec::with_capacity(self.corners.len());
-        for face in self.faces() {
-            for k in 0..face.len() {
-                let a = face[k].v;
-                let b = face[(k + 1) % face.len()].v;
-                if a != b {
-                    edges.push([a.min(b), a.max(b)]);
+        // Bucketed by the smaller end (a counting sort), then each short bucket sorted and
+        // deduplicated: the same sorted list as sorting all (a, b) pairs, without the general
+        // sort that was a tenth of the rig of a 100 000-vertex mesh.
+        let sides = || {
+            self.faces().flat_map(|face| {
+                (0..face.len()).filter_map(move |k| {
+                    let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
+                    (a != b).then(|| [a.min(b), a.max(b)])
+                })
+            })
+        };
+        let n = self.positions.len();
+        let mut bucket_start = vec![0u32; n + 1];
+        for [a, _] in sides() {
+            bucket_start[a as usize + 1] += 1;
+        }
+        for a in 0..n {
+            bucket_start[a + 1] += bucket_start[a];
+        }
+        let mut fill = bucket_start[..n].to_vec();
+        let mut larger = vec![0u32; bucket_start[n] as usize];
+        for [a, b] in sides() {
+            larger[fill[a as usize] as usize] = b;
+            fill[a as usize] += 1;
+        }
+        drop(fill);
+        let mut edges = Vec::with_capacity(larger.len() / 2 + 1);
+        for a in 0..n {
+            let bucket = &mut larger[bucket_start[a] as usize..bucket_start[a + 1] as usize];
+            bucket.sort_unstable();
+            let mut previous = None;
+            for &b in bucket.iter() {
+                if previous != Some(b) {
+                    edges.push([a as u32, b]);
+                    previous = Some(b);
                 }
             }
         }
-        // As one u64 key (a·2³² + b sorts as (a, b) does), on both cores: this sort was a
-        // tenth of the rig of a 100 000-vertex mesh.
-        use rayon::slice::ParallelSliceMut as _;
-        edges.par_sort_unstable_by_key(|&[a, b]| (u64::from(a) << 32) | u64::from(b));
-        edges.dedup();
         edges
     }
 
@@ -602,4 +625,59 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
+    fn edges_by_sorting(mesh: &ObjMesh) -> Vec<[u32; 2]> {
+        let mut edges: Vec<[u32; 2]> = mesh
+            .faces()
+            .flat_map(|face| {
+                (0..face.len()).filter_map(move |k| {
+                    let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
+                    (a != b).then(|| [a.min(b), a.max(b)])
+                })
+            })
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+
+    #[test]
+    fn edges_are_every_polygon_side_once_sorted() {
+        // Quads, a pentagon, a triangle with a repeated corner (no edge from a vertex to
+        // itself), sides shared in both directions, and a vertex in no face.
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 3 3 3\nv 5 5 5\n\
+                    f 1 2 3 4\nf 2 5 6 3\nf 6 5 2 1 4\nf 3 3 6\nf 4 1 2\n";
+        let mesh = parse_obj(Path::new("edges.obj"), text).expect("valid OBJ");
+        let edges = mesh.edges();
+        assert_eq!(
+            edges,
+            edges_by_sorting(&mesh),
+            "edges differ from sorting all sides"
+        );
+        assert!(
+            edges.contains(&[0, 3]) && edges.contains(&[2, 5]) && !edges.contains(&[2, 2]),
+            "expected the sides 1-4 and 3-6 and no 3-3 loop, got {edges:?}"
+        );
+    }
+
+    #[test]
+    fn edges_of_person_small_are_every_side_once_sorted() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/data/person-small.obj"
+        );
+        let mesh = read_obj(Path::new(path)).expect("person-small.obj");
+        let edges = mesh.edges();
+        assert_eq!(
+            edges,
+            edges_by_sorting(&mesh),
+            "edges of person-small differ from sorting all sides"
+        );
+    }
 }

@@ -394,7 +394,7 @@ pub fn rig(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
-    rig_with_topology(mesh, &mesh.triangles(), &mesh.edges(), skeleton, progress)
+    rig_from_parts(mesh, None, None, skeleton, progress)
 }
 
 /// [`rig`] with the mesh's `triangles()` and `edges()` already made (the scene keeps them for
@@ -403,6 +403,18 @@ pub fn rig_with_topology(
     mesh: &ObjMesh,
     triangles: &[[u32; 3]],
     edges: &[[u32; 2]],
+    skeleton: &Skeleton,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Rig, Error> {
+    rig_from_parts(mesh, Some(triangles), Some(edges), skeleton, progress)
+}
+
+/// [`rig`], with the triangles and edges made here (each on the side of the rig that needs
+/// it, so the edges are sorted beside the visibility) unless they are given.
+fn rig_from_parts(
+    mesh: &ObjMesh,
+    triangles: Option<&[[u32; 3]]>,
+    edges: Option<&[[u32; 2]]>,
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
@@ -426,6 +438,14 @@ pub fn rig_with_topology(
     let started = Instant::now();
     let ((attachments, heat), graph) = rayon::join(
         || {
+            let made;
+            let triangles = match triangles {
+                Some(t) => t,
+                None => {
+                    made = mesh.triangles();
+                    &made
+                }
+            };
             let attachments = attach_all(mesh, triangles, skeleton);
             let heat: Vec<f64> = attachments
                 .visible_distance
@@ -439,6 +459,14 @@ pub fn rig_with_topology(
         },
         || {
             let started = Instant::now();
+            let made;
+            let edges = match edges {
+                Some(e) => e,
+                None => {
+                    made = mesh.edges();
+                    &made
+                }
+            };
             let laplacian = Laplacian::from_edges(vertex_count, edges);
             let component = connected_components(vertex_count, edges);
             let all_unknown: Vec<u32> = (0..vertex_count as u32).collect();
@@ -504,7 +532,11 @@ pub fn rig_with_topology(
 
     // The right-hand sides Δh·C + A·W_fixed, and h added to the diagonal of L: the lower
     // triangle of (L + Δh) over the unknowns.
-    let mut rhs = vec![0.0; n * bone_count];
+    // Zeros written, not calloc'd: the loop below reads each entry before writing it, and on
+    // fresh zero pages that is two faults a page, the second with a TLB shootdown on every
+    // core.
+    let mut rhs = Vec::with_capacity(n * bone_count);
+    rhs.resize(n * bone_count, 0.0);
     for (u, &i) in unknowns.iter().enumerate() {
         let i = i as usize;
         if n < vertex_count {
@@ -545,7 +577,9 @@ pub fn rig_with_topology(
             SymbolicSparseColMatRef::new_checked(n, n, &system.col_ptr, None, &system.row_idx);
         let matrix = SparseColMatRef::new(pattern, &system.values);
         // What faer's `sp_cholesky` does, with the parallelism chosen here (see FACTOR_PAR).
-        let mut factor_values = vec![0.0; symbolic.len_val()];
+        // Written zeros, as faer's own `Llt` makes them (see `rhs`).
+        let mut factor_values = Vec::with_capacity(symbolic.len_val());
+        factor_values.resize(symbolic.len_val(), 0.0);
         let mut scratch = MemBuffer::try_new(
             symbolic.factorize_numeric_llt_scratch::<f64>(FACTOR_PAR, Default::default()),
         )
