@@ -2,9 +2,10 @@
 //! form of Rust's `{}` (`0`, `1`, `0.25`, `0.0000001`, `-0`, `inf`).
 //!
 //! `{}` goes through `core::fmt` and Grisu with a Dragon fallback, which was a third of all
-//! the work of `--write` on person-small. `ryu` finds the same shortest digits several times
-//! faster; we only lay them out as `{}` does (no exponent). A test compares the two on
-//! millions of values.
+//! the work of `--write` on person-small. `zmij` (Schubfach with xjb's refinements, by
+//! ryu's author) finds the same shortest digits several times faster, and faster than ryu;
+//! we only lay them out as `{}` does (no exponent). A test compares the two on millions of
+//! values.
 
 /// Zeros to pad with: the longest run `{}` prints is 323, after the point of 5e-324.
 const ZEROS: &str = concat!(
@@ -40,11 +41,11 @@ pub fn push_f64(out: &mut String, value: f64) {
         out.push_str(if value.is_sign_negative() { "-0" } else { "0" });
         return;
     }
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(value).as_bytes();
-    // ryu writes `[-]digits[.digits][e[-]exponent]`; one pass collects the significant digits
+    // zmij writes `[-]digits[.digits][e(+|-)exponent]`; one pass collects the significant digits
     // and the decimal point's place (digits before it), which is all `{}` needs: it never
-    // uses an exponent. (Splitting the text with str methods cost more than ryu itself.)
+    // uses an exponent. (Splitting the text with str methods cost more than formatting itself.)
     let mut digits = [0u8; 32];
     let mut count = 0;
     let mut point: Option<i32> = None;
@@ -62,11 +63,11 @@ pub fn push_f64(out: &mut String, value: f64) {
     }
     let mut point = point.unwrap_or(count as i32);
     if at < text.len() {
-        // The exponent: `e` then an optional `-` and at most three digits.
-        let (negative, first) = if text[at + 1] == b'-' {
-            (true, at + 2)
-        } else {
-            (false, at + 1)
+        // The exponent: `e`, a sign (`+` or `-`, or none) and at most three digits.
+        let (negative, first) = match text[at + 1] {
+            b'-' => (true, at + 2),
+            b'+' => (false, at + 2),
+            _ => (false, at + 1),
         };
         let exponent = text[first..]
             .iter()
@@ -84,7 +85,7 @@ pub fn push_f64(out: &mut String, value: f64) {
         end -= 1;
     }
     let digits = &digits[start..end];
-    // At an exact tie two shortest candidates read back to `value`, and ryu (half-even) and
+    // At an exact tie two shortest candidates read back to `value`, and zmij and
     // core::fmt (half-up) may choose differently: core::fmt decides.
     if is_exact_tie(digits, point, value.abs()) {
         use std::fmt::Write as _;
@@ -113,7 +114,7 @@ pub fn push_f64(out: &mut String, value: f64) {
 }
 
 /// True when `value` lies exactly halfway between the n-digit decimal `digits`·10^k and one of
-/// its neighbours (k = point − n): the only case where two shortest candidates tie, and ryu
+/// its neighbours (k = point − n): the only case where two shortest candidates tie, and zmij
 /// (half-even) and core::fmt (half-up) may choose differently. Exact integer arithmetic:
 /// 2·value = (2D ± 1)·10^k with value = m·2^e.
 fn is_exact_tie(digits: &[u8], point: i32, value: f64) -> bool {
