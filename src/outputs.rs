@@ -36,36 +36,75 @@ pub fn write_atomically_with(
     path: &Path,
     fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
 ) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    if !dir.is_dir() {
-        let why = if dir.exists() {
-            format!("cannot write: {} is not a directory", dir.display())
-        } else {
-            format!("cannot write: directory {} does not exist", dir.display())
+    let pending = Pending::fill(path, fill)?;
+    pending.commit()
+}
+
+/// A file written in full under a temporary name beside its target, waiting to be renamed
+/// over it. Dropped without [`Pending::commit`], it removes the temporary: the target is
+/// as it was.
+struct Pending<'a> {
+    path: &'a Path,
+    temporary: PathBuf,
+    /// How the fill failed, kept for the commit to report: the files are filled at once but
+    /// committed (or not) in order.
+    failure: Option<std::io::Error>,
+}
+
+impl<'a> Pending<'a> {
+    /// The temporary file's contents from `fill`. Only an unusable directory is an error here;
+    /// a failed fill is reported by [`Pending::commit`].
+    fn fill(
+        path: &'a Path,
+        fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+    ) -> Result<Pending<'a>, Error> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
         };
-        return Err(Error::io_msg(path, why));
-    }
-    let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut file = std::fs::File::create(&temporary)?;
-        fill(&mut file)?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "output".into());
+        if !dir.is_dir() {
+            let why = if dir.exists() {
+                format!("cannot write: {} is not a directory", dir.display())
+            } else {
+                format!("cannot write: directory {} does not exist", dir.display())
+            };
+            return Err(Error::io_msg(path, why));
+        }
+        let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        let mut pending = Pending {
+            path,
+            temporary,
+            failure: None,
+        };
+        let result = std::fs::File::create(&pending.temporary).and_then(|mut file| fill(&mut file));
         // No fsync: atomicity against an interrupted or failed write comes from the rename
         // (readers see the old file or the new one, never part of one); surviving a power cut
         // is not asked for, and seven fsyncs would cost more than the whole rig.
-        drop(file);
-        std::fs::rename(&temporary, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        Error::io_msg(path, format!("cannot write: {}", describe_io(&e)))
-    })
+        pending.failure = result.err();
+        Ok(pending)
+    }
+
+    /// Renames the temporary over the target, or reports why the file could not be written.
+    fn commit(mut self) -> Result<(), Error> {
+        let result = match self.failure.take() {
+            Some(e) => Err(e),
+            None => std::fs::rename(&self.temporary, self.path),
+        };
+        result.map_err(|e| Error::io_msg(self.path, format!("cannot write: {}", describe_io(&e))))
+        // Drop removes the temporary when the rename did not happen.
+    }
+}
+
+impl Drop for Pending<'_> {
+    fn drop(&mut self) {
+        // After a successful rename there is nothing at the temporary name, and this fails
+        // harmlessly.
+        let _ = std::fs::remove_file(&self.temporary);
+    }
 }
 
 /// Appends row i of a `.out` file to the text.
@@ -150,16 +189,14 @@ fn weight_row(rig: &Rig, i: usize, out: &mut String) {
 }
 
 /// Writes all seven files into `dir` and returns their paths in order. Stops at the first
-/// failure (files already written stay complete; none is ever partial).
+/// failure (files already written stay complete; none is ever partial, and none after the
+/// failing one is touched).
 pub fn write_outputs(
     dir: &Path,
     mesh: &ObjMesh,
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    // The two copies of the input are laid out together on both cores, then written first,
-    // in order, like the rest.
-    let (obj_text, bvh_text) = rayon::join(|| write_obj_text(mesh), || write_bvh_text(bvh));
     let v = rig.vertex_count;
     let rows: [RowWriter; 5] = [
         &|i, out| bone_row(&rig.closest, i, out),
@@ -168,15 +205,22 @@ pub fn write_outputs(
         &|i, out| laplacian_row(rig, i, out),
         &|i, out| weight_row(rig, i, out),
     ];
-    let mut written = Vec::with_capacity(OUTPUT_FILES.len());
-    for (k, name) in OUTPUT_FILES.into_iter().enumerate() {
-        let path = dir.join(name);
-        match k {
-            0 => write_atomically(&path, obj_text.as_bytes())?,
-            1 => write_atomically(&path, bvh_text.as_bytes())?,
-            _ => write_atomically_with(&path, |f| write_rows(f, v, rows[k - 2]))?,
-        }
-        written.push(path);
+    let paths: Vec<PathBuf> = OUTPUT_FILES.iter().map(|name| dir.join(name)).collect();
+    // All seven files are laid out and written to their temporaries at once, on all cores, so
+    // that one file's system calls overlap the others' formatting; then they are renamed over
+    // their targets in order. The first failure stops the renames: the files before it are
+    // complete, and it and the ones after it are as they were (their temporaries removed).
+    let pending: Vec<Result<Pending, Error>> = paths
+        .par_iter()
+        .enumerate()
+        .map(|(k, path)| match k {
+            0 => Pending::fill(path, |f| f.write_all(write_obj_text(mesh).as_bytes())),
+            1 => Pending::fill(path, |f| f.write_all(write_bvh_text(bvh).as_bytes())),
+            _ => Pending::fill(path, |f| write_rows(f, v, rows[k - 2])),
+        })
+        .collect();
+    for file in pending {
+        file?.commit()?;
     }
-    Ok(written)
+    Ok(paths)
 }
