@@ -17,6 +17,9 @@ const ZEROS: &str = concat!(
     "0000000000000000000000000000000000000000000000000000000000000000",
 );
 
+/// The longest text laid out in one piece (sign, `0.`, zeros and digits).
+const LINE: usize = 64;
+
 fn push_zeros(out: &mut String, mut count: usize) {
     while count > 0 {
         let run = count.min(ZEROS.len());
@@ -43,36 +46,44 @@ pub fn push_f64(out: &mut String, value: f64) {
     }
     let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(value).as_bytes();
-    // zmij writes `[-]digits[.digits][e(+|-)exponent]`; one pass collects the significant digits
-    // and the decimal point's place (digits before it), which is all `{}` needs: it never
-    // uses an exponent. (Splitting the text with str methods cost more than formatting itself.)
-    let mut digits = [0u8; 32];
-    let mut count = 0;
-    let mut point: Option<i32> = None;
-    let mut at = usize::from(text[0] == b'-');
-    while at < text.len() {
-        match text[at] {
-            b'.' => point = Some(count as i32),
-            b'e' => break,
-            c => {
-                digits[count] = c;
-                count += 1;
-            }
-        }
-        at += 1;
-    }
-    let mut point = point.unwrap_or(count as i32);
-    if at < text.len() {
-        // The exponent: `e`, a sign (`+` or `-`, or none) and at most three digits.
-        let (negative, first) = match text[at + 1] {
-            b'-' => (true, at + 2),
-            b'+' => (false, at + 2),
-            _ => (false, at + 1),
-        };
-        let exponent = text[first..]
+    // zmij writes `[-]d[.ddd]e(+|-)x[x[x]]` (`1e-7`, `5.2592017182379746e-24`) or, for
+    // decimal exponents −5 to 15, `[-]ddd.ddd` (`12.34`, `0.001234`, `12340000000.0`). All
+    // `{}` needs is the significant digits and the decimal point's place (digits before it):
+    // it never uses an exponent. The pieces are found by position and copied whole (a pass
+    // over every byte was most of this function's work).
+    let body = &text[usize::from(text[0] == b'-')..];
+    let mut digits = [0u8; 40];
+    let mut count;
+    let mut point;
+    let exponent_at = (body.len().saturating_sub(5)..body.len().saturating_sub(2))
+        .rev()
+        .find(|&k| body[k] == b'e');
+    if let Some(e) = exponent_at {
+        // The exponent: `e`, a sign and one to three digits.
+        let exponent = body[e + 2..]
             .iter()
             .fold(0i32, |acc, &c| acc * 10 + (c - b'0') as i32);
-        point += if negative { -exponent } else { exponent };
+        let exponent = if body[e + 1] == b'-' {
+            -exponent
+        } else {
+            exponent
+        };
+        // `d` or `d.ddd`: one digit before the point.
+        digits[0] = body[0];
+        count = 1;
+        if e > 1 {
+            let fraction = &body[2..e];
+            digits[1..1 + fraction.len()].copy_from_slice(fraction);
+            count += fraction.len();
+        }
+        point = 1 + exponent;
+    } else {
+        let dot = body.iter().position(|&c| c == b'.').unwrap_or(body.len());
+        let (whole, fraction) = (&body[..dot], &body[(dot + 1).min(body.len())..]);
+        digits[..whole.len()].copy_from_slice(whole);
+        digits[whole.len()..whole.len() + fraction.len()].copy_from_slice(fraction);
+        count = whole.len() + fraction.len();
+        point = whole.len() as i32;
     }
     // Leading zeros (`0.000123`) each move the point left; trailing ones (`100.0`) go.
     let mut start = 0;
@@ -92,12 +103,48 @@ pub fn push_f64(out: &mut String, value: f64) {
         let _ = write!(out, "{value}");
         return;
     }
+    let n = digits.len() as i32;
+    let negative = usize::from(value < 0.0);
+    // The text's length: `0.` and −point zeros before the digits, or the digits and
+    // point − n zeros, or the digits with a point inside them.
+    let length = negative
+        + if point <= 0 {
+            2 + (-point) as usize + digits.len()
+        } else if point >= n {
+            point as usize
+        } else {
+            digits.len() + 1
+        };
+    if length <= LINE {
+        // Laid out in a line of zeros and appended at once: one copy into `out` instead of
+        // four or five small ones (this was a third of the time of W.out).
+        let mut line = [b'0'; LINE];
+        if negative == 1 {
+            line[0] = b'-';
+        }
+        let text = &mut line[negative..length];
+        if point <= 0 {
+            text[1] = b'.';
+            let first = text.len() - digits.len();
+            text[first..].copy_from_slice(digits);
+        } else if point >= n {
+            text[..digits.len()].copy_from_slice(digits);
+        } else {
+            let point = point as usize;
+            text[..point].copy_from_slice(&digits[..point]);
+            text[point] = b'.';
+            text[point + 1..].copy_from_slice(&digits[point..]);
+        }
+        // SAFETY: `line` holds only ASCII (`-`, `.` and digits), so it is valid UTF-8.
+        out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..length]) });
+        return;
+    }
+    // Long runs of zeros (|value| below about 1e-40 or above 1e60).
     // ASCII digits: valid UTF-8 by construction.
     let digit_text = std::str::from_utf8(digits).unwrap_or_default();
     if value < 0.0 {
         out.push('-');
     }
-    let n = digits.len() as i32;
     if point <= 0 {
         out.push_str("0.");
         push_zeros(out, (-point) as usize);
@@ -196,6 +243,20 @@ mod tests {
             f64::from_bits(0x4317_9085_685d_83c9),
         ] {
             same_as_display(v);
+        }
+    }
+
+    #[test]
+    fn texts_around_the_one_piece_length_print_as_rust_does() {
+        // Lengths from a few characters to past the 64 laid out in one piece, both signs,
+        // small and large magnitudes, short and 17-digit significands.
+        for k in 0..90 {
+            for significand in [1.0, 1.5, 1.2345678901234567, 9.999999999999998] {
+                for sign in [1.0, -1.0] {
+                    same_as_display(sign * significand * 10f64.powi(-k));
+                    same_as_display(sign * significand * 10f64.powi(k));
+                }
+            }
         }
     }
 

@@ -113,8 +113,11 @@ type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
 /// W.out (~700 MB) never has to be in memory at once.
 fn write_rows(file: &mut std::fs::File, count: usize, row: RowWriter) -> std::io::Result<()> {
-    const CHUNK: usize = 2048;
-    const BATCH: usize = 64 * CHUNK;
+    // Small enough that person-small's W.out (3561 rows, the longest file by far) is 14
+    // pieces for the two cores to share while the other files are laid out: with 2048 rows
+    // it was two unequal halves and one core waited on the other.
+    const CHUNK: usize = 256;
+    const BATCH: usize = 512 * CHUNK;
     let mut batch_start = 0;
     while batch_start < count {
         let batch_end = (batch_start + BATCH).min(count);
