@@ -258,9 +258,11 @@ fn attach_vertex(
     skeleton: &Skeleton,
     occluders: &Occluders,
     order: &mut Vec<(f64, u32, DVec3)>,
+    answers: &mut Vec<([u64; 3], bool)>,
     out: &mut Attachments,
 ) {
     order.clear();
+    answers.clear();
     for (j, bone) in skeleton.bones.iter().enumerate() {
         let q = closest_point_on_segment(p, bone.head, bone.tail);
         order.push((p.distance(q), j as u32, q));
@@ -285,8 +287,19 @@ fn attach_vertex(
                 break;
             }
         }
-        // A bone at distance 0 is visible (§4).
-        if d == 0.0 || !occluders.blocked(vertex, p, q) {
+        // A bone at distance 0 is visible (§4). Bones that meet at a joint often have the
+        // same closest point, the joint: the same segment, whose answer is known (a quarter
+        // of person-small's queries). Compared bit for bit, so that the answer reused is the
+        // one the query would give.
+        let key = q.to_array().map(f64::to_bits);
+        let seen = answers.iter().find(|a| a.0 == key).map(|a| a.1);
+        let visible = d == 0.0
+            || seen.unwrap_or_else(|| {
+                let visible = !occluders.blocked(vertex, p, q);
+                answers.push((key, visible));
+                visible
+            });
+        if visible {
             out.visible.bones.push(j);
             visible_distance.get_or_insert(d);
         }
@@ -311,9 +324,18 @@ fn attach_all(mesh: &ObjMesh, triangles: &[[u32; 3]], skeleton: &Skeleton) -> At
         .map(|(run, positions)| {
             let mut out = Attachments::with_capacity(positions.len());
             let mut order = Vec::with_capacity(skeleton.bones.len());
+            let mut answers = Vec::with_capacity(skeleton.bones.len());
             for (k, &p) in positions.iter().enumerate() {
                 let vertex = (run * RUN + k) as u32;
-                attach_vertex(vertex, p, skeleton, &occluders, &mut order, &mut out);
+                attach_vertex(
+                    vertex,
+                    p,
+                    skeleton,
+                    &occluders,
+                    &mut order,
+                    &mut answers,
+                    &mut out,
+                );
             }
             out
         })
