@@ -6,7 +6,6 @@
 //! structure (`a`, `a/b`, `a//c`, `a/b/c`) so that `meshout.obj` reads back bit for bit (§5).
 //! Numbers are f64; errors name the file and line (§8).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::DVec3;
@@ -607,18 +606,26 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
             break;
         }
         out.push('f');
+        // itoa, not `write!`: core::fmt was half of this function's work.
+        let mut number = itoa::Buffer::new();
         for c in mesh.face(f) {
-            let _ = write!(out, " {}", c.v + 1);
+            out.push(' ');
+            out.push_str(number.format(c.v + 1));
             match (c.vt, c.vn) {
                 (None, None) => {}
                 (Some(vt), None) => {
-                    let _ = write!(out, "/{}", vt + 1);
+                    out.push('/');
+                    out.push_str(number.format(vt + 1));
                 }
                 (None, Some(vn)) => {
-                    let _ = write!(out, "//{}", vn + 1);
+                    out.push_str("//");
+                    out.push_str(number.format(vn + 1));
                 }
                 (Some(vt), Some(vn)) => {
-                    let _ = write!(out, "/{}/{}", vt + 1, vn + 1);
+                    out.push('/');
+                    out.push_str(number.format(vt + 1));
+                    out.push('/');
+                    out.push_str(number.format(vn + 1));
                 }
             }
         }

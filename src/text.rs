@@ -115,6 +115,9 @@ pub fn check_coordinate(path: &Path, line: usize, what: &str, value: f64) -> Res
 
 /// A finite decimal number; `nan`, `inf` and anything that is not a number are errors.
 pub fn parse_finite(path: &Path, line: usize, field: &str) -> Result<f64> {
+    if let Some(value) = parse_short_decimal(field.as_bytes()) {
+        return Ok(value);
+    }
     match field.parse::<f64>() {
         Ok(value) if value.is_finite() => Ok(value),
         Ok(_) => Err(Error::parse(
@@ -130,6 +133,53 @@ pub fn parse_finite(path: &Path, line: usize, field: &str) -> Result<f64> {
     }
 }
 
+/// `[+-]digits[.digits]` with a significand below 2^53 and at most 22 digits after the
+/// point, the form of nearly every number in a mesh or motion file: exactly what
+/// `str::parse::<f64>` gives, faster. The significand and 10^k are both exact in f64, so
+/// their quotient, rounded once, is the correctly rounded value of the decimal (Clinger's
+/// fast path), which is what `str::parse` returns too. Anything else (exponents, long
+/// significands, `inf`, errors) is None and goes to `str::parse`.
+fn parse_short_decimal(text: &[u8]) -> Option<f64> {
+    const POWERS: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let (negative, digits) = match text.first()? {
+        b'-' => (true, &text[1..]),
+        b'+' => (false, &text[1..]),
+        _ => (false, text),
+    };
+    let mut significand = 0u64;
+    let mut count = 0;
+    let mut after_point = None;
+    for (k, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' => {
+                // 19 digits cannot overflow u64; more are left to str::parse.
+                count += 1;
+                if count > 19 {
+                    return None;
+                }
+                significand = significand * 10 + u64::from(c - b'0');
+            }
+            b'.' if after_point.is_none() && k > 0 => after_point = Some(k + 1),
+            _ => return None,
+        }
+    }
+    let scale = match after_point {
+        // Digits on both sides of the point: `1.` and `.5` go to str::parse.
+        Some(first) if first < digits.len() => digits.len() - first,
+        Some(_) => return None,
+        None if count > 0 => 0,
+        None => return None,
+    };
+    if significand > 1 << 53 || scale >= POWERS.len() {
+        return None;
+    }
+    let value = significand as f64 / POWERS[scale];
+    Some(if negative { -value } else { value })
+}
+
 /// A field as it may appear in a one-line message: at most 32 characters, no control codes.
 pub fn printable(field: &str) -> String {
     let mut out: String = field
@@ -141,4 +191,107 @@ pub fn printable(field: &str) -> String {
         out.push('…');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Our fast path, where it answers, must be `str::parse` bit for bit.
+    fn same_as_std(text: &str) {
+        if let Some(ours) = parse_short_decimal(text.as_bytes()) {
+            let std: f64 = text.parse().unwrap_or_else(|_| {
+                panic!("'{text}' accepted by the fast path, not by str::parse")
+            });
+            assert_eq!(
+                ours.to_bits(),
+                std.to_bits(),
+                "'{text}': {ours} against {std}"
+            );
+        }
+    }
+
+    #[test]
+    fn short_decimals_read_as_str_parse_reads_them() {
+        for text in [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.000",
+            "1",
+            "-1",
+            "+1.5",
+            "0.1",
+            "0.385287",
+            "6.349597",
+            "-3.140541",
+            "9007199254740992",
+            "9007199254740993",
+            "900719925474099.3",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "1234567890123456789",
+            "12345678901234567890",
+            "1.",
+            ".5",
+            "-.5",
+            "1e5",
+            "1.5e-3",
+            "inf",
+            "nan",
+            "-",
+            "+",
+            "",
+            "1.2.3",
+            "1-2",
+            "0x10",
+            " 1",
+            "1 ",
+        ] {
+            same_as_std(text);
+        }
+        assert_eq!(parse_short_decimal(b"0.385287"), Some(0.385287));
+        assert_eq!(
+            parse_short_decimal(b"1e5"),
+            None,
+            "exponents go to str::parse"
+        );
+    }
+
+    #[test]
+    fn random_short_decimals_read_as_str_parse_reads_them() {
+        // Up to 20 digits with the point anywhere, both signs: the fast path's limits
+        // (2^53, 22 digits after the point, 19 digits) crossed from both sides.
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut answered = 0;
+        for _ in 0..300_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let length = 1 + (state % 20) as usize;
+            let mut text = String::new();
+            match (state >> 8) % 3 {
+                0 => text.push('-'),
+                1 => text.push('+'),
+                _ => {}
+            }
+            let mut digits = state >> 16;
+            for _ in 0..length {
+                text.push(char::from(b'0' + (digits % 10) as u8));
+                digits = digits / 10 ^ digits.rotate_left(7);
+            }
+            let point = (state >> 40) as usize % (length + 1);
+            if point > 0 && point < length {
+                let at = text.len() - point;
+                text.insert(at, '.');
+            }
+            same_as_std(&text);
+            answered += usize::from(parse_short_decimal(text.as_bytes()).is_some());
+        }
+        assert!(
+            answered > 100_000,
+            "the fast path answered only {answered} of 300 000"
+        );
+    }
 }
