@@ -4,8 +4,7 @@ use std::process::ExitCode;
 
 use personviewer::cli::{parse_args, Action, Config, USAGE};
 use personviewer::error::Error;
-use personviewer::outputs::write_outputs;
-use personviewer::scene::{load_scene, Reporter};
+use personviewer::scene::{load_scene, write_scene_files, Reporter};
 
 fn main() -> ExitCode {
     match run() {
@@ -33,9 +32,13 @@ fn run() -> Result<ExitCode, Error> {
     let reporter = Reporter {
         quiet: config.quiet,
     };
+    if let Action::Write = config.action {
+        return write_files(&config, &reporter);
+    }
     let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
     match &config.action {
-        Action::Write => write_files(&config, &scene),
+        // Answered above.
+        Action::Write => Ok(ExitCode::SUCCESS),
         Action::Render { file } => personviewer::headless::render_pictures(&config, &scene, file),
         Action::View => personviewer::viewer::run_viewer(&config, &scene),
         Action::PoseOut { file, frame } => {
@@ -51,8 +54,8 @@ fn run() -> Result<ExitCode, Error> {
 }
 
 /// `--write`: the seven §5 files, listed on stdout.
-fn write_files(config: &Config, scene: &personviewer::scene::Scene) -> Result<ExitCode, Error> {
-    let written = write_outputs(&config.out_dir, &scene.mesh, &scene.bvh, &scene.rig)?;
+fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode, Error> {
+    let written = write_scene_files(&config.mesh, &config.motion, &config.out_dir, reporter)?;
     if !config.quiet {
         for path in written {
             println!("{}", path.display());

@@ -41,23 +41,23 @@ pub fn write_atomically_with(
 }
 
 /// A file written in full under a temporary name beside its target, waiting to be renamed
-/// over it. Dropped without [`Pending::commit`], it removes the temporary: the target is
+/// over it (by [`commit_in_order`] for the §5 files). Dropped without [`Pending::commit`], it removes the temporary: the target is
 /// as it was.
-struct Pending<'a> {
-    path: &'a Path,
+pub struct Pending {
+    path: PathBuf,
     temporary: PathBuf,
     /// How the fill failed, kept for the commit to report: the files are filled at once but
     /// committed (or not) in order.
     failure: Option<std::io::Error>,
 }
 
-impl<'a> Pending<'a> {
+impl Pending {
     /// The temporary file's contents from `fill`. Only an unusable directory is an error here;
     /// a failed fill is reported by [`Pending::commit`].
     fn fill(
-        path: &'a Path,
+        path: &Path,
         fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
-    ) -> Result<Pending<'a>, Error> {
+    ) -> Result<Pending, Error> {
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
@@ -76,7 +76,7 @@ impl<'a> Pending<'a> {
         }
         let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
         let mut pending = Pending {
-            path,
+            path: path.to_path_buf(),
             temporary,
             failure: None,
         };
@@ -92,14 +92,14 @@ impl<'a> Pending<'a> {
     fn commit(mut self) -> Result<(), Error> {
         let result = match self.failure.take() {
             Some(e) => Err(e),
-            None => std::fs::rename(&self.temporary, self.path),
+            None => std::fs::rename(&self.temporary, &self.path),
         };
-        result.map_err(|e| Error::io_msg(self.path, format!("cannot write: {}", describe_io(&e))))
+        result.map_err(|e| Error::io_msg(&self.path, format!("cannot write: {}", describe_io(&e))))
         // Drop removes the temporary when the rename did not happen.
     }
 }
 
-impl Drop for Pending<'_> {
+impl Drop for Pending {
     fn drop(&mut self) {
         // After a successful rename there is nothing at the temporary name, and this fails
         // harmlessly.
@@ -200,6 +200,32 @@ pub fn write_outputs(
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
+    let ((mesh_file, motion_file), rig_files) = rayon::join(
+        || rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh)),
+        || fill_rig_files(dir, rig),
+    );
+    commit_in_order(mesh_file, motion_file, rig_files)
+}
+
+/// `meshout.obj` in its temporary file, waiting for [`commit_in_order`]. It depends on the
+/// mesh alone, so `--write` fills it while the rig is computed.
+pub fn fill_mesh_file(dir: &Path, mesh: &ObjMesh) -> Result<Pending, Error> {
+    Pending::fill(&dir.join(OUTPUT_FILES[0]), |f| {
+        f.write_all(write_obj_text(mesh).as_bytes())
+    })
+}
+
+/// `motionout.bvh` in its temporary file (it depends on the motion alone: `--write` fills it
+/// while the mesh is still being read).
+pub fn fill_motion_file(dir: &Path, bvh: &Bvh) -> Result<Pending, Error> {
+    Pending::fill(&dir.join(OUTPUT_FILES[1]), |f| {
+        f.write_all(write_bvh_text(bvh).as_bytes())
+    })
+}
+
+/// The five files of the rig (S, C, h, L, W) in their temporary files, all at once on all
+/// cores, so that one file's system calls overlap the others' formatting.
+pub fn fill_rig_files(dir: &Path, rig: &Rig) -> Vec<Result<Pending, Error>> {
     let v = rig.vertex_count;
     let rows: [RowWriter; 5] = [
         &|i, out| bone_row(&rig.closest, i, out),
@@ -208,22 +234,25 @@ pub fn write_outputs(
         &|i, out| laplacian_row(rig, i, out),
         &|i, out| weight_row(rig, i, out),
     ];
-    let paths: Vec<PathBuf> = OUTPUT_FILES.iter().map(|name| dir.join(name)).collect();
-    // All seven files are laid out and written to their temporaries at once, on all cores, so
-    // that one file's system calls overlap the others' formatting; then they are renamed over
-    // their targets in order. The first failure stops the renames: the files before it are
-    // complete, and it and the ones after it are as they were (their temporaries removed).
-    let pending: Vec<Result<Pending, Error>> = paths
-        .par_iter()
+    rows.par_iter()
         .enumerate()
-        .map(|(k, path)| match k {
-            0 => Pending::fill(path, |f| f.write_all(write_obj_text(mesh).as_bytes())),
-            1 => Pending::fill(path, |f| f.write_all(write_bvh_text(bvh).as_bytes())),
-            _ => Pending::fill(path, |f| write_rows(f, v, rows[k - 2])),
-        })
-        .collect();
-    for file in pending {
-        file?.commit()?;
+        .map(|(k, row)| Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row)))
+        .collect()
+}
+
+/// Renames the filled files over their targets in the order of [`OUTPUT_FILES`] and returns
+/// their paths. The first failure (of a fill or a rename) stops it: the files before it are
+/// complete, and it and the ones after it are as they were (their temporaries removed).
+pub fn commit_in_order(
+    mesh_file: Result<Pending, Error>,
+    motion_file: Result<Pending, Error>,
+    rig_files: Vec<Result<Pending, Error>>,
+) -> Result<Vec<PathBuf>, Error> {
+    let mut paths = Vec::with_capacity(OUTPUT_FILES.len());
+    for file in [mesh_file, motion_file].into_iter().chain(rig_files) {
+        let file = file?;
+        paths.push(file.path.clone());
+        file.commit()?;
     }
     Ok(paths)
 }

@@ -1,14 +1,15 @@
 //! Loading: the mesh and the motion read, checked against each other, and rigged. Everything
 //! the viewer, the offscreen renderer and the writers need, Vulkan-free.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use crate::bvh::{read_bvh, Bvh};
 use crate::error::{Error, Result};
 use crate::obj::{read_obj, ObjMesh};
-use crate::rig::{rig_with_topology, Rig};
+use crate::outputs::{commit_in_order, fill_mesh_file, fill_motion_file, fill_rig_files};
+use crate::rig::{rig, rig_with_topology, Rig};
 use crate::skeleton::Skeleton;
 
 /// A rigged figure.
@@ -43,33 +44,13 @@ pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> 
     // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
     let (mesh, bvh) = rayon::join(|| read_obj(mesh_path), || read_bvh(motion_path));
     let (mesh, bvh) = (mesh?, bvh?);
-    let skeleton = Skeleton::new(&bvh);
-    if skeleton.bones.is_empty() {
-        let line = bvh.nodes.first().map_or(1, |n| n.line);
-        return Err(Error::parse(
-            motion_path,
-            line,
-            "expected a skeleton with at least one bone, found a single node",
-        ));
-    }
-    if let Some(warning) = skeleton_outside_mesh(&mesh, &skeleton) {
-        reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
-    }
+    let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
     let triangles = mesh.triangles();
     let edges = mesh.edges();
     let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
         reporter.say(line)
     })?;
-    if rig.fallback_components > 0 {
-        reporter.say(&format!(
-            "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (SPEC §4)",
-            rig.fallback_components,
-            if rig.fallback_components == 1 { "" } else { "s" },
-            rig.fallback_vertices,
-            if rig.fallback_components == 1 { "s" } else { "" },
-            if rig.fallback_components == 1 { "it is" } else { "they are" },
-        ));
-    }
+    report_fallback(&rig, reporter);
     let rest_normals = mesh.vertex_normals();
     Ok(Scene {
         mesh,
@@ -80,6 +61,73 @@ pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> 
         triangles,
         edges,
     })
+}
+
+/// `--write`: what [`load_scene`] does, and the seven §5 files written into `dir`; returns
+/// their paths in order. Each file is laid out as soon as what it needs is known, on a core
+/// that would otherwise wait: motionout.bvh while the mesh is still being read, meshout.obj
+/// beside the rig. They are renamed over their targets in order at the end, after the rig,
+/// so a bad input or a failed rig leaves `dir` as it was, as before (SPEC §5, §8).
+pub fn write_scene_files(
+    mesh_path: &Path,
+    motion_path: &Path,
+    dir: &Path,
+    reporter: &Reporter,
+) -> Result<Vec<PathBuf>> {
+    let (mesh, motion) = rayon::join(
+        || read_obj(mesh_path),
+        || {
+            read_bvh(motion_path).map(|bvh| {
+                let file = fill_motion_file(dir, &bvh);
+                (bvh, file)
+            })
+        },
+    );
+    let (mesh, (bvh, motion_file)) = (mesh?, motion?);
+    let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
+    let (rig, mesh_file) = rayon::join(
+        || rig(&mesh, &skeleton, &mut |line| reporter.say(line)),
+        || fill_mesh_file(dir, &mesh),
+    );
+    let rig = rig?;
+    report_fallback(&rig, reporter);
+    commit_in_order(mesh_file, motion_file, fill_rig_files(dir, &rig))
+}
+
+/// The skeleton of `bvh`, which must have a bone; a warning when it lies outside the mesh.
+fn checked_skeleton(
+    mesh: &ObjMesh,
+    bvh: &Bvh,
+    motion_path: &Path,
+    reporter: &Reporter,
+) -> Result<Skeleton> {
+    let skeleton = Skeleton::new(bvh);
+    if skeleton.bones.is_empty() {
+        let line = bvh.nodes.first().map_or(1, |n| n.line);
+        return Err(Error::parse(
+            motion_path,
+            line,
+            "expected a skeleton with at least one bone, found a single node",
+        ));
+    }
+    if let Some(warning) = skeleton_outside_mesh(mesh, &skeleton) {
+        reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
+    }
+    Ok(skeleton)
+}
+
+/// The stderr line of §4 for pieces of the mesh that see no bone.
+fn report_fallback(rig: &Rig, reporter: &Reporter) {
+    if rig.fallback_components > 0 {
+        reporter.say(&format!(
+            "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (SPEC §4)",
+            rig.fallback_components,
+            if rig.fallback_components == 1 { "" } else { "s" },
+            rig.fallback_vertices,
+            if rig.fallback_components == 1 { "s" } else { "" },
+            if rig.fallback_components == 1 { "it is" } else { "they are" },
+        ));
+    }
 }
 
 /// A warning when no joint of the rest pose lies within the mesh's bounding box: the skeleton
