@@ -14,6 +14,7 @@ use personviewer::bvh::read_bvh;
 use personviewer::obj::{read_obj, Corner, ObjMesh};
 use personviewer::outputs::write_outputs;
 use personviewer::rig::{rig, Rig};
+use personviewer::scene::{load_scene, write_scene_files, Reporter};
 use personviewer::skeleton::Skeleton;
 
 fn data(name: &str) -> PathBuf {
@@ -117,27 +118,39 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// `--write` in-process, two ways, runs interleaved: as the program does it
+/// (`write_scene_files`: the files laid out beside the reading and the rig), which gives the
+/// total; and in steps (`load_scene`, then `write_outputs`), which gives the split.
 fn end_to_end(mesh_name: &str, runs: usize) {
-    let dir = std::env::temp_dir().join(format!("personviewer-bench-{}", std::process::id()));
+    // The system's temporary directory (here ext4 on disk), or $PERSONVIEWER_BENCH_OUT (e.g.
+    // /dev/shm, where the process timings of BENCHMARKS.md write).
+    let base =
+        std::env::var_os("PERSONVIEWER_BENCH_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
+    let dir = base.join(format!("personviewer-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut pipelined = Vec::new();
     let mut total = Vec::new();
     let mut parse = Vec::new();
     let mut rigging = Vec::new();
     let mut write = Vec::new();
     let mut split = [Vec::new(), Vec::new(), Vec::new()];
     let mut last: Option<Rig> = None;
+    let quiet = Reporter { quiet: true };
+    let (mesh, motion) = (data(mesh_name), data("rundive.bvh"));
     for _ in 0..runs {
         let t0 = Instant::now();
-        let mesh = read_obj(&data(mesh_name)).expect("mesh");
-        let bvh = read_bvh(&data("rundive.bvh")).expect("motion");
-        let skeleton = Skeleton::new(&bvh);
-        let t1 = Instant::now();
-        let r = rig(&mesh, &skeleton, &mut |_| {}).expect("rig");
+        write_scene_files(&mesh, &motion, &dir, &quiet).expect("write");
+        pipelined.push(t0.elapsed());
+
+        let t0 = Instant::now();
+        let scene = load_scene(&mesh, &motion, &quiet).expect("scene");
         let t2 = Instant::now();
-        write_outputs(&dir, &mesh, &bvh, &r).expect("write");
+        write_outputs(&dir, &scene.mesh, &scene.bvh, &scene.rig).expect("write");
         let t3 = Instant::now();
-        parse.push(t1 - t0);
-        rigging.push(t2 - t1);
+        let r = scene.rig;
+        let rig_time = r.timings.visibility + r.timings.factorisation + r.timings.solves;
+        parse.push((t2 - t0).saturating_sub(rig_time));
+        rigging.push(rig_time);
         write.push(t3 - t2);
         total.push(t3 - t0);
         split[0].push(r.timings.visibility);
@@ -148,8 +161,9 @@ fn end_to_end(mesh_name: &str, runs: usize) {
     let r = last.expect("at least one run");
     let [visibility, factorisation, solves] = split;
     println!(
-        "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+        "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
         r.vertex_count,
+        ms(median(pipelined)),
         ms(median(total)),
         ms(median(parse)),
         ms(median(rigging)),
@@ -217,7 +231,8 @@ fn main() {
     let large_only = std::env::args().any(|a| a == "--large-only");
     if std::env::args().any(|a| a == "--end-to-end") {
         // Only the two `--write` rows (seconds, not minutes, for comparing two versions).
-        println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
+        println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         end_to_end("person-tiny.obj", 21);
         end_to_end("person-small.obj", 21);
         return;
@@ -240,8 +255,8 @@ fn main() {
         return;
     }
     if !large_only {
-        println!("| what | runs | median total ms | parse ms | rig ms | (visibility | factorisation | solves) | write ms |");
-        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         end_to_end("person-tiny.obj", 21);
         end_to_end("person-small.obj", 21);
         println!();
