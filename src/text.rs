@@ -279,7 +279,7 @@ mod tests {
             let mut digits = state >> 16;
             for _ in 0..length {
                 text.push(char::from(b'0' + (digits % 10) as u8));
-                digits = digits / 10 ^ digits.rotate_left(7);
+                digits = (digits / 10) ^ digits.rotate_left(7);
             }
             let point = (state >> 40) as usize % (length + 1);
             if point > 0 && point < length {
