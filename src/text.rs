@@ -42,20 +42,13 @@ pub fn read_text_file(path: &Path) -> Result<String> {
     let mut bytes = Vec::with_capacity(expected.min(64 << 20) + 1);
     loop {
         let start = bytes.len();
-        let piece = if start < expected {
-            READ_CHUNK_BYTES.min(expected - start + 1)
-        } else {
-            READ_CHUNK_BYTES
-        };
-        bytes.resize(start + piece, 0);
-        let got = loop {
-            match reader.read(&mut bytes[start..]) {
-                Ok(n) => break n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                Err(e) => return Err(cannot_read(e)),
-            }
-        };
-        bytes.truncate(start + got);
+        // `read_to_end` reads straight into the spare capacity: no zeros written first (a
+        // last 1 MiB piece of zeros for the read that finds the end used to be most of the
+        // page faults of reading a small file).
+        let got = (&mut reader)
+            .take(READ_CHUNK_BYTES as u64)
+            .read_to_end(&mut bytes)
+            .map_err(cannot_read)?;
         if got == 0 {
             break;
         }
