@@ -227,7 +227,7 @@ fn build_subtree(
     if order.len() < PARALLEL_BUILD_MIN {
         return build_sequential(order, offset, bounds, centroids, boxes);
     }
-    let Some(mid) = split(order, centroids, boxes) else {
+    let Some((mid, left_box, right_box)) = split(order, &bounds, centroids, boxes) else {
         return vec![Node {
             bounds,
             first: offset as u32,
@@ -235,14 +235,6 @@ fn build_subtree(
         }];
     };
     let (left_order, right_order) = order.split_at_mut(mid);
-    let bounds_of = |part: &[u32]| {
-        let mut b = Aabb::EMPTY;
-        for &t in part {
-            b.merge(&boxes[t as usize]);
-        }
-        b
-    };
-    let (left_box, right_box) = (bounds_of(left_order), bounds_of(right_order));
     let (left, right) = rayon::join(
         || build_subtree(left_order, offset, left_box, centroids, boxes),
         || build_subtree(right_order, offset + mid, right_box, centroids, boxes),
@@ -294,22 +286,24 @@ fn build_sequential(
     });
     let mut stack = vec![0usize];
     while let Some(n) = stack.pop() {
-        let Node { first, count, .. } = nodes[n];
+        let Node {
+            bounds,
+            first,
+            count,
+        } = nodes[n];
         if (count as usize) <= LEAF_SIZE {
             continue;
         }
         let range = first as usize..(first + count) as usize;
-        let Some(mid) = split(&mut order[range.clone()], centroids, boxes) else {
+        let Some((mid, left_box, right_box)) =
+            split(&mut order[range.clone()], &bounds, centroids, boxes)
+        else {
             continue;
         };
         let left = range.start..range.start + mid;
         let right = range.start + mid..range.end;
         let child = nodes.len();
-        for part in [left, right] {
-            let mut b = Aabb::EMPTY;
-            for &t in &order[part.clone()] {
-                b.merge(&boxes[t as usize]);
-            }
+        for (part, b) in [(left, left_box), (right, right_box)] {
             nodes.push(Node {
                 bounds: b,
                 first: part.start as u32,
@@ -330,85 +324,83 @@ fn build_sequential(
     nodes
 }
 
-/// Binned SAH split of `order` in place; returns the size of the left part, or None when
-/// keeping a leaf is cheaper (or all centroids coincide).
-fn split(order: &mut [u32], centroids: &[DVec3], boxes: &[Aabb]) -> Option<usize> {
+/// Binned SAH split of `order` (whose triangles' boxes make `bounds`) in place; returns the
+/// size of the left part and the boxes of the two parts, or None when keeping a leaf is
+/// cheaper (or all centroids coincide). The parts are the bins on either side of the best
+/// plane, so their boxes are the unions of their bins' boxes, exact (min and max round
+/// nothing): no further pass over the triangles for them, nor for `bounds`.
+fn split(
+    order: &mut [u32],
+    bounds: &Aabb,
+    centroids: &[DVec3],
+    boxes: &[Aabb],
+) -> Option<(usize, Aabb, Aabb)> {
     let mut centre_box = Aabb::EMPTY;
     for &t in order.iter() {
         centre_box.grow(centroids[t as usize]);
     }
     let extent = centre_box.max - centre_box.min;
-    let mut best: Option<(f64, usize, f64)> = None; // (cost, axis, split position)
-                                                    // Only the longest axis of the centroids is binned: a third of the build's work, and on
-                                                    // a body mesh the trees answer queries as fast (benches/rig.rs). The tree's shape never
-                                                    // changes an answer, only how many boxes a query opens.
-    let longest = extent.max_position();
-    for axis in [longest] {
-        if extent[axis] <= 0.0 {
-            continue;
-        }
-        let mut bin_boxes = [Aabb::EMPTY; BINS];
-        let mut bin_counts = [0usize; BINS];
-        let scale = BINS as f64 / extent[axis];
-        let bin_of = |t: u32| -> usize {
-            let k = ((centroids[t as usize][axis] - centre_box.min[axis]) * scale) as usize;
-            k.min(BINS - 1)
-        };
-        for &t in order.iter() {
-            let k = bin_of(t);
-            bin_counts[k] += 1;
-            bin_boxes[k].merge(&boxes[t as usize]);
-        }
-        // Sweep from the right to know each suffix's box and count.
-        let mut right_area = [0.0; BINS];
-        let mut right_count = [0usize; BINS];
-        let mut acc = Aabb::EMPTY;
-        let mut n = 0;
-        for k in (1..BINS).rev() {
-            acc.merge(&bin_boxes[k]);
-            n += bin_counts[k];
-            right_area[k] = acc.half_area();
-            right_count[k] = n;
-        }
-        let mut acc = Aabb::EMPTY;
-        let mut n = 0;
-        for k in 0..BINS - 1 {
-            acc.merge(&bin_boxes[k]);
-            n += bin_counts[k];
-            if n == 0 || right_count[k + 1] == 0 {
-                continue;
-            }
-            let cost = acc.half_area() * n as f64 + right_area[k + 1] * right_count[k + 1] as f64;
-            if best.is_none_or(|(c, _, _)| cost < c) {
-                let position = centre_box.min[axis] + (k + 1) as f64 / scale;
-                best = Some((cost, axis, position));
-            }
-        }
-    }
-    let (cost, axis, position) = best?;
-    let mut whole = Aabb::EMPTY;
-    for &t in order.iter() {
-        whole.merge(&boxes[t as usize]);
-    }
-    // A leaf costs (its triangles) × area; splitting costs a traversal step plus the children.
-    if order.len() <= 2 * LEAF_SIZE && cost >= whole.half_area() * order.len() as f64 {
+    // Only the longest axis of the centroids is binned: a third of the build's work, and on
+    // a body mesh the trees answer queries as fast (benches/rig.rs). The tree's shape never
+    // changes an answer, only how many boxes a query opens.
+    let axis = extent.max_position();
+    if extent[axis] <= 0.0 {
         return None;
     }
+    let mut bin_boxes = [Aabb::EMPTY; BINS];
+    let mut bin_counts = [0usize; BINS];
+    let scale = BINS as f64 / extent[axis];
+    let bin_of = |t: u32| -> usize {
+        let k = ((centroids[t as usize][axis] - centre_box.min[axis]) * scale) as usize;
+        k.min(BINS - 1)
+    };
+    for &t in order.iter() {
+        let k = bin_of(t);
+        bin_counts[k] += 1;
+        bin_boxes[k].merge(&boxes[t as usize]);
+    }
+    // Sweep from the right to know each suffix's box and count.
+    let mut right_box = [Aabb::EMPTY; BINS];
+    let mut right_count = [0usize; BINS];
+    let mut acc = Aabb::EMPTY;
+    let mut n = 0;
+    for k in (1..BINS).rev() {
+        acc.merge(&bin_boxes[k]);
+        n += bin_counts[k];
+        right_box[k] = acc;
+        right_count[k] = n;
+    }
+    // (cost, last bin on the left, left box)
+    let mut best: Option<(f64, usize, Aabb)> = None;
+    let mut acc = Aabb::EMPTY;
+    let mut n = 0;
+    for k in 0..BINS - 1 {
+        acc.merge(&bin_boxes[k]);
+        n += bin_counts[k];
+        if n == 0 || right_count[k + 1] == 0 {
+            continue;
+        }
+        let cost =
+            acc.half_area() * n as f64 + right_box[k + 1].half_area() * right_count[k + 1] as f64;
+        if best.is_none_or(|(c, _, _)| cost < c) {
+            best = Some((cost, k, acc));
+        }
+    }
+    let (cost, last_left, left_box) = best?;
+    // A leaf costs (its triangles) × area; splitting costs a traversal step plus the children.
+    if order.len() <= 2 * LEAF_SIZE && cost >= bounds.half_area() * order.len() as f64 {
+        return None;
+    }
+    // By bin, so that each part is exactly the triangles whose boxes made its box; neither
+    // part is empty (the sweep skipped empty sides).
     let mut left = 0;
     for i in 0..order.len() {
-        if centroids[order[i] as usize][axis] < position {
+        if bin_of(order[i]) <= last_left {
             order.swap(i, left);
             left += 1;
         }
     }
-    if left == 0 || left == order.len() {
-        // Rounding put everything on one side: split the middle of the centroid order.
-        order.sort_unstable_by(|a, b| {
-            centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
-        });
-        left = order.len() / 2;
-    }
-    Some(left)
+    Some((left, left_box, right_box[last_left + 1]))
 }
 
 /// Slab test of the closed segment `from + λ·dir`, λ ∈ [0, 1], against a box: the λ at
