@@ -136,6 +136,13 @@ fn parallel_copy(from: &[Vertex], to: &mut [Vertex]) {
         .for_each(|(t, f)| t.copy_from_slice(f));
 }
 
+/// Copies `from` into `to` on all cores in 96 KiB pieces.
+fn parallel_copy_bytes(from: &[u8], to: &mut [u8]) {
+    to.par_chunks_mut(96 << 10)
+        .zip(from.par_chunks(96 << 10))
+        .for_each(|(t, f)| t.copy_from_slice(f));
+}
+
 fn main() {
     // Numbers after the bench name: FRAMES, then optionally the edge splits to run.
     let numbers: Vec<usize> = std::env::args()
@@ -168,8 +175,8 @@ fn main() {
         rayon::current_num_threads()
     );
     println!();
-    println!("| vertices | weights/vertex | B sets | copy 1 thread | copy all threads | b | B | D | b / copy | B / b | D / b |");
-    println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+    println!("| vertices | weights/vertex | B sets | kernels | copy 1 thread | copy all threads | copy of b's bytes | b | B | D | b / copy | b / copy of b's bytes | B / b | D / b |");
+    println!("| ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for n in subdivisions {
         let mesh = subdivide(&scene, n);
         let skinning = Skinning::from_weights(
@@ -190,40 +197,65 @@ fn main() {
             })
             .collect();
         let mut out = vec![Vertex::default(); v];
+        let kernels = skinning.kernels_available();
+        // The bytes `b` moves per frame on the fastest kernels (reads and writes), and a copy
+        // that moves as many: half of them read, half written.
+        let linear_bytes = skinning.streamed_bytes(SkinMethod::Linear);
+        let traffic_source = vec![1u8; linear_bytes / 2];
+        let mut traffic_target = vec![0u8; linear_bytes / 2];
         for _ in 0..WARM_UP {
             out.copy_from_slice(&source);
             parallel_copy(&source, &mut out);
-            for method in SkinMethod::ALL {
-                skinning.skin_into(method, &transforms[0], &mut out);
+            parallel_copy_bytes(&traffic_source, &mut traffic_target);
+            for &k in &kernels {
+                for method in SkinMethod::ALL {
+                    skinning.skin_into_with(k, method, &transforms[0], &mut out);
+                }
             }
         }
-        // Samples: [copy 1 thread, copy all threads, b, B, D], interleaved frame by frame.
-        let mut samples: [Vec<f64>; 5] = Default::default();
+        // Samples: copy 1 thread, copy all threads, traffic copy, then kernels × methods,
+        // interleaved frame by frame.
+        let mut samples: Vec<Vec<f64>> = vec![Vec::new(); 3 + 3 * kernels.len()];
         for t in &transforms {
             samples[0].push(time_ms(|| out.copy_from_slice(black_box(&source))));
             black_box(&out);
             samples[1].push(time_ms(|| parallel_copy(black_box(&source), &mut out)));
             black_box(&out);
-            for (k, method) in SkinMethod::ALL.into_iter().enumerate() {
-                samples[2 + k].push(time_ms(|| skinning.skin_into(method, t, &mut out)));
-                black_box(&out);
+            samples[2].push(time_ms(|| {
+                parallel_copy_bytes(black_box(&traffic_source), &mut traffic_target)
+            }));
+            black_box(&traffic_target);
+            for (kk, &k) in kernels.iter().enumerate() {
+                for (m, method) in SkinMethod::ALL.into_iter().enumerate() {
+                    samples[3 + 3 * kk + m]
+                        .push(time_ms(|| skinning.skin_into_with(k, method, t, &mut out)));
+                    black_box(&out);
+                }
             }
         }
-        let [copy1, copy, linear, spherical, dual] = samples.map(|mut s| median(&mut s));
-        println!(
-            "| {} | {:.2} | {} | {:.3} ms | {:.3} ms | {:.3} ms | {:.3} ms | {:.3} ms | {:.2} | {:.2} | {:.2} |",
-            v,
-            skinning.influence_count() as f64 / v as f64,
-            skinning.spherical_set_count(),
-            copy1,
-            copy,
-            linear,
-            spherical,
-            dual,
-            linear / copy,
-            spherical / linear,
-            dual / linear
-        );
+        let medians: Vec<f64> = samples.iter_mut().map(|s| median(s)).collect();
+        let (copy1, copy, traffic) = (medians[0], medians[1], medians[2]);
+        for (kk, &k) in kernels.iter().enumerate().rev() {
+            let [linear, spherical, dual] = [0, 1, 2].map(|m| medians[3 + 3 * kk + m]);
+            println!(
+                "| {} | {:.2} | {} | {:?} | {:.3} ms | {:.3} ms | {:.3} ms ({:.1} B/vertex) | {:.3} ms | {:.3} ms | {:.3} ms | {:.2} | {:.2} | {:.2} | {:.2} |",
+                v,
+                skinning.influence_count() as f64 / v as f64,
+                skinning.spherical_set_count(),
+                k,
+                copy1,
+                copy,
+                traffic,
+                linear_bytes as f64 / v as f64,
+                linear,
+                spherical,
+                dual,
+                linear / copy,
+                linear / traffic,
+                spherical / linear,
+                dual / linear
+            );
+        }
     }
     println!();
     println!(

@@ -20,12 +20,14 @@
 //!
 //! Two paths per method share that data: [`Skinning::skin_into`] in f32 for the renderer
 //! (per-frame bone data prepared once, vertices in parallel chunks written in place; AVX2+FMA
-//! kernels where the CPU has them, see `simd`), and [`Skinning::skin_f64`] in f64 for tests,
-//! `--pose-out` and the camera framing.
+//! kernels where the CPU has them, see `simd`, which for `b` and `D` read the rows grouped by
+//! length and quantised to integer steps of 6e-8, see `runs`), and [`Skinning::skin_f64`] in
+//! f64 for tests, `--pose-out` and the camera framing.
 
 mod dual_quaternion;
 mod linear;
 mod pose_out;
+mod runs;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 mod spherical;
@@ -87,6 +89,15 @@ pub const SPHERICAL_MIN_WEIGHT: f64 = 0.01;
 /// small enough that both cores stay busy to the end of the mesh.
 const CHUNK_VERTICES: usize = 4096;
 
+/// The implementations of the f32 render path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernels {
+    /// Plain Rust on glam's vectors: any CPU, any W.
+    Portable,
+    /// AVX2 + FMA (x86_64), `b` and `D` over rows grouped by length.
+    Avx2,
+}
+
 /// Sparse rows of W: vertex i's influences are `start[i]..start[i + 1]` of `bone`/`weight`,
 /// heaviest first, summing to 1.
 #[derive(Clone, Debug, Default)]
@@ -96,19 +107,12 @@ struct Influences {
     weight: Vec<f64>,
     /// `weight` rounded to f32, for the portable render path.
     weight_f32: Vec<f32>,
-    /// Bone and weight in one word for the AVX2 render path, which is bound by memory
-    /// traffic at a million vertices: bone in bits 0–7, weight × [`PACKED_WEIGHT_ONE`] in bits
-    /// 8–31, each row's quantised weights summing to exactly [`PACKED_WEIGHT_ONE`] (so
-    /// the blended transform stays affine). Steps of 6e-8 are as fine as f32's own rounding
-    /// of a weight near 1. Empty when a bone id does not fit 8 bits or a weight is outside
-    /// [0, 1] (a hand-made W); the portable kernels serve those.
-    packed: Vec<u32>,
 }
 
-/// The packed weight that stands for 1 (24 bits).
+/// The quantised weight that stands for 1 (24 bits, so every step is exact in f32).
 const PACKED_WEIGHT_ONE: u32 = (1 << 24) - 1;
 
-/// Bone ids that fit the packed influences.
+/// Bone ids that fit the quantised rows (one byte each).
 const PACKED_MAX_BONES: usize = 256;
 
 impl Influences {
@@ -155,39 +159,35 @@ impl Influences {
             }
             influences.start.push(influences.bone.len() as u32);
         }
-        influences.packed = influences.pack(bone_count).unwrap_or_default();
         influences
     }
 
-    /// The packed words (see `packed`), or `None` when some row cannot be packed.
-    fn pack(&self, bone_count: usize) -> Option<Vec<u32>> {
-        if bone_count > PACKED_MAX_BONES {
-            return None;
-        }
-        let mut packed = Vec::with_capacity(self.bone.len());
-        for i in 0..self.start.len() - 1 {
-            let range = self.range(i);
-            let first = packed.len();
-            let mut total: i64 = 0;
-            for (&bone, &w) in self.bone[range.clone()].iter().zip(&self.weight[range]) {
-                if !(0.0..=1.0).contains(&w) {
-                    return None;
-                }
-                let q = (w * PACKED_WEIGHT_ONE as f64).round() as u32;
-                total += i64::from(q);
-                packed.push(bone | (q << 8));
+    /// Row `vertex` quantised for the vector kernels, into `row` as (bone, weight ×
+    /// [`PACKED_WEIGHT_ONE`]), heaviest first: the quantised weights of the row sum to exactly
+    /// [`PACKED_WEIGHT_ONE`], so the blended transform stays affine. Steps of 6e-8 are as fine
+    /// as f32's own rounding of a weight near 1. `None` when a bone id does not fit a byte or
+    /// a weight is outside [0, 1] (a hand-made W); the portable kernels serve those.
+    fn quantised_row(&self, vertex: usize, row: &mut Vec<(u8, u32)>) -> Option<()> {
+        row.clear();
+        let range = self.range(vertex);
+        let mut total: i64 = 0;
+        for (&bone, &w) in self.bone[range.clone()].iter().zip(&self.weight[range]) {
+            if bone as usize >= PACKED_MAX_BONES || !(0.0..=1.0).contains(&w) {
+                return None;
             }
-            if packed.len() > first {
-                // Rounding leaves the row a few steps off 1: the heaviest weight takes them.
-                let residual = i64::from(PACKED_WEIGHT_ONE) - total;
-                let heaviest = i64::from(packed[first] >> 8) + residual;
-                if !(0..=i64::from(PACKED_WEIGHT_ONE)).contains(&heaviest) {
-                    return None;
-                }
-                packed[first] = (packed[first] & 0xFF) | ((heaviest as u32) << 8);
-            }
+            let q = (w * PACKED_WEIGHT_ONE as f64).round() as u32;
+            total += i64::from(q);
+            row.push((bone as u8, q));
         }
-        Some(packed)
+        if let Some(first) = row.first_mut() {
+            // Rounding leaves the row a few steps off 1: the heaviest weight takes them.
+            let heaviest = i64::from(first.1) + i64::from(PACKED_WEIGHT_ONE) - total;
+            if !(0..=i64::from(PACKED_WEIGHT_ONE)).contains(&heaviest) {
+                return None;
+            }
+            first.1 = heaviest as u32;
+        }
+        Some(())
     }
 }
 
@@ -200,7 +200,12 @@ pub struct Skinning {
     /// The rest pose in f32, for the render path.
     rest: Vec<Vertex>,
     influences: Influences,
+    /// The quantised rows grouped by length, for the vector kernels of `b` and `D`; `None`
+    /// when some row cannot be quantised (then the portable kernels serve every method).
+    runs: Option<runs::Runs>,
     spherical: spherical::SphericalBinding,
+    /// The last of `kernels_available()`, found once.
+    fastest: Kernels,
 }
 
 impl Skinning {
@@ -234,7 +239,7 @@ impl Skinning {
             vertex_count * bone_count,
             "W must be V × B, column-major"
         );
-        let rest = positions
+        let rest: Vec<Vertex> = positions
             .iter()
             .zip(normals)
             .map(|(p, n)| Vertex {
@@ -242,15 +247,23 @@ impl Skinning {
                 normal: n.as_vec3().into(),
             })
             .collect();
-        Skinning {
+        let influences = Influences::from_dense(weights, vertex_count, bone_count);
+        let mut skinning = Skinning {
+            runs: runs::Runs::new(&influences, &rest),
             vertex_count,
             bone_count,
             rest_positions: positions.to_vec(),
             rest_normals: normals.to_vec(),
             rest,
-            influences: Influences::from_dense(weights, vertex_count, bone_count),
+            influences,
             spherical: spherical::SphericalBinding::new(weights, positions, bone_count),
-        }
+            fastest: Kernels::Portable,
+        };
+        skinning.fastest = *skinning
+            .kernels_available()
+            .last()
+            .unwrap_or(&Kernels::Portable);
+        skinning
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -267,6 +280,25 @@ impl Skinning {
         self.influences.bone.len()
     }
 
+    /// Bytes one frame of `method` reads and writes on the fastest kernels (the records it
+    /// streams: rest vertices, weights and their indices, output vertices; not the per-frame
+    /// bone tables, which stay in cache).
+    pub fn streamed_bytes(&self, method: SkinMethod) -> usize {
+        let vertex = std::mem::size_of::<Vertex>();
+        let v = self.vertex_count;
+        match (method, &self.runs, self.fastest) {
+            (SkinMethod::Spherical, _, _) => v * (2 * vertex) + self.spherical.streamed_bytes(),
+            (_, Some(runs), kernels) if kernels != Kernels::Portable => {
+                v * vertex + runs.streamed_bytes()
+            }
+            _ => {
+                v * (2 * vertex + 4)
+                    + self.influences.bone.len()
+                        * (std::mem::size_of::<u32>() + std::mem::size_of::<f32>())
+            }
+        }
+    }
+
     /// Number of distinct bone sets of `B` (each gets one centre of rotation per frame).
     pub fn spherical_set_count(&self) -> usize {
         self.spherical.set_count()
@@ -281,28 +313,43 @@ impl Skinning {
             .map(|(&b, &w)| (b as usize, w))
     }
 
-    /// Writes V vertices (skinned position + unit normal, f32) for the given bone transforms M_b.
-    pub fn skin_into(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
-        self.check_sizes(bone_transforms);
-        assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
+    /// The kernel sets this CPU can run on these weights, slowest first: always
+    /// [`Kernels::Portable`], then the vector ones when the CPU has them and every row packs.
+    pub fn kernels_available(&self) -> Vec<Kernels> {
+        let mut kernels = vec![Kernels::Portable];
         #[cfg(target_arch = "x86_64")]
-        if simd::available() && !self.influences.packed.is_empty() {
-            self.skin_into_avx2(method, bone_transforms, out);
-            return;
+        if self.runs.is_some() && simd::available() {
+            kernels.push(Kernels::Avx2);
         }
-        self.skin_into_portable(method, bone_transforms, out);
+        kernels
     }
 
-    /// [`Skinning::skin_into`] with the portable kernels (any CPU; also the reference the
-    /// AVX2 kernels are tested against).
-    pub fn skin_into_portable(
+    /// Writes V vertices (skinned position + unit normal, f32) for the given bone transforms
+    /// M_b, with the fastest kernels available.
+    pub fn skin_into(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
+        self.skin_into_with(self.fastest, method, bone_transforms, out);
+    }
+
+    /// [`Skinning::skin_into`] with the given kernels (tests and benches compare them; each
+    /// must be one of [`Skinning::kernels_available`]).
+    pub fn skin_into_with(
         &self,
+        kernels: Kernels,
         method: SkinMethod,
         bone_transforms: &[DMat4],
         out: &mut [Vertex],
     ) {
         self.check_sizes(bone_transforms);
         assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
+        assert!(
+            self.kernels_available().contains(&kernels),
+            "{kernels:?} kernels are not available here"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if let (Some(runs), true) = (&self.runs, kernels != Kernels::Portable) {
+            self.skin_into_simd(runs, method, bone_transforms, out);
+            return;
+        }
         match method {
             SkinMethod::Linear => {
                 let pose = linear::Pose32::new(bone_transforms);
@@ -326,14 +373,21 @@ impl Skinning {
     }
 
     #[cfg(target_arch = "x86_64")]
-    fn skin_into_avx2(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
-        // SAFETY (all three calls): `simd::available()` said this CPU has AVX2 and FMA, the
-        // only precondition of the `#[target_feature]` kernels.
+    fn skin_into_simd(
+        &self,
+        runs: &runs::Runs,
+        method: SkinMethod,
+        bone_transforms: &[DMat4],
+        out: &mut [Vertex],
+    ) {
+        // SAFETY (every call): `kernels_available` listed these kernels, so `simd::available()`
+        // (AVX2 and FMA) held: the only precondition of the `#[target_feature]` kernels.
+        let chunk_of = |first: usize| first / CHUNK_VERTICES;
         match method {
             SkinMethod::Linear => {
                 let bones = simd::linear_bones(bone_transforms);
                 self.for_chunks(out, |first, chunk| unsafe {
-                    simd::linear_chunk(self, &bones, first, chunk)
+                    simd::linear_chunk(runs, &bones, chunk_of(first), chunk)
                 });
             }
             SkinMethod::Spherical => {
@@ -345,7 +399,7 @@ impl Skinning {
             SkinMethod::DualQuaternion => {
                 let pose = simd::dual_pose(bone_transforms);
                 self.for_chunks(out, |first, chunk| unsafe {
-                    simd::dual_quaternion_chunk(self, &pose, first, chunk)
+                    simd::dual_quaternion_chunk(runs, &pose, chunk_of(first), chunk)
                 });
             }
         }

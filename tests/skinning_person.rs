@@ -213,13 +213,10 @@ fn render_path_agrees_with_the_f64_path_for_all_three() {
         let transforms = scene.skeleton.bone_transforms_at(&scene.bvh, Some(frame));
         for method in SkinMethod::ALL {
             let (positions, normals) = skinning.skin_f64(method, &transforms);
-            for (path, portable) in [("fastest", false), ("portable", true)] {
+            for kernels in skinning.kernels_available() {
+                let path = format!("{kernels:?}");
                 out.fill(Vertex::default());
-                if portable {
-                    skinning.skin_into_portable(method, &transforms, &mut out);
-                } else {
-                    skinning.skin_into(method, &transforms, &mut out);
-                }
+                skinning.skin_into_with(kernels, method, &transforms, &mut out);
                 let mut position_error: f64 = 0.0;
                 let mut normal_error: f64 = 0.0;
                 let mut unit_error: f64 = 0.0;

@@ -176,3 +176,73 @@ fn rows_the_rig_never_makes_are_handled_by_every_path() {
         }
     }
 }
+
+#[test]
+fn every_kernel_puts_every_vertex_in_its_place_across_several_chunks() {
+    // 10 000 vertices: more than two of the chunks the kernels group by row length, with rows
+    // of 0 to 20 bones in a scrambled order, so a vertex written to a wrong place, a group
+    // read from the wrong words, or a chunk boundary off by one shows up.
+    let bone_count = 40;
+    let v = 10_000;
+    let positions: Vec<DVec3> = (0..v)
+        .map(|i| {
+            DVec3::new(
+                (i % 101) as f64 * 0.01,
+                (i % 89) as f64 * 0.02,
+                (i % 13) as f64 * 0.1,
+            )
+        })
+        .collect();
+    let normals: Vec<DVec3> = (0..v)
+        .map(|i| DVec3::new(0.3, 1.0, (i % 5) as f64 * 0.1 - 0.2).normalize())
+        .collect();
+    let mut weights = vec![0.0; v * bone_count];
+    let mut lengths = std::collections::BTreeSet::new();
+    for i in 0..v {
+        let length = (i * 13 + i / 21) % 21;
+        lengths.insert(length);
+        for k in 0..length {
+            let j = (i * 31 + k * 17) % bone_count;
+            weights[j * v + i] += 1.0 + k as f64;
+        }
+        let total: f64 = (0..bone_count).map(|j| weights[j * v + i]).sum();
+        if total > 0.0 {
+            for j in 0..bone_count {
+                weights[j * v + i] /= total;
+            }
+        }
+    }
+    assert_eq!(
+        lengths.len(),
+        21,
+        "the rows should have every length from 0 to 20"
+    );
+    let transforms: Vec<DMat4> = (0..bone_count)
+        .map(|j| {
+            let angle = j as f64 * 0.05;
+            DMat4::from_translation(DVec3::new(angle, 0.5 * angle, -angle))
+                * DMat4::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), angle)
+        })
+        .collect();
+    let skinning = Skinning::from_weights(&positions, &normals, &weights, bone_count);
+    let mut out = vec![Vertex::default(); v];
+    for method in SkinMethod::ALL {
+        let (skinned, skinned_normals) = skinning.skin_f64(method, &transforms);
+        for kernels in skinning.kernels_available() {
+            out.fill(Vertex::default());
+            skinning.skin_into_with(kernels, method, &transforms, &mut out);
+            for i in 0..v {
+                let p = DVec3::from(out[i].position.map(f64::from));
+                let n = DVec3::from(out[i].normal.map(f64::from));
+                assert!(
+                    p.distance(skinned[i]) <= 1e-5 && n.distance(skinned_normals[i]) <= 1e-5,
+                    "{} on the {kernels:?} kernels: vertex {} should be at {} with normal {}, is at {p} with normal {n}",
+                    method.name(),
+                    i + 1,
+                    skinned[i],
+                    skinned_normals[i]
+                );
+            }
+        }
+    }
+}

@@ -11,47 +11,51 @@ use std::arch::x86_64::*;
 use glam::{DMat4, Vec3A, Vec4, Vec4Swizzles};
 
 use super::dual_quaternion::DualQuaternion64;
+use super::runs::Runs;
 use super::spherical;
-use super::{Skinning, PACKED_WEIGHT_ONE};
+use super::{Skinning, PACKED_MAX_BONES, PACKED_WEIGHT_ONE};
 use crate::frame::Vertex;
 
-/// True when this CPU runs the kernels of this module.
+/// True when this CPU runs the AVX2 kernels of this module.
 pub(super) fn available() -> bool {
     is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
 }
 
+/// Per-bone records of one frame, one slot for every 8-bit bone id of a quantised row, so that
+/// indexing with an id needs no bounds check (slots past the skeleton stay zero
+/// and are never named by a word).
+pub(super) type BoneTable<T> = [T; PACKED_MAX_BONES];
+
 /// A bone's 3×4 transform for `b`: x, y, z axes and translation, each padded to 4 lanes, so
-/// that (x, y) and (z, translation) each fill one 8-lane register.
-#[repr(C, align(32))]
-#[derive(Clone, Copy, Debug)]
+/// that (x, y) and (z, translation) each fill one 8-lane register, and all four one 16-lane
+/// register.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct LinearBone([f32; 16]);
 
-pub(super) fn linear_bones(bone_transforms: &[DMat4]) -> Vec<LinearBone> {
-    bone_transforms
-        .iter()
-        .map(|m| {
-            let mut lanes = [0.0; 16];
-            for (c, column) in [m.x_axis, m.y_axis, m.z_axis, m.w_axis].iter().enumerate() {
-                for r in 0..3 {
-                    lanes[4 * c + r] = column[r] as f32;
-                }
+pub(super) fn linear_bones(bone_transforms: &[DMat4]) -> Box<BoneTable<LinearBone>> {
+    let mut table = Box::new([LinearBone::default(); PACKED_MAX_BONES]);
+    for (slot, m) in table.iter_mut().zip(bone_transforms) {
+        for (c, column) in [m.x_axis, m.y_axis, m.z_axis, m.w_axis].iter().enumerate() {
+            for r in 0..3 {
+                slot.0[4 * c + r] = column[r] as f32;
             }
-            LinearBone(lanes)
-        })
-        .collect()
+        }
+    }
+    table
 }
 
 /// A bone's unit dual quaternion for `D`: real (x, y, z, w) then dual (x, y, z, w).
 #[repr(C, align(32))]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct DualBone([f32; 8]);
 
-/// The per-frame data of `D`: every bone's dual quaternion, and the sign that aligns bone j
-/// with bone h at `signs[h * B + j]` (±1: the sign of their real parts' dot product), so the
-/// per-vertex loop looks the alignment with its heaviest bone up instead of computing it.
+/// The per-frame data of `D`: every bone's dual quaternion, and for each heaviest bone h the
+/// sign that aligns bone j with it at `signs[h][j]` (±1: the sign of their real parts' dot
+/// product), so the per-vertex loop looks the alignment up instead of computing it.
 pub(super) struct DualPose {
-    bones: Vec<DualBone>,
-    signs: Vec<f32>,
+    bones: Box<BoneTable<DualBone>>,
+    signs: Vec<[f32; PACKED_MAX_BONES]>,
 }
 
 pub(super) fn dual_pose(bone_transforms: &[DMat4]) -> DualPose {
@@ -59,64 +63,25 @@ pub(super) fn dual_pose(bone_transforms: &[DMat4]) -> DualPose {
         .iter()
         .map(|m| DualQuaternion64::from_rigid(m).parts())
         .collect();
-    let bones = parts
-        .iter()
-        .map(|(real, dual)| {
-            let mut lanes = [0.0; 8];
-            lanes[..4].copy_from_slice(&real.as_vec4().to_array());
-            lanes[4..].copy_from_slice(&dual.as_vec4().to_array());
-            DualBone(lanes)
-        })
-        .collect();
+    let mut bones = Box::new([DualBone::default(); PACKED_MAX_BONES]);
+    for (slot, (real, dual)) in bones.iter_mut().zip(&parts) {
+        slot.0[..4].copy_from_slice(&real.as_vec4().to_array());
+        slot.0[4..].copy_from_slice(&dual.as_vec4().to_array());
+    }
     let signs = parts
         .iter()
-        .flat_map(|(heaviest, _)| {
-            parts.iter().map(move |(real, _)| {
+        .map(|(heaviest, _)| {
+            let mut row = [1.0; PACKED_MAX_BONES];
+            for (sign, (real, _)) in row.iter_mut().zip(&parts) {
                 // Computed in f32 as the portable kernel does, so both align alike.
                 if real.as_vec4().dot(heaviest.as_vec4()) < 0.0 {
-                    -1.0
-                } else {
-                    1.0
+                    *sign = -1.0;
                 }
-            })
+            }
+            row
         })
         .collect();
     DualPose { bones, signs }
-}
-
-/// Bone id and weight of a packed influence word (`Influences::packed`).
-#[inline(always)]
-fn unpack(word: u32) -> (usize, f32) {
-    (
-        (word & 0xFF) as usize,
-        (word >> 8) as f32 * (1.0 / PACKED_WEIGHT_ONE as f32),
-    )
-}
-
-/// Vertices ahead of the current one whose input and output lines are requested.
-const PREFETCH_VERTICES: usize = 48;
-
-/// Requests the cache lines of the vertex `PREFETCH_VERTICES` ahead: its rest record, its
-/// output record and its influence words. The four streams of a kernel are more than the
-/// hardware prefetcher keeps up with at a million vertices.
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-fn prefetch_streams(
-    influences: &super::Influences,
-    rest: &[Vertex],
-    out: &[Vertex],
-    k: usize,
-    row_start: usize,
-) {
-    let ahead = k + PREFETCH_VERTICES;
-    if ahead < rest.len() {
-        // A prefetch is only a hint: it cannot fault and changes no memory.
-        _mm_prefetch::<_MM_HINT_T0>((&rest[ahead] as *const Vertex).cast());
-        _mm_prefetch::<_MM_HINT_T0>((&out[ahead] as *const Vertex).cast());
-    }
-    if let Some(word) = influences.packed.get(row_start + 8 * PREFETCH_VERTICES) {
-        _mm_prefetch::<_MM_HINT_T0>((word as *const u32).cast());
-    }
 }
 
 /// The low and high halves of an 8-lane register as 4-lane vectors.
@@ -125,31 +90,21 @@ fn halves(v: __m256) -> (__m128, __m128) {
     (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v))
 }
 
-/// `b` for vertices `first..first + out.len()` (see `linear::skin_chunk`).
+/// `b` for chunk `chunk` of the vertices, whose output is `out` (see `linear::skin_chunk`).
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn linear_chunk(
-    skinning: &Skinning,
-    bones: &[LinearBone],
-    first: usize,
+    runs: &Runs,
+    bones: &BoneTable<LinearBone>,
+    chunk: usize,
     out: &mut [Vertex],
 ) {
-    let influences = &skinning.influences;
-    let rest = &skinning.rest[first..first + out.len()];
-    let starts = &influences.start[first..=first + out.len()];
-    for k in 0..out.len() {
-        prefetch_streams(influences, rest, out, k, starts[k] as usize);
-        let (out_vertex, rest_vertex) = (&mut out[k], &rest[k]);
-        let range = starts[k] as usize..starts[k + 1] as usize;
-        if range.is_empty() {
-            *out_vertex = *rest_vertex;
-            continue;
-        }
-        let mut axes_xy = _mm256_setzero_ps();
-        let mut axis_z_translation = _mm256_setzero_ps();
-        for &word in &influences.packed[range] {
-            let (bone, w) = unpack(word);
-            let lanes = &bones[bone].0;
-            // SAFETY: `lanes` is 16 f32 aligned to 32 bytes (`LinearBone` is align(32)), so
+    let unit = 1.0 / PACKED_WEIGHT_ONE as f32;
+    runs.for_each(chunk, out, |rest_vertex, weights, ids, out_vertex| {
+        // Two sets of accumulators, even and odd influences, halve the chain of dependent
+        // multiply-adds.
+        let add = |sum: (__m256, __m256), w: f32, id: u8| {
+            let lanes = &bones[id as usize].0;
+            // SAFETY: `lanes` is 16 f32 aligned to 64 bytes (`LinearBone` is align(64)), so
             // both aligned 8-lane loads read inside it.
             let (low, high) = unsafe {
                 (
@@ -158,9 +113,23 @@ pub(super) fn linear_chunk(
                 )
             };
             let w = _mm256_set1_ps(w);
-            axes_xy = _mm256_fmadd_ps(w, low, axes_xy);
-            axis_z_translation = _mm256_fmadd_ps(w, high, axis_z_translation);
+            (
+                _mm256_fmadd_ps(w, low, sum.0),
+                _mm256_fmadd_ps(w, high, sum.1),
+            )
+        };
+        let zero = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        let (mut even, mut odd) = (zero, zero);
+        for (w, id) in weights.chunks_exact(2).zip(ids.chunks_exact(2)) {
+            even = add(even, w[0], id[0]);
+            odd = add(odd, w[1], id[1]);
         }
+        if weights.len() % 2 == 1 {
+            let last = weights.len() - 1;
+            even = add(even, weights[last], ids[last]);
+        }
+        let axes_xy = _mm256_add_ps(even.0, odd.0);
+        let axis_z_translation = _mm256_add_ps(even.1, odd.1);
         let [px, py, pz] = rest_vertex.position;
         let [nx, ny, nz] = rest_vertex.normal;
         // (X·px, Y·py) + (Z·pz, T·1), then add the halves: X px + Y py + Z pz + T.
@@ -181,7 +150,7 @@ pub(super) fn linear_chunk(
             ),
         );
         let (low, high) = halves(position);
-        let position = Vec3A::from(_mm_add_ps(low, high));
+        let position = Vec3A::from(_mm_add_ps(low, high)) * unit;
         let (low, high) = halves(normal);
         let normal = Vec3A::from(_mm_add_ps(low, high))
             .try_normalize()
@@ -190,64 +159,79 @@ pub(super) fn linear_chunk(
             position: position.into(),
             normal: normal.into(),
         };
-    }
+    });
 }
 
-/// `D` for vertices `first..first + out.len()` (see `dual_quaternion::skin_chunk`).
+/// `D` for chunk `chunk` of the vertices, whose output is `out` (see
+/// `dual_quaternion::skin_chunk`).
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn dual_quaternion_chunk(
-    skinning: &Skinning,
+    runs: &Runs,
     pose: &DualPose,
-    first: usize,
+    chunk: usize,
     out: &mut [Vertex],
 ) {
-    let influences = &skinning.influences;
-    let bone_count = skinning.bone_count;
-    let rest = &skinning.rest[first..first + out.len()];
-    let starts = &influences.start[first..=first + out.len()];
-    for k in 0..out.len() {
-        prefetch_streams(influences, rest, out, k, starts[k] as usize);
-        let (out_vertex, rest_vertex) = (&mut out[k], &rest[k]);
-        let range = starts[k] as usize..starts[k + 1] as usize;
-        if range.is_empty() {
-            *out_vertex = *rest_vertex;
-            continue;
-        }
-        let row = &influences.packed[range];
+    runs.for_each(chunk, out, |rest_vertex, weights, ids, out_vertex| {
         // Rows are stored heaviest first: align every sign with that bone.
-        let heaviest = unpack(row[0]).0;
-        let heaviest_lanes = &pose.bones[heaviest].0;
-        let signs = &pose.signs[heaviest * bone_count..(heaviest + 1) * bone_count];
-        let mut blend = _mm256_setzero_ps();
-        for &word in row {
-            let (bone, w) = unpack(word);
+        let heaviest = ids[0] as usize;
+        let signs = &pose.signs[heaviest];
+        // The weights are in units of 1/PACKED_WEIGHT_ONE: the finish divides by the real
+        // part's squared length, which takes that scale out with the rest. Two
+        // accumulators, even and odd influences, halve the chain of dependent adds.
+        let add = |sum: __m256, w: f32, id: u8| {
+            let bone = id as usize;
             // SAFETY: a `DualBone` is 8 f32 aligned to 32 bytes: the load reads inside it.
             let q = unsafe { _mm256_load_ps(pose.bones[bone].0.as_ptr()) };
-            blend = _mm256_fmadd_ps(_mm256_set1_ps(w * signs[bone]), q, blend);
-        }
-        let (real, dual) = halves(blend);
-        let (mut real, mut dual) = (Vec4::from(real), Vec4::from(dual));
-        let mut length2 = real.length_squared();
-        if length2.is_nan() || length2 <= 0.0 {
-            // Unreachable with the positive, sign-aligned weights of the rig; a safe default.
-            real = Vec4::from_slice(&heaviest_lanes[..4]);
-            dual = Vec4::from_slice(&heaviest_lanes[4..]);
-            length2 = 1.0;
-        }
-        // Algorithm 1 of Kavan et al. with c₀ = real/|real|, c_ε = dual/|real| folded into one
-        // factor 2/|real|², so neither a square root nor a normalisation is needed.
-        let scale = 2.0 / length2;
-        let position = Vec3A::from(rest_vertex.position);
-        let normal = Vec3A::from(rest_vertex.normal);
-        let real_axis = Vec3A::from(real.xyz());
-        let dual_axis = Vec3A::from(dual.xyz());
-        let translation =
-            scale * (real.w * dual_axis - dual.w * real_axis + real_axis.cross(dual_axis));
-        let rotate = |v: Vec3A| v + scale * real_axis.cross(real_axis.cross(v) + real.w * v);
-        *out_vertex = Vertex {
-            position: (rotate(position) + translation).into(),
-            normal: rotate(normal).into(),
+            _mm256_fmadd_ps(_mm256_set1_ps(w * signs[bone]), q, sum)
         };
+        let (mut even, mut odd) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        for (w, id) in weights.chunks_exact(2).zip(ids.chunks_exact(2)) {
+            even = add(even, w[0], id[0]);
+            odd = add(odd, w[1], id[1]);
+        }
+        if weights.len() % 2 == 1 {
+            let last = weights.len() - 1;
+            even = add(even, weights[last], ids[last]);
+        }
+        let blend = _mm256_add_ps(even, odd);
+        let (real, dual) = halves(blend);
+        *out_vertex = dual_quaternion_finish(
+            Vec4::from(real),
+            Vec4::from(dual),
+            &pose.bones[heaviest],
+            rest_vertex,
+        );
+    });
+}
+
+/// The end of `D` for one vertex from its blended, unnormalised dual quaternion (Algorithm 1
+/// of Kavan et al. with c₀ = real/|real|, c_ε = dual/|real| folded into one factor
+/// 2/|real|², so neither a square root nor a normalisation is needed).
+#[inline(always)]
+fn dual_quaternion_finish(
+    mut real: Vec4,
+    mut dual: Vec4,
+    heaviest: &DualBone,
+    rest_vertex: &Vertex,
+) -> Vertex {
+    let mut length2 = real.length_squared();
+    if length2.is_nan() || length2 <= 0.0 {
+        // Unreachable with the positive, sign-aligned weights of the rig; a safe default.
+        real = Vec4::from_slice(&heaviest.0[..4]);
+        dual = Vec4::from_slice(&heaviest.0[4..]);
+        length2 = 1.0;
+    }
+    let scale = 2.0 / length2;
+    let position = Vec3A::from(rest_vertex.position);
+    let normal = Vec3A::from(rest_vertex.normal);
+    let real_axis = Vec3A::from(real.xyz());
+    let dual_axis = Vec3A::from(dual.xyz());
+    let translation =
+        scale * (real.w * dual_axis - dual.w * real_axis + real_axis.cross(dual_axis));
+    let rotate = |v: Vec3A| v + scale * real_axis.cross(real_axis.cross(v) + real.w * v);
+    Vertex {
+        position: (rotate(position) + translation).into(),
+        normal: rotate(normal).into(),
     }
 }
 

@@ -157,6 +157,11 @@ impl SphericalBinding {
         }
     }
 
+    /// Bytes the f32 kernel reads per frame from the binding (set ids and weights).
+    pub(super) fn streamed_bytes(&self) -> usize {
+        std::mem::size_of_val(&self.vertex_set[..]) + std::mem::size_of_val(&self.weights_f32[..])
+    }
+
     pub(super) fn set_count(&self) -> usize {
         self.sets.len()
     }
