@@ -276,12 +276,19 @@ fn attach_vertex(
     let mut visible_distance = None;
     // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
     // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
-    while let Some((k, &(d, j, q))) = order
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| e.0.is_finite())
-        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
-    {
+    // The nearest untested bone, the lower-numbered one of equal distances: `order` is in
+    // bone order and `<` keeps the first (distances are square roots, never NaN or −0, so
+    // `<` orders them as `total_cmp` would).
+    let nearest_untested = |order: &[(f64, u32, DVec3)]| {
+        let mut nearest: Option<usize> = None;
+        for (k, e) in order.iter().enumerate() {
+            if e.0.is_finite() && nearest.is_none_or(|n| e.0 < order[n].0) {
+                nearest = Some(k);
+            }
+        }
+        nearest.map(|k| (k, order[k]))
+    };
+    while let Some((k, (d, j, q))) = nearest_untested(order) {
         if let Some(dv) = visible_distance {
             if !ties(dv, d) {
                 break;
