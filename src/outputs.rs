@@ -200,11 +200,9 @@ pub fn write_outputs(
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    let ((mesh_file, motion_file), rig_files) = rayon::join(
-        || rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh)),
-        || fill_rig_files(dir, rig),
-    );
-    commit_in_order(mesh_file, motion_file, rig_files)
+    let (mesh_file, motion_file) =
+        rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh));
+    finish_files(dir, mesh_file, motion_file, rig)
 }
 
 /// `meshout.obj` in its temporary file, waiting for [`commit_in_order`]. It depends on the
@@ -223,25 +221,52 @@ pub fn fill_motion_file(dir: &Path, bvh: &Bvh) -> Result<Pending, Error> {
     })
 }
 
-/// The five files of the rig (S, C, h, L, W) in their temporary files, all at once on all
-/// cores, so that one file's system calls overlap the others' formatting.
-pub fn fill_rig_files(dir: &Path, rig: &Rig) -> Vec<Result<Pending, Error>> {
+/// The five files of the rig (S, C, h, L, W) filled, and all seven renamed over their
+/// targets in order; returns their paths. The files are laid out at once on all cores, so
+/// that one file's system calls overlap the others' formatting, and the six before W.out are
+/// renamed while W.out, by far the longest, is still being laid out: on ext4 a rename over
+/// an existing file writes the new one back and frees the old one, 8–12 ms for the seven
+/// here. The order of [`commit_in_order`] holds: W.out is renamed only after the six before
+/// it, and not at all if one of them failed.
+pub fn finish_files(
+    dir: &Path,
+    mesh_file: Result<Pending, Error>,
+    motion_file: Result<Pending, Error>,
+    rig: &Rig,
+) -> Result<Vec<PathBuf>, Error> {
     let v = rig.vertex_count;
-    let rows: [RowWriter; 5] = [
+    let rows: [RowWriter; 4] = [
         &|i, out| bone_row(&rig.closest, i, out),
         &|i, out| bone_row(&rig.visible, i, out),
         &|i, out| heat_row(rig, i, out),
         &|i, out| laplacian_row(rig, i, out),
-        &|i, out| weight_row(rig, i, out),
     ];
-    rows.par_iter()
-        .enumerate()
-        .map(|(k, row)| Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row)))
-        .collect()
+    let (weights_file, earlier) = rayon::join(
+        || {
+            Pending::fill(&dir.join(OUTPUT_FILES[6]), |f| {
+                write_rows(f, v, &|i, out| weight_row(rig, i, out))
+            })
+        },
+        || {
+            let files: Vec<Result<Pending, Error>> = rows
+                .par_iter()
+                .enumerate()
+                .map(|(k, row)| {
+                    Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row))
+                })
+                .collect();
+            commit_in_order(mesh_file, motion_file, files)
+        },
+    );
+    let mut paths = earlier?;
+    let weights_file = weights_file?;
+    paths.push(weights_file.path.clone());
+    weights_file.commit()?;
+    Ok(paths)
 }
 
-/// Renames the filled files over their targets in the order of [`OUTPUT_FILES`] and returns
-/// their paths. The first failure (of a fill or a rename) stops it: the files before it are
+/// Renames the filled files over their targets in the order of [`OUTPUT_FILES`] (the first
+/// ones of it that are given) and returns their paths. The first failure (of a fill or a rename) stops it: the files before it are
 /// complete, and it and the ones after it are as they were (their temporaries removed).
 pub fn commit_in_order(
     mesh_file: Result<Pending, Error>,

@@ -8,7 +8,7 @@ use glam::DVec3;
 use crate::bvh::{read_bvh, Bvh};
 use crate::error::{Error, Result};
 use crate::obj::{read_obj, ObjMesh};
-use crate::outputs::{commit_in_order, fill_mesh_file, fill_motion_file, fill_rig_files};
+use crate::outputs::{fill_mesh_file, fill_motion_file, finish_files};
 use crate::rig::{rig, rig_with_topology, Rig};
 use crate::skeleton::Skeleton;
 
@@ -91,7 +91,7 @@ pub fn write_scene_files(
     );
     let rig = rig?;
     report_fallback(&rig, reporter);
-    commit_in_order(mesh_file, motion_file, fill_rig_files(dir, &rig))
+    finish_files(dir, mesh_file, motion_file, &rig)
 }
 
 /// The skeleton of `bvh`, which must have a bone; a warning when it lies outside the mesh.
