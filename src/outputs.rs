@@ -92,17 +92,62 @@ impl Pending {
     fn commit(mut self) -> Result<(), Error> {
         let result = match self.failure.take() {
             Some(e) => Err(e),
-            None => std::fs::rename(&self.temporary, &self.path),
+            None => replace(&self.temporary, &self.path),
         };
         result.map_err(|e| Error::io_msg(&self.path, format!("cannot write: {}", describe_io(&e))))
         // Drop removes the temporary when the rename did not happen.
     }
 }
 
+/// Puts the file at `temporary` in `target`'s place at once, as `rename` does. Over an
+/// existing regular file on Linux the two are exchanged (`renameat2` with `RENAME_EXCHANGE`)
+/// and the old file, now at the temporary name, is removed by [`Pending`]'s drop: ext4 treats
+/// a rename over an existing file as a request to write the new file back to disk at once
+/// (`auto_da_alloc`), and then frees the old one inside `rename`, waiting for its own
+/// write-back if it is still in flight: 5–6 ms for a 4.4 MB W.out against 0.5 ms exchanged and
+/// removed. Readers see the old file or the new one either way. Where the exchange is not
+/// possible (no file there yet, a directory or link there, a file system without it), it is a
+/// plain rename, with rename's errors.
+fn replace(temporary: &Path, target: &Path) -> std::io::Result<()> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        let over_a_file = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_file());
+        if over_a_file && exchange(temporary, target).is_ok() {
+            return Ok(());
+        }
+    }
+    std::fs::rename(temporary, target)
+}
+
+/// `renameat2(a, b, RENAME_EXCHANGE)`: swaps the two names atomically.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt as _;
+    let a = std::ffi::CString::new(a.as_os_str().as_bytes())?;
+    let b = std::ffi::CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: `a` and `b` are NUL-terminated and outlive the call, which only reads them and
+    // keeps no pointer; AT_FDCWD makes relative paths relative to the working directory, as
+    // `std::fs::rename` does.
+    let status = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            a.as_ptr(),
+            libc::AT_FDCWD,
+            b.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if status == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 impl Drop for Pending {
     fn drop(&mut self) {
         // After a successful rename there is nothing at the temporary name, and this fails
-        // harmlessly.
+        // harmlessly; after an exchange the old file is there, and goes.
         let _ = std::fs::remove_file(&self.temporary);
     }
 }
