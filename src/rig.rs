@@ -9,7 +9,7 @@
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use glam::DVec3;
@@ -559,42 +559,49 @@ fn rig_from_parts(
         (system, symbolic)
     };
 
-    // The right-hand sides Δh·C + A·W_fixed, and h added to the diagonal of L: the lower
-    // triangle of (L + Δh) over the unknowns.
-    // Zeros written, not calloc'd: the loop below reads each entry before writing it, and on
-    // fresh zero pages that is two faults a page, the second with a TLB shootdown on every
-    // core.
-    let mut rhs = Vec::with_capacity(n * bone_count);
-    rhs.resize(n * bone_count, 0.0);
+    // h added to the diagonal of L: the lower triangle of (L + Δh) over the unknowns. The
+    // diagonal comes first in its column. An isolated vertex has no L_ii, and its diagonal is
+    // h alone: 0 + h is h, bit for bit (h ≥ 0).
     for (u, &i) in unknowns.iter().enumerate() {
-        let i = i as usize;
-        if n < vertex_count {
-            for (k, value) in laplacian.row(i) {
-                let k = k as usize;
-                if k != i && unknown_index[k] == u32::MAX {
-                    // −L_ik · W_k moves to the right-hand side. W_k is 1/|C_k| on the bones of
-                    // C_k and 0 elsewhere; the zero terms are skipped, which changes no bit:
-                    // every term of the right-hand side is ≥ 0, so it never holds a −0 to flip.
-                    let bones = solve_bones(k);
-                    let weight = 1.0 / bones.len() as f64;
-                    for &j in bones {
-                        rhs[j as usize * n + u] -= value * weight;
+        system.values[system.col_ptr[u]] += solve_heat[i as usize];
+    }
+    // The right-hand sides Δh·C + A·W_fixed: needed by the solves, not by the factorisation,
+    // so they are made on the other core while faer factorises on one.
+    let right_hand_sides = || {
+        // Zeros written, not calloc'd: the loop below reads each entry before writing it, and
+        // on fresh zero pages that is two faults a page, the second with a TLB shootdown on
+        // every core.
+        let mut rhs = Vec::with_capacity(n * bone_count);
+        rhs.resize(n * bone_count, 0.0);
+        for (u, &i) in unknowns.iter().enumerate() {
+            let i = i as usize;
+            if n < vertex_count {
+                for (k, value) in laplacian.row(i) {
+                    let k = k as usize;
+                    if k != i && unknown_index[k] == u32::MAX {
+                        // −L_ik · W_k moves to the right-hand side. W_k is 1/|C_k| on the
+                        // bones of C_k and 0 elsewhere; the zero terms are skipped, which
+                        // changes no bit: every term of the right-hand side is ≥ 0, so it
+                        // never holds a −0 to flip.
+                        let bones = solve_bones(k);
+                        let weight = 1.0 / bones.len() as f64;
+                        for &j in bones {
+                            rhs[j as usize * n + u] -= value * weight;
+                        }
                     }
                 }
             }
+            let bones = solve_bones(i);
+            for &j in bones {
+                rhs[j as usize * n + u] += solve_heat[i] / bones.len() as f64;
+            }
         }
-        // The diagonal comes first in its column. An isolated vertex has no L_ii, and its
-        // diagonal is h alone: 0 + h is h, bit for bit (h ≥ 0).
-        let diagonal = system.col_ptr[u];
-        system.values[diagonal] += solve_heat[i];
-        let bones = solve_bones(i);
-        for &j in bones {
-            rhs[j as usize * n + u] += solve_heat[i] / bones.len() as f64;
-        }
-    }
+        rhs
+    };
 
     let mut factorisation = started.elapsed();
     let mut solves = Duration::ZERO;
+    let mut rhs;
     if n > 0 {
         let cannot = |e: &dyn std::fmt::Debug| {
             Error::Usage(format!(
@@ -606,25 +613,31 @@ fn rig_from_parts(
             SymbolicSparseColMatRef::new_checked(n, n, &system.col_ptr, None, &system.row_idx);
         let matrix = SparseColMatRef::new(pattern, &system.values);
         // What faer's `sp_cholesky` does, with the parallelism chosen here (see FACTOR_PAR).
-        // Written zeros, as faer's own `Llt` makes them (see `rhs`).
-        let mut factor_values = Vec::with_capacity(symbolic.len_val());
-        factor_values.resize(symbolic.len_val(), 0.0);
-        let mut scratch = MemBuffer::try_new(
-            symbolic.factorize_numeric_llt_scratch::<f64>(FACTOR_PAR, Default::default()),
-        )
-        .map_err(|e| cannot(&e))?;
-        let llt = symbolic
-            .factorize_numeric_llt::<f64>(
-                &mut factor_values,
-                matrix,
-                Side::Lower,
-                Default::default(),
-                FACTOR_PAR,
-                MemStack::new(&mut scratch),
-                Default::default(),
+        let factorise = || -> Result<Vec<f64>, Error> {
+            // Written zeros, as faer's own `Llt` makes them (see the right-hand sides).
+            let mut factor_values = Vec::with_capacity(symbolic.len_val());
+            factor_values.resize(symbolic.len_val(), 0.0);
+            let mut scratch = MemBuffer::try_new(
+                symbolic.factorize_numeric_llt_scratch::<f64>(FACTOR_PAR, Default::default()),
             )
             .map_err(|e| cannot(&e))?;
-        drop(scratch);
+            symbolic
+                .factorize_numeric_llt::<f64>(
+                    &mut factor_values,
+                    matrix,
+                    Side::Lower,
+                    Default::default(),
+                    FACTOR_PAR,
+                    MemStack::new(&mut scratch),
+                    Default::default(),
+                )
+                .map_err(|e| cannot(&e))?;
+            Ok(factor_values)
+        };
+        let (factor_values, made) = rayon::join(factorise, right_hand_sides);
+        let factor_values = factor_values?;
+        rhs = made;
+        let llt = LltRef::new(&symbolic, &factor_values);
         factorisation = started.elapsed();
         if large {
             progress(&format!("rigging: {bone_count} solves…"));
@@ -649,6 +662,8 @@ fn rig_from_parts(
             );
         });
         solves = started_solves.elapsed();
+    } else {
+        rhs = right_hand_sides();
     }
     // W in the solution's place (at a million vertices a second V×B array is 240 MB): when
     // vertices are fixed, each column's unknowns spread out to their vertices and the fixed
