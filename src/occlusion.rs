@@ -168,11 +168,12 @@ impl Occluders {
                     return self.blocked_brute_force(vertex, from, to);
                 }
                 let (left, right) = (node.first, node.first + 1);
-                let enter_left =
-                    segment_enters_box(from, inv_dir, &self.nodes[left as usize].bounds);
-                let enter_right =
-                    segment_enters_box(from, inv_dir, &self.nodes[right as usize].bounds);
-                match (enter_left, enter_right) {
+                match segment_enters_boxes(
+                    from,
+                    inv_dir,
+                    &self.nodes[left as usize].bounds,
+                    &self.nodes[right as usize].bounds,
+                ) {
                     (Some(l), Some(r)) => {
                         let (near, far) = if l <= r { (left, right) } else { (right, left) };
                         stack[top] = far;
@@ -417,6 +418,70 @@ fn segment_enters_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> Option<f64> {
     (enter <= leave).then_some(enter)
 }
 
+/// [`segment_enters_box`] for two boxes at once, the same answers bit for bit: on x86-64 the
+/// two boxes go in the two lanes of SSE2 registers (half the instructions of two calls, and
+/// the box tests are most of a query). The scalar test takes each axis's near and far with
+/// glam's `DVec3::min`/`max` (a comparison and a select: `minpd`/`maxpd` exactly) and then
+/// folds them with `f64::max`/`min`, whose rule for NaN (the other operand is returned) is
+/// rebuilt here around `maxpd`/`minpd` (which return the second operand when either is NaN).
+/// A test compares it with two calls on segments lying on box faces and with zero direction
+/// components, where the NaNs arise.
+#[inline(always)]
+fn segment_enters_boxes(
+    from: DVec3,
+    inv_dir: DVec3,
+    a: &Aabb,
+    b: &Aabb,
+) -> (Option<f64>, Option<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these intrinsics are always
+        // available; they only compute on values (loads and stores go through arrays here).
+        unsafe {
+            // f64::min / f64::max: minpd(x, y) is y when either is NaN; where y is NaN take x.
+            let min = |x: __m128d, y: __m128d| {
+                let y_nan = _mm_cmpunord_pd(y, y);
+                _mm_or_pd(_mm_and_pd(y_nan, x), _mm_andnot_pd(y_nan, _mm_min_pd(x, y)))
+            };
+            let max = |x: __m128d, y: __m128d| {
+                let y_nan = _mm_cmpunord_pd(y, y);
+                _mm_or_pd(_mm_and_pd(y_nan, x), _mm_andnot_pd(y_nan, _mm_max_pd(x, y)))
+            };
+            let axis = |low: f64, high: f64, lo_b: f64, hi_b: f64, from: f64, inv: f64| {
+                // Lane 0 box a, lane 1 box b: (bound − from) · inv, as the scalar test.
+                let (f, i) = (_mm_set1_pd(from), _mm_set1_pd(inv));
+                let t0 = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(lo_b, low), f), i);
+                let t1 = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(hi_b, high), f), i);
+                // glam's DVec3::min/max are `if x < y { x } else { y }` (and `>`): minpd and
+                // maxpd exactly.
+                (_mm_min_pd(t0, t1), _mm_max_pd(t0, t1))
+            };
+            let (near_x, far_x) = axis(a.min.x, a.max.x, b.min.x, b.max.x, from.x, inv_dir.x);
+            let (near_y, far_y) = axis(a.min.y, a.max.y, b.min.y, b.max.y, from.y, inv_dir.y);
+            let (near_z, far_z) = axis(a.min.z, a.max.z, b.min.z, b.max.z, from.z, inv_dir.z);
+            // The same nesting as near.x.max(near.y).max(near.z).max(0.0), and for far:
+            // those are f64's max and min.
+            let enter = max(max(max(near_x, near_y), near_z), _mm_set1_pd(0.0));
+            let leave = min(min(min(far_x, far_y), far_z), _mm_set1_pd(1.0));
+            let inside = _mm_movemask_pd(_mm_cmple_pd(enter, leave));
+            let mut entered = [0.0f64; 2];
+            _mm_storeu_pd(entered.as_mut_ptr(), enter);
+            (
+                (inside & 1 != 0).then_some(entered[0]),
+                (inside & 2 != 0).then_some(entered[1]),
+            )
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        (
+            segment_enters_box(from, inv_dir, a),
+            segment_enters_box(from, inv_dir, b),
+        )
+    }
+}
+
 /// The hit rule of §4 for the segment `from + λ·dir`: β ≥ 0, γ ≥ 0, β + γ ≤ 1, 0 < λ < 1
 /// (triangle closed, segment open); a segment parallel to the triangle's plane never hits.
 /// Möller–Trumbore, in f64.
@@ -463,6 +528,62 @@ fn hits(from: DVec3, dir: DVec3, dir_length: f64, triangle: &Triangle) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_boxes_at_once_answer_as_one_at_a_time() {
+        // Boxes and segments on a coarse grid, so that segments often start exactly on a box
+        // face and often have zero direction components (±0 and ±∞ in inv_dir, NaN from
+        // 0·∞): the cases where min and max meet NaN.
+        let mut state = 0x1234_5678_9ABC_DEF1u64;
+        let mut next = |k: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % k) as f64
+        };
+        let mut grid = |next: &mut dyn FnMut(u64) -> f64| {
+            let v = next(5) - 2.0;
+            if next(7) == 0.0 {
+                -0.0 * v.signum()
+            } else {
+                v * 0.5
+            }
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let corner =
+                |g: &mut dyn FnMut(&mut dyn FnMut(u64) -> f64) -> f64,
+                 n: &mut dyn FnMut(u64) -> f64| { DVec3::new(g(n), g(n), g(n)) };
+            let (p, q) = (corner(&mut grid, &mut next), corner(&mut grid, &mut next));
+            let from = corner(&mut grid, &mut next);
+            let to = corner(&mut grid, &mut next);
+            let a = Aabb {
+                min: p.min(q),
+                max: p.max(q),
+            };
+            let (r, t) = (corner(&mut grid, &mut next), corner(&mut grid, &mut next));
+            let b = Aabb {
+                min: r.min(t),
+                max: r.max(t),
+            };
+            let inv_dir = (to - from).recip();
+            let one_by_one = (
+                segment_enters_box(from, inv_dir, &a),
+                segment_enters_box(from, inv_dir, &b),
+            );
+            let both = segment_enters_boxes(from, inv_dir, &a, &b);
+            // Equal as numbers (a −0 for a +0 orders children the same way).
+            assert_eq!(
+                both, one_by_one,
+                "from {from} to {to}, boxes {a:?} and {b:?}: two at once {both:?}, one at a time {one_by_one:?}"
+            );
+            checked += usize::from(inv_dir.is_finite());
+        }
+        assert!(
+            checked < 200_000,
+            "no segment had a zero direction component"
+        );
+    }
 
     /// The triangle (0,0,0), (1,0,0), (0,1,0) in the plane z = 0.
     fn unit_triangle() -> [DVec3; 3] {
