@@ -529,39 +529,36 @@ fn hits(from: DVec3, dir: DVec3, dir_length: f64, triangle: &Triangle) -> bool {
 mod tests {
     use super::*;
 
+    /// A point of the coarse grid {−1, −0.5, ±0, 0.5, 1}³, zeros of both signs, from a
+    /// fixed xorshift sequence.
+    fn grid_point(state: &mut u64) -> DVec3 {
+        let mut coordinate = || {
+            *state ^= *state << 13;
+            *state ^= *state >> 7;
+            *state ^= *state << 17;
+            match *state % 6 {
+                5 => -0.0,
+                k => (k as f64 - 2.0) * 0.5,
+            }
+        };
+        DVec3::new(coordinate(), coordinate(), coordinate())
+    }
+
     #[test]
     fn two_boxes_at_once_answer_as_one_at_a_time() {
         // Boxes and segments on a coarse grid, so that segments often start exactly on a box
-        // face and often have zero direction components (±0 and ±∞ in inv_dir, NaN from
-        // 0·∞): the cases where min and max meet NaN.
+        // face and often have zero direction components (±∞ in inv_dir, NaN from 0·∞): the
+        // cases where min and max meet NaN.
         let mut state = 0x1234_5678_9ABC_DEF1u64;
-        let mut next = |k: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % k) as f64
-        };
-        let mut grid = |next: &mut dyn FnMut(u64) -> f64| {
-            let v = next(5) - 2.0;
-            if next(7) == 0.0 {
-                -0.0 * v.signum()
-            } else {
-                v * 0.5
-            }
-        };
-        let mut checked = 0;
+        let mut unbounded = 0;
         for _ in 0..200_000 {
-            let corner =
-                |g: &mut dyn FnMut(&mut dyn FnMut(u64) -> f64) -> f64,
-                 n: &mut dyn FnMut(u64) -> f64| { DVec3::new(g(n), g(n), g(n)) };
-            let (p, q) = (corner(&mut grid, &mut next), corner(&mut grid, &mut next));
-            let from = corner(&mut grid, &mut next);
-            let to = corner(&mut grid, &mut next);
+            let (p, q) = (grid_point(&mut state), grid_point(&mut state));
+            let (r, t) = (grid_point(&mut state), grid_point(&mut state));
+            let (from, to) = (grid_point(&mut state), grid_point(&mut state));
             let a = Aabb {
                 min: p.min(q),
                 max: p.max(q),
             };
-            let (r, t) = (corner(&mut grid, &mut next), corner(&mut grid, &mut next));
             let b = Aabb {
                 min: r.min(t),
                 max: r.max(t),
@@ -577,11 +574,11 @@ mod tests {
                 both, one_by_one,
                 "from {from} to {to}, boxes {a:?} and {b:?}: two at once {both:?}, one at a time {one_by_one:?}"
             );
-            checked += usize::from(inv_dir.is_finite());
+            unbounded += usize::from(!inv_dir.is_finite());
         }
         assert!(
-            checked < 200_000,
-            "no segment had a zero direction component"
+            unbounded > 10_000,
+            "only {unbounded} segments had a zero direction component"
         );
     }
 
