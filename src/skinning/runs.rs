@@ -51,6 +51,10 @@ fn prefetch_line(address: *const i8) {
     unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address) }
 }
 
+/// Vertices whose rows are grouped together (a quarter of a chunk): their output, 24 KB,
+/// stays in the first-level cache while the groups fill it in.
+const BLOCK_VERTICES: usize = 1024;
+
 /// How many vertices ahead (in group order) [`Runs::prefetch`] requests lines.
 const PREFETCH_AHEAD: usize = 48;
 
@@ -83,10 +87,15 @@ impl Runs {
                 (first..last).map(|i| (influences.range(i).len() as u32, (i - first) as u16)),
             );
             // Stable: within a group the vertices keep their order, so reads and writes of
-            // a group still walk forwards through the chunk.
-            by_length.sort_by_key(|&(length, _)| length);
+            // a group still walk forwards. Grouped block by block, so that the writes of a
+            // block's groups stay within 24 KB, which the first-level cache holds.
+            let block_and_length =
+                |&(length, index): &(u32, u16)| (index as usize / BLOCK_VERTICES, length);
+            by_length.sort_by_key(block_and_length);
             for (k, &(length, index)) in by_length.iter().enumerate() {
-                if k == 0 || by_length[k - 1].0 != length {
+                if k == 0
+                    || block_and_length(&by_length[k - 1]) != block_and_length(&(length, index))
+                {
                     runs.groups.push(Group {
                         length,
                         vertices: 0,

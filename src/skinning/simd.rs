@@ -152,14 +152,36 @@ pub(super) fn linear_chunk(
         let (low, high) = halves(position);
         let position = Vec3A::from(_mm_add_ps(low, high)) * unit;
         let (low, high) = halves(normal);
-        let normal = Vec3A::from(_mm_add_ps(low, high))
-            .try_normalize()
-            .unwrap_or_else(|| Vec3A::from(rest_vertex.normal));
+        let normal = unit_or(_mm_add_ps(low, high), rest_vertex.normal);
         *out_vertex = Vertex {
             position: position.into(),
             normal: normal.into(),
         };
     });
+}
+
+/// `v` (lanes 0–2; lane 3 zero) divided by its length, or `fallback` where it has none (a
+/// blended linear part loses rank only in a degenerate blend, which must not write NaN).
+/// The length comes from the 12-bit reciprocal square root estimate and one Newton step,
+/// good to about 1e-7, as close as f32 keeps a unit vector anyway: a square root and a
+/// division instead were a quarter of `b`'s time.
+#[target_feature(enable = "avx2,fma")]
+fn unit_or(v: __m128, fallback: [f32; 3]) -> Vec3A {
+    let squares = _mm_mul_ps(v, v);
+    // x² + y² + z² in every lane (lane 3 adds its zero).
+    let pairs = _mm_add_ps(squares, _mm_shuffle_ps::<0b10_11_00_01>(squares, squares));
+    let length2 = _mm_add_ps(pairs, _mm_shuffle_ps::<0b01_00_11_10>(pairs, pairs));
+    let l2 = _mm_cvtss_f32(length2);
+    if !(l2 >= f32::MIN_POSITIVE && l2 < f32::INFINITY) {
+        return Vec3A::from(fallback);
+    }
+    let r = _mm_rsqrt_ps(length2);
+    // r (3 − l² r²) / 2
+    let r = _mm_mul_ps(
+        _mm_mul_ps(_mm_set1_ps(0.5), r),
+        _mm_fnmadd_ps(_mm_mul_ps(length2, r), r, _mm_set1_ps(3.0)),
+    );
+    Vec3A::from(_mm_mul_ps(v, r))
 }
 
 /// `D` for chunk `chunk` of the vertices, whose output is `out` (see
