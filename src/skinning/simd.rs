@@ -172,7 +172,7 @@ fn unit_or(v: __m128, fallback: [f32; 3]) -> Vec3A {
     let pairs = _mm_add_ps(squares, _mm_shuffle_ps::<0b10_11_00_01>(squares, squares));
     let length2 = _mm_add_ps(pairs, _mm_shuffle_ps::<0b01_00_11_10>(pairs, pairs));
     let l2 = _mm_cvtss_f32(length2);
-    if !(l2 >= f32::MIN_POSITIVE && l2 < f32::INFINITY) {
+    if !(f32::MIN_POSITIVE..f32::INFINITY).contains(&l2) {
         return Vec3A::from(fallback);
     }
     let r = _mm_rsqrt_ps(length2);
