@@ -175,32 +175,35 @@ fn end_to_end(mesh_name: &str, runs: usize) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn rig_alone(mesh: &ObjMesh, skeleton: &Skeleton, runs: usize, label: &str) {
-    let mut total = Vec::new();
-    let mut visibility = Vec::new();
-    let mut factorisation = Vec::new();
-    let mut solves = Vec::new();
-    let mut graph = Vec::new();
+/// Times the rig alone on each mesh, `runs` times, the meshes taking turns run by run (so a
+/// drift of the machine's speed reaches all of them alike); prints one row per mesh and
+/// returns the median totals in ms.
+fn rig_alone(meshes: &[(&ObjMesh, &str)], skeleton: &Skeleton, runs: usize) -> Vec<f64> {
+    // Per mesh: total, visibility, graph, factorisation, solves.
+    let mut samples: Vec<[Vec<Duration>; 5]> = meshes.iter().map(|_| Default::default()).collect();
     for _ in 0..runs {
-        let t0 = Instant::now();
-        let r = rig(mesh, skeleton, &mut |_| {}).expect("rig");
-        total.push(t0.elapsed());
-        graph.push(r.timings.graph);
-        visibility.push(r.timings.visibility);
-        factorisation.push(r.timings.factorisation);
-        solves.push(r.timings.solves);
+        for ((mesh, _), s) in meshes.iter().zip(&mut samples) {
+            let t0 = Instant::now();
+            let r = rig(mesh, skeleton, &mut |_| {}).expect("rig");
+            s[0].push(t0.elapsed());
+            s[1].push(r.timings.visibility);
+            s[2].push(r.timings.graph);
+            s[3].push(r.timings.factorisation);
+            s[4].push(r.timings.solves);
+        }
     }
-    println!(
-        "| rig {label} ({} vertices, {} triangles) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} |",
-        mesh.vertex_count(),
-        mesh.face_count(),
-        ms(median(total)),
-        ms(median(visibility)),
-        ms(median(graph)),
-        ms(median(factorisation)),
-        ms(median(solves)),
-        peak_rss_mib(),
-    );
+    let mut totals = Vec::new();
+    for ((mesh, label), s) in meshes.iter().zip(samples) {
+        let [total, visibility, graph, factorisation, solves] = s.map(|v| ms(median(v)));
+        println!(
+            "| rig {label} ({} vertices, {} triangles) | {runs} | {total:.1} | {visibility:.1} | {graph:.1} | {factorisation:.1} | {solves:.1} | {:.0} |",
+            mesh.vertex_count(),
+            mesh.face_count(),
+            peak_rss_mib(),
+        );
+        totals.push(total);
+    }
+    totals
 }
 
 /// FNV-1a over every bit the rig hands on (S, C, h, L, W), to show that a faster build gives
@@ -265,10 +268,24 @@ fn main() {
     let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
     println!("| what | runs | median total ms | visibility ms | (graph ms, beside it) | factorisation ms | solves ms | peak RSS MiB so far |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
-    // n = 5 and n = 6 bracket 100 000 vertices (87 765 and 126 316).
-    rig_alone(&subdivide(&small, 5), &skeleton, 5, "person-small ×25");
-    rig_alone(&subdivide(&small, 6), &skeleton, 5, "person-small ×36");
+    // n = 5 and n = 6 bracket 100 000 vertices (87 765 and 126 316); no whole n lands on it,
+    // so it is read off the line between the two, timed in the same runs.
+    let (x25, x36) = (subdivide(&small, 5), subdivide(&small, 6));
+    let totals = rig_alone(
+        &[(&x25, "person-small ×25"), (&x36, "person-small ×36")],
+        &skeleton,
+        9,
+    );
+    let (v25, v36) = (x25.vertex_count() as f64, x36.vertex_count() as f64);
+    let at_100k = totals[0] + (100_000.0 - v25) / (v36 - v25) * (totals[1] - totals[0]);
+    drop((x25, x36));
     if !quick {
-        rig_alone(&subdivide(&small, 17), &skeleton, 3, "person-small ×289");
+        rig_alone(
+            &[(&subdivide(&small, 17), "person-small ×289")],
+            &skeleton,
+            3,
+        );
     }
+    println!();
+    println!("100 000 vertices, on the line between ×25 and ×36 (same runs): {at_100k:.1} ms");
 }
