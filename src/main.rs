@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use personviewer::cli::{parse_args, Action, Config, USAGE};
 use personviewer::error::Error;
-use personviewer::scene::{load_scene, write_scene_files, Reporter};
+use personviewer::scene::{load_scene_checked, write_scene_files, Reporter};
 
 fn main() -> ExitCode {
     match run() {
@@ -35,7 +35,15 @@ fn run() -> Result<ExitCode, Error> {
     if let Action::Write = config.action {
         return write_files(&config, &reporter);
     }
-    let scene = load_scene(&config.mesh, &config.motion, &reporter)?;
+    // The frames asked for are checked against the motion before the rig runs.
+    let check = |bvh: &personviewer::bvh::Bvh| match &config.action {
+        Action::Render { .. } => {
+            personviewer::headless::selected_frames(config.frames, bvh).map(|_| ())
+        }
+        Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
+        _ => Ok(()),
+    };
+    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
     match &config.action {
         // Answered above.
         Action::Write => Ok(ExitCode::SUCCESS),

@@ -41,9 +41,22 @@ impl Reporter {
 
 /// Reads and checks both files, then rigs the mesh.
 pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> Result<Scene> {
+    load_scene_checked(mesh_path, motion_path, reporter, &|_| Ok(()))
+}
+
+/// [`load_scene`] with `check` run on the motion as soon as both files are read, before
+/// anything else: a request the motion cannot serve (a frame past its end) is refused at
+/// once, not after a rig that takes seconds on a large mesh.
+pub fn load_scene_checked(
+    mesh_path: &Path,
+    motion_path: &Path,
+    reporter: &Reporter,
+    check: &dyn Fn(&Bvh) -> Result<()>,
+) -> Result<Scene> {
     // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
     let (mesh, bvh) = rayon::join(|| read_obj(mesh_path), || read_bvh(motion_path));
     let (mesh, bvh) = (mesh?, bvh?);
+    check(&bvh)?;
     let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
     let triangles = mesh.triangles();
     let edges = mesh.edges();

@@ -203,13 +203,16 @@ fn frames_beyond_the_motion_are_refused() {
     let dir = scratch_dir("beyond");
     let file = dir.join("x.png");
     let file = file.to_str().expect("UTF-8 scratch path");
+    // Frames the motion does not have are refused as soon as it is read, before the rig: so
+    // without --quiet not even person-tiny's note on its blind pieces, which follows the rig,
+    // comes first. (The missing {} is found later, hence --quiet there.)
     for (extra, expected) in [
         (vec!["--frame", "427"], "beyond the motion"),
         (vec!["--frames", "400:440:10"], "beyond the motion"),
         (vec!["--frames", "10:10:1"], "selects no frame"),
-        (vec!["--frames", "0:20:10"], "{}"),
+        (vec!["--frames", "0:20:10", "--quiet"], "{}"),
     ] {
-        let mut args = vec![MESH_TINY, MOTION, "--render", file, "--quiet"];
+        let mut args = vec![MESH_TINY, MOTION, "--render", file];
         args.extend(&extra);
         let output = run_program(&args);
         let stderr = String::from_utf8_lossy(&output.stderr);

@@ -158,13 +158,11 @@ fn pose_out_refuses_a_frame_past_the_end_of_the_motion() {
         "a frame past the end should exit with status 2, stderr: {stderr}"
     );
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-    // person-tiny's note about its blind pieces comes first; the error is one line after it.
+    // The frame is refused as soon as the motion is read, before the rig: so not even
+    // person-tiny's note about its blind pieces (printed after the rig) comes first.
     assert!(
-        lines.len() <= 2
-            && lines[..lines.len().saturating_sub(1)]
-                .iter()
-                .all(|l| l.contains("see no bone")),
-        "one error line (after the note on blind pieces), got: {stderr}"
+        lines.len() == 1,
+        "exactly one error line, before any rig note, got: {stderr}"
     );
     let last = lines.last().copied().unwrap_or("");
     assert!(
