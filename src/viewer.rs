@@ -228,9 +228,12 @@ impl Viewer<'_> {
             return;
         };
         let (poser, skin, camera, mode) = (&self.poser, self.skin, self.camera, self.mode);
+        // What the slice will hold: the method and the frame (the rest pose apart).
+        let pose = frame.map_or(0, |f| f as u64 + 1) * 4 + skin as u64;
         let drawn = renderer.draw(
             (size.width, size.height),
             mode,
+            pose,
             |out| poser.pose_into(skin, frame, out),
             |w, h| push_constants(&camera, (w, h), mode),
         );

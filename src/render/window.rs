@@ -57,6 +57,8 @@ pub struct WindowRenderer {
     swapchain_loader: ash::khr::swapchain::Device,
     surface: vk::SurfaceKHR,
     surface_loader: ash::khr::surface::Instance,
+    /// Per frame in flight, the key of the pose its vertex slice holds (see `draw`).
+    slice_holds: Vec<Option<u64>>,
     next_frame: usize,
     needs_rebuild: bool,
     base: Base,
@@ -129,6 +131,7 @@ impl WindowRenderer {
             swapchain_loader,
             surface,
             surface_loader,
+            slice_holds: Vec::new(),
             next_frame: 0,
             needs_rebuild: true,
             base,
@@ -192,11 +195,15 @@ impl WindowRenderer {
 
     /// Draws one frame. `fill` writes the figure into the frame's vertex slice (mesh
     /// `[..V]`, bone endpoints `[V..]`); `push` gives the push constants for the drawing
-    /// size (width, height).
+    /// size (width, height). `pose` names what `fill` writes (the same key, the same
+    /// vertices): a slice that already holds it is drawn again as it is, so a still pose
+    /// that is orbited, or a motion frame shown for several display frames, is skinned
+    /// once per slice, not once per display frame.
     pub fn draw(
         &mut self,
         window_size: (u32, u32),
         mode: DrawMode,
+        pose: u64,
         fill: impl FnOnce(&mut [Vertex]),
         push: impl FnOnce(u32, u32) -> PushConstants,
     ) -> Result<DrawOutcome> {
@@ -248,7 +255,13 @@ impl WindowRenderer {
         };
 
         let t = Instant::now();
-        fill(self.figure.slice_mut(self.next_frame));
+        if self.slice_holds.len() != self.frames.len() {
+            self.slice_holds = vec![None; self.frames.len()];
+        }
+        if self.slice_holds[self.next_frame] != Some(pose) {
+            fill(self.figure.slice_mut(self.next_frame));
+            self.slice_holds[self.next_frame] = Some(pose);
+        }
         timings.skinning = t.elapsed();
 
         let t = Instant::now();
