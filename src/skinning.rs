@@ -200,12 +200,11 @@ pub struct Skinning {
     /// The rest pose in f32, for the render path.
     rest: Vec<Vertex>,
     influences: Influences,
-    /// The quantised rows grouped by length, for the vector kernels of `b` and `D`; `None`
-    /// when some row cannot be quantised (then the portable kernels serve every method).
+    /// The quantised rows grouped by length, for the AVX2 kernels: made only where they run
+    /// (an x86_64 CPU with AVX2 and FMA, and every row quantised), so `Some` is exactly "the
+    /// AVX2 kernels are available"; otherwise the portable kernels serve every method.
     runs: Option<runs::Runs>,
     spherical: spherical::SphericalBinding,
-    /// The last of `kernels_available()`, found once.
-    fastest: Kernels,
 }
 
 impl Skinning {
@@ -248,8 +247,14 @@ impl Skinning {
             })
             .collect();
         let influences = Influences::from_dense(weights, vertex_count, bone_count);
-        let mut skinning = Skinning {
-            runs: runs::Runs::new(&influences, &rest),
+        #[cfg(target_arch = "x86_64")]
+        let runs = simd::available()
+            .then(|| runs::Runs::new(&influences, &rest))
+            .flatten();
+        #[cfg(not(target_arch = "x86_64"))]
+        let runs = None;
+        Skinning {
+            runs,
             vertex_count,
             bone_count,
             rest_positions: positions.to_vec(),
@@ -257,13 +262,7 @@ impl Skinning {
             rest,
             influences,
             spherical: spherical::SphericalBinding::new(weights, positions, bone_count),
-            fastest: Kernels::Portable,
-        };
-        skinning.fastest = *skinning
-            .kernels_available()
-            .last()
-            .unwrap_or(&Kernels::Portable);
-        skinning
+        }
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -286,12 +285,10 @@ impl Skinning {
     pub fn streamed_bytes(&self, method: SkinMethod) -> usize {
         let vertex = std::mem::size_of::<Vertex>();
         let v = self.vertex_count;
-        match (method, &self.runs, self.fastest) {
-            (SkinMethod::Spherical, _, _) => v * (2 * vertex) + self.spherical.streamed_bytes(),
-            (_, Some(runs), kernels) if kernels != Kernels::Portable => {
-                v * vertex + runs.streamed_bytes()
-            }
-            _ => {
+        match (method, &self.runs) {
+            (SkinMethod::Spherical, _) => v * (2 * vertex) + self.spherical.streamed_bytes(),
+            (_, Some(runs)) => v * vertex + runs.streamed_bytes(),
+            (_, None) => {
                 v * (2 * vertex + 4)
                     + self.influences.bone.len()
                         * (std::mem::size_of::<u32>() + std::mem::size_of::<f32>())
@@ -317,17 +314,23 @@ impl Skinning {
     /// [`Kernels::Portable`], then the vector ones when the CPU has them and every row packs.
     pub fn kernels_available(&self) -> Vec<Kernels> {
         let mut kernels = vec![Kernels::Portable];
-        #[cfg(target_arch = "x86_64")]
-        if self.runs.is_some() && simd::available() {
-            kernels.push(Kernels::Avx2);
-        }
+        kernels.extend(self.runs.is_some().then_some(Kernels::Avx2));
         kernels
+    }
+
+    /// The last of [`Skinning::kernels_available`].
+    fn fastest(&self) -> Kernels {
+        if self.runs.is_some() {
+            Kernels::Avx2
+        } else {
+            Kernels::Portable
+        }
     }
 
     /// Writes V vertices (skinned position + unit normal, f32) for the given bone transforms
     /// M_b, with the fastest kernels available.
     pub fn skin_into(&self, method: SkinMethod, bone_transforms: &[DMat4], out: &mut [Vertex]) {
-        self.skin_into_with(self.fastest, method, bone_transforms, out);
+        self.skin_into_with(self.fastest(), method, bone_transforms, out);
     }
 
     /// [`Skinning::skin_into`] with the given kernels (tests and benches compare them; each
@@ -341,14 +344,14 @@ impl Skinning {
     ) {
         self.check_sizes(bone_transforms);
         assert_eq!(out.len(), self.vertex_count, "one output vertex per vertex");
-        assert!(
-            self.kernels_available().contains(&kernels),
-            "{kernels:?} kernels are not available here"
-        );
-        #[cfg(target_arch = "x86_64")]
-        if let (Some(runs), true) = (&self.runs, kernels != Kernels::Portable) {
-            self.skin_into_simd(runs, method, bone_transforms, out);
-            return;
+        match (kernels, &self.runs) {
+            (Kernels::Portable, _) => {}
+            #[cfg(target_arch = "x86_64")]
+            (Kernels::Avx2, Some(runs)) => {
+                self.skin_into_simd(runs, method, bone_transforms, out);
+                return;
+            }
+            _ => panic!("{kernels:?} kernels are not available here"),
         }
         match method {
             SkinMethod::Linear => {
@@ -380,8 +383,8 @@ impl Skinning {
         bone_transforms: &[DMat4],
         out: &mut [Vertex],
     ) {
-        // SAFETY (every call): `kernels_available` listed these kernels, so `simd::available()`
-        // (AVX2 and FMA) held: the only precondition of the `#[target_feature]` kernels.
+        // SAFETY (every call): `runs` is made only when `simd::available()` (AVX2 and FMA)
+        // held, the only precondition of the `#[target_feature]` kernels.
         let chunk_of = |first: usize| first / CHUNK_VERTICES;
         match method {
             SkinMethod::Linear => {
@@ -439,6 +442,28 @@ impl Skinning {
             self.bone_count,
             "one transform per bone"
         );
+    }
+
+    /// Calls `skin(rest vertex, bones, f32 weights, output vertex)` for every vertex
+    /// `first..first + out.len()` that has a row, whose output is `out`; a vertex without one
+    /// gets its rest vertex. (The portable kernels of `b` and `D`.)
+    fn for_each_row(
+        &self,
+        first: usize,
+        out: &mut [Vertex],
+        mut skin: impl FnMut(&Vertex, &[u32], &[f32], &mut Vertex),
+    ) {
+        let influences = &self.influences;
+        let rest = &self.rest[first..first + out.len()];
+        for (k, (out_vertex, rest_vertex)) in out.iter_mut().zip(rest).enumerate() {
+            let range = influences.range(first + k);
+            if range.is_empty() {
+                *out_vertex = *rest_vertex;
+            } else {
+                let weights = &influences.weight_f32[range.clone()];
+                skin(rest_vertex, &influences.bone[range], weights, out_vertex);
+            }
+        }
     }
 
     fn for_chunks(&self, out: &mut [Vertex], skin: impl Fn(usize, &mut [Vertex]) + Sync) {

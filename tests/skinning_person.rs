@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 use glam::{DMat4, DVec3};
 use personviewer::frame::Vertex;
 use personviewer::scene::{load_scene, Reporter, Scene};
-use personviewer::skinning::{SkinMethod, Skinning, WEIGHT_PRUNE_TOTAL};
+use personviewer::skinning::{Kernels, SkinMethod, Skinning, WEIGHT_PRUNE_TOTAL};
 
 const MESH: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -209,6 +209,16 @@ fn render_path_agrees_with_the_f64_path_for_all_three() {
     let skinning = skinning();
     let height = figure_height(&scene.mesh.positions);
     let mut out = vec![Vertex::default(); scene.mesh.positions.len()];
+    // Where the CPU has them, the vector kernels must be among those compared (and be what
+    // `skin_into` uses): otherwise this test would check the portable ones alone.
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+        assert_eq!(
+            skinning.kernels_available(),
+            [Kernels::Portable, Kernels::Avx2],
+            "person-small's rows all quantise, so the AVX2 kernels should be available"
+        );
+    }
     for frame in FRAMES {
         let transforms = scene.skeleton.bone_transforms_at(&scene.bvh, Some(frame));
         for method in SkinMethod::ALL {

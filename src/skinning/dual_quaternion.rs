@@ -92,20 +92,12 @@ impl Pose32 {
 
 /// Skins vertices `first..first + out.len()` into `out`.
 pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: &mut [Vertex]) {
-    let influences = &skinning.influences;
-    let rest = &skinning.rest[first..first + out.len()];
-    for (k, (out_vertex, rest_vertex)) in out.iter_mut().zip(rest).enumerate() {
-        let range = influences.range(first + k);
-        if range.is_empty() {
-            *out_vertex = *rest_vertex;
-            continue;
-        }
-        let bones = &influences.bone[range.clone()];
+    skinning.for_each_row(first, out, |rest_vertex, bones, weights, out_vertex| {
         // Rows are stored heaviest first: align every sign with that bone's rotation.
         let heaviest = pose.real[bones[0] as usize];
         let mut real = Vec4::ZERO;
         let mut dual = Vec4::ZERO;
-        for (&bone, &w) in bones.iter().zip(&influences.weight_f32[range]) {
+        for (&bone, &w) in bones.iter().zip(weights) {
             let q = pose.real[bone as usize];
             let w = if q.dot(heaviest) < 0.0 { -w } else { w };
             real += q * w;
@@ -128,7 +120,7 @@ pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: 
             position: (rotate_f32(real, position) + translation).into(),
             normal: rotate_f32(real, normal).into(),
         };
-    }
+    });
 }
 
 /// The f64 deformation of vertex `i` applied to `position` and `normal`.

@@ -32,21 +32,11 @@ impl Pose32 {
 
 /// Skins vertices `first..first + out.len()` into `out`.
 pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: &mut [Vertex]) {
-    let influences = &skinning.influences;
-    let rest = &skinning.rest[first..first + out.len()];
-    for (k, (out_vertex, rest_vertex)) in out.iter_mut().zip(rest).enumerate() {
-        let range = influences.range(first + k);
-        if range.is_empty() {
-            *out_vertex = *rest_vertex;
-            continue;
-        }
+    skinning.for_each_row(first, out, |rest_vertex, bones, weights, out_vertex| {
         // Blend the 3×4 matrices first (4 vector multiply-adds per bone), then apply the one
         // blended matrix to the position and the normal.
         let mut blended = [Vec3A::ZERO; 4];
-        for (&bone, &w) in influences.bone[range.clone()]
-            .iter()
-            .zip(&influences.weight_f32[range])
-        {
+        for (&bone, &w) in bones.iter().zip(weights) {
             let m = &pose.columns[bone as usize];
             blended[0] += m[0] * w;
             blended[1] += m[1] * w;
@@ -66,7 +56,7 @@ pub(super) fn skin_chunk(skinning: &Skinning, pose: &Pose32, first: usize, out: 
             position: position.into(),
             normal: normal.into(),
         };
-    }
+    });
 }
 
 /// The f64 deformation of vertex `i` applied to `position` and `normal`.

@@ -16,11 +16,11 @@ use crate::frame::Vertex;
 
 /// Rows of one length inside a chunk.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Group {
+struct Group {
     /// Bones per row.
-    pub(super) length: u32,
+    length: u32,
     /// Vertices in the group.
-    pub(super) vertices: u32,
+    vertices: u32,
 }
 
 #[derive(Clone, Debug, Default)]

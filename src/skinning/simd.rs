@@ -84,6 +84,28 @@ pub(super) fn dual_pose(bone_transforms: &[DMat4]) -> DualPose {
     DualPose { bones, signs }
 }
 
+/// A row's influences folded into two sums, even and odd ones, by `add(sum, weight, bone)`:
+/// two independent chains of multiply-adds instead of one, which halves the wait on each
+/// add's result. `#[inline(always)]` so `add` is compiled into the caller's target features.
+#[inline(always)]
+fn sum_in_pairs<S: Copy>(
+    weights: &[f32],
+    ids: &[u8],
+    zero: S,
+    add: impl Fn(S, f32, u8) -> S,
+) -> (S, S) {
+    let (mut even, mut odd) = (zero, zero);
+    for (w, id) in weights.chunks_exact(2).zip(ids.chunks_exact(2)) {
+        even = add(even, w[0], id[0]);
+        odd = add(odd, w[1], id[1]);
+    }
+    if weights.len() % 2 == 1 {
+        let last = weights.len() - 1;
+        even = add(even, weights[last], ids[last]);
+    }
+    (even, odd)
+}
+
 /// The low and high halves of an 8-lane register as 4-lane vectors.
 #[target_feature(enable = "avx2,fma")]
 fn halves(v: __m256) -> (__m128, __m128) {
@@ -100,8 +122,6 @@ pub(super) fn linear_chunk(
 ) {
     let unit = 1.0 / PACKED_WEIGHT_ONE as f32;
     runs.for_each(chunk, out, |rest_vertex, weights, ids, out_vertex| {
-        // Two sets of accumulators, even and odd influences, halve the chain of dependent
-        // multiply-adds.
         let add = |sum: (__m256, __m256), w: f32, id: u8| {
             let lanes = &bones[id as usize].0;
             // SAFETY: `lanes` is 16 f32 aligned to 64 bytes (`LinearBone` is align(64)), so
@@ -119,15 +139,7 @@ pub(super) fn linear_chunk(
             )
         };
         let zero = (_mm256_setzero_ps(), _mm256_setzero_ps());
-        let (mut even, mut odd) = (zero, zero);
-        for (w, id) in weights.chunks_exact(2).zip(ids.chunks_exact(2)) {
-            even = add(even, w[0], id[0]);
-            odd = add(odd, w[1], id[1]);
-        }
-        if weights.len() % 2 == 1 {
-            let last = weights.len() - 1;
-            even = add(even, weights[last], ids[last]);
-        }
+        let (even, odd) = sum_in_pairs(weights, ids, zero, add);
         let axes_xy = _mm256_add_ps(even.0, odd.0);
         let axis_z_translation = _mm256_add_ps(even.1, odd.1);
         let [px, py, pz] = rest_vertex.position;
@@ -198,23 +210,14 @@ pub(super) fn dual_quaternion_chunk(
         let heaviest = ids[0] as usize;
         let signs = &pose.signs[heaviest];
         // The weights are in units of 1/PACKED_WEIGHT_ONE: the finish divides by the real
-        // part's squared length, which takes that scale out with the rest. Two
-        // accumulators, even and odd influences, halve the chain of dependent adds.
+        // part's squared length, which takes that scale out with the rest.
         let add = |sum: __m256, w: f32, id: u8| {
             let bone = id as usize;
             // SAFETY: a `DualBone` is 8 f32 aligned to 32 bytes: the load reads inside it.
             let q = unsafe { _mm256_load_ps(pose.bones[bone].0.as_ptr()) };
             _mm256_fmadd_ps(_mm256_set1_ps(w * signs[bone]), q, sum)
         };
-        let (mut even, mut odd) = (_mm256_setzero_ps(), _mm256_setzero_ps());
-        for (w, id) in weights.chunks_exact(2).zip(ids.chunks_exact(2)) {
-            even = add(even, w[0], id[0]);
-            odd = add(odd, w[1], id[1]);
-        }
-        if weights.len() % 2 == 1 {
-            let last = weights.len() - 1;
-            even = add(even, weights[last], ids[last]);
-        }
+        let (even, odd) = sum_in_pairs(weights, ids, _mm256_setzero_ps(), add);
         let blend = _mm256_add_ps(even, odd);
         let (real, dual) = halves(blend);
         *out_vertex = dual_quaternion_finish(
