@@ -6,6 +6,7 @@
 //! row and moved to the right-hand side; pieces of the mesh from which no bone is visible take
 //! the fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only.
 
+use std::borrow::Cow;
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -363,17 +364,10 @@ struct LowerSystem {
 
 impl LowerSystem {
     /// `unknowns`: the vertices that are unknowns, ascending (unknown u is vertex
-    /// `unknowns[u]`); the others are left out of the system.
-    fn new(laplacian: &Laplacian, unknowns: &[u32], vertex_count: usize) -> LowerSystem {
+    /// `unknowns[u]`); the others are left out of the system. `unknown_index[i]` is vertex
+    /// i's unknown number (`u32::MAX` for a fixed vertex), `None` when every vertex is one.
+    fn new(laplacian: &Laplacian, unknowns: &[u32], unknown_index: Option<&[u32]>) -> LowerSystem {
         let n = unknowns.len();
-        let all = n == vertex_count;
-        let mut unknown_index = Vec::new();
-        if !all {
-            unknown_index = vec![u32::MAX; vertex_count];
-            for (u, &i) in unknowns.iter().enumerate() {
-                unknown_index[i as usize] = u as u32;
-            }
-        }
         let capacity = laplacian.columns.len() / 2 + n;
         let mut col_ptr: Vec<usize> = Vec::with_capacity(n + 1);
         let mut row_idx: Vec<usize> = Vec::with_capacity(capacity);
@@ -390,7 +384,7 @@ impl LowerSystem {
                 if k == i {
                     values[col_ptr[u]] = value;
                 } else if k > i {
-                    let row = if all { k as u32 } else { unknown_index[k] };
+                    let row = unknown_index.map_or(k as u32, |index| index[k]);
                     if row != u32::MAX {
                         row_idx.push(row as usize);
                         values.push(value);
@@ -467,15 +461,8 @@ fn rig_from_parts(
     let started = Instant::now();
     let ((attachments, heat), graph) = rayon::join(
         || {
-            let made;
-            let triangles = match triangles {
-                Some(t) => t,
-                None => {
-                    made = mesh.triangles();
-                    &made
-                }
-            };
-            let attachments = attach_all(mesh, triangles, skeleton);
+            let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
+            let attachments = attach_all(mesh, &triangles, skeleton);
             let heat: Vec<f64> = attachments
                 .visible_distance
                 .iter()
@@ -488,18 +475,11 @@ fn rig_from_parts(
         },
         || {
             let started = Instant::now();
-            let made;
-            let edges = match edges {
-                Some(e) => e,
-                None => {
-                    made = mesh.edges();
-                    &made
-                }
-            };
-            let laplacian = Laplacian::from_edges(vertex_count, edges);
-            let component = connected_components(vertex_count, edges);
+            let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
+            let laplacian = Laplacian::from_edges(vertex_count, &edges);
+            let component = connected_components(vertex_count, &edges);
             let all_unknown: Vec<u32> = (0..vertex_count as u32).collect();
-            let pattern = LowerSystem::new(&laplacian, &all_unknown, vertex_count);
+            let pattern = LowerSystem::new(&laplacian, &all_unknown, None);
             let symbolic = pattern.symbolic();
             (laplacian, component, pattern, symbolic, started.elapsed())
         },
@@ -554,7 +534,7 @@ fn rig_from_parts(
         (full_pattern, full_symbolic)
     } else {
         drop(full_pattern);
-        let system = LowerSystem::new(&laplacian, &unknowns, vertex_count);
+        let system = LowerSystem::new(&laplacian, &unknowns, Some(&unknown_index));
         let symbolic = system.symbolic();
         (system, symbolic)
     };

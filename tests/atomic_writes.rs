@@ -11,7 +11,7 @@ use std::process::Command;
 use personviewer::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
 
 mod common;
-use common::{TempDir, CORPUS};
+use common::{section5_files_sorted, sorted_entries, TempDir, CORPUS};
 
 #[test]
 fn a_write_that_fails_halfway_keeps_the_old_file_and_leaves_no_temporary() {
@@ -102,49 +102,35 @@ fn run_write(cwd: &Path, out_dir: &str) -> std::process::Output {
 }
 
 #[test]
-fn write_into_a_missing_out_dir_exits_2_naming_the_file() {
-    let dir = TempDir::new("atomic_writes-cli-missing");
-    for name in ["ok.obj", "ok.bvh"] {
-        std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
+fn write_into_a_missing_or_non_directory_out_dir_exits_2_naming_the_file() {
+    for (out_dir, expected) in [
+        (
+            "out/nested",
+            "personviewer: out/nested/meshout.obj: cannot write: directory out/nested does not exist\n",
+        ),
+        (
+            "ok.obj",
+            "personviewer: ok.obj/meshout.obj: cannot write: ok.obj is not a directory\n",
+        ),
+    ] {
+        let dir = TempDir::new("atomic_writes-cli-bad-dir");
+        for name in ["ok.obj", "ok.bvh"] {
+            std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name))
+                .expect("copy corpus file");
+        }
+        let output = run_write(&dir.0, out_dir);
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "--out-dir {out_dir}: a failed write exits with status 2"
+        );
+        assert_eq!(String::from_utf8_lossy(&output.stderr), expected);
+        assert_eq!(
+            dir.entries(),
+            ["ok.bvh", "ok.obj"],
+            "--out-dir {out_dir}: nothing may be created"
+        );
     }
-    let output = run_write(&dir.0, "out/nested");
-    assert_eq!(
-        output.status.code(),
-        Some(2),
-        "a failed write exits with status 2"
-    );
-    assert_eq!(
-        String::from_utf8_lossy(&output.stderr),
-        "personviewer: out/nested/meshout.obj: cannot write: directory out/nested does not exist\n"
-    );
-    assert_eq!(
-        dir.entries(),
-        ["ok.bvh", "ok.obj"],
-        "nothing may be created"
-    );
-}
-
-#[test]
-fn write_into_an_out_dir_that_is_a_file_exits_2_naming_the_file() {
-    let dir = TempDir::new("atomic_writes-cli-file");
-    for name in ["ok.obj", "ok.bvh"] {
-        std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
-    }
-    let output = run_write(&dir.0, "ok.obj");
-    assert_eq!(
-        output.status.code(),
-        Some(2),
-        "a failed write exits with status 2"
-    );
-    assert_eq!(
-        String::from_utf8_lossy(&output.stderr),
-        "personviewer: ok.obj/meshout.obj: cannot write: ok.obj is not a directory\n"
-    );
-    assert_eq!(
-        dir.entries(),
-        ["ok.bvh", "ok.obj"],
-        "nothing may be created"
-    );
 }
 
 #[test]
@@ -174,22 +160,9 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
             && stderr.lines().count() == 1,
         "expected one line naming out/S.out, found {stderr:?}"
     );
-    let mut left: Vec<String> = std::fs::read_dir(dir.0.join("out"))
-        .expect("read out")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-        .collect();
-    left.sort();
     assert_eq!(
-        left,
-        [
-            "C.out",
-            "L.out",
-            "S.out",
-            "W.out",
-            "h.out",
-            "meshout.obj",
-            "motionout.bvh"
-        ],
+        sorted_entries(&dir.0.join("out")),
+        section5_files_sorted(),
         "the files before S.out written, the old ones after it still there, no temporary"
     );
     for name in later {

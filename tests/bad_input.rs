@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{TempDir, CORPUS};
+use common::{section5_files_sorted, TempDir, CORPUS};
 
 /// Runs the binary in `cwd` with `args` plus `--write --out-dir OUT` (OUT a fresh directory),
 /// and returns its output and the names of whatever it left in OUT.
@@ -46,16 +46,7 @@ fn run_with_write(cwd: &Path, args: &[&str], shell_prefix: Option<&str>) -> (Out
             .output(),
     }
     .expect("run personviewer");
-    let left: Vec<String> = std::fs::read_dir(&out_dir.0)
-        .expect("read the output directory")
-        .map(|e| {
-            e.expect("directory entry")
-                .file_name()
-                .to_string_lossy()
-                .into_owned()
-        })
-        .collect();
-    (output, left)
+    (output, out_dir.entries())
 }
 
 /// What is wrong with one failing run, or `None` when it behaved: status 2, exactly the
@@ -191,19 +182,9 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
          (mesh box [-0.500, -0.500, -0.500] to [0.500, 2.500, 0.500]); the weights will mean little\n",
         "expected exactly the warning line on stderr"
     );
-    let mut left = left;
-    left.sort();
     assert_eq!(
         left,
-        [
-            "C.out",
-            "L.out",
-            "S.out",
-            "W.out",
-            "h.out",
-            "meshout.obj",
-            "motionout.bvh"
-        ],
+        section5_files_sorted(),
         "expected the seven §5 files and nothing else"
     );
 }

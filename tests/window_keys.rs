@@ -5,6 +5,7 @@
 //! Needs `Xvfb`, `xdotool` and `import` (the README's test command installs them); fails
 //! with a message naming what is missing.
 
+mod common;
 mod picture;
 
 use std::io::{BufRead, BufReader};
@@ -373,15 +374,7 @@ fn the_window_obeys_the_keys_of_section_6() {
         }
         (listed.len() >= 7).then_some(())
     });
-    for name in [
-        "meshout.obj",
-        "motionout.bvh",
-        "S.out",
-        "C.out",
-        "h.out",
-        "L.out",
-        "W.out",
-    ] {
+    for name in common::SECTION5_FILES {
         let path = out_dir.join(name);
         assert!(
             listed.iter().any(|l| l.ends_with(name)) && path.is_file(),

@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
+use common::{section5_files_sorted, TempDir, SECTION5_FILES};
 use personviewer::bvh::read_bvh;
 use personviewer::obj::read_obj;
 
@@ -12,13 +15,6 @@ fn data(name: &str) -> PathBuf {
         "{}/../shared/data/{name}",
         env!("CARGO_MANIFEST_DIR")
     ))
-}
-
-fn fresh_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("personviewer-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 fn write_files(mesh: &str, dir: &Path) -> String {
@@ -51,31 +47,20 @@ fn check_float(text: &str, what: &str) -> f64 {
 }
 
 fn check_files(mesh: &str, vertex_count: usize) {
-    let dir = fresh_dir(mesh);
+    let temp = TempDir::new(mesh);
+    let dir = temp.0.clone();
     let listed = write_files(mesh, &dir);
-    let names = [
-        "meshout.obj",
-        "motionout.bvh",
-        "S.out",
-        "C.out",
-        "h.out",
-        "L.out",
-        "W.out",
-    ];
+    let names = SECTION5_FILES;
     let listed: Vec<&str> = listed.lines().collect();
     let expected: Vec<String> = names
         .iter()
         .map(|n| dir.join(n).display().to_string())
         .collect();
     assert_eq!(listed, expected, "stdout lists the seven files in order");
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
     assert_eq!(
-        leftovers.len(),
-        7,
-        "exactly the seven files, no temporary left: {leftovers:?}"
+        temp.entries(),
+        section5_files_sorted(),
+        "exactly the seven files, no temporary left"
     );
 
     let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect(name);
@@ -208,7 +193,6 @@ fn check_files(mesh: &str, vertex_count: usize) {
         "motion values must be bit-identical (−0 included)"
     );
     assert_eq!(written.frame_time.to_bits(), motion.frame_time.to_bits());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -224,9 +208,8 @@ fn person_small_files_follow_section_5() {
 #[test]
 fn h_out_starts_with_the_values_the_spec_shows() {
     // SPEC §5 quotes 5.841255391913258: person-tiny's first vertex.
-    let dir = fresh_dir("h-example");
-    write_files("person-tiny.obj", &dir);
-    let h = std::fs::read_to_string(dir.join("h.out")).unwrap();
+    let dir = TempDir::new("h-example");
+    write_files("person-tiny.obj", &dir.0);
+    let h = std::fs::read_to_string(dir.0.join("h.out")).unwrap();
     assert_eq!(h.lines().next(), Some("1 5.841255391913258"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -184,20 +184,13 @@ impl HeadlessRenderer {
             device
                 .reset_fences(&[self.frame.fence])
                 .map_err(vk_error("resetting a fence"))?;
-            device
-                .begin_command_buffer(
-                    cb,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .map_err(vk_error("beginning a command buffer"))?;
-            cmd_begin_figure_pass(
+            begin_figure_commands(
                 device,
                 cb,
                 self.target.render_pass,
                 self.target.framebuffer,
                 extent,
-            );
+            )?;
             self.figure
                 .cmd_draw(device, cb, &self.pipelines, 0, mode, push);
             device.cmd_end_render_pass(cb);
@@ -275,18 +268,29 @@ impl Drop for HeadlessRenderer {
     }
 }
 
-/// Begins the figure's render pass, cleared to black and far depth, with a viewport and
-/// scissor covering `extent`.
+/// Starts recording `cb` for one submission (which resets it: the command pool allows
+/// that) and begins the figure's render pass, cleared to black and far depth, with a viewport
+/// and scissor covering `extent`.
 ///
 /// # Safety
-/// `cb` is recording, outside any render pass; `framebuffer` belongs to `render_pass`.
-pub unsafe fn cmd_begin_figure_pass(
+/// `cb` is not in use by the GPU (its last submission's fence was waited on);
+/// `framebuffer` belongs to `render_pass`.
+pub unsafe fn begin_figure_commands(
     device: &ash::Device,
     cb: vk::CommandBuffer,
     render_pass: vk::RenderPass,
     framebuffer: vk::Framebuffer,
     extent: vk::Extent2D,
-) {
+) -> Result<()> {
+    // SAFETY: plain Vulkan call; the caller guarantees `cb` is idle.
+    unsafe {
+        device.begin_command_buffer(
+            cb,
+            &vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+        )
+    }
+    .map_err(vk_error("beginning a command buffer"))?;
     let clear = [
         vk::ClearValue {
             color: vk::ClearColorValue {
@@ -329,4 +333,5 @@ pub unsafe fn cmd_begin_figure_pass(
         );
         device.cmd_set_scissor(cb, 0, &[area]);
     }
+    Ok(())
 }

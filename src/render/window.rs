@@ -11,7 +11,7 @@ use winit::raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 use super::core::Core;
 use super::device::Base;
 use super::frames::{FigureBuffers, Frame, FRAMES_IN_FLIGHT};
-use super::offscreen::cmd_begin_figure_pass;
+use super::offscreen::begin_figure_commands;
 use super::pipelines::{create_render_pass, Pipelines, PushConstants};
 use super::swapchain::{choose_surface_format, SurfaceTarget, SwapchainState};
 use super::vk_error;
@@ -271,23 +271,13 @@ impl WindowRenderer {
         // SAFETY: plain Vulkan calls; the fence wait above means the command buffer is no
         // longer in use.
         unsafe {
-            device
-                .reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_error("resetting a command buffer"))?;
-            device
-                .begin_command_buffer(
-                    cb,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .map_err(vk_error("beginning a command buffer"))?;
-            cmd_begin_figure_pass(
+            begin_figure_commands(
                 device,
                 cb,
                 self.render_pass,
                 swapchain.framebuffers[image],
                 extent,
-            );
+            )?;
             self.figure
                 .cmd_draw(device, cb, &self.pipelines, self.next_frame, mode, &push);
             device.cmd_end_render_pass(cb);

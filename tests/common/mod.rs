@@ -4,6 +4,35 @@
 
 use std::path::{Path, PathBuf};
 
+/// The seven files of SPEC §5, in the order they are written and listed: the tests' own copy
+/// of the spec's table, not the program's constant, so that it checks that too.
+pub const SECTION5_FILES: [&str; 7] = [
+    "meshout.obj",
+    "motionout.bvh",
+    "S.out",
+    "C.out",
+    "h.out",
+    "L.out",
+    "W.out",
+];
+
+/// [`SECTION5_FILES`] sorted by name, as [`sorted_entries`] lists a directory.
+pub fn section5_files_sorted() -> Vec<String> {
+    let mut names: Vec<String> = SECTION5_FILES.iter().map(|n| n.to_string()).collect();
+    names.sort();
+    names
+}
+
+/// The names in `dir`, sorted.
+pub fn sorted_entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("read the directory")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// The bad-input corpus.
 pub const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
 
@@ -24,12 +53,7 @@ impl TempDir {
 
     /// The names in the directory, sorted.
     pub fn entries(&self) -> Vec<String> {
-        let mut names: Vec<String> = std::fs::read_dir(&self.0)
-            .expect("read the directory")
-            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
+        sorted_entries(&self.0)
     }
 }
 
