@@ -7,26 +7,12 @@
 //! we only lay them out as `{}` does (no exponent). A test compares the two on millions of
 //! values.
 
-/// Zeros to pad with: the longest run `{}` prints is 323, after the point of 5e-324.
-const ZEROS: &str = concat!(
-    "0000000000000000000000000000000000000000000000000000000000000000",
-    "0000000000000000000000000000000000000000000000000000000000000000",
-    "0000000000000000000000000000000000000000000000000000000000000000",
-    "0000000000000000000000000000000000000000000000000000000000000000",
-    "0000000000000000000000000000000000000000000000000000000000000000",
-    "0000000000000000000000000000000000000000000000000000000000000000",
-);
-
-/// The longest text laid out in one piece (sign, `0.`, zeros and digits).
+/// The short line texts are laid out in (sign, `0.`, zeros and digits): nearly all of them.
 const LINE: usize = 64;
 
-fn push_zeros(out: &mut String, mut count: usize) {
-    while count > 0 {
-        let run = count.min(ZEROS.len());
-        out.push_str(&ZEROS[..run]);
-        count -= run;
-    }
-}
+/// The longest text `{}` prints: `-0.`, the 323 zeros after the point of −5e-324's digits,
+/// and at most 17 digits.
+const LONGEST: usize = 3 + 323 + 17;
 
 /// Appends `value` to `out` exactly as `format!("{value}")` would.
 pub fn push_f64(out: &mut String, value: f64) {
@@ -115,49 +101,46 @@ pub fn push_f64(out: &mut String, value: f64) {
         } else {
             digits.len() + 1
         };
+    // Laid out in a line of zeros and appended at once: one copy into `out` instead of four or
+    // five small ones (this was a third of the time of W.out). Nearly every text fits the short
+    // line; only |value| below about 1e-40 or above 1e60 needs the long one.
     if length <= LINE {
-        // Laid out in a line of zeros and appended at once: one copy into `out` instead of
-        // four or five small ones (this was a third of the time of W.out).
-        let mut line = [b'0'; LINE];
-        if negative == 1 {
-            line[0] = b'-';
-        }
-        let text = &mut line[negative..length];
-        if point <= 0 {
-            text[1] = b'.';
-            let first = text.len() - digits.len();
-            text[first..].copy_from_slice(digits);
-        } else if point >= n {
-            text[..digits.len()].copy_from_slice(digits);
-        } else {
-            let point = point as usize;
-            text[..point].copy_from_slice(&digits[..point]);
-            text[point] = b'.';
-            text[point + 1..].copy_from_slice(&digits[point..]);
-        }
-        // SAFETY: `line` holds only ASCII (`-`, `.` and digits), so it is valid UTF-8.
-        out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..length]) });
-        return;
-    }
-    // Long runs of zeros (|value| below about 1e-40 or above 1e60).
-    // ASCII digits: valid UTF-8 by construction.
-    let digit_text = std::str::from_utf8(digits).unwrap_or_default();
-    if value < 0.0 {
-        out.push('-');
-    }
-    if point <= 0 {
-        out.push_str("0.");
-        push_zeros(out, (-point) as usize);
-        out.push_str(digit_text);
-    } else if point >= n {
-        out.push_str(digit_text);
-        push_zeros(out, (point - n) as usize);
+        push_laid_out::<LINE>(out, digits, point, negative, length);
     } else {
-        let (a, b) = digit_text.split_at(point as usize);
-        out.push_str(a);
-        out.push('.');
-        out.push_str(b);
+        push_laid_out::<LONGEST>(out, digits, point, negative, length);
     }
+}
+
+/// Appends the `length`-byte text of `digits` with the decimal point `point` digits in
+/// (before them when ≤ 0, zeros after them when past their end), `-` first if `negative`,
+/// laid out in a line of N zeros (N ≥ `length`).
+fn push_laid_out<const N: usize>(
+    out: &mut String,
+    digits: &[u8],
+    point: i32,
+    negative: usize,
+    length: usize,
+) {
+    let n = digits.len() as i32;
+    let mut line = [b'0'; N];
+    if negative == 1 {
+        line[0] = b'-';
+    }
+    let text = &mut line[negative..length];
+    if point <= 0 {
+        text[1] = b'.';
+        let first = text.len() - digits.len();
+        text[first..].copy_from_slice(digits);
+    } else if point >= n {
+        text[..digits.len()].copy_from_slice(digits);
+    } else {
+        let point = point as usize;
+        text[..point].copy_from_slice(&digits[..point]);
+        text[point] = b'.';
+        text[point + 1..].copy_from_slice(&digits[point..]);
+    }
+    // SAFETY: `line` holds only ASCII (`-`, `.` and digits), so it is valid UTF-8.
+    out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..length]) });
 }
 
 /// True when `value` lies exactly halfway between the n-digit decimal `digits`·10^k and one of
