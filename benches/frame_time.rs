@@ -12,9 +12,10 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use personviewer::cli::{parse_args, DrawMode};
-use personviewer::scene::{load_scene, Reporter};
-use personviewer::viewer::{run_viewer_benchmark, BenchPlan};
+use personviewer::app::cli::parse_args;
+use personviewer::app::scene::{load_scene, Reporter};
+use personviewer::app::viewer::{run_viewer_benchmark, BenchPlan};
+use personviewer::render::DrawMode;
 
 const RUNS: usize = 5;
 const WARM_UP: usize = 60;

@@ -10,12 +10,13 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use personviewer::bvh::read_bvh;
-use personviewer::obj::{read_obj, Corner, ObjMesh};
-use personviewer::outputs::write_outputs;
+use personviewer::app::scene::{load_scene, write_scene_files, Reporter};
+use personviewer::io::bvh::read_bvh;
+use personviewer::io::obj::read_obj;
+use personviewer::io::outputs::write_outputs;
+use personviewer::model::mesh::{Corner, ObjMesh};
+use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::{rig, Rig};
-use personviewer::scene::{load_scene, write_scene_files, Reporter};
-use personviewer::skeleton::Skeleton;
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(format!(

@@ -18,8 +18,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::{DMat4, DVec3};
-use personviewer::frame::Vertex;
-use personviewer::scene::{load_scene, Reporter, Scene};
+use personviewer::app::scene::{load_scene, Reporter, Scene};
+use personviewer::skinning::Vertex;
 use personviewer::skinning::{SkinMethod, Skinning};
 use rayon::prelude::*;
 

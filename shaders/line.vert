@@ -1,5 +1,5 @@
 #version 450
-// Wire frame and bones (SPEC §6). Reads only the position of src/frame.rs `Vertex`; push
+// Wire frame and bones (SPEC §6). Reads only the position of src/skinning/vertex.rs `Vertex`; push
 // constants must match src/render/pipelines.rs `PushConstants`.
 
 layout(location = 0) in vec3 position;

@@ -1,6 +1,6 @@
 #version 450
 // Solid figure (SPEC §6): skinned positions and normals in world space.
-// Vertex input must match src/frame.rs `Vertex`; push constants must match
+// Vertex input must match src/skinning/vertex.rs `Vertex`; push constants must match
 // src/render/pipelines.rs `PushConstants`.
 
 layout(location = 0) in vec3 position;

@@ -1,27 +1,27 @@
-//! personviewer: rigs a person mesh (OBJ) to a skeleton with motion (BVH) — skin attachment
-//! weights as SPEC §4 — and plays the motion with smooth skinning (§7), drawn with Vulkan.
+//! personviewer: rigs a person mesh (OBJ) to a skeleton with motion (BVH) — the skin
+//! attachment weights of SPEC §4 — and plays the motion with smooth skinning (§7), drawn with
+//! Vulkan.
 //!
-//! Data flows one way: files ([`obj`], [`bvh`]) → model ([`skeleton`]) → rig ([`rig`]) →
-//! skinning ([`skinning`]) → frame data ([`frame`]) → renderer ([`render`]). Nothing below the
-//! renderer knows Vulkan; the renderer knows nothing of OBJ or BVH.
+//! Data flows one way, one folder per stage:
+//!
+//! | stage | in | out |
+//! | --- | --- | --- |
+//! | [`io`] | OBJ and BVH text | the model; and, at the end, the §5 files |
+//! | [`model`] | what the readers found | mesh, motion, skeleton (rest pose, bones, transforms) |
+//! | [`rig`] | mesh and skeleton | S, C, h, L and W of §4 |
+//! | [`skinning`] | rest pose, W, one frame's bone transforms | that frame's vertices |
+//! | [`render`] | vertices, triangles, edges, camera matrices | pictures (window or offscreen) |
+//!
+//! [`app`] puts the stages together for the command line: loading a scene, the viewer window,
+//! `--render`, `--pose-out`. [`figure`] makes the default figure the README runs. Nothing
+//! before [`render`] knows Vulkan; [`render`] knows nothing of OBJ or BVH.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod bvh;
-pub mod camera;
-pub mod cli;
+pub mod app;
 pub mod error;
 pub mod figure;
-pub mod frame;
-pub mod headless;
-pub mod numfmt;
-pub mod obj;
-pub mod occlusion;
-pub mod outputs;
-pub mod pose;
+pub mod io;
+pub mod model;
 pub mod render;
 pub mod rig;
-pub mod scene;
-pub mod skeleton;
 pub mod skinning;
-pub mod text;
-pub mod viewer;

@@ -2,9 +2,9 @@
 
 use std::process::ExitCode;
 
-use personviewer::cli::{parse_args, Action, Config, USAGE};
+use personviewer::app::cli::{parse_args, Action, Config, USAGE};
+use personviewer::app::scene::{load_scene_checked, write_scene_files, Reporter};
 use personviewer::error::Error;
-use personviewer::scene::{load_scene_checked, write_scene_files, Reporter};
 
 fn main() -> ExitCode {
     match run() {
@@ -36,9 +36,9 @@ fn run() -> Result<ExitCode, Error> {
         return write_files(&config, &reporter);
     }
     // The frames asked for are checked against the motion before the rig runs.
-    let check = |bvh: &personviewer::bvh::Bvh| match &config.action {
+    let check = |bvh: &personviewer::model::motion::Bvh| match &config.action {
         Action::Render { .. } => {
-            personviewer::headless::selected_frames(config.frames, bvh).map(|_| ())
+            personviewer::app::headless::selected_frames(config.frames, bvh).map(|_| ())
         }
         Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
         _ => Ok(()),
@@ -47,10 +47,12 @@ fn run() -> Result<ExitCode, Error> {
     match &config.action {
         // Answered above.
         Action::Write => Ok(ExitCode::SUCCESS),
-        Action::Render { file } => personviewer::headless::render_pictures(&config, &scene, file),
-        Action::View => personviewer::viewer::run_viewer(&config, &scene),
+        Action::Render { file } => {
+            personviewer::app::headless::render_pictures(&config, &scene, file)
+        }
+        Action::View => personviewer::app::viewer::run_viewer(&config, &scene),
         Action::PoseOut { file, frame } => {
-            personviewer::skinning::write_pose(file, &scene, config.skin, *frame)?;
+            personviewer::app::pose_out::write_pose(file, &scene, config.skin, *frame)?;
             if !config.quiet {
                 println!("{}", file.display());
             }

@@ -8,7 +8,7 @@ use std::io::Write as _;
 use std::path::Path;
 use std::process::Command;
 
-use personviewer::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
+use personviewer::io::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
 
 mod common;
 use common::{section5_files_sorted, sorted_entries, TempDir, CORPUS};
@@ -181,8 +181,9 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
     );
     assert_eq!(OUTPUT_FILES[..3], ["meshout.obj", "motionout.bvh", "S.out"]);
     // The ones written are whole: they read back.
-    personviewer::obj::read_obj(&dir.0.join("out/meshout.obj")).expect("meshout.obj is complete");
-    personviewer::bvh::read_bvh(&dir.0.join("out/motionout.bvh"))
+    personviewer::io::obj::read_obj(&dir.0.join("out/meshout.obj"))
+        .expect("meshout.obj is complete");
+    personviewer::io::bvh::read_bvh(&dir.0.join("out/motionout.bvh"))
         .expect("motionout.bvh is complete");
 }
 

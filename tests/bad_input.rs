@@ -209,7 +209,7 @@ fn a_sparse_1_gib_file_is_rejected_at_line_1_without_reading_it_all() {
 #[test]
 fn a_file_over_the_size_limit_is_refused_before_reading() {
     let dir = TempDir::new("bad_input-limit");
-    let size = personviewer::text::MAX_FILE_BYTES + 1;
+    let size = personviewer::io::text::MAX_FILE_BYTES + 1;
     let file = std::fs::File::create(dir.0.join("huge.bvh")).expect("create huge.bvh");
     file.set_len(size).expect("make huge.bvh sparse");
     drop(file);
@@ -218,7 +218,7 @@ fn a_file_over_the_size_limit_is_refused_before_reading() {
     let (output, left) = run_with_write(&dir.0, &args, Some("ulimit -v 262144"));
     let expected = format!(
         "personviewer: huge.bvh: file is {size} bytes, more than the limit of {} bytes",
-        personviewer::text::MAX_FILE_BYTES
+        personviewer::io::text::MAX_FILE_BYTES
     );
     if let Some(problem) = check_failure(&args, &output, &left, &expected) {
         panic!("{problem}");

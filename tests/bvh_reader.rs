@@ -3,8 +3,9 @@
 use std::path::Path;
 
 use glam::DVec3;
-use personviewer::bvh::{parse_bvh, read_bvh, write_bvh_text, Channel, NodeKind};
-use personviewer::skeleton::{world_transforms, Skeleton};
+use personviewer::io::bvh::{parse_bvh, read_bvh, write_bvh_text};
+use personviewer::model::motion::{Channel, NodeKind};
+use personviewer::model::skeleton::{world_transforms, Skeleton};
 
 fn data(name: &str) -> String {
     format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))

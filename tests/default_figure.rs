@@ -7,12 +7,14 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DMat4, DQuat, DVec3};
-use personviewer::bvh::{read_bvh, write_bvh_text, Bvh, NodeKind};
+use personviewer::app::scene::{load_scene, Reporter};
 use personviewer::figure::generate;
-use personviewer::obj::{read_obj, write_obj_text, ObjMesh};
+use personviewer::io::bvh::{read_bvh, write_bvh_text};
+use personviewer::io::obj::{read_obj, write_obj_text};
+use personviewer::model::mesh::ObjMesh;
+use personviewer::model::motion::{Bvh, NodeKind};
+use personviewer::model::skeleton::{world_transforms, Skeleton};
 use personviewer::rig::connected_components;
-use personviewer::scene::{load_scene, Reporter};
-use personviewer::skeleton::{world_transforms, Skeleton};
 
 fn asset(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -8,11 +8,11 @@
 
 use std::path::Path;
 
-use personviewer::bvh::parse_bvh;
-use personviewer::obj::parse_obj;
-use personviewer::outputs::write_outputs;
+use personviewer::io::bvh::parse_bvh;
+use personviewer::io::obj::parse_obj;
+use personviewer::io::outputs::write_outputs;
+use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::{rig, Rig};
-use personviewer::skeleton::Skeleton;
 
 /// Vertices 1–8 and the 12 triangles of the box x, z ∈ [−0.5, 0.5], y ∈ [−0.5, 2.5].
 const BOX: &str = "\

@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use glam::DVec3;
-use personviewer::obj::{parse_obj, read_obj, write_obj_text, Corner};
+use personviewer::io::obj::{parse_obj, read_obj, write_obj_text};
+use personviewer::model::mesh::Corner;
 
 fn data(name: &str) -> String {
     format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))

@@ -3,12 +3,12 @@
 use std::path::Path;
 
 use glam::DVec3;
-use personviewer::bvh::parse_bvh;
-use personviewer::obj::parse_obj;
-use personviewer::occlusion::segment_hits_triangle;
+use personviewer::app::scene::{load_scene, Reporter, Scene};
+use personviewer::io::bvh::parse_bvh;
+use personviewer::io::obj::parse_obj;
+use personviewer::model::skeleton::Skeleton;
+use personviewer::rig::occlusion::segment_hits_triangle;
 use personviewer::rig::{rig, TIE_TOLERANCE};
-use personviewer::scene::{load_scene, Reporter, Scene};
-use personviewer::skeleton::Skeleton;
 
 /// The closest point of segment a–b to p, written here rather than borrowed from the rig, so
 /// that a mistake in the rig's own clamp would show as a disagreement.

@@ -11,11 +11,13 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use glam::{DMat4, DVec3};
-use personviewer::bvh::{parse_bvh, Bvh};
-use personviewer::frame::Vertex;
-use personviewer::obj::{parse_obj, ObjMesh};
+use personviewer::io::bvh::parse_bvh;
+use personviewer::io::obj::parse_obj;
+use personviewer::model::mesh::ObjMesh;
+use personviewer::model::motion::Bvh;
+use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::rig;
-use personviewer::skeleton::Skeleton;
+use personviewer::skinning::Vertex;
 use personviewer::skinning::{SkinMethod, Skinning};
 
 const RADIUS: f64 = 0.5;
@@ -113,7 +115,7 @@ fn limb() -> &'static Limb {
         assert_eq!(skeleton.bones.len(), 2, "the limb has two bones");
         let rig = rig(&mesh, &skeleton, &mut |_| {}).expect("the cylinder rigs");
         let normals = mesh.vertex_normals();
-        let skinning = Skinning::from_parts(&mesh.positions, &normals, &rig);
+        let skinning = Skinning::new(&mesh.positions, &normals, &rig);
         Limb {
             mesh,
             bvh,

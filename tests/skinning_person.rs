@@ -8,8 +8,8 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use glam::{DMat4, DVec3};
-use personviewer::frame::Vertex;
-use personviewer::scene::{load_scene, Reporter, Scene};
+use personviewer::app::scene::{load_scene, Reporter, Scene};
+use personviewer::skinning::Vertex;
 use personviewer::skinning::{Kernels, SkinMethod, Skinning, WEIGHT_PRUNE_TOTAL};
 
 const MESH: &str = concat!(
@@ -35,7 +35,7 @@ fn scene() -> &'static Scene {
 
 fn skinning() -> &'static Skinning {
     static SKINNING: OnceLock<Skinning> = OnceLock::new();
-    SKINNING.get_or_init(|| Skinning::new(scene()))
+    SKINNING.get_or_init(|| scene().skinning())
 }
 
 /// The largest extent of the rest figure's bounding box (its height, for a standing person).

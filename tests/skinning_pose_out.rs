@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use personviewer::obj::read_obj;
-use personviewer::scene::{load_scene, Reporter};
-use personviewer::skinning::{SkinMethod, Skinning};
+use personviewer::app::scene::{load_scene, Reporter};
+use personviewer::io::obj::read_obj;
+use personviewer::skinning::SkinMethod;
 
 const MESH: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -41,7 +41,7 @@ fn pose_out_writes_the_mesh_skinned_at_the_frame() {
         &Reporter { quiet: true },
     )
     .expect("person-tiny and rundive load");
-    let skinning = Skinning::new(&scene);
+    let skinning = scene.skinning();
     let frame = 300;
     let transforms = scene.skeleton.bone_transforms_at(&scene.bvh, Some(frame));
     for method in SkinMethod::ALL {

@@ -3,7 +3,7 @@
 //! of the render path with the f64 path on them.
 
 use glam::{DMat4, DQuat, DVec3};
-use personviewer::frame::Vertex;
+use personviewer::skinning::Vertex;
 use personviewer::skinning::{SkinMethod, Skinning};
 
 /// A rigid transform turning by `angle` about `axis` through `centre`.

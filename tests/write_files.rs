@@ -7,8 +7,8 @@ use std::process::Command;
 mod common;
 
 use common::{section5_files_sorted, TempDir, SECTION5_FILES};
-use personviewer::bvh::read_bvh;
-use personviewer::obj::read_obj;
+use personviewer::io::bvh::read_bvh;
+use personviewer::io::obj::read_obj;
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(format!(
@@ -162,7 +162,7 @@ fn check_files(mesh: &str, vertex_count: usize) {
     // meshout.obj and motionout.bvh read back to the same data, bit for bit.
     let original = read_obj(&data(mesh)).expect("input");
     let written = read_obj(&dir.join("meshout.obj")).expect("meshout.obj reads");
-    let bits = |m: &personviewer::obj::ObjMesh| -> Vec<u64> {
+    let bits = |m: &personviewer::model::mesh::ObjMesh| -> Vec<u64> {
         m.positions
             .iter()
             .chain(&m.normals)

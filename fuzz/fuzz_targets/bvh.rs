@@ -6,9 +6,9 @@
 use std::path::Path;
 
 use libfuzzer_sys::fuzz_target;
-use personviewer::bvh::parse_bvh;
-use personviewer::skeleton::Skeleton;
-use personviewer::text::text_from_bytes;
+use personviewer::io::bvh::parse_bvh;
+use personviewer::model::skeleton::Skeleton;
+use personviewer::io::text::text_from_bytes;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.bvh");
@@ -25,7 +25,7 @@ fuzz_target!(|data: &[u8]| {
     if bvh.frame_count > 0 {
         let _ = skeleton.bone_transforms_at(&bvh, Some(bvh.frame_count - 1));
     }
-    let written = personviewer::bvh::write_bvh_text(&bvh);
+    let written = personviewer::io::bvh::write_bvh_text(&bvh);
     let again = parse_bvh(path, &written).expect("motionout.bvh must read back");
     // Node lines differ between the two texts; everything else must be the same.
     assert_eq!(again.nodes.len(), bvh.nodes.len(), "same number of nodes");

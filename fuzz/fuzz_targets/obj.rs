@@ -7,8 +7,8 @@
 use std::path::Path;
 
 use libfuzzer_sys::fuzz_target;
-use personviewer::obj::parse_obj;
-use personviewer::text::text_from_bytes;
+use personviewer::io::obj::parse_obj;
+use personviewer::io::text::text_from_bytes;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.obj");
@@ -27,7 +27,7 @@ fuzz_target!(|data: &[u8]| {
     let _ = mesh.triangles();
     let _ = mesh.edges();
     let _ = mesh.vertex_normals();
-    let written = personviewer::obj::write_obj_text(&mesh);
+    let written = personviewer::io::obj::write_obj_text(&mesh);
     let again = parse_obj(path, &written).expect("meshout.obj must read back");
     assert_eq!(
         again.positions, mesh.positions,

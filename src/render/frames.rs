@@ -9,9 +9,9 @@ use gpu_allocator::MemoryLocation;
 use super::device::{Base, GpuBuffer};
 use super::pipelines::{Pipelines, PushConstants};
 use super::vk_error;
-use crate::cli::DrawMode;
 use crate::error::Result;
-use crate::frame::Vertex;
+use crate::render::DrawMode;
+use crate::skinning::Vertex;
 
 /// Two: the CPU fills one slice while the GPU draws from the other.
 pub const FRAMES_IN_FLIGHT: usize = 2;

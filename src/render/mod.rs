@@ -6,7 +6,7 @@
 //! [`offscreen::HeadlessRenderer`] own a whole stack each.
 //!
 //! The renderer knows nothing of OBJ or BVH: it draws a triangle list and a line list over
-//! [`crate::frame::Vertex`] records that the caller fills every frame.
+//! [`crate::skinning::Vertex`] records that the caller fills every frame.
 
 pub mod core;
 pub mod device;
@@ -19,6 +19,22 @@ pub mod window;
 use ash::vk;
 
 use crate::error::Error;
+
+/// How the figure is drawn (§6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrawMode {
+    Wire,
+    Solid,
+}
+
+impl DrawMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            DrawMode::Wire => "wire",
+            DrawMode::Solid => "solid",
+        }
+    }
+}
 
 /// The one line §8 asks for when there is no Vulkan device to draw with.
 pub const NO_DEVICE: &str =

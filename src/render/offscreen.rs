@@ -10,9 +10,9 @@ use super::device::{Base, GpuBuffer, GpuImage};
 use super::frames::{FigureBuffers, Frame};
 use super::pipelines::{create_render_pass, Pipelines, PushConstants};
 use super::vk_error;
-use crate::cli::DrawMode;
 use crate::error::Result;
-use crate::frame::Vertex;
+use crate::render::DrawMode;
+use crate::skinning::Vertex;
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 

@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::{read_spirv, vk_error};
 use crate::error::Result;
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// The pipelines' push constants. Must match the `Push` block of every file in `shaders/`.
 #[repr(C)]

@@ -15,9 +15,9 @@ use super::offscreen::begin_figure_commands;
 use super::pipelines::{create_render_pass, Pipelines, PushConstants};
 use super::swapchain::{choose_surface_format, SurfaceTarget, SwapchainState};
 use super::vk_error;
-use crate::cli::DrawMode;
 use crate::error::Result;
-use crate::frame::Vertex;
+use crate::render::DrawMode;
+use crate::skinning::Vertex;
 
 /// Where one frame's time went (the benchmark's split).
 #[derive(Clone, Copy, Debug, Default)]

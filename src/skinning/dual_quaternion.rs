@@ -14,7 +14,7 @@
 use glam::{DMat3, DMat4, DQuat, DVec3, DVec4, Vec3A, Vec4, Vec4Swizzles};
 
 use super::Skinning;
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// A bone's unit dual quaternion, (x, y, z, w) components of its real and dual parts.
 #[derive(Clone, Copy, Debug)]

@@ -5,7 +5,7 @@
 use glam::{DMat4, DVec3, Vec3A};
 
 use super::Skinning;
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// The bone transforms of one frame as f32 columns (x, y, z axes and translation), made once
 /// per frame so the per-vertex loop only multiplies and adds.

@@ -12,7 +12,7 @@
 //! in the chunk (`order`), which is small enough (96 KB) to stay in cache while it fills.
 
 use super::{Influences, CHUNK_VERTICES};
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// Rows of one length inside a chunk.
 #[derive(Clone, Copy, Debug)]

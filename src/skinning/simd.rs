@@ -14,7 +14,7 @@ use super::dual_quaternion::DualQuaternion64;
 use super::runs::Runs;
 use super::spherical;
 use super::{Skinning, PACKED_MAX_BONES, PACKED_WEIGHT_ONE};
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// True when this CPU runs the AVX2 kernels of this module.
 pub(super) fn available() -> bool {

@@ -28,7 +28,7 @@ use glam::{DMat3, DMat4, DQuat, DVec3, DVec4, Vec3A, Vec4};
 
 use super::dual_quaternion::{rotate_f32, rotate_f64};
 use super::{Skinning, SPHERICAL_MAX_BONES, SPHERICAL_MIN_WEIGHT};
-use crate::frame::Vertex;
+use crate::skinning::Vertex;
 
 /// Eigenvalues of the centre's normal matrix below this fraction of the largest count as zero:
 /// rounding leaves a true zero near 1e-16 of the largest, and along a direction this weakly

@@ -5,12 +5,15 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::bvh::{read_bvh, Bvh};
 use crate::error::{Error, Result};
-use crate::obj::{read_obj, ObjMesh};
-use crate::outputs::{fill_mesh_file, fill_motion_file, finish_files};
+use crate::io::bvh::read_bvh;
+use crate::io::obj::read_obj;
+use crate::io::outputs::{fill_mesh_file, fill_motion_file, finish_files};
+use crate::model::mesh::ObjMesh;
+use crate::model::motion::Bvh;
+use crate::model::skeleton::Skeleton;
 use crate::rig::{rig, rig_with_topology, Rig};
-use crate::skeleton::Skeleton;
+use crate::skinning::Skinning;
 
 /// A rigged figure.
 pub struct Scene {
@@ -24,6 +27,13 @@ pub struct Scene {
     pub triangles: Vec<[u32; 3]>,
     /// Every mesh edge once.
     pub edges: Vec<[u32; 2]>,
+}
+
+impl Scene {
+    /// The skinning of this figure: its rest positions and normals bound by the rig's W.
+    pub fn skinning(&self) -> Skinning {
+        Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig)
+    }
 }
 
 /// Messages that are not errors: warnings and progress, on stderr unless `--quiet`.

@@ -1,21 +1,15 @@
-//! `--pose-out FILE.obj --frame N --skin METHOD` (SPEC §9): the mesh skinned at one motion
-//! frame, written as an OBJ with the same vertex order and faces and skinned normals.
+//! The skinned normals of an OBJ file's own `vn` list, for `--pose-out` (SPEC §9).
 //!
 //! OBJ indexes `vn` separately from `v`, so a file normal has no weights of its own: each `vn`
 //! is skinned with the weights of the first vertex whose face corner uses it (in file order of
 //! the corners), which is the vertex it belongs to in any mesh whose normals are per vertex.
 //! A `vn` that no corner uses stays as it is. Everything is f64.
 
-use std::path::Path;
-
 use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
 use super::{SkinMethod, Skinning};
-use crate::error::Result;
-use crate::obj::{write_obj_text_with, ObjMesh};
-use crate::outputs::write_atomically;
-use crate::scene::Scene;
+use crate::model::mesh::ObjMesh;
 
 impl Skinning {
     /// The mesh's `vn` list skinned as the module docs say.
@@ -48,24 +42,4 @@ impl Skinning {
             })
             .collect()
     }
-}
-
-/// The OBJ text of `scene`'s mesh skinned with `method` at motion frame `frame` (0-based;
-/// `None`: the rest pose). A frame past the end of the motion is an error that says how many
-/// frames there are.
-pub fn posed_obj_text(scene: &Scene, method: SkinMethod, frame: Option<usize>) -> Result<String> {
-    if let Some(f) = frame {
-        scene.bvh.check_frame(f)?;
-    }
-    let bone_transforms = scene.skeleton.bone_transforms_at(&scene.bvh, frame);
-    let skinning = Skinning::new(scene);
-    let positions = skinning.skin_positions_f64(method, &bone_transforms);
-    let normals = skinning.skin_file_normals(&scene.mesh, method, &bone_transforms);
-    Ok(write_obj_text_with(&scene.mesh, &positions, &normals))
-}
-
-/// `--pose-out FILE --frame N`: writes the posed mesh to `file` atomically.
-pub fn write_pose(file: &Path, scene: &Scene, method: SkinMethod, frame: usize) -> Result<()> {
-    let text = posed_obj_text(scene, method, Some(frame))?;
-    write_atomically(file, text.as_bytes())
 }

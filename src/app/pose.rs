@@ -7,10 +7,10 @@ use std::borrow::Cow;
 use glam::DMat4;
 use rayon::prelude::*;
 
-use crate::camera::Bounds;
-use crate::frame::Vertex;
-use crate::scene::Scene;
-use crate::skeleton::world_transforms;
+use crate::app::camera::Bounds;
+use crate::app::scene::Scene;
+use crate::model::skeleton::world_transforms;
+use crate::skinning::Vertex;
 use crate::skinning::{SkinMethod, Skinning};
 
 /// Skins a scene's mesh and places its bones, frame by frame.
@@ -23,7 +23,7 @@ impl<'a> Poser<'a> {
     pub fn new(scene: &'a Scene) -> Poser<'a> {
         Poser {
             scene,
-            skinning: Skinning::new(scene),
+            skinning: scene.skinning(),
         }
     }
 

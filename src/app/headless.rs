@@ -4,16 +4,17 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crate::bvh::Bvh;
-use crate::camera::{figure_up, Camera};
-use crate::cli::{Config, DrawMode, FrameSelection};
+use crate::app::camera::{figure_up, Camera};
+use crate::app::cli::{Config, FrameSelection};
+use crate::app::pose::Poser;
+use crate::app::scene::Scene;
 use crate::error::{Error, Result};
-use crate::outputs::write_atomically;
-use crate::pose::Poser;
+use crate::io::outputs::write_atomically;
+use crate::model::motion::Bvh;
 use crate::render::core::validation_error_reported;
 use crate::render::offscreen::HeadlessRenderer;
 use crate::render::pipelines::PushConstants;
-use crate::scene::Scene;
+use crate::render::DrawMode;
 
 /// Exit status when `--validate` saw a validation error (§9).
 pub const VALIDATION_FAILED: u8 = 3;

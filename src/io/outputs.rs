@@ -5,12 +5,14 @@
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::bvh::{write_bvh_text, Bvh};
+use crate::io::bvh::write_bvh_text;
+use crate::model::motion::Bvh;
 use rayon::prelude::*;
 
 use crate::error::{describe_io, Error};
-use crate::numfmt::push_f64;
-use crate::obj::{write_obj_text, ObjMesh};
+use crate::io::numfmt::push_f64;
+use crate::io::obj::write_obj_text;
+use crate::model::mesh::ObjMesh;
 use crate::rig::{BoneSets, Rig};
 
 /// The names of the §5 files, in the order they are written and listed.

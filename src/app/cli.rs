@@ -3,23 +3,8 @@
 use std::path::PathBuf;
 
 use crate::error::Error;
+use crate::render::DrawMode;
 use crate::skinning::SkinMethod;
-
-/// How the figure is drawn (§6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DrawMode {
-    Wire,
-    Solid,
-}
-
-impl DrawMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            DrawMode::Wire => "wire",
-            DrawMode::Solid => "solid",
-        }
-    }
-}
 
 /// What the invocation asks for.
 #[derive(Clone, Debug, PartialEq)]

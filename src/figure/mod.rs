@@ -27,8 +27,8 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
-use crate::bvh::{Bvh, Channel, Node, NodeKind};
-use crate::obj::{Corner, ObjMesh};
+use crate::model::mesh::{Corner, ObjMesh};
+use crate::model::motion::{Bvh, Channel, Node, NodeKind};
 
 /// BVH frame time: 120 frames per second, written as the course data writes it.
 pub const FRAME_TIME: f64 = 0.0083333;

@@ -25,21 +25,20 @@
 //! f64 for tests, `--pose-out` and the camera framing.
 
 mod dual_quaternion;
+mod file_normals;
 mod linear;
-mod pose_out;
 mod runs;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 mod spherical;
+mod vertex;
 
 use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
-use crate::frame::Vertex;
 use crate::rig::Rig;
-use crate::scene::Scene;
 
-pub use pose_out::{posed_obj_text, write_pose};
+pub use vertex::Vertex;
 
 /// The three deformations of §6/§7.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -208,13 +207,8 @@ pub struct Skinning {
 }
 
 impl Skinning {
-    /// From a rigged scene: its mesh positions, per-vertex rest normals and W.
-    pub fn new(scene: &Scene) -> Skinning {
-        Skinning::from_parts(&scene.mesh.positions, &scene.rest_normals, &scene.rig)
-    }
-
     /// From rest positions, rest unit normals (one per vertex) and a rig over them.
-    pub fn from_parts(positions: &[DVec3], normals: &[DVec3], rig: &Rig) -> Skinning {
+    pub fn new(positions: &[DVec3], normals: &[DVec3], rig: &Rig) -> Skinning {
         assert_eq!(
             rig.vertex_count,
             positions.len(),

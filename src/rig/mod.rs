@@ -6,6 +6,8 @@
 //! row and moved to the right-hand side; pieces of the mesh from which no bone is visible take
 //! the fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only.
 
+pub mod occlusion;
+
 use std::borrow::Cow;
 use std::time::{Duration, Instant};
 
@@ -17,9 +19,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::obj::ObjMesh;
-use crate::occlusion::Occluders;
-use crate::skeleton::Skeleton;
+use crate::model::mesh::ObjMesh;
+use crate::model::skeleton::Skeleton;
+use occlusion::Occluders;
 
 /// The parallelism of faer's numeric factorisation and solves: none. On a surface mesh the
 /// supernodes are small, and faer's default (rayon, all threads) spent the time waking and

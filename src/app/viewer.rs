@@ -14,15 +14,16 @@ use winit::keyboard::{Key, NamedKey};
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
-use crate::camera::Camera;
-use crate::cli::{Config, DrawMode};
+use crate::app::camera::Camera;
+use crate::app::cli::Config;
+use crate::app::headless::{initial_camera, push_constants, VALIDATION_FAILED};
+use crate::app::pose::Poser;
+use crate::app::scene::Scene;
 use crate::error::{Error, Result};
-use crate::headless::{initial_camera, push_constants, VALIDATION_FAILED};
-use crate::outputs::write_outputs;
-use crate::pose::Poser;
+use crate::io::outputs::write_outputs;
 use crate::render::core::validation_error_reported;
 use crate::render::window::{DrawOutcome, FrameTimings, WindowRenderer};
-use crate::scene::Scene;
+use crate::render::DrawMode;
 use crate::skinning::SkinMethod;
 
 /// §6: camera translation per arrow or i/I press, in scene units.

@@ -3,7 +3,7 @@
 
 use glam::{DMat4, DVec3};
 
-use crate::bvh::{Bvh, Channel};
+use crate::model::motion::{Bvh, Channel};
 
 /// Bone b (0-based here, b + 1 in files): the segment from its parent node's rest position to
 /// its child node's rest position. It moves rigidly with the parent node (§3).
