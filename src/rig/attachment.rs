@@ -1,0 +1,274 @@
+//! The attachment of SPEC §4 before the solve: for every vertex its closest bones S, its
+//! closest visible bones C and the distances to them (h = 1/d² of the closest visible one).
+//! In: the mesh's positions and triangles, the skeleton's bones; out: [`Attachments`], and the
+//! h and bones the solve uses ([`SolveInput`]: the spec's, except in the pieces that see no
+//! bone).
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::occlusion::Occluders;
+use crate::model::mesh::ObjMesh;
+use crate::model::skeleton::Skeleton;
+
+/// Two distances tie when they differ by at most this fraction of the larger (§4).
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
+/// A set of bones per vertex, stored flat: vertex i's bones (0-based, ascending) are
+/// `bones[start[i]..start[i + 1]]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BoneSets {
+    pub start: Vec<u32>,
+    pub bones: Vec<u32>,
+}
+
+impl BoneSets {
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.bones[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The closest point of the segment `a`–`b` (a point when a = b) to `p`.
+pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    let length2 = ab.length_squared();
+    if length2 == 0.0 {
+        return a;
+    }
+    let t = ((p - a).dot(ab) / length2).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+/// True when `d` ties with `smaller` (≤ d): they differ by at most 1e-9 of the larger.
+fn ties(smaller: f64, d: f64) -> bool {
+    d - smaller <= TIE_TOLERANCE * d
+}
+
+/// S and C of a run of vertices in flat form, with each vertex's distance to its closest bone
+/// and to its closest visible bone (None when it sees none).
+pub(super) struct Attachments {
+    pub closest: BoneSets,
+    pub visible: BoneSets,
+    pub closest_distance: Vec<f64>,
+    pub visible_distance: Vec<Option<f64>>,
+}
+
+impl Attachments {
+    fn with_capacity(vertices: usize) -> Attachments {
+        let sets = || BoneSets {
+            start: {
+                let mut start = Vec::with_capacity(vertices + 1);
+                start.push(0);
+                start
+            },
+            bones: Vec::with_capacity(vertices + vertices / 4),
+        };
+        Attachments {
+            closest: sets(),
+            visible: sets(),
+            closest_distance: Vec::with_capacity(vertices),
+            visible_distance: Vec::with_capacity(vertices),
+        }
+    }
+
+    /// The attachments of consecutive runs of vertices as one.
+    fn concatenate(pieces: Vec<Attachments>) -> Attachments {
+        let vertices = pieces.iter().map(|p| p.closest_distance.len()).sum();
+        let mut all = Attachments::with_capacity(vertices);
+        for piece in pieces {
+            for (sets, part) in [
+                (&mut all.closest, &piece.closest),
+                (&mut all.visible, &piece.visible),
+            ] {
+                let base = sets.bones.len() as u32;
+                sets.bones.extend_from_slice(&part.bones);
+                sets.start.extend(part.start[1..].iter().map(|&s| s + base));
+            }
+            all.closest_distance
+                .extend_from_slice(&piece.closest_distance);
+            all.visible_distance
+                .extend_from_slice(&piece.visible_distance);
+        }
+        all
+    }
+}
+
+/// Appends S, C and the distances of one vertex to `out`: bones in order of distance,
+/// visibility tested from the nearest outwards until the first visible bone and the bones
+/// tied with it are known.
+fn attach_vertex(
+    vertex: u32,
+    p: DVec3,
+    skeleton: &Skeleton,
+    occluders: &Occluders,
+    order: &mut Vec<(f64, u32, DVec3)>,
+    answers: &mut Vec<([u64; 3], bool)>,
+    out: &mut Attachments,
+) {
+    order.clear();
+    answers.clear();
+    for (j, bone) in skeleton.bones.iter().enumerate() {
+        let q = closest_point_on_segment(p, bone.head, bone.tail);
+        order.push((p.distance(q), j as u32, q));
+    }
+    let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+    out.closest
+        .bones
+        .extend(order.iter().filter(|e| ties(d_min, e.0)).map(|e| e.1));
+    out.closest.start.push(out.closest.bones.len() as u32);
+    let visible_first = out.visible.bones.len();
+    let mut visible_distance = None;
+    // Bones nearest first, picked one at a time: most vertices see their closest bone, so a
+    // full sort of all B distances would be wasted. A tested bone's distance becomes ∞.
+    // The nearest untested bone, the lower-numbered one of equal distances: `order` is in
+    // bone order and `<` keeps the first (distances are square roots, never NaN or −0, so
+    // `<` orders them as `total_cmp` would).
+    let nearest_untested = |order: &[(f64, u32, DVec3)]| {
+        let mut nearest: Option<usize> = None;
+        for (k, e) in order.iter().enumerate() {
+            if e.0.is_finite() && nearest.is_none_or(|n| e.0 < order[n].0) {
+                nearest = Some(k);
+            }
+        }
+        nearest.map(|k| (k, order[k]))
+    };
+    while let Some((k, (d, j, q))) = nearest_untested(order) {
+        if let Some(dv) = visible_distance {
+            if !ties(dv, d) {
+                break;
+            }
+        }
+        // A bone at distance 0 is visible (§4). Bones that meet at a joint often have the
+        // same closest point, the joint: the same segment, whose answer is known (a quarter
+        // of person-small's queries). Compared bit for bit, so that the answer reused is the
+        // one the query would give.
+        let key = q.to_array().map(f64::to_bits);
+        let seen = answers.iter().find(|a| a.0 == key).map(|a| a.1);
+        let visible = d == 0.0
+            || seen.unwrap_or_else(|| {
+                let visible = !occluders.blocked(vertex, p, q);
+                answers.push((key, visible));
+                visible
+            });
+        if visible {
+            out.visible.bones.push(j);
+            visible_distance.get_or_insert(d);
+        }
+        order[k].0 = f64::INFINITY;
+    }
+    out.visible.bones[visible_first..].sort_unstable();
+    out.visible.start.push(out.visible.bones.len() as u32);
+    out.closest_distance.push(d_min);
+    out.visible_distance.push(visible_distance);
+}
+
+/// S, C and the distances of every vertex: the visibility queries on all cores, in runs of
+/// vertices each into flat S and C (not two Vecs per vertex: a million vertices would mean two
+/// million allocations).
+pub(super) fn attach_all(
+    mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
+    skeleton: &Skeleton,
+) -> Attachments {
+    let occluders = Occluders::new(&mesh.positions, triangles);
+    const RUN: usize = 512;
+    let pieces: Vec<Attachments> = mesh
+        .positions
+        .par_chunks(RUN)
+        .enumerate()
+        .map(|(run, positions)| {
+            let mut out = Attachments::with_capacity(positions.len());
+            let mut order = Vec::with_capacity(skeleton.bones.len());
+            let mut answers = Vec::with_capacity(skeleton.bones.len());
+            for (k, &p) in positions.iter().enumerate() {
+                let vertex = (run * RUN + k) as u32;
+                attach_vertex(
+                    vertex,
+                    p,
+                    skeleton,
+                    &occluders,
+                    &mut order,
+                    &mut answers,
+                    &mut out,
+                );
+            }
+            out
+        })
+        .collect();
+    // The tree (a quarter of a GB at a million vertices) is dropped here, before the
+    // factorisation's peak.
+    Attachments::concatenate(pieces)
+}
+
+impl Attachments {
+    /// h of §4: `1/d²` of the closest visible bone (∞ on a bone), 0 when none is visible.
+    pub fn heat(&self) -> Vec<f64> {
+        self.visible_distance
+            .iter()
+            .map(|a| match a {
+                Some(d) => 1.0 / (d * d),
+                None => 0.0,
+            })
+            .collect()
+    }
+}
+
+/// The h and the bones (C) the solve uses. They are the spec's, except in a connected piece of
+/// the mesh in which no vertex sees a bone: that would make the system singular, so there (for
+/// the solve only; h.out and C.out keep the spec's values) S stands in for C and `1/d²` of the
+/// closest bone for h (§4).
+pub(super) struct SolveInput<'a> {
+    attachments: &'a Attachments,
+    /// Whether each vertex lies in a piece that sees no bone.
+    blind: Vec<bool>,
+    /// h as the solve uses it.
+    pub heat: Vec<f64>,
+    /// How many pieces, and vertices in them, took the fallback.
+    pub blind_pieces: usize,
+    pub blind_vertices: usize,
+}
+
+impl<'a> SolveInput<'a> {
+    /// `heat` is h of §4 ([`Attachments::heat`]); `component` the piece of each vertex.
+    pub fn new(attachments: &'a Attachments, heat: &[f64], component: &[u32]) -> SolveInput<'a> {
+        let component_count = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+        let mut piece_sees = vec![false; component_count];
+        for (i, a) in attachments.visible_distance.iter().enumerate() {
+            if a.is_some() {
+                piece_sees[component[i] as usize] = true;
+            }
+        }
+        let blind: Vec<bool> = component.iter().map(|&c| !piece_sees[c as usize]).collect();
+        let mut heat = heat.to_vec();
+        let mut blind_vertices = 0;
+        for (i, _) in blind.iter().enumerate().filter(|(_, &b)| b) {
+            blind_vertices += 1;
+            let d = attachments.closest_distance[i];
+            heat[i] = 1.0 / (d * d);
+        }
+        SolveInput {
+            attachments,
+            blind,
+            heat,
+            blind_pieces: piece_sees.iter().filter(|&&s| !s).count(),
+            blind_vertices,
+        }
+    }
+
+    /// The bones vertex `i` is bound to in the solve: C, or S in a blind piece.
+    pub fn bones(&self, i: usize) -> &[u32] {
+        if self.blind[i] {
+            self.attachments.closest.row(i)
+        } else {
+            self.attachments.visible.row(i)
+        }
+    }
+}
