@@ -12,7 +12,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::io::numfmt::push_f64;
-use crate::io::text::{check_coordinate, lines, parse_finite, read_text_file};
+use crate::io::text::{lines, read_text_file, Place};
 use crate::model::mesh::{Corner, ObjMesh, Passthrough};
 
 /// Keywords that carry no geometry we use but are valid OBJ; kept verbatim.
@@ -42,16 +42,40 @@ pub fn read_obj(path: &Path) -> Result<ObjMesh> {
 
 /// Parses OBJ text; `path` is only used in error messages.
 pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
-    let mut mesh = ObjMesh::default();
-    mesh.face_start.push(0);
-    // Positive indices may refer to vertices defined later in the file; they are checked once
-    // the counts are known. (face number, line) of each face, for those messages.
-    let mut face_lines: Vec<usize> = Vec::new();
-    // The last line that is not blank: where a message about the whole file points.
-    let mut last_line = 0;
+    let mut reader = ObjReader::default();
     for (line_no, line) in lines(text) {
+        reader.statement(Place::new(path, line_no), line)?;
+    }
+    reader.finish(path, text)
+}
+
+/// The mesh read so far, and what the checks at the end of the file need.
+struct ObjReader {
+    mesh: ObjMesh,
+    /// The line of each face: positive indices may refer to vertices defined later in the
+    /// file, so they are checked once the counts are known, with messages at these lines.
+    face_lines: Vec<usize>,
+    /// The last line that is not blank: where a message about the whole file points.
+    last_line: usize,
+}
+
+impl Default for ObjReader {
+    fn default() -> ObjReader {
+        let mut mesh = ObjMesh::default();
+        mesh.face_start.push(0);
+        ObjReader {
+            mesh,
+            face_lines: Vec::new(),
+            last_line: 0,
+        }
+    }
+}
+
+impl ObjReader {
+    /// One line of the file.
+    fn statement(&mut self, at: Place, line: &str) -> Result<()> {
         if !line.trim().is_empty() {
-            last_line = line_no;
+            self.last_line = at.line;
         }
         let content = match line.find('#') {
             Some(cut) => &line[..cut],
@@ -59,190 +83,165 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
         };
         let mut fields = content.split_ascii_whitespace();
         let Some(keyword) = fields.next() else {
-            continue;
+            return Ok(());
         };
         match keyword {
-            "v" => {
-                let xyz = parse_numbers::<3>(path, line_no, &mut fields, "v", "x y z")?;
-                for value in xyz {
-                    check_coordinate(path, line_no, "a vertex coordinate", value)?;
-                }
-                let extra = rest_numbers(path, line_no, fields, "v")?;
-                if extra.len() > 4 {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "a 'v' line has 3, 4 or 6 numbers, found {}",
-                            3 + extra.len()
-                        ),
-                    ));
-                }
-                if !extra.is_empty() {
-                    mesh.position_extras
-                        .push((mesh.positions.len() as u32, extra));
-                }
-                mesh.positions.push(DVec3::from_array(xyz));
-                check_count(path, line_no, mesh.positions.len(), "vertices")?;
-            }
-            "vn" => {
-                let xyz = parse_numbers::<3>(path, line_no, &mut fields, "vn", "x y z")?;
-                let extra = fields.count();
-                if extra > 0 {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "a 'vn' line needs exactly 3 numbers (x y z), found {}",
-                            3 + extra
-                        ),
-                    ));
-                }
-                mesh.normals.push(DVec3::from_array(xyz));
-                check_count(path, line_no, mesh.normals.len(), "normals")?;
-            }
-            "vt" => {
-                let uvw = rest_numbers(path, line_no, fields, "vt")?;
-                if uvw.is_empty() || uvw.len() > 3 {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!("a 'vt' line has 1 to 3 numbers, found {}", uvw.len()),
-                    ));
-                }
-                mesh.texcoords.push(uvw);
-                check_count(path, line_no, mesh.texcoords.len(), "texture coordinates")?;
-            }
-            "f" => {
-                let start = mesh.corners.len();
-                for field in fields {
-                    let corner = parse_corner(path, line_no, field, &mesh)?;
-                    mesh.corners.push(corner);
-                }
-                let count = mesh.corners.len() - start;
-                if count < 3 {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!("a face needs at least 3 corners, found {count}"),
-                    ));
-                }
-                check_count(path, line_no, mesh.corners.len(), "face corners")?;
-                mesh.face_start.push(mesh.corners.len() as u32);
-                face_lines.push(line_no);
-            }
+            "v" => self.vertex(at, fields),
+            "vn" => self.normal(at, fields),
+            "vt" => self.texcoord(at, fields),
+            "f" => self.face(at, fields),
             _ if PASSTHROUGH_KEYWORDS.contains(&keyword) => {
-                mesh.passthrough.push(Passthrough {
-                    faces_before: mesh.face_count(),
+                self.mesh.passthrough.push(Passthrough {
+                    faces_before: self.mesh.face_count(),
                     text: content
                         .split_ascii_whitespace()
                         .collect::<Vec<_>>()
                         .join(" "),
                 });
+                Ok(())
             }
-            _ => {
-                // The commonest mistake: the two files given the other way round.
-                let hint = if keyword == "HIERARCHY" {
-                    " (a BVH file: the mesh comes first, personviewer MESH.obj MOTION.bvh)"
-                } else {
-                    ""
-                };
-                return Err(Error::parse(
-                    path,
-                    line_no,
-                    format!(
-                        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'{hint}",
-                        shorten(keyword)
-                    ),
-                ));
-            }
+            _ => Err(unknown_statement(at, keyword)),
         }
     }
 
-    // Forward references: now that every list is complete, every index must name an entry.
-    for (f, &line_no) in face_lines.iter().enumerate() {
-        for c in mesh.face(f) {
-            check_index(
-                path,
-                line_no,
-                c.v,
-                mesh.positions.len(),
-                ("vertex", "vertices"),
-            )?;
-            if let Some(vt) = c.vt {
-                check_index(
-                    path,
-                    line_no,
-                    vt,
-                    mesh.texcoords.len(),
-                    ("texture coordinate", "texture coordinates"),
-                )?;
-            }
-            if let Some(vn) = c.vn {
-                check_index(path, line_no, vn, mesh.normals.len(), ("normal", "normals"))?;
+    /// `v x y z [w | r g b]`.
+    fn vertex<'t>(&mut self, at: Place, mut fields: impl Iterator<Item = &'t str>) -> Result<()> {
+        let xyz = parse_numbers::<3>(at, &mut fields, "v", "x y z")?;
+        for value in xyz {
+            at.coordinate("a vertex coordinate", value)?;
+        }
+        let extra = rest_numbers(at, fields, "v")?;
+        if extra.len() > 4 {
+            return Err(at.error(format!(
+                "a 'v' line has 3, 4 or 6 numbers, found {}",
+                3 + extra.len()
+            )));
+        }
+        let mesh = &mut self.mesh;
+        if !extra.is_empty() {
+            mesh.position_extras
+                .push((mesh.positions.len() as u32, extra));
+        }
+        mesh.positions.push(DVec3::from_array(xyz));
+        check_count(at, mesh.positions.len(), "vertices")
+    }
+
+    /// `vn x y z`.
+    fn normal<'t>(&mut self, at: Place, mut fields: impl Iterator<Item = &'t str>) -> Result<()> {
+        let xyz = parse_numbers::<3>(at, &mut fields, "vn", "x y z")?;
+        let extra = fields.count();
+        if extra > 0 {
+            return Err(at.error(format!(
+                "a 'vn' line needs exactly 3 numbers (x y z), found {}",
+                3 + extra
+            )));
+        }
+        self.mesh.normals.push(DVec3::from_array(xyz));
+        check_count(at, self.mesh.normals.len(), "normals")
+    }
+
+    /// `vt u [v [w]]`.
+    fn texcoord<'t>(&mut self, at: Place, fields: impl Iterator<Item = &'t str>) -> Result<()> {
+        let uvw = rest_numbers(at, fields, "vt")?;
+        if uvw.is_empty() || uvw.len() > 3 {
+            return Err(at.error(format!(
+                "a 'vt' line has 1 to 3 numbers, found {}",
+                uvw.len()
+            )));
+        }
+        self.mesh.texcoords.push(uvw);
+        check_count(at, self.mesh.texcoords.len(), "texture coordinates")
+    }
+
+    /// `f c1 c2 c3 …`, at least 3 corners.
+    fn face<'t>(&mut self, at: Place, fields: impl Iterator<Item = &'t str>) -> Result<()> {
+        let start = self.mesh.corners.len();
+        for field in fields {
+            let corner = parse_corner(at, field, &self.mesh)?;
+            self.mesh.corners.push(corner);
+        }
+        let count = self.mesh.corners.len() - start;
+        if count < 3 {
+            return Err(at.error(format!("a face needs at least 3 corners, found {count}")));
+        }
+        check_count(at, self.mesh.corners.len(), "face corners")?;
+        self.mesh.face_start.push(self.mesh.corners.len() as u32);
+        self.face_lines.push(at.line);
+        Ok(())
+    }
+
+    /// The checks that need the whole file: every face index names an entry (forward
+    /// references), and there is a mesh at all.
+    fn finish(self, path: &Path, text: &str) -> Result<ObjMesh> {
+        let mesh = self.mesh;
+        for (f, &line_no) in self.face_lines.iter().enumerate() {
+            let at = Place::new(path, line_no);
+            for c in mesh.face(f) {
+                check_index(at, c.v, mesh.positions.len(), ("vertex", "vertices"))?;
+                if let Some(vt) = c.vt {
+                    check_index(
+                        at,
+                        vt,
+                        mesh.texcoords.len(),
+                        ("texture coordinate", "texture coordinates"),
+                    )?;
+                }
+                if let Some(vn) = c.vn {
+                    check_index(at, vn, mesh.normals.len(), ("normal", "normals"))?;
+                }
             }
         }
+        let end = Place::new(path, self.last_line.max(1));
+        if text.trim().is_empty() {
+            return Err(end.at(1).error("expected an OBJ mesh, found an empty file"));
+        }
+        if mesh.positions.is_empty() {
+            return Err(end.error("expected a mesh, found no vertices ('v' lines)"));
+        }
+        if mesh.face_count() == 0 {
+            return Err(end.error("expected a mesh, found no faces ('f' lines)"));
+        }
+        Ok(mesh)
     }
-    if text.trim().is_empty() {
-        return Err(Error::parse(
-            path,
-            1,
-            "expected an OBJ mesh, found an empty file",
-        ));
-    }
-    if mesh.positions.is_empty() {
-        return Err(Error::parse(
-            path,
-            last_line.max(1),
-            "expected a mesh, found no vertices ('v' lines)",
-        ));
-    }
-    if mesh.face_count() == 0 {
-        return Err(Error::parse(
-            path,
-            last_line.max(1),
-            "expected a mesh, found no faces ('f' lines)",
-        ));
-    }
-    Ok(mesh)
+}
+
+/// A line that starts with a word OBJ does not have.
+fn unknown_statement(at: Place, keyword: &str) -> Error {
+    // The commonest mistake: the two files given the other way round.
+    let hint = if keyword == "HIERARCHY" {
+        " (a BVH file: the mesh comes first, personviewer MESH.obj MOTION.bvh)"
+    } else {
+        ""
+    };
+    at.error(format!(
+        "expected an OBJ statement (v, vn, vt, f, g, o, …), found '{}'{hint}",
+        shorten(keyword)
+    ))
 }
 
 /// Indices are stored as u32 (GPU index buffers are u32 as well).
-fn check_count(path: &Path, line: usize, count: usize, what: &str) -> Result<()> {
+fn check_count(at: Place, count: usize, what: &str) -> Result<()> {
     if count > u32::MAX as usize / 2 {
-        Err(Error::parse(
-            path,
-            line,
-            format!("too many {what} (at most {})", u32::MAX / 2),
-        ))
+        Err(at.error(format!("too many {what} (at most {})", u32::MAX / 2)))
     } else {
         Ok(())
     }
 }
 
-fn check_index(
-    path: &Path,
-    line: usize,
-    index: u32,
-    count: usize,
-    (one, many): (&str, &str),
-) -> Result<()> {
+/// "face refers to vertex 9, but the file has 8 vertices".
+fn check_index(at: Place, index: u32, count: usize, (one, many): (&str, &str)) -> Result<()> {
     if (index as usize) < count {
         Ok(())
     } else {
-        Err(Error::parse(
-            path,
-            line,
-            format!(
-                "face refers to {one} {}, but the file has {count} {}",
-                index as u64 + 1,
-                if count == 1 { one } else { many }
-            ),
-        ))
+        Err(at.error(format!(
+            "face refers to {one} {}, but the file has {count} {}",
+            index as u64 + 1,
+            if count == 1 { one } else { many }
+        )))
     }
 }
 
-/// "1 vertex", "8 vertices", "3 normals".
+/// A field as a message quotes it: at most 24 characters, no control codes.
 fn shorten(text: &str) -> String {
     let mut out: String = text.chars().take(24).collect();
     if out.len() < text.len() {
@@ -253,9 +252,9 @@ fn shorten(text: &str) -> String {
         .collect()
 }
 
+/// The N numbers a statement needs (`names` in the message when they are missing).
 fn parse_numbers<'a, const N: usize>(
-    path: &Path,
-    line: usize,
+    at: Place,
     fields: &mut impl Iterator<Item = &'a str>,
     keyword: &str,
     names: &str,
@@ -263,32 +262,26 @@ fn parse_numbers<'a, const N: usize>(
     let mut values = [0.0; N];
     for (k, value) in values.iter_mut().enumerate() {
         let Some(field) = fields.next() else {
-            return Err(Error::parse(
-                path,
-                line,
-                format!("a '{keyword}' line needs {N} numbers ({names}), found {k}"),
-            ));
+            return Err(at.error(format!(
+                "a '{keyword}' line needs {N} numbers ({names}), found {k}"
+            )));
         };
-        *value = parse_finite(path, line, field)?;
+        *value = at.number(field)?;
     }
     Ok(values)
 }
 
+/// The remaining numbers of a statement, at most 8.
 fn rest_numbers<'a>(
-    path: &Path,
-    line: usize,
+    at: Place,
     fields: impl Iterator<Item = &'a str>,
     keyword: &str,
 ) -> Result<Vec<f64>> {
     let mut values = Vec::new();
     for field in fields {
-        values.push(parse_finite(path, line, field)?);
+        values.push(at.number(field)?);
         if values.len() > 8 {
-            return Err(Error::parse(
-                path,
-                line,
-                format!("too many numbers on a '{keyword}' line"),
-            ));
+            return Err(at.error(format!("too many numbers on a '{keyword}' line")));
         }
     }
     Ok(values)
@@ -296,50 +289,34 @@ fn rest_numbers<'a>(
 
 /// One face corner: `v`, `v/vt`, `v//vn` or `v/vt/vn`, 1-based or negative (relative to the
 /// entries read so far).
-fn parse_corner(path: &Path, line: usize, field: &str, mesh: &ObjMesh) -> Result<Corner> {
+fn parse_corner(at: Place, field: &str, mesh: &ObjMesh) -> Result<Corner> {
     let mut parts = field.split('/');
     let v = parts.next().unwrap_or("");
     let vt = parts.next();
     let vn = parts.next();
     if parts.next().is_some() {
-        return Err(Error::parse(
-            path,
-            line,
-            format!(
-                "expected a face corner v, v/vt, v//vn or v/vt/vn, found '{}'",
-                shorten(field)
-            ),
-        ));
+        return Err(at.error(format!(
+            "expected a face corner v, v/vt, v//vn or v/vt/vn, found '{}'",
+            shorten(field)
+        )));
     }
-    let v = resolve_index(path, line, v, mesh.positions.len(), "vertex", field)?;
+    let index = |text: &str, count: usize, what: &str| resolve_index(at, text, count, what, field);
+    let v = index(v, mesh.positions.len(), "vertex")?;
     let vt = match vt {
         None | Some("") => None,
-        Some(text) => Some(resolve_index(
-            path,
-            line,
-            text,
-            mesh.texcoords.len(),
-            "texture coordinate",
-            field,
-        )?),
+        Some(text) => Some(index(text, mesh.texcoords.len(), "texture coordinate")?),
     };
     let vn = match vn {
         None => None,
-        Some(text) => Some(resolve_index(
-            path,
-            line,
-            text,
-            mesh.normals.len(),
-            "normal",
-            field,
-        )?),
+        Some(text) => Some(index(text, mesh.normals.len(), "normal")?),
     };
     Ok(Corner { v, vt, vn })
 }
 
+/// A 1-based or negative (relative) index of a corner into a list of `count_so_far` entries,
+/// as a 0-based index.
 fn resolve_index(
-    path: &Path,
-    line: usize,
+    at: Place,
     text: &str,
     count_so_far: usize,
     what: &str,
@@ -348,50 +325,30 @@ fn resolve_index(
     let Ok(index) = text.parse::<i64>() else {
         let digits = text.strip_prefix('-').unwrap_or(text);
         if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
-            return Err(Error::parse(
-                path,
-                line,
-                format!("{what} index {} is out of range", shorten(text)),
-            ));
+            return Err(at.error(format!("{what} index {} is out of range", shorten(text))));
         }
-        return Err(Error::parse(
-            path,
-            line,
-            format!(
-                "expected a {what} index (a whole number), found '{}'",
-                shorten(field)
-            ),
-        ));
+        return Err(at.error(format!(
+            "expected a {what} index (a whole number), found '{}'",
+            shorten(field)
+        )));
     };
     if index == 0 {
-        return Err(Error::parse(
-            path,
-            line,
-            format!(
-                "{what} index 0 in '{}': OBJ indices start at 1",
-                shorten(field)
-            ),
-        ));
+        return Err(at.error(format!(
+            "{what} index 0 in '{}': OBJ indices start at 1",
+            shorten(field)
+        )));
     }
     if index < 0 {
         let back = index.unsigned_abs();
         if back as usize > count_so_far {
-            return Err(Error::parse(
-                path,
-                line,
-                format!(
-                    "relative {what} index {index} reaches before the first {what} ({count_so_far} read so far)"
-                ),
-            ));
+            return Err(at.error(format!(
+                "relative {what} index {index} reaches before the first {what} ({count_so_far} read so far)"
+            )));
         }
         return Ok((count_so_far - back as usize) as u32);
     }
     if index > u32::MAX as i64 / 2 {
-        return Err(Error::parse(
-            path,
-            line,
-            format!("{what} index {index} is out of range"),
-        ));
+        return Err(at.error(format!("{what} index {index} is out of range")));
     }
     Ok((index - 1) as u32)
 }

@@ -93,36 +93,55 @@ pub fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 /// offsets down a deep skeleton.
 pub const MAX_COORDINATE: f64 = 1e100;
 
-/// `value` (a coordinate read on `line`) if its magnitude is at most [`MAX_COORDINATE`].
-pub fn check_coordinate(path: &Path, line: usize, what: &str, value: f64) -> Result<f64> {
-    if value.abs() <= MAX_COORDINATE {
-        Ok(value)
-    } else {
-        Err(Error::parse(
-            path,
-            line,
-            format!("expected {what} within ±{MAX_COORDINATE:e} (distances are squared in f64), found {value:e}"),
-        ))
-    }
+/// Where a reader is: the file and the line. A reader carries one of these and makes its
+/// errors from it (`FILE:LINE: message`, SPEC §8), instead of passing the path into every
+/// helper.
+#[derive(Clone, Copy, Debug)]
+pub struct Place<'a> {
+    pub path: &'a Path,
+    pub line: usize,
 }
 
-/// A finite decimal number; `nan`, `inf` and anything that is not a number are errors.
-pub fn parse_finite(path: &Path, line: usize, field: &str) -> Result<f64> {
-    if let Some(value) = parse_short_decimal(field.as_bytes()) {
-        return Ok(value);
+impl<'a> Place<'a> {
+    pub fn new(path: &'a Path, line: usize) -> Place<'a> {
+        Place { path, line }
     }
-    match field.parse::<f64>() {
-        Ok(value) if value.is_finite() => Ok(value),
-        Ok(_) => Err(Error::parse(
-            path,
-            line,
-            format!("expected a finite number, found '{}'", printable(field)),
-        )),
-        Err(_) => Err(Error::parse(
-            path,
-            line,
-            format!("expected a number, found '{}'", printable(field)),
-        )),
+
+    /// The same file at another line.
+    pub fn at(self, line: usize) -> Place<'a> {
+        Place { line, ..self }
+    }
+
+    /// An error at this place.
+    pub fn error(self, message: impl Into<String>) -> Error {
+        Error::parse(self.path, self.line, message)
+    }
+
+    /// A finite decimal number; `nan`, `inf` and anything that is not a number are errors.
+    pub fn number(self, field: &str) -> Result<f64> {
+        if let Some(value) = parse_short_decimal(field.as_bytes()) {
+            return Ok(value);
+        }
+        match field.parse::<f64>() {
+            Ok(value) if value.is_finite() => Ok(value),
+            Ok(_) => Err(self.error(format!(
+                "expected a finite number, found '{}'",
+                printable(field)
+            ))),
+            Err(_) => Err(self.error(format!("expected a number, found '{}'", printable(field)))),
+        }
+    }
+
+    /// `value` (a coordinate, `what` in the message) if its magnitude is at most
+    /// [`MAX_COORDINATE`].
+    pub fn coordinate(self, what: &str, value: f64) -> Result<f64> {
+        if value.abs() <= MAX_COORDINATE {
+            Ok(value)
+        } else {
+            Err(self.error(format!(
+                "expected {what} within ±{MAX_COORDINATE:e} (distances are squared in f64), found {value:e}"
+            )))
+        }
     }
 }
 
