@@ -1,12 +1,15 @@
 //! Frame time of the viewer on its real per-frame path (SPEC §10, issue 3): person-small +
 //! rundive playing in a real window under its own Xvfb server, at 800×600 and 1280×720, wire
-//! and solid, with the split of each frame (GPU wait, acquire, skinning written straight into
-//! the mapped vertex slice, command recording, submit + present).
+//! and solid, each with one sample per pixel and with four (§11 multisampling, `--samples`),
+//! with the split of each frame (GPU wait, acquire, skinning written straight into the mapped
+//! vertex slice, command recording, submit + present).
 //!
 //! `cargo bench --bench frame_time`. Each configuration runs in a fresh process (winit allows
 //! one event loop per process) RUNS times; each run draws FRAMES frames after WARM_UP. Printed:
 //! the median over runs of each run's median, in milliseconds, frames per second, and the
-//! median over runs of each run's 90th percentile of the frame period.
+//! median over runs of each run's 90th percentile of the frame period; then, per size and
+//! mode, what four samples cost against one (the ratio of the median periods, and the median
+//! of the per-round ratios, the rounds being interleaved).
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -20,6 +23,8 @@ const RUNS: usize = 5;
 const WARM_UP: usize = 60;
 const FRAMES: usize = 400;
 const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
+/// Samples per pixel compared: none, and §11's four.
+const SAMPLES: [u32; 2] = [1, 4];
 
 fn data(name: &str) -> String {
     format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -49,7 +54,11 @@ const COLUMNS: [&str; 7] = [
 
 /// In the child: run the viewer and print one line per frame, the COLUMNS in ms.
 fn child(spec: &str) {
-    let (size, mode) = spec.split_once(' ').expect("child spec is 'WxH mode'");
+    let [size, mode, samples] = spec
+        .split(' ')
+        .collect::<Vec<_>>()
+        .try_into()
+        .expect("child spec is 'WxH mode samples'");
     let args = [
         data("person-small.obj"),
         data("rundive.bvh"),
@@ -57,6 +66,8 @@ fn child(spec: &str) {
         size.into(),
         "--mode".into(),
         mode.into(),
+        "--samples".into(),
+        samples.into(),
         "--quiet".into(),
     ];
     let config = parse_args(args).expect("benchmark arguments are valid");
@@ -153,13 +164,17 @@ fn main() {
         "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
     );
     println!(
-        "| size | mode | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
+        "| size | mode | samples | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
         COLUMNS.join(" | ")
     );
-    println!("|---|---|{}---|---|---|---|", "---|".repeat(COLUMNS.len()));
-    let configurations: Vec<(&str, DrawMode)> = ["800x600", "1280x720"]
+    println!(
+        "|---|---|---|{}---|---|---|---|",
+        "---|".repeat(COLUMNS.len())
+    );
+    let configurations: Vec<(&str, DrawMode, u32)> = ["800x600", "1280x720"]
         .into_iter()
         .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
+        .flat_map(|(size, mode)| SAMPLES.map(|samples| (size, mode, samples)))
         .collect();
     // per_run[configuration][column][run]. The runs of the configurations are interleaved,
     // so that a change in the machine's load (it is shared) falls on all of them alike.
@@ -171,10 +186,10 @@ fn main() {
     let mut cpu = vec![Vec::new(); configurations.len()];
     let mut server_cpu = vec![Vec::new(); configurations.len()];
     for _ in 0..RUNS {
-        for (c, (size, mode)) in configurations.iter().enumerate() {
+        for (c, (size, mode, samples)) in configurations.iter().enumerate() {
             let server_before = cpu_seconds(&xvfb_pid);
             let output = Command::new(&exe)
-                .env(CHILD, format!("{size} {}", mode.name()))
+                .env(CHILD, format!("{size} {} {samples}", mode.name()))
                 .env("DISPLAY", &display)
                 .output()
                 .expect("the benchmark child runs");
@@ -205,7 +220,9 @@ fn main() {
             }
         }
     }
-    for (c, (((size, mode), runs), slow)) in configurations
+    // The period of every run before the medians below sort the lists.
+    let periods: Vec<Vec<f64>> = per_run.iter().map(|runs| runs[0].clone()).collect();
+    for (c, (((size, mode, samples), runs), slow)) in configurations
         .iter()
         .zip(&mut per_run)
         .zip(&mut slow)
@@ -214,13 +231,48 @@ fn main() {
         let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
         let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
         println!(
-            "| {size} | {} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
+            "| {size} | {} | {samples} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
             mode.name(),
             cells.join(" | "),
             1e3 / medians[0],
             median(slow),
             median(&mut cpu[c]),
             median(&mut server_cpu[c])
+        );
+    }
+    print_sample_costs(&configurations, &periods);
+}
+
+/// Per size and mode: the median periods at each sample count against one sample, and the
+/// median over rounds of the ratio within a round (runs of one round are seconds apart, so
+/// that ratio is the least disturbed by the machine's load).
+fn print_sample_costs(configurations: &[(&str, DrawMode, u32)], periods: &[Vec<f64>]) {
+    println!();
+    println!("multisampling's cost: period with N samples / period with 1 (medians)");
+    println!(
+        "| size | mode | samples | period (ms) | fps | ratio of medians | median of round ratios |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (c, &(size, mode, samples)) in configurations.iter().enumerate() {
+        let Some(one) = configurations
+            .iter()
+            .position(|&(s, m, n)| s == size && m == mode && n == 1)
+        else {
+            continue;
+        };
+        let period = median(&mut periods[c].clone());
+        let base = median(&mut periods[one].clone());
+        let mut round_ratios: Vec<f64> = periods[c]
+            .iter()
+            .zip(&periods[one])
+            .map(|(n, one)| n / one)
+            .collect();
+        println!(
+            "| {size} | {} | {samples} | {period:.3} | {:.0} | {:.3} | {:.3} |",
+            mode.name(),
+            1e3 / period,
+            period / base,
+            median(&mut round_ratios)
         );
     }
 }

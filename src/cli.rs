@@ -67,9 +67,22 @@ pub struct Config {
     pub skin: SkinMethod,
     pub size: (u32, u32),
     pub validate: bool,
+    /// `--samples`: samples per pixel asked of the renderer (§11 anti-aliasing; 1 is none),
+    /// or `None` for the default of the action ([`RENDER_SAMPLES`], [`VIEWER_SAMPLES`]). The
+    /// renderer draws with fewer where the device offers fewer.
+    pub samples: Option<u32>,
     pub fps: f64,
     pub quiet: bool,
 }
+
+/// §11: `--render` draws with four samples where the device offers them.
+pub const RENDER_SAMPLES: u32 = 4;
+/// The viewer starts with one (no multisampling): four cost lavapipe the 120 frames per second
+/// of §10 (docs/antialiasing.md has the numbers); `m` turns [`RENDER_SAMPLES`] on.
+pub const VIEWER_SAMPLES: u32 = 1;
+/// The sample counts `--samples` takes (Vulkan's counts a device may offer for a 2D colour
+/// attachment, up to 8; 16 and above are rare and add little at these line widths).
+pub const SAMPLE_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
 pub const USAGE: &str = "\
 usage: personviewer MESH.obj MOTION.bvh [options]
@@ -85,6 +98,9 @@ skinning in a window. Options:
     --mode wire|solid   (default: solid)
     --skin linear|spherical|dq   (default: linear); also for --pose-out
     --size WxH          (default: 800x600)
+  --samples 1|2|4|8     anti-aliasing: samples per pixel (multisampling), 1 for none; fewer
+                        where the device has fewer (default: 4 for --render, 1 in the
+                        window, where the key m turns it on and off)
   --pose-out FILE.obj   no window: write the mesh skinned at --frame as an OBJ, then exit
   --validate            Khronos validation layer on; exit status 3 if it reported an error
   --fps N               playback speed in motion frames per second (default: 120)
@@ -93,6 +109,7 @@ skinning in a window. Options:
 
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
+m multisampling (anti-aliasing) on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
 fn usage_error(message: impl Into<String>) -> Error {
@@ -117,6 +134,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
         skin: SkinMethod::Linear,
         size: (800, 600),
         validate: false,
+        samples: None,
         fps: 120.0,
         quiet: false,
     };
@@ -179,6 +197,17 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
             "--size" => {
                 let text = value("--size")?;
                 config.size = parse_size(&text)?;
+            }
+            "--samples" => {
+                let text = value("--samples")?;
+                config.samples = match text.parse::<u32>() {
+                    Ok(n) if SAMPLE_COUNTS.contains(&n) => Some(n),
+                    _ => {
+                        return Err(usage_error(format!(
+                            "--samples is 1, 2, 4 or 8, found '{text}'"
+                        )))
+                    }
+                };
             }
             "--fps" => {
                 let text = value("--fps")?;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use crate::bvh::Bvh;
 use crate::camera::{figure_up, Camera};
-use crate::cli::{Config, DrawMode, FrameSelection};
+use crate::cli::{Config, DrawMode, FrameSelection, RENDER_SAMPLES};
 use crate::error::{Error, Result};
 use crate::outputs::write_atomically;
 use crate::pose::Poser;
@@ -108,6 +108,7 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
         let mut renderer = HeadlessRenderer::new(
             config.validate,
             config.size,
+            config.samples.unwrap_or(RENDER_SAMPLES),
             scene.mesh.positions.len(),
             scene.skeleton.bones.len(),
             &scene.triangles,

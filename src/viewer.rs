@@ -15,7 +15,7 @@ use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::camera::Camera;
-use crate::cli::{Config, DrawMode};
+use crate::cli::{Config, DrawMode, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::error::{Error, Result};
 use crate::headless::{initial_camera, push_constants, VALIDATION_FAILED};
 use crate::outputs::write_outputs;
@@ -175,6 +175,7 @@ impl Viewer<'_> {
         let renderer = unsafe {
             WindowRenderer::new(
                 self.config.validate,
+                self.config.samples.unwrap_or(VIEWER_SAMPLES),
                 display,
                 raw_window,
                 self.scene.mesh.positions.len(),
@@ -213,8 +214,14 @@ impl Viewer<'_> {
         let time = self
             .frame_time
             .map_or("-".into(), |t| format!("{:.1} ms", t.as_secs_f64() * 1e3));
+        let samples = self.renderer.as_ref().map_or(1, WindowRenderer::samples);
+        let antialiasing = if samples > 1 {
+            format!(" — {samples}× msaa")
+        } else {
+            String::new()
+        };
         window.set_title(&format!(
-            "personviewer — {frame} — {state} — {} — {} — {time}",
+            "personviewer — {frame} — {state} — {} — {}{antialiasing} — {time}",
             self.skin.name(),
             self.mode.name()
         ));
@@ -298,6 +305,7 @@ impl Viewer<'_> {
                 "L" => self.mode = DrawMode::Solid,
                 "l" => self.mode = DrawMode::Wire,
                 "w" => self.write_files(),
+                "m" => self.toggle_multisampling(),
                 "i" => self.camera.translate(DVec3::Z * -STEP),
                 "I" => self.camera.translate(DVec3::Z * STEP),
                 "t" => self.camera.rotate(DVec3::X, -TURN_DEGREES),
@@ -313,6 +321,19 @@ impl Viewer<'_> {
         self.update_title(true);
         if let Some(window) = &self.window {
             window.request_redraw();
+        }
+    }
+
+    /// §11 via `m`: multisampling on (the `--samples` count, or [`RENDER_SAMPLES`]) or off.
+    fn toggle_multisampling(&mut self) {
+        let on = self
+            .config
+            .samples
+            .filter(|&n| n > 1)
+            .unwrap_or(RENDER_SAMPLES);
+        if let Some(renderer) = self.renderer.as_mut() {
+            let wanted = if renderer.samples() > 1 { 1 } else { on };
+            renderer.set_samples(wanted);
         }
     }
 

@@ -1,13 +1,15 @@
 //! The explicit Vulkan renderer (SPEC §6, §9, §10), in layers that are types, one file each
 //! (hypermine style): [`core::Core`] (entry, instance, validation messenger) →
 //! [`device::Base`] (physical device, device, queue, allocator) → [`swapchain::SwapchainState`]
-//! or [`offscreen::OffscreenTarget`] → [`pipelines::Pipelines`] → [`frames`] (frames in flight
+//! or [`offscreen::OffscreenTarget`] (each with its [`attachments::DrawAttachments`]: depth and
+//! the multisampled colour of §11) → [`pipelines::Pipelines`] → [`frames`] (frames in flight
 //! and the host-visible vertex ring the skinning writes into). [`window::WindowRenderer`] and
 //! [`offscreen::HeadlessRenderer`] own a whole stack each.
 //!
 //! The renderer knows nothing of OBJ or BVH: it draws a triangle list and a line list over
 //! [`crate::frame::Vertex`] records that the caller fills every frame.
 
+pub mod attachments;
 pub mod core;
 pub mod device;
 pub mod frames;

@@ -1,10 +1,12 @@
 //! The headless target (SPEC §9 `--render`): the same pipelines draw into an offscreen
-//! R8G8B8A8 colour image and a depth image; the colour is copied into a host-visible buffer
-//! and read back as RGBA rows. Needs no surface, so it runs on lavapipe with no display.
+//! R8G8B8A8 colour image (through multisampled attachments resolved into it, §11) and a depth
+//! image; the colour is copied into a host-visible buffer and read back as RGBA rows. Needs no
+//! surface, so it runs on lavapipe with no display.
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::attachments::{supported_samples, DrawAttachments};
 use super::core::Core;
 use super::device::{Base, GpuBuffer, GpuImage};
 use super::frames::{FigureBuffers, Frame};
@@ -16,28 +18,35 @@ use crate::frame::Vertex;
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
-/// Colour and depth images, the render pass and framebuffer over them, and the readback
-/// buffer.
+/// The colour image the picture ends in, the draw attachments (depth, and the multisampled
+/// colour resolved into `colour`), the render pass and framebuffer over them, and the
+/// readback buffer.
 pub struct OffscreenTarget {
     pub extent: vk::Extent2D,
     pub render_pass: vk::RenderPass,
     colour: GpuImage,
-    depth: GpuImage,
+    attachments: DrawAttachments,
     framebuffer: vk::Framebuffer,
     readback: GpuBuffer,
 }
 
 impl OffscreenTarget {
-    pub fn new(base: &mut Base, extent: vk::Extent2D) -> Result<OffscreenTarget> {
+    /// A target of `extent` pixels drawn with `samples` samples per pixel (one the device
+    /// offers: [`supported_samples`]).
+    pub fn new(
+        base: &mut Base,
+        extent: vk::Extent2D,
+        samples: vk::SampleCountFlags,
+    ) -> Result<OffscreenTarget> {
         let mut target = OffscreenTarget {
             extent,
             render_pass: vk::RenderPass::null(),
             colour: GpuImage::null(),
-            depth: GpuImage::null(),
+            attachments: DrawAttachments::null(),
             framebuffer: vk::Framebuffer::null(),
             readback: GpuBuffer::null(),
         };
-        match target.create_parts(base) {
+        match target.create_parts(base, samples) {
             Ok(()) => Ok(target),
             Err(e) => {
                 // SAFETY: nothing was submitted; null parts are skipped.
@@ -47,12 +56,13 @@ impl OffscreenTarget {
         }
     }
 
-    fn create_parts(&mut self, base: &mut Base) -> Result<()> {
+    fn create_parts(&mut self, base: &mut Base, samples: vk::SampleCountFlags) -> Result<()> {
         let extent = self.extent;
         self.render_pass = create_render_pass(
             &base.device,
             COLOUR_FORMAT,
             base.depth_format,
+            samples,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
         )?;
         self.colour = base.create_image(
@@ -62,27 +72,13 @@ impl OffscreenTarget {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
-        self.depth = base.create_image(
-            "offscreen depth",
+        self.attachments = DrawAttachments::new(base, "offscreen", extent, COLOUR_FORMAT, samples)?;
+        self.framebuffer = self.attachments.create_framebuffer(
+            &base.device,
+            self.render_pass,
+            self.colour.view,
             extent,
-            base.depth_format,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            vk::ImageAspectFlags::DEPTH,
         )?;
-        let views = [self.colour.view, self.depth.view];
-        // SAFETY: plain Vulkan call.
-        self.framebuffer = unsafe {
-            base.device.create_framebuffer(
-                &vk::FramebufferCreateInfo::default()
-                    .render_pass(self.render_pass)
-                    .attachments(&views)
-                    .width(extent.width)
-                    .height(extent.height)
-                    .layers(1),
-                None,
-            )
-        }
-        .map_err(vk_error("creating the offscreen framebuffer"))?;
         self.readback = base.create_buffer(
             "offscreen readback",
             u64::from(extent.width) * u64::from(extent.height) * 4,
@@ -99,7 +95,7 @@ impl OffscreenTarget {
         unsafe {
             base.device.destroy_framebuffer(self.framebuffer, None);
             self.readback.destroy(base);
-            self.depth.destroy(base);
+            self.attachments.destroy(base);
             self.colour.destroy(base);
             base.device.destroy_render_pass(self.render_pass, None);
         }
@@ -118,10 +114,13 @@ pub struct HeadlessRenderer {
 }
 
 impl HeadlessRenderer {
-    /// A renderer for a figure of `mesh_vertex_count` vertices and `bone_count` bones.
+    /// A renderer for a figure of `mesh_vertex_count` vertices and `bone_count` bones, with
+    /// up to `samples` samples per pixel (1: no multisampling; fewer where the device offers
+    /// fewer, see [`Self::samples`]).
     pub fn new(
         validate: bool,
         size: (u32, u32),
+        samples: u32,
         mesh_vertex_count: usize,
         bone_count: usize,
         triangles: &[[u32; 3]],
@@ -135,8 +134,9 @@ impl HeadlessRenderer {
         };
         // A step that fails frees what the earlier steps made before `base` and `core` drop:
         // the device must not be destroyed with objects alive (--validate would say so).
-        let mut target = OffscreenTarget::new(&mut base, extent)?;
-        let mut pipelines = match Pipelines::new(&base.device, target.render_pass) {
+        let samples = supported_samples(&core, &base, samples, COLOUR_FORMAT);
+        let mut target = OffscreenTarget::new(&mut base, extent, samples)?;
+        let mut pipelines = match Pipelines::new(&base.device, target.render_pass, samples) {
             Ok(p) => p,
             Err(e) => {
                 // SAFETY: nothing was submitted.
@@ -165,6 +165,11 @@ impl HeadlessRenderer {
             base,
             _core: core,
         })
+    }
+
+    /// The samples per pixel the pictures are drawn with.
+    pub fn samples(&self) -> u32 {
+        self.target.attachments.samples.as_raw()
     }
 
     /// The vertex slice the next [`Self::render`] draws: mesh `[..V]`, bone endpoints `[V..]`.

@@ -1,7 +1,9 @@
 //! The render pass and the two pipelines of SPEC §6: a line list (every mesh edge once plus
 //! the bones) and a depth-tested triangle list with smooth normals and push-constant lighting.
 //! The same objects serve the window and the offscreen target; only the render pass's final
-//! layout differs.
+//! layout differs. Above one sample per pixel (§11 anti-aliasing) the pass draws into
+//! multisampled attachments and resolves the colour into the target at its end, and the
+//! pipelines rasterise with the same sample count.
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
@@ -28,34 +30,61 @@ const MESH_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh.frag.spv
 const LINE_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/line.vert.spv"));
 const LINE_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/line.frag.spv"));
 
-/// One colour and one depth attachment, cleared to black and far; the colour ends in
-/// `final_layout` (PRESENT_SRC for a swapchain, TRANSFER_SRC for the readback copy).
+/// At one sample: one colour and one depth attachment, cleared to black and far; the colour
+/// ends in `final_layout` (PRESENT_SRC for a swapchain, TRANSFER_SRC for the readback copy).
+/// Above: a multisampled colour and depth, cleared and never stored, and the target as a
+/// resolve attachment that receives the average of each pixel's samples and ends in
+/// `final_layout`. The attachment order is [`super::attachments::DrawAttachments`]'s.
 pub fn create_render_pass(
     device: &ash::Device,
     colour_format: vk::Format,
     depth_format: vk::Format,
+    samples: vk::SampleCountFlags,
     final_layout: vk::ImageLayout,
 ) -> Result<vk::RenderPass> {
-    let attachments = [
-        vk::AttachmentDescription::default()
-            .format(colour_format)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(final_layout),
-        vk::AttachmentDescription::default()
-            .format(depth_format)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
+    let multisampled = samples != vk::SampleCountFlags::TYPE_1;
+    let drawn_colour = vk::AttachmentDescription::default()
+        .format(colour_format)
+        .samples(samples)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED);
+    let drawn_colour = if multisampled {
+        // Only the resolved pixels are kept.
+        drawn_colour
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
-    ];
+            .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+    } else {
+        drawn_colour
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .final_layout(final_layout)
+    };
+    let depth = vk::AttachmentDescription::default()
+        .format(depth_format)
+        .samples(samples)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+    // Every pixel of the target is written by the resolve: its old contents do not matter.
+    let resolve_target = vk::AttachmentDescription::default()
+        .format(colour_format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout);
+    let all_attachments = [drawn_colour, depth, resolve_target];
+    let attachments = if multisampled {
+        &all_attachments[..]
+    } else {
+        &all_attachments[..2]
+    };
     let colour_ref = [vk::AttachmentReference {
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -64,13 +93,23 @@ pub fn create_render_pass(
         attachment: 1,
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
-    let subpass = [vk::SubpassDescription::default()
+    let resolve_ref = [vk::AttachmentReference {
+        attachment: 2,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let subpass = vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&colour_ref)
-        .depth_stencil_attachment(&depth_ref)];
+        .depth_stencil_attachment(&depth_ref);
+    let subpass = [if multisampled {
+        subpass.resolve_attachments(&resolve_ref)
+    } else {
+        subpass
+    }];
     // Waits for the previous use of the attachments (the swapchain image's acquire, the last
-    // frame's depth writes) before clearing them; and makes the colour writes visible to the
-    // readback copy after the pass.
+    // frame's colour and depth writes: the multisampled images and the depth image are shared
+    // by the frames in flight) before clearing them; and makes the colour writes (the resolve
+    // is one) visible to the readback copy after the pass.
     let dependencies = [
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
@@ -83,7 +122,10 @@ pub fn create_render_pass(
                 vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
                     | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS,
             )
-            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .src_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            )
             .dst_access_mask(
                 vk::AccessFlags::COLOR_ATTACHMENT_WRITE
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
@@ -97,7 +139,7 @@ pub fn create_render_pass(
             .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
     ];
     let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
+        .attachments(attachments)
         .subpasses(&subpass)
         .dependencies(&dependencies);
     // SAFETY: plain Vulkan call.
@@ -121,7 +163,12 @@ impl Pipelines {
         }
     }
 
-    pub fn new(device: &ash::Device, render_pass: vk::RenderPass) -> Result<Pipelines> {
+    /// Pipelines for `render_pass`, rasterising `samples` samples per pixel (the pass's).
+    pub fn new(
+        device: &ash::Device,
+        render_pass: vk::RenderPass,
+        samples: vk::SampleCountFlags,
+    ) -> Result<Pipelines> {
         let ranges = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
@@ -148,6 +195,7 @@ impl Pipelines {
                 LINE_VERT,
                 LINE_FRAG,
                 vk::PrimitiveTopology::LINE_LIST,
+                samples,
             )?;
             pipelines.mesh = create_pipeline(
                 device,
@@ -156,6 +204,7 @@ impl Pipelines {
                 MESH_VERT,
                 MESH_FRAG,
                 vk::PrimitiveTopology::TRIANGLE_LIST,
+                samples,
             )?;
             Ok(())
         })();
@@ -198,6 +247,7 @@ fn create_pipeline(
     vertex_spirv: &[u8],
     fragment_spirv: &[u8],
     topology: vk::PrimitiveTopology,
+    samples: vk::SampleCountFlags,
 ) -> Result<vk::Pipeline> {
     let vertex = create_shader(device, vertex_spirv)?;
     let fragment = match create_shader(device, fragment_spirv) {
@@ -258,8 +308,10 @@ fn create_pipeline(
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    // Coverage is sampled per sample, shading once per pixel (no sample shading): the
+    // edges of triangles and lines are smoothed, at little more fragment work.
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)

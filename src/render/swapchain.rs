@@ -1,11 +1,13 @@
-//! The window's swapchain state: the swapchain, a view and framebuffer per image, one depth
-//! image, and a render-finished semaphore per image (presentation holds it until the image
+//! The window's swapchain state: the swapchain, a view and framebuffer per image, one set of
+//! draw attachments (depth, and the multisampled colour resolved into the swapchain image,
+//! §11), and a render-finished semaphore per image (presentation holds it until the image
 //! comes back, so it cannot belong to a frame in flight). Rebuilt, passing the old
 //! swapchain, on resize, suboptimal and out-of-date.
 
 use ash::vk;
 
-use super::device::{subresource_range, Base, GpuImage};
+use super::attachments::DrawAttachments;
+use super::device::{subresource_range, Base};
 use super::vk_error;
 use crate::error::Result;
 
@@ -29,7 +31,7 @@ pub struct SwapchainState {
     pub framebuffers: Vec<vk::Framebuffer>,
     /// Per swapchain image: signalled by the submission that drew it, waited on by present.
     pub render_finished: Vec<vk::Semaphore>,
-    depth: GpuImage,
+    attachments: DrawAttachments,
 }
 
 /// What a swapchain is made from, fixed for the window's life.
@@ -40,6 +42,8 @@ pub struct SurfaceTarget<'a> {
     pub format: vk::SurfaceFormatKHR,
     pub present_mode: vk::PresentModeKHR,
     pub render_pass: vk::RenderPass,
+    /// Samples per pixel of the render pass (one the device offers).
+    pub samples: vk::SampleCountFlags,
 }
 
 impl SwapchainState {
@@ -98,25 +102,19 @@ impl SwapchainState {
         // SAFETY: plain Vulkan query on the swapchain just made.
         let images = unsafe { target.loader.get_swapchain_images(swapchain) }
             .map_err(vk_error("listing swapchain images"))?;
-        let depth = base
-            .create_image(
-                "window depth",
-                extent,
-                base.depth_format,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-                vk::ImageAspectFlags::DEPTH,
-            )
-            .inspect_err(|_| {
-                // SAFETY: the new swapchain has not been used.
-                unsafe { target.loader.destroy_swapchain(swapchain, None) };
-            })?;
+        let attachments =
+            DrawAttachments::new(base, "window", extent, target.format.format, target.samples)
+                .inspect_err(|_| {
+                    // SAFETY: the new swapchain has not been used.
+                    unsafe { target.loader.destroy_swapchain(swapchain, None) };
+                })?;
         let mut state = SwapchainState {
             swapchain,
             extent,
             views: Vec::new(),
             framebuffers: Vec::new(),
             render_finished: Vec::new(),
-            depth,
+            attachments,
         };
         for &image in &images {
             // SAFETY: plain Vulkan calls; what is made is pushed into `state` at once, so the
@@ -134,19 +132,12 @@ impl SwapchainState {
                     )
                     .map_err(vk_error("creating a swapchain image view"))?;
                 state.views.push(view);
-                let attachments = [view, state.depth.view];
-                let framebuffer = base
-                    .device
-                    .create_framebuffer(
-                        &vk::FramebufferCreateInfo::default()
-                            .render_pass(target.render_pass)
-                            .attachments(&attachments)
-                            .width(extent.width)
-                            .height(extent.height)
-                            .layers(1),
-                        None,
-                    )
-                    .map_err(vk_error("creating a framebuffer"))?;
+                let framebuffer = state.attachments.create_framebuffer(
+                    &base.device,
+                    target.render_pass,
+                    view,
+                    extent,
+                )?;
                 state.framebuffers.push(framebuffer);
                 let semaphore = base
                     .device
@@ -178,7 +169,7 @@ impl SwapchainState {
             for &view in &self.views {
                 base.device.destroy_image_view(view, None);
             }
-            self.depth.destroy(base);
+            self.attachments.destroy(base);
             loader.destroy_swapchain(self.swapchain, None);
         }
         self.render_finished.clear();

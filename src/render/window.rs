@@ -1,13 +1,16 @@
 //! The windowed renderer: the layers of [`super`] over a window surface, with two frames in
 //! flight. Each frame: wait for its fence, acquire an image, let the caller write the vertex
 //! slice, record, submit, present. Out-of-date and suboptimal swapchains are rebuilt before
-//! the next acquire; a window with no area draws nothing until it has one again.
+//! the next acquire; a window with no area draws nothing until it has one again. A change of
+//! the sample count (§11 multisampling, [`WindowRenderer::set_samples`]) is made at that
+//! rebuild too: new render pass and pipelines, then the swapchain's attachments for them.
 
 use std::time::{Duration, Instant};
 
 use ash::vk;
 use winit::raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
+use super::attachments::supported_samples;
 use super::core::Core;
 use super::device::Base;
 use super::frames::{FigureBuffers, Frame, FRAMES_IN_FLIGHT};
@@ -52,6 +55,10 @@ pub struct WindowRenderer {
     pipelines: Pipelines,
     swapchain: Option<SwapchainState>,
     render_pass: vk::RenderPass,
+    /// Samples per pixel of the render pass, the pipelines and the swapchain's attachments.
+    samples: vk::SampleCountFlags,
+    /// What `set_samples` asked for (one the device offers); made at the next rebuild.
+    wanted_samples: vk::SampleCountFlags,
     format: vk::SurfaceFormatKHR,
     present_mode: vk::PresentModeKHR,
     swapchain_loader: ash::khr::swapchain::Device,
@@ -66,11 +73,16 @@ pub struct WindowRenderer {
 }
 
 impl WindowRenderer {
+    /// A renderer for a figure of `mesh_vertex_count` vertices and `bone_count` bones, with
+    /// up to `samples` samples per pixel (1: no multisampling; fewer where the device offers
+    /// fewer, see [`Self::samples`]).
+    ///
     /// # Safety
     /// `display` and `window` are valid handles of a window that outlives the renderer.
     #[allow(clippy::too_many_arguments)]
     pub unsafe fn new(
         validate: bool,
+        samples: u32,
         display: RawDisplayHandle,
         window: RawWindowHandle,
         mesh_vertex_count: usize,
@@ -113,6 +125,7 @@ impl WindowRenderer {
             )
         };
         let format = choose_surface_format(&formats);
+        let samples = supported_samples(&core, &base, samples, format.format);
         // FIFO paces the loop by the display and is always there; MAILBOX, where offered,
         // keeps that pacing with less latency.
         let present_mode = if modes.contains(&vk::PresentModeKHR::MAILBOX) {
@@ -126,6 +139,8 @@ impl WindowRenderer {
             pipelines: Pipelines::null(),
             swapchain: None,
             render_pass: vk::RenderPass::null(),
+            samples,
+            wanted_samples: samples,
             format,
             present_mode,
             swapchain_loader,
@@ -142,9 +157,10 @@ impl WindowRenderer {
             &renderer.base.device,
             format.format,
             renderer.base.depth_format,
+            samples,
             vk::ImageLayout::PRESENT_SRC_KHR,
         )?;
-        renderer.pipelines = Pipelines::new(&renderer.base.device, renderer.render_pass)?;
+        renderer.pipelines = Pipelines::new(&renderer.base.device, renderer.render_pass, samples)?;
         renderer.figure = FigureBuffers::new(
             &mut renderer.base,
             mesh_vertex_count,
@@ -159,6 +175,23 @@ impl WindowRenderer {
         Ok(renderer)
     }
 
+    /// The samples per pixel the window is drawn with (from the next frame on, after
+    /// [`Self::set_samples`]).
+    pub fn samples(&self) -> u32 {
+        self.wanted_samples.as_raw()
+    }
+
+    /// Draws from the next frame on with up to `requested` samples per pixel (1: no
+    /// multisampling; fewer where the device offers fewer). Returns the count it will use.
+    pub fn set_samples(&mut self, requested: u32) -> u32 {
+        self.wanted_samples =
+            supported_samples(&self.core, &self.base, requested, self.format.format);
+        if self.wanted_samples != self.samples {
+            self.needs_rebuild = true;
+        }
+        self.wanted_samples.as_raw()
+    }
+
     /// The window changed size: rebuild the swapchain before the next acquire.
     pub fn resized(&mut self) {
         self.needs_rebuild = true;
@@ -168,6 +201,19 @@ impl WindowRenderer {
         // SAFETY: plain Vulkan call; after it no frame uses the old swapchain's objects.
         unsafe { self.base.device.device_wait_idle() }
             .map_err(vk_error("waiting for the device"))?;
+        // A new sample count: a new pass and pipelines first (on failure the old ones stay
+        // whole), the old ones destroyed after the framebuffers made for them.
+        let replaced = if self.wanted_samples != self.samples {
+            let (pass, pipelines) =
+                create_pass_and_pipelines(&self.base, self.format.format, self.wanted_samples)?;
+            self.samples = self.wanted_samples;
+            Some((
+                std::mem::replace(&mut self.render_pass, pass),
+                std::mem::replace(&mut self.pipelines, pipelines),
+            ))
+        } else {
+            None
+        };
         let old = self.swapchain.take();
         let target = SurfaceTarget {
             loader: &self.swapchain_loader,
@@ -176,6 +222,7 @@ impl WindowRenderer {
             format: self.format,
             present_mode: self.present_mode,
             render_pass: self.render_pass,
+            samples: self.samples,
         };
         let made = SwapchainState::new(
             &mut self.base,
@@ -187,6 +234,13 @@ impl WindowRenderer {
         if let Some(mut old) = old {
             // SAFETY: the device is idle; the new swapchain has taken over the surface.
             unsafe { old.destroy(&mut self.base, &self.swapchain_loader) };
+        }
+        if let Some((pass, mut pipelines)) = replaced {
+            // SAFETY: the device is idle and the framebuffers of this pass are gone.
+            unsafe {
+                pipelines.destroy(&self.base.device);
+                self.base.device.destroy_render_pass(pass, None);
+            }
         }
         self.swapchain = made?;
         self.needs_rebuild = false;
@@ -325,6 +379,29 @@ impl WindowRenderer {
         self.next_frame = (self.next_frame + 1) % FRAMES_IN_FLIGHT;
         timings.total = start.elapsed();
         Ok(DrawOutcome::Drawn(timings))
+    }
+}
+
+/// The window's render pass (ending in PRESENT_SRC) and its pipelines, for `samples`.
+fn create_pass_and_pipelines(
+    base: &Base,
+    format: vk::Format,
+    samples: vk::SampleCountFlags,
+) -> Result<(vk::RenderPass, Pipelines)> {
+    let pass = create_render_pass(
+        &base.device,
+        format,
+        base.depth_format,
+        samples,
+        vk::ImageLayout::PRESENT_SRC_KHR,
+    )?;
+    match Pipelines::new(&base.device, pass, samples) {
+        Ok(pipelines) => Ok((pass, pipelines)),
+        Err(e) => {
+            // SAFETY: nothing used the pass.
+            unsafe { base.device.destroy_render_pass(pass, None) };
+            Err(e)
+        }
     }
 }
 
