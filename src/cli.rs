@@ -326,8 +326,20 @@ mod tests {
     #[test]
     fn render_options_are_read() {
         let config = parse(&[
-            "a.obj", "--render", "x{}.png", "b.bvh", "--frames", "0:427:10", "--mode", "wire",
-            "--skin", "dq", "--size", "320x200",
+            "a.obj",
+            "--render",
+            "x{}.png",
+            "b.bvh",
+            "--frames",
+            "0:427:10",
+            "--mode",
+            "wire",
+            "--skin",
+            "dq",
+            "--size",
+            "320x200",
+            "--samples",
+            "8",
         ])
         .expect("valid render invocation");
         assert_eq!(
@@ -347,6 +359,12 @@ mod tests {
         assert_eq!(config.mode, DrawMode::Wire);
         assert_eq!(config.skin, SkinMethod::DualQuaternion);
         assert_eq!(config.size, (320, 200));
+        assert_eq!(config.samples, Some(8));
+        assert_eq!(
+            parse(&["a.obj", "b.bvh"]).ok().map(|c| c.samples),
+            Some(None),
+            "no --samples: each action's own default"
+        );
     }
 
     #[test]
@@ -355,6 +373,11 @@ mod tests {
             (vec!["a.obj"], "expected two files"),
             (vec!["a.obj", "b.bvh", "--frames", "1:2:0"], "STEP ≥ 1"),
             (vec!["a.obj", "b.bvh", "--size", "0x10"], "1 to 8192"),
+            (vec!["a.obj", "b.bvh", "--samples", "3"], "1, 2, 4 or 8"),
+            (
+                vec!["a.obj", "b.bvh", "--samples"],
+                "--samples needs a value",
+            ),
             (
                 vec!["a.obj", "b.bvh", "--fps", "nan"],
                 "frames per second > 0",

@@ -1,6 +1,7 @@
 //! The real viewer window under Xvfb, driven by real key presses (xdotool, XTEST) with the
-//! validation layer on (SPEC §6, §10): playback, stop, draw modes, camera keys, `w`, resize
-//! and `q`, each checked on screenshots of the window (ImageMagick `import`).
+//! validation layer on (SPEC §6, §10, §11): playback, stop, draw modes, multisampling (`m`),
+//! camera keys, `w`, resize and `q`, each checked on screenshots of the window (ImageMagick
+//! `import`).
 //!
 //! Needs `Xvfb`, `xdotool` and `import` (the README's test command installs them); fails
 //! with a message naming what is missing.
@@ -185,6 +186,16 @@ impl Drop for Viewer<'_> {
     }
 }
 
+/// Pixels of a white-on-black wire frame that 1, 2 or 3 of 4 samples cover (grey 64, 128 or
+/// 191, within 1 for rounding): none with one sample per pixel.
+fn partly_covered(picture: &Picture) -> usize {
+    picture
+        .rgb
+        .chunks_exact(3)
+        .filter(|p| [64u8, 128, 191].iter().any(|&g| p[0].abs_diff(g) <= 1))
+        .count()
+}
+
 fn centre(picture: &Picture, what: &str) -> (f64, f64) {
     picture
         .lit_centre()
@@ -246,9 +257,30 @@ fn the_window_obeys_the_keys_of_section_6() {
     for p in wire.rgb.chunks_exact(3) {
         assert!(
             p == [0, 0, 0] || p == [255, 255, 255],
-            "wire is white on black, found {p:?}"
+            "wire is white on black with 1 sample (the viewer's default), found {p:?}"
         );
     }
+    // m: 4 samples (§11), the lines anti-aliased (pixels partly covered: 64, 128, 191 of
+    // white), the title says so; m again: 1 sample, the first wire picture again.
+    viewer.key("m", 1);
+    wait_for("m to show msaa in the title", || {
+        viewer.title().contains("4× msaa").then_some(())
+    });
+    let smooth = viewer.settled();
+    let partial = partly_covered(&smooth);
+    assert!(
+        partial > 200,
+        "m turns multisampling on: the wire frame shows partly covered pixels, found {partial}"
+    );
+    viewer.key("m", 1);
+    wait_for("m again to bring back the aliased wire frame", || {
+        (viewer.screenshot() == wire).then_some(())
+    });
+    assert!(
+        !viewer.title().contains("msaa"),
+        "the title drops msaa: {}",
+        viewer.title()
+    );
     viewer.key("L", 1);
     wait_for("L to bring back the solid picture", || {
         (viewer.screenshot() == rest).then_some(())
@@ -403,8 +435,13 @@ fn the_window_obeys_the_keys_of_section_6() {
         "the viewer survives being hidden"
     );
 
-    // Resizing keeps drawing, at the new size.
+    // Resizing keeps drawing, at the new size; with multisampling on, so that its images are
+    // rebuilt with the swapchain.
     viewer.key("s", 1);
+    viewer.key("m", 1);
+    wait_for("m to turn multisampling on before the resize", || {
+        viewer.title().contains("msaa").then_some(())
+    });
     display.tool("xdotool", &["windowsize", &viewer.window, "500", "700"]);
     let resized = wait_for("the window to redraw at 500x700", || {
         let shot = viewer.screenshot();
@@ -414,6 +451,15 @@ fn the_window_obeys_the_keys_of_section_6() {
     assert!(
         bx0 > 0 && by0 > 0 && bx1 < 499 && by1 < 699,
         "nothing is lost in a narrower window: box ({bx0},{by0})–({bx1},{by1})"
+    );
+    viewer.key("l", 1);
+    let resized_wire = wait_for("the multisampled wire frame at 500x700", || {
+        let shot = viewer.screenshot();
+        (shot.width == 500 && partly_covered(&shot) > 100).then_some(shot)
+    });
+    assert!(
+        resized_wire.lit_count() > 200,
+        "the wire frame is drawn after the resize"
     );
 
     // q: exit status 0, and no validation error all along (teardown included).

@@ -172,6 +172,11 @@ impl HeadlessRenderer {
         self.target.attachments.samples.as_raw()
     }
 
+    /// The Vulkan device's name (lavapipe: "llvmpipe (LLVM …)").
+    pub fn device_name(&self) -> &str {
+        &self.base.device_name
+    }
+
     /// The vertex slice the next [`Self::render`] draws: mesh `[..V]`, bone endpoints `[V..]`.
     /// `render` waits for its submission, so the slice is free whenever this is called.
     pub fn vertices_mut(&mut self) -> &mut [Vertex] {

@@ -15,6 +15,9 @@ pub const MESH_SMALL: &str = concat!(
     "/../shared/data/person-small.obj"
 );
 pub const MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/rundive.bvh");
+/// The project's own default figure (SPEC §10): tests with it need no course data.
+pub const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
+pub const FIGURE_MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.bvh");
 pub const BINARY: &str = env!("CARGO_BIN_EXE_personviewer");
 
 /// An 8-bit RGB picture.
@@ -98,6 +101,15 @@ impl Picture {
             }
         }
         (n > 0.0).then(|| (sx / n, sy / n))
+    }
+
+    /// How many pixels have each grey level (the red channel; the pictures are grey).
+    pub fn grey_histogram(&self) -> [usize; 256] {
+        let mut counts = [0; 256];
+        for p in self.rgb.chunks_exact(3) {
+            counts[p[0] as usize] += 1;
+        }
+        counts
     }
 
     /// Distinct grey levels among lit pixels.
