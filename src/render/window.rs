@@ -153,14 +153,8 @@ impl WindowRenderer {
             core,
         };
         // From here on, Drop tears down whatever was made if a step fails.
-        renderer.render_pass = create_render_pass(
-            &renderer.base.device,
-            format.format,
-            renderer.base.depth_format,
-            samples,
-            vk::ImageLayout::PRESENT_SRC_KHR,
-        )?;
-        renderer.pipelines = Pipelines::new(&renderer.base.device, renderer.render_pass, samples)?;
+        (renderer.render_pass, renderer.pipelines) =
+            create_pass_and_pipelines(&renderer.base, format.format, samples)?;
         renderer.figure = FigureBuffers::new(
             &mut renderer.base,
             mesh_vertex_count,
