@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use crate::error::Error;
-use crate::render::DrawMode;
+use crate::render::{DrawMode, SAMPLE_COUNTS};
 use crate::skinning::SkinMethod;
 
 /// What the invocation asks for.
@@ -52,9 +52,19 @@ pub struct Config {
     pub skin: SkinMethod,
     pub size: (u32, u32),
     pub validate: bool,
+    /// `--samples`: samples per pixel asked of the renderer (§11 anti-aliasing; 1 is none),
+    /// or `None` for the default of the action ([`RENDER_SAMPLES`], [`VIEWER_SAMPLES`]). The
+    /// renderer draws with fewer where the device offers fewer.
+    pub samples: Option<u32>,
     pub fps: f64,
     pub quiet: bool,
 }
+
+/// §11: `--render` draws with four samples where the device offers them.
+pub const RENDER_SAMPLES: u32 = 4;
+/// The viewer starts with one (no multisampling): four cost lavapipe the 120 frames per second
+/// of §10 (docs/antialiasing.md has the numbers); `m` turns [`RENDER_SAMPLES`] on.
+pub const VIEWER_SAMPLES: u32 = 1;
 
 pub const USAGE: &str = "\
 usage: personviewer MESH.obj MOTION.bvh [options]
@@ -70,6 +80,9 @@ skinning in a window. Options:
     --mode wire|solid   (default: solid)
     --skin linear|spherical|dq   (default: linear); also for --pose-out
     --size WxH          (default: 800x600)
+  --samples 1|2|4|8     anti-aliasing: samples per pixel (multisampling), 1 for none; fewer
+                        where the device has fewer (default: 4 for --render, 1 in the
+                        window, where the key m turns it on and off)
   --pose-out FILE.obj   no window: write the mesh skinned at --frame as an OBJ, then exit
   --validate            Khronos validation layer on; exit status 3 if it reported an error
   --fps N               playback speed in motion frames per second (default: 120)
@@ -78,6 +91,7 @@ skinning in a window. Options:
 
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
+m multisampling (anti-aliasing) on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
 fn usage_error(message: impl Into<String>) -> Error {
@@ -102,6 +116,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
         skin: SkinMethod::Linear,
         size: (800, 600),
         validate: false,
+        samples: None,
         fps: 120.0,
         quiet: false,
     };
@@ -164,6 +179,17 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
             "--size" => {
                 let text = value("--size")?;
                 config.size = parse_size(&text)?;
+            }
+            "--samples" => {
+                let text = value("--samples")?;
+                config.samples = match text.parse::<u32>() {
+                    Ok(n) if SAMPLE_COUNTS.contains(&n) => Some(n),
+                    _ => {
+                        return Err(usage_error(format!(
+                            "--samples is 1, 2, 4 or 8, found '{text}'"
+                        )))
+                    }
+                };
             }
             "--fps" => {
                 let text = value("--fps")?;
@@ -282,8 +308,20 @@ mod tests {
     #[test]
     fn render_options_are_read() {
         let config = parse(&[
-            "a.obj", "--render", "x{}.png", "b.bvh", "--frames", "0:427:10", "--mode", "wire",
-            "--skin", "dq", "--size", "320x200",
+            "a.obj",
+            "--render",
+            "x{}.png",
+            "b.bvh",
+            "--frames",
+            "0:427:10",
+            "--mode",
+            "wire",
+            "--skin",
+            "dq",
+            "--size",
+            "320x200",
+            "--samples",
+            "8",
         ])
         .expect("valid render invocation");
         assert_eq!(
@@ -303,6 +341,12 @@ mod tests {
         assert_eq!(config.mode, DrawMode::Wire);
         assert_eq!(config.skin, SkinMethod::DualQuaternion);
         assert_eq!(config.size, (320, 200));
+        assert_eq!(config.samples, Some(8));
+        assert_eq!(
+            parse(&["a.obj", "b.bvh"]).ok().map(|c| c.samples),
+            Some(None),
+            "no --samples: each action's own default"
+        );
     }
 
     #[test]
@@ -311,6 +355,11 @@ mod tests {
             (vec!["a.obj"], "expected two files"),
             (vec!["a.obj", "b.bvh", "--frames", "1:2:0"], "STEP ≥ 1"),
             (vec!["a.obj", "b.bvh", "--size", "0x10"], "1 to 8192"),
+            (vec!["a.obj", "b.bvh", "--samples", "3"], "1, 2, 4 or 8"),
+            (
+                vec!["a.obj", "b.bvh", "--samples"],
+                "--samples needs a value",
+            ),
             (
                 vec!["a.obj", "b.bvh", "--fps", "nan"],
                 "frames per second > 0",

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::app::camera::{figure_up, Camera};
-use crate::app::cli::{Config, FrameSelection};
+use crate::app::cli::{Config, FrameSelection, RENDER_SAMPLES};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -109,6 +109,7 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
         let mut renderer = HeadlessRenderer::new(
             config.validate,
             config.size,
+            config.samples.unwrap_or(RENDER_SAMPLES),
             scene.mesh.positions.len(),
             scene.skeleton.bones.len(),
             &scene.triangles,
