@@ -1,75 +1,14 @@
-//! `personviewer MESH.obj MOTION.bvh [options]`: see `--help` and the README.
+//! `personviewer MESH.obj MOTION.bvh [options]`: see `--help` and the README. Everything is
+//! in the library; this prints its error as the one line of SPEC §8, exit status 2.
 
 use std::process::ExitCode;
 
-use personviewer::app::cli::{parse_args, Action, Config, USAGE};
-use personviewer::app::scene::{load_scene_checked, write_scene_files, Reporter};
-use personviewer::error::Error;
-
 fn main() -> ExitCode {
-    match run() {
+    match personviewer::app::run(std::env::args().skip(1)) {
         Ok(code) => code,
         Err(err) => {
             eprintln!("personviewer: {err}");
             ExitCode::from(2)
         }
     }
-}
-
-fn run() -> Result<ExitCode, Error> {
-    let config = parse_args(std::env::args().skip(1))?;
-    match &config.action {
-        Action::Help => {
-            println!("{USAGE}");
-            return Ok(ExitCode::SUCCESS);
-        }
-        Action::Version => {
-            println!("personviewer {}", env!("CARGO_PKG_VERSION"));
-            return Ok(ExitCode::SUCCESS);
-        }
-        _ => {}
-    }
-    let reporter = Reporter {
-        quiet: config.quiet,
-    };
-    if let Action::Write = config.action {
-        return write_files(&config, &reporter);
-    }
-    // The frames asked for are checked against the motion before the rig runs.
-    let check = |bvh: &personviewer::model::motion::Bvh| match &config.action {
-        Action::Render { .. } => {
-            personviewer::app::headless::selected_frames(config.frames, bvh).map(|_| ())
-        }
-        Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
-        _ => Ok(()),
-    };
-    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
-    match &config.action {
-        // Answered above.
-        Action::Write => Ok(ExitCode::SUCCESS),
-        Action::Render { file } => {
-            personviewer::app::headless::render_pictures(&config, &scene, file)
-        }
-        Action::View => personviewer::app::viewer::run_viewer(&config, &scene),
-        Action::PoseOut { file, frame } => {
-            personviewer::app::pose_out::write_pose(file, &scene, config.skin, *frame)?;
-            if !config.quiet {
-                println!("{}", file.display());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        // Answered before anything was read.
-        Action::Help | Action::Version => Ok(ExitCode::SUCCESS),
-    }
-}
-
-/// `--write`: the seven §5 files, listed on stdout.
-fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode, Error> {
-    let written = write_scene_files(&config.mesh, &config.motion, &config.out_dir, reporter)?;
-    if !config.quiet {
-        for path in written {
-            println!("{}", path.display());
-        }
-    }
-    Ok(ExitCode::SUCCESS)
 }

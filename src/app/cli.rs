@@ -1,6 +1,13 @@
-//! The command line (SPEC §1, §9), turned into a validated [`Config`] in one place.
+//! The command line (SPEC §1, §9). clap (derive) reads the arguments into [`Args`]; then
+//! [`parse_args`] turns them into one validated [`Config`] in one place: the action, and the
+//! options that apply to it. An option that does not apply to the chosen action is an error
+//! (§9), and every error is one line ending in "(try --help)", exit status 2 (§8), never
+//! clap's multi-line report.
 
 use std::path::PathBuf;
+
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{Parser, ValueEnum};
 
 use crate::error::Error;
 use crate::render::{DrawMode, SAMPLE_COUNTS};
@@ -14,16 +21,24 @@ pub enum Action {
     /// `--write`: the §5 files, no window.
     Write,
     /// `--render FILE.png`: offscreen pictures, no window.
-    Render {
-        file: PathBuf,
-    },
+    Render { file: PathBuf },
     /// `--pose-out FILE.obj --frame N`: the skinned mesh at frame N, no window.
-    PoseOut {
-        file: PathBuf,
-        frame: usize,
-    },
-    Help,
-    Version,
+    PoseOut { file: PathBuf, frame: usize },
+    /// `--help` and `--version`: `text` is what to print.
+    Help { text: String },
+}
+
+impl Action {
+    /// How a message names the action.
+    fn describe(&self) -> &'static str {
+        match self {
+            Action::View => "the viewer",
+            Action::Write => "--write",
+            Action::Render { .. } => "--render",
+            Action::PoseOut { .. } => "--pose-out",
+            Action::Help { .. } => "--help",
+        }
+    }
 }
 
 /// Which motion frames `--render` draws.
@@ -41,6 +56,7 @@ pub enum FrameSelection {
     },
 }
 
+/// The validated configuration: the action and every setting, defaults filled in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Config {
     pub action: Action,
@@ -66,48 +82,135 @@ pub const RENDER_SAMPLES: u32 = 4;
 /// of §10 (docs/antialiasing.md has the numbers); `m` turns [`RENDER_SAMPLES`] on.
 pub const VIEWER_SAMPLES: u32 = 1;
 
-pub const USAGE: &str = "\
-usage: personviewer MESH.obj MOTION.bvh [options]
-
-Rigs MESH to the skeleton of MOTION (skin attachment weights) and plays the motion with smooth
-skinning in a window. Options:
-  --write               no window: write meshout.obj motionout.bvh S.out C.out h.out L.out
-                        W.out, then exit
-  --out-dir DIR         where --write and the key w put those files (default: .)
-  --render FILE.png     no window: render offscreen with the initial camera and exit
-    --frame N           0-based motion frame (default: rest pose); also for --pose-out
-    --frames S:E:STEP   one picture per frame S, S+STEP, ... below E; {} in FILE -> frame
-    --mode wire|solid   (default: solid)
-    --skin linear|spherical|dq   (default: linear); also for --pose-out
-    --size WxH          (default: 800x600)
-  --samples 1|2|4|8     anti-aliasing: samples per pixel (multisampling), 1 for none; fewer
-                        where the device has fewer (default: 4 for --render, 1 in the
-                        window, where the key m turns it on and off)
-  --pose-out FILE.obj   no window: write the mesh skinned at --frame as an OBJ, then exit
-  --validate            Khronos validation layer on; exit status 3 if it reported an error
-  --fps N               playback speed in motion frames per second (default: 120)
-  --quiet               print nothing but errors
-  --help, --version
-
+/// The keys of the viewer, after the options in `--help`.
+const KEYS: &str = "\
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
 m multisampling (anti-aliasing) on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
-fn usage_error(message: impl Into<String>) -> Error {
-    Error::Usage(format!("{} (try --help)", message.into()))
+const ACTIONS: &str = "Actions without a window (each runs alone; with none, the viewer opens)";
+const PICTURES: &str = "Pictures and poses";
+const WINDOW: &str = "The viewer";
+
+/// The arguments as the user typed them. Defaults are not clap's: they depend on the action,
+/// and an option that was not given must be told from one given with its default value.
+#[derive(Parser, Debug)]
+#[command(
+    name = "personviewer",
+    version,
+    about = "Rigs MESH to the skeleton of MOTION (skin attachment weights) and plays the motion \
+             with smooth skinning in a window.",
+    after_help = KEYS,
+    max_term_width = 100
+)]
+struct Args {
+    /// The mesh: a Wavefront OBJ file with `vn` normals
+    #[arg(value_name = "MESH.obj")]
+    mesh: PathBuf,
+    /// The skeleton and its motion: a BVH file, the skeleton inside the mesh in its rest pose
+    #[arg(value_name = "MOTION.bvh")]
+    motion: PathBuf,
+    /// Write meshout.obj motionout.bvh S.out C.out h.out L.out W.out, then exit
+    #[arg(long, help_heading = ACTIONS)]
+    write: bool,
+    /// Render offscreen with the initial camera, then exit
+    #[arg(long, value_name = "FILE.png", help_heading = ACTIONS)]
+    render: Option<PathBuf>,
+    /// Write the mesh skinned at --frame as an OBJ, then exit
+    #[arg(long, value_name = "FILE.obj", help_heading = ACTIONS)]
+    pose_out: Option<PathBuf>,
+    /// Where --write and the key w put their files [default: .]
+    #[arg(long, value_name = "DIR")]
+    out_dir: Option<PathBuf>,
+    /// 0-based motion frame (--render: default the rest pose; --pose-out: required)
+    #[arg(long, value_name = "N", help_heading = PICTURES, value_parser = parse_frame)]
+    frame: Option<usize>,
+    /// One picture per frame START, START+STEP, … below END; {} in FILE is the frame number
+    #[arg(long, value_name = "START:END:STEP", help_heading = PICTURES, value_parser = parse_range)]
+    frames: Option<FrameSelection>,
+    /// Wire frame or solid [default: solid]
+    #[arg(long, value_enum, help_heading = PICTURES)]
+    mode: Option<ModeArg>,
+    /// Skinning [default: linear]
+    #[arg(long, value_enum, help_heading = PICTURES)]
+    skin: Option<SkinArg>,
+    /// Picture size, and the window's initial size [default: 800x600]
+    #[arg(long, value_name = "WxH", help_heading = PICTURES, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Anti-aliasing: samples per pixel, 1 for none; fewer where the device has fewer
+    /// [default: 4 for --render, 1 in the window, where the key m turns it on and off]
+    #[arg(long, value_name = "1|2|4|8", help_heading = PICTURES, value_parser = parse_samples)]
+    samples: Option<u32>,
+    /// Playback speed in motion frames per second [default: 120]
+    #[arg(long, value_name = "N", help_heading = WINDOW, value_parser = parse_fps)]
+    fps: Option<f64>,
+    /// Khronos validation layer on; exit status 3 if it reported an error
+    #[arg(long)]
+    validate: bool,
+    /// Print nothing but errors
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `--mode`, as the command line spells it.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModeArg {
+    Wire,
+    Solid,
+}
+
+/// `--skin`, as the command line spells it.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SkinArg {
+    Linear,
+    Spherical,
+    Dq,
+}
+
+/// The options that apply to only some actions, and the actions each applies to. `--quiet`
+/// applies to every action and is not listed.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    View,
+    Write,
+    Render,
+    PoseOut,
+}
+
+fn kind(action: &Action) -> Option<Kind> {
+    match action {
+        Action::View => Some(Kind::View),
+        Action::Write => Some(Kind::Write),
+        Action::Render { .. } => Some(Kind::Render),
+        Action::PoseOut { .. } => Some(Kind::PoseOut),
+        Action::Help { .. } => None,
+    }
 }
 
 /// Parses the arguments after the program name.
 pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Error> {
-    let mut positional: Vec<String> = Vec::new();
-    let mut write = false;
-    let mut render: Option<PathBuf> = None;
-    let mut pose_out: Option<PathBuf> = None;
-    let mut frame: Option<usize> = None;
-    let mut range: Option<(usize, usize, usize)> = None;
-    let mut config = Config {
-        action: Action::View,
+    let program = std::iter::once("personviewer".to_string());
+    let args = match Args::try_parse_from(program.chain(args)) {
+        Ok(args) => args,
+        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+            return Ok(help_config(e.render().to_string()));
+        }
+        Err(e) => return Err(usage_error(one_line(&e))),
+    };
+    validate(args)
+}
+
+fn usage_error(message: impl Into<String>) -> Error {
+    Error::Usage(format!("{} (try --help)", message.into()))
+}
+
+/// The configuration of `--help` and `--version`: nothing is read.
+fn help_config(text: String) -> Config {
+    Config {
+        action: Action::Help {
+            text: text.trim_end().to_string(),
+        },
         mesh: PathBuf::new(),
         motion: PathBuf::new(),
         out_dir: PathBuf::from("."),
@@ -119,166 +222,196 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
         samples: None,
         fps: 120.0,
         quiet: false,
-    };
-    let mut args = args.into_iter();
-    while let Some(arg) = args.next() {
-        let mut value = |name: &str| {
-            args.next()
-                .ok_or_else(|| usage_error(format!("{name} needs a value")))
-        };
-        match arg.as_str() {
-            "--help" | "-h" => {
-                config.action = Action::Help;
-                return Ok(config);
-            }
-            "--version" | "-V" => {
-                config.action = Action::Version;
-                return Ok(config);
-            }
-            "--write" => write = true,
-            "--validate" => config.validate = true,
-            "--quiet" | "-q" => config.quiet = true,
-            "--out-dir" => config.out_dir = PathBuf::from(value("--out-dir")?),
-            "--render" => render = Some(PathBuf::from(value("--render")?)),
-            "--pose-out" => pose_out = Some(PathBuf::from(value("--pose-out")?)),
-            "--frame" => {
-                let text = value("--frame")?;
-                frame = Some(text.parse().map_err(|_| {
-                    usage_error(format!(
-                        "--frame needs a frame number (0, 1, …), found '{text}'"
-                    ))
-                })?);
-            }
-            "--frames" => {
-                let text = value("--frames")?;
-                range = Some(parse_range(&text)?);
-            }
-            "--mode" => {
-                config.mode = match value("--mode")?.as_str() {
-                    "wire" => DrawMode::Wire,
-                    "solid" => DrawMode::Solid,
-                    other => {
-                        return Err(usage_error(format!(
-                            "--mode is wire or solid, found '{other}'"
-                        )))
-                    }
-                }
-            }
-            "--skin" => {
-                config.skin = match value("--skin")?.as_str() {
-                    "linear" => SkinMethod::Linear,
-                    "spherical" => SkinMethod::Spherical,
-                    "dq" => SkinMethod::DualQuaternion,
-                    other => {
-                        return Err(usage_error(format!(
-                            "--skin is linear, spherical or dq, found '{other}'"
-                        )))
-                    }
-                }
-            }
-            "--size" => {
-                let text = value("--size")?;
-                config.size = parse_size(&text)?;
-            }
-            "--samples" => {
-                let text = value("--samples")?;
-                config.samples = match text.parse::<u32>() {
-                    Ok(n) if SAMPLE_COUNTS.contains(&n) => Some(n),
-                    _ => {
-                        return Err(usage_error(format!(
-                            "--samples is 1, 2, 4 or 8, found '{text}'"
-                        )))
-                    }
-                };
-            }
-            "--fps" => {
-                let text = value("--fps")?;
-                config.fps = match text.parse::<f64>() {
-                    Ok(fps) if fps.is_finite() && fps > 0.0 && fps <= 1e6 => fps,
-                    _ => {
-                        return Err(usage_error(format!(
-                            "--fps needs a number of frames per second > 0, found '{text}'"
-                        )))
-                    }
-                };
-            }
-            _ if arg.starts_with("--") => {
-                return Err(usage_error(format!("unknown option '{arg}'")));
-            }
-            _ => positional.push(arg),
-        }
     }
-    if positional.len() != 2 {
-        return Err(usage_error(format!(
-            "expected two files, MESH.obj and MOTION.bvh, found {}",
-            positional.len()
-        )));
-    }
-    config.motion = PathBuf::from(positional.pop().unwrap_or_default());
-    config.mesh = PathBuf::from(positional.pop().unwrap_or_default());
+}
 
-    let no_window = [write, render.is_some(), pose_out.is_some()]
-        .iter()
-        .filter(|&&x| x)
-        .count();
-    if no_window > 1 {
+/// The action the arguments ask for, and the options checked against it.
+fn validate(args: Args) -> Result<Config, Error> {
+    let chosen = [args.write, args.render.is_some(), args.pose_out.is_some()];
+    if chosen.iter().filter(|&&x| x).count() > 1 {
         return Err(usage_error(
             "--write, --render and --pose-out each run alone; give one",
         ));
     }
-    if frame.is_some() && range.is_some() {
+    if args.frame.is_some() && args.frames.is_some() {
         return Err(usage_error("give --frame or --frames, not both"));
     }
-    if range.is_some() && render.is_none() {
-        return Err(usage_error("--frames goes with --render"));
-    }
-    config.frames = match (frame, range) {
-        (Some(f), _) => FrameSelection::One(f),
-        (None, Some((start, end, step))) => FrameSelection::Range { start, end, step },
-        (None, None) => FrameSelection::Rest,
-    };
-    config.action = if write {
+    let action = if args.write {
         Action::Write
-    } else if let Some(file) = render {
+    } else if let Some(file) = args.render.clone() {
         Action::Render { file }
-    } else if let Some(file) = pose_out {
-        let Some(frame) = frame else {
+    } else if let Some(file) = args.pose_out.clone() {
+        let Some(frame) = args.frame else {
             return Err(usage_error("--pose-out needs --frame N"));
         };
         Action::PoseOut { file, frame }
     } else {
         Action::View
     };
-    Ok(config)
+    check_options_apply(&args, &action)?;
+    let frames = match (args.frame, args.frames) {
+        (Some(f), _) => FrameSelection::One(f),
+        (None, Some(range)) => range,
+        (None, None) => FrameSelection::Rest,
+    };
+    Ok(Config {
+        action,
+        mesh: args.mesh,
+        motion: args.motion,
+        out_dir: args.out_dir.unwrap_or_else(|| PathBuf::from(".")),
+        frames,
+        mode: match args.mode {
+            Some(ModeArg::Wire) => DrawMode::Wire,
+            Some(ModeArg::Solid) | None => DrawMode::Solid,
+        },
+        skin: match args.skin {
+            Some(SkinArg::Linear) | None => SkinMethod::Linear,
+            Some(SkinArg::Spherical) => SkinMethod::Spherical,
+            Some(SkinArg::Dq) => SkinMethod::DualQuaternion,
+        },
+        size: args.size.unwrap_or((800, 600)),
+        validate: args.validate,
+        samples: args.samples,
+        fps: args.fps.unwrap_or(120.0),
+        quiet: args.quiet,
+    })
 }
 
-fn parse_range(text: &str) -> Result<(usize, usize, usize), Error> {
-    let bad = || {
-        usage_error(format!(
-            "--frames needs START:END:STEP (whole numbers, STEP ≥ 1), found '{text}'"
-        ))
+/// §9: an option given for an action it does not apply to is an error, not silently ignored.
+fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
+    use Kind::*;
+    let given: [(&str, bool, &[Kind]); 9] = [
+        ("--out-dir", args.out_dir.is_some(), &[View, Write]),
+        ("--frame", args.frame.is_some(), &[Render, PoseOut]),
+        ("--frames", args.frames.is_some(), &[Render]),
+        ("--mode", args.mode.is_some(), &[View, Render]),
+        ("--skin", args.skin.is_some(), &[View, Render, PoseOut]),
+        ("--size", args.size.is_some(), &[View, Render]),
+        ("--samples", args.samples.is_some(), &[View, Render]),
+        ("--fps", args.fps.is_some(), &[View]),
+        ("--validate", args.validate, &[View, Render]),
+    ];
+    let Some(kind) = kind(action) else {
+        return Ok(());
     };
+    for (option, present, applies_to) in given {
+        if present && !applies_to.contains(&kind) {
+            let names: Vec<&str> = applies_to
+                .iter()
+                .map(|k| match k {
+                    View => "the viewer",
+                    Write => "--write",
+                    Render => "--render",
+                    PoseOut => "--pose-out",
+                })
+                .collect();
+            return Err(usage_error(format!(
+                "{option} does not apply to {}: it goes with {}",
+                action.describe(),
+                join_or(&names)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// "a", "a or b", "a, b or c".
+fn join_or(names: &[&str]) -> String {
+    match names {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// clap's error as one line in the program's words: what was expected, what was found.
+fn one_line(e: &clap::Error) -> String {
+    let context = |kind: ContextKind| match e.get(kind) {
+        Some(ContextValue::String(s)) => Some(s.clone()),
+        Some(ContextValue::Strings(v)) => Some(v.join(", ")),
+        _ => None,
+    };
+    // The option named without its value placeholder: `--mode <MODE>` → `--mode`.
+    let option = || {
+        context(ContextKind::InvalidArg)
+            .map(|a| a.split_whitespace().next().unwrap_or_default().to_string())
+            .unwrap_or_default()
+    };
+    match e.kind() {
+        ErrorKind::UnknownArgument => {
+            let arg = context(ContextKind::InvalidArg).unwrap_or_default();
+            if arg.starts_with('-') {
+                let tip = context(ContextKind::SuggestedArg)
+                    .map(|s| format!("; did you mean {s}?"))
+                    .unwrap_or_default();
+                format!("unknown option '{arg}'{tip}")
+            } else {
+                format!("expected two files, MESH.obj and MOTION.bvh, found more ('{arg}')")
+            }
+        }
+        ErrorKind::MissingRequiredArgument => {
+            let missing = match e.get(ContextKind::InvalidArg) {
+                Some(ContextValue::Strings(v)) => v.len(),
+                _ => 1,
+            };
+            format!(
+                "expected two files, MESH.obj and MOTION.bvh, found {}",
+                2usize.saturating_sub(missing)
+            )
+        }
+        ErrorKind::InvalidValue => {
+            let value = context(ContextKind::InvalidValue).unwrap_or_default();
+            if value.is_empty() {
+                format!("{} needs a value", option())
+            } else {
+                let valid = context(ContextKind::ValidValue)
+                    .map(|v| v.replace(", ", " or "))
+                    .unwrap_or_default();
+                format!("{} is {valid}, found '{value}'", option())
+            }
+        }
+        ErrorKind::ValueValidation => {
+            // Our own value parsers' messages say it all.
+            use std::error::Error as _;
+            e.source()
+                .map(|s| s.to_string())
+                .unwrap_or_else(|| first_line(e))
+        }
+        ErrorKind::ArgumentConflict => {
+            format!("{} is given twice", option())
+        }
+        _ => first_line(e),
+    }
+}
+
+/// The first line of clap's own message, without its `error: `.
+fn first_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let line = text.lines().next().unwrap_or_default();
+    line.strip_prefix("error: ").unwrap_or(line).to_string()
+}
+
+fn parse_frame(text: &str) -> Result<usize, String> {
+    text.parse()
+        .map_err(|_| format!("--frame needs a frame number (0, 1, …), found '{text}'"))
+}
+
+fn parse_range(text: &str) -> Result<FrameSelection, String> {
+    let bad = || format!("--frames needs START:END:STEP (whole numbers, STEP ≥ 1), found '{text}'");
     let parts: Vec<&str> = text.split(':').collect();
-    if parts.len() != 3 {
+    let [start, end, step] = parts.as_slice() else {
+        return Err(bad());
+    };
+    let number = |s: &str| s.parse::<usize>().map_err(|_| bad());
+    let (start, end, step) = (number(start)?, number(end)?, number(step)?);
+    if step == 0 {
         return Err(bad());
     }
-    let numbers: Vec<usize> = parts
-        .iter()
-        .map(|p| p.parse::<usize>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad())?;
-    if numbers[2] == 0 {
-        return Err(bad());
-    }
-    Ok((numbers[0], numbers[1], numbers[2]))
+    Ok(FrameSelection::Range { start, end, step })
 }
 
-fn parse_size(text: &str) -> Result<(u32, u32), Error> {
-    let bad = || {
-        usage_error(format!(
-            "--size needs WIDTHxHEIGHT, each 1 to 8192, found '{text}'"
-        ))
-    };
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--size needs WIDTHxHEIGHT, each 1 to 8192, found '{text}'");
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.parse().map_err(|_| bad())?;
     let h: u32 = h.parse().map_err(|_| bad())?;
@@ -286,6 +419,22 @@ fn parse_size(text: &str) -> Result<(u32, u32), Error> {
         return Err(bad());
     }
     Ok((w, h))
+}
+
+fn parse_samples(text: &str) -> Result<u32, String> {
+    match text.parse::<u32>() {
+        Ok(n) if SAMPLE_COUNTS.contains(&n) => Ok(n),
+        _ => Err(format!("--samples is 1, 2, 4 or 8, found '{text}'")),
+    }
+}
+
+fn parse_fps(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(fps) if fps.is_finite() && fps > 0.0 && fps <= 1e6 => Ok(fps),
+        _ => Err(format!(
+            "--fps needs a number of frames per second > 0, found '{text}'"
+        )),
+    }
 }
 
 #[cfg(test)]
@@ -303,6 +452,7 @@ mod tests {
         assert_eq!(config.mesh, PathBuf::from("a.obj"));
         assert_eq!(config.motion, PathBuf::from("b.bvh"));
         assert_eq!(config.fps, 120.0);
+        assert_eq!(config.out_dir, PathBuf::from("."));
     }
 
     #[test]
@@ -350,15 +500,48 @@ mod tests {
     }
 
     #[test]
-    fn bad_options_are_refused_with_a_reason() {
+    fn help_and_version_need_no_files() {
+        for (args, expected) in [
+            (vec!["--help"], "--pose-out"),
+            (vec!["a.obj", "-h"], "Keys in the window"),
+            (vec!["--version"], env!("CARGO_PKG_VERSION")),
+        ] {
+            let config = parse(&args).unwrap_or_else(|e| panic!("{args:?} is refused: {e}"));
+            let Action::Help { text } = &config.action else {
+                panic!(
+                    "{args:?} should print help or the version, got {:?}",
+                    config.action
+                );
+            };
+            assert!(
+                text.contains(expected),
+                "{args:?} should print a text with '{expected}', got:\n{text}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_options_are_refused_with_a_reason_on_one_line() {
         for (args, reason) in [
-            (vec!["a.obj"], "expected two files"),
+            (
+                vec!["a.obj"],
+                "expected two files, MESH.obj and MOTION.bvh, found 1",
+            ),
+            (
+                vec![],
+                "expected two files, MESH.obj and MOTION.bvh, found 0",
+            ),
+            (vec!["a.obj", "b.bvh", "c.obj"], "found more ('c.obj')"),
             (vec!["a.obj", "b.bvh", "--frames", "1:2:0"], "STEP ≥ 1"),
             (vec!["a.obj", "b.bvh", "--size", "0x10"], "1 to 8192"),
             (vec!["a.obj", "b.bvh", "--samples", "3"], "1, 2, 4 or 8"),
             (
                 vec!["a.obj", "b.bvh", "--samples"],
                 "--samples needs a value",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--mode", "flat"],
+                "--mode is wire or solid, found 'flat'",
             ),
             (
                 vec!["a.obj", "b.bvh", "--fps", "nan"],
@@ -376,13 +559,108 @@ mod tests {
                 vec!["a.obj", "b.bvh", "--write", "--render", "x.png"],
                 "each run alone",
             ),
+            (
+                vec!["a.obj", "b.bvh", "--write", "--write"],
+                "--write is given twice",
+            ),
         ] {
             let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
             let message = err.to_string();
             assert!(
-                message.contains(reason) && message.contains("try --help"),
+                message.contains(reason) && message.ends_with("(try --help)"),
                 "message for {args:?} should say '{reason}' and point to --help, got: {message}"
             );
+            assert!(
+                !message.contains('\n'),
+                "message for {args:?} should be one line, got:\n{message}"
+            );
+        }
+    }
+
+    /// §9: `--frame` for the viewer, `--mode` for `--write` and the like are errors.
+    #[test]
+    fn an_option_that_does_not_apply_to_the_action_is_refused() {
+        for (args, reason) in [
+            (
+                vec!["a.obj", "b.bvh", "--frame", "5"],
+                "--frame does not apply to the viewer: it goes with --render or --pose-out",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--write", "--mode", "wire"],
+                "--mode does not apply to --write: it goes with the viewer or --render",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--render", "x.png", "--fps", "30"],
+                "--fps does not apply to --render: it goes with the viewer",
+            ),
+            (
+                vec![
+                    "a.obj",
+                    "b.bvh",
+                    "--pose-out",
+                    "p.obj",
+                    "--frame",
+                    "1",
+                    "--frames",
+                    "0:2:1",
+                ],
+                "give --frame or --frames, not both",
+            ),
+            (
+                vec![
+                    "a.obj",
+                    "b.bvh",
+                    "--pose-out",
+                    "p.obj",
+                    "--frame",
+                    "1",
+                    "--size",
+                    "9x9",
+                ],
+                "--size does not apply to --pose-out",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--write", "--validate"],
+                "--validate does not apply to --write",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--render", "x.png", "--out-dir", "d"],
+                "--out-dir does not apply to --render",
+            ),
+        ] {
+            let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
+            assert!(
+                err.to_string().contains(reason),
+                "message for {args:?} should say '{reason}', got: {err}"
+            );
+        }
+        // And what does apply is accepted.
+        for args in [
+            vec!["a.obj", "b.bvh", "--write", "--out-dir", "d", "--quiet"],
+            vec![
+                "a.obj",
+                "b.bvh",
+                "--pose-out",
+                "p.obj",
+                "--frame",
+                "3",
+                "--skin",
+                "dq",
+            ],
+            vec![
+                "a.obj", "b.bvh", "--fps", "30", "--mode", "wire", "--size", "640x480",
+            ],
+            vec![
+                "a.obj",
+                "b.bvh",
+                "--render",
+                "x.png",
+                "--frame",
+                "3",
+                "--validate",
+            ],
+        ] {
+            parse(&args).unwrap_or_else(|e| panic!("{args:?} should be accepted, got: {e}"));
         }
     }
 }

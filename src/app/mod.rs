@@ -11,3 +11,66 @@ pub mod pose;
 pub mod pose_out;
 pub mod scene;
 pub mod viewer;
+
+use std::process::ExitCode;
+
+use crate::error::Result;
+use cli::{parse_args, Action, Config};
+use scene::{load_scene_checked, write_scene_files, Reporter};
+
+/// Runs the program on its arguments (after the program's name): parses them, reads and rigs
+/// the scene, and runs the action. Exit status 0, or 3 when `--validate` saw a validation
+/// error; an error is for the caller to print (§8).
+pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
+    let config = parse_args(args)?;
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    match &config.action {
+        Action::Help { text } => {
+            println!("{text}");
+            return Ok(ExitCode::SUCCESS);
+        }
+        Action::Write => return write_files(&config, &reporter),
+        _ => {}
+    }
+    // Before the rig, which takes seconds on a large mesh: the display the viewer needs, and
+    // the frames asked for against the motion.
+    let display = match config.action {
+        Action::View => Some(viewer::open_display()?),
+        _ => None,
+    };
+    let check = |bvh: &crate::model::motion::Bvh| match &config.action {
+        Action::Render { .. } => headless::selected_frames(config.frames, bvh).map(|_| ()),
+        Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
+        _ => Ok(()),
+    };
+    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
+    match &config.action {
+        Action::Render { file } => headless::render_pictures(&config, &scene, file),
+        Action::View => {
+            let display = display.expect("opened above for the viewer");
+            viewer::run_viewer(&config, &scene, display)
+        }
+        Action::PoseOut { file, frame } => {
+            pose_out::write_pose(file, &scene, config.skin, *frame)?;
+            if !config.quiet {
+                println!("{}", file.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        // Answered before anything was read.
+        Action::Help { .. } | Action::Write => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// `--write`: the seven §5 files, listed on stdout.
+fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode> {
+    let written = write_scene_files(&config.mesh, &config.motion, &config.out_dir, reporter)?;
+    if !config.quiet {
+        for path in written {
+            println!("{}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -93,24 +93,60 @@ struct Viewer<'a> {
     bench: Option<&'a mut BenchPlan>,
 }
 
-/// Opens the window and runs until `q` or the window is closed. Exit status 0, or 3 when
-/// `--validate` saw a validation error (§9).
-pub fn run_viewer(config: &Config, scene: &Scene) -> Result<ExitCode> {
-    run(config, scene, None)
+/// The connection to the display, made before the scene is read and rigged, so that a
+/// missing display is said at once. Fails with a message in the user's words: no display, and
+/// the actions that need none.
+pub fn open_display() -> Result<EventLoop<()>> {
+    EventLoop::new().map_err(|e| no_display(&e.to_string()))
+}
+
+/// The error for a display that cannot be used. winit's message starts with where inside
+/// winit it was raised (`os error at …/winit-0.30/src/….rs:765: neither … is set.`); that
+/// part says nothing to a user and is left out.
+fn no_display(winit_message: &str) -> Error {
+    let what = winit_message
+        .split_once(".rs:")
+        .and_then(|(_, rest)| rest.split_once(": "))
+        .map_or(winit_message, |(_, what)| what)
+        .trim_end_matches('.');
+    let set = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    let reason = match (set("DISPLAY"), set("WAYLAND_DISPLAY")) {
+        (None, None) => {
+            "no display to open the viewer window on: DISPLAY and WAYLAND_DISPLAY are not set"
+                .to_string()
+        }
+        (Some(display), _) => format!(
+            "cannot open the viewer window on the display DISPLAY={} ({what})",
+            display.to_string_lossy()
+        ),
+        (None, Some(wayland)) => format!(
+            "cannot open the viewer window on the display WAYLAND_DISPLAY={} ({what})",
+            wayland.to_string_lossy()
+        ),
+    };
+    Error::Usage(format!(
+        "{reason}; --write, --render and --pose-out need no display"
+    ))
+}
+
+/// Opens the window on `event_loop` ([`open_display`]) and runs until `q` or the window is
+/// closed. Exit status 0, or 3 when `--validate` saw a validation error (§9).
+pub fn run_viewer(config: &Config, scene: &Scene, event_loop: EventLoop<()>) -> Result<ExitCode> {
+    run(config, scene, event_loop, None)
 }
 
 /// Runs the viewer playing from the first frame, drawing `plan.frames` frames (recording
 /// their timings) and then exiting: the benchmark's use of the real per-frame path.
 pub fn run_viewer_benchmark(config: &Config, scene: &Scene, plan: &mut BenchPlan) -> Result<()> {
-    run(config, scene, Some(plan)).map(|_| ())
+    run(config, scene, open_display()?, Some(plan)).map(|_| ())
 }
 
-fn run(config: &Config, scene: &Scene, bench: Option<&mut BenchPlan>) -> Result<ExitCode> {
-    let event_loop = EventLoop::new().map_err(|e| {
-        Error::Usage(format!(
-            "cannot open a window ({e}); is DISPLAY set? (--render and --write need no window)"
-        ))
-    })?;
+fn run(
+    config: &Config,
+    scene: &Scene,
+    event_loop: EventLoop<()>,
+    bench: Option<&mut BenchPlan>,
+) -> Result<ExitCode> {
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
     let playback = if bench.is_some() {
