@@ -37,6 +37,10 @@ pub enum Action {
         file: PathBuf,
         frame: usize,
     },
+    /// `--gltf FILE.glb|FILE.gltf`: the rigged, animated figure as glTF 2.0 (§12), no window.
+    Gltf {
+        file: PathBuf,
+    },
     Help,
     Version,
 }
@@ -86,6 +90,8 @@ skinning in a window. Options:
     --skin linear|spherical|dq   (default: linear); also for --pose-out
     --size WxH          (default: 800x600)
   --pose-out FILE.obj   no window: write the mesh skinned at --frame as an OBJ, then exit
+  --gltf FILE.glb       no window: write the rigged, animated figure as glTF 2.0 (FILE.gltf:
+                        JSON with FILE.bin beside it), then exit
   --validate            Khronos validation layer on; exit status 3 if it reported an error
   --fps N               playback speed in motion frames per second (default: 120)
   --quiet               print nothing but errors
@@ -93,6 +99,7 @@ skinning in a window. Options:
 
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
+g write MESH.glb into --out-dir;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
 fn usage_error(message: impl Into<String>) -> Error {
@@ -105,6 +112,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
     let mut write = false;
     let mut render: Option<PathBuf> = None;
     let mut pose_out: Option<PathBuf> = None;
+    let mut gltf: Option<PathBuf> = None;
     let mut frame: Option<usize> = None;
     let mut range: Option<(usize, usize, usize)> = None;
     let mut config = Config {
@@ -141,6 +149,11 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
             "--out-dir" => config.out_dir = PathBuf::from(value("--out-dir")?),
             "--render" => render = Some(PathBuf::from(value("--render")?)),
             "--pose-out" => pose_out = Some(PathBuf::from(value("--pose-out")?)),
+            "--gltf" => {
+                let file = PathBuf::from(value("--gltf")?);
+                crate::gltf::GltfForm::of(&file)?;
+                gltf = Some(file);
+            }
             "--frame" => {
                 let text = value("--frame")?;
                 frame = Some(text.parse().map_err(|_| {
@@ -206,13 +219,18 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
     config.motion = PathBuf::from(positional.pop().unwrap_or_default());
     config.mesh = PathBuf::from(positional.pop().unwrap_or_default());
 
-    let no_window = [write, render.is_some(), pose_out.is_some()]
+    let no_window = [write, render.is_some(), pose_out.is_some(), gltf.is_some()]
         .iter()
         .filter(|&&x| x)
         .count();
     if no_window > 1 {
         return Err(usage_error(
-            "--write, --render and --pose-out each run alone; give one",
+            "--write, --render, --pose-out and --gltf each run alone; give one",
+        ));
+    }
+    if gltf.is_some() && (frame.is_some() || range.is_some()) {
+        return Err(usage_error(
+            "--gltf writes the whole motion; --frame and --frames do not go with it",
         ));
     }
     if frame.is_some() && range.is_some() {
@@ -235,6 +253,8 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Err
             return Err(usage_error("--pose-out needs --frame N"));
         };
         Action::PoseOut { file, frame }
+    } else if let Some(file) = gltf {
+        Action::Gltf { file }
     } else {
         Action::View
     };

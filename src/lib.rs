@@ -12,6 +12,7 @@ pub mod cli;
 pub mod error;
 pub mod figure;
 pub mod frame;
+pub mod gltf;
 pub mod headless;
 pub mod numfmt;
 pub mod obj;

@@ -56,6 +56,16 @@ fn run() -> Result<ExitCode, Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Action::Gltf { file } => {
+            let written =
+                personviewer::gltf::write_gltf(file, &scene, &config.mesh, &config.motion)?;
+            if !config.quiet {
+                for path in written {
+                    println!("{}", path.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         // Answered before anything was read.
         Action::Help | Action::Version => Ok(ExitCode::SUCCESS),
     }

@@ -40,6 +40,68 @@ pub fn write_atomically_with(
     pending.commit()
 }
 
+/// Writes files that belong together (a `.gltf` and its `.bin`) so that all of them change or
+/// none does: each is filled under a temporary name, then they are put in place in order, and
+/// a failure puts back what the ones already placed replaced (on Linux, where they were
+/// exchanged with the file that was there; elsewhere such a file is removed instead, so a
+/// `.gltf` is never left beside a `.bin` of another export).
+pub fn write_atomically_together(files: &[(&Path, &[u8])]) -> Result<(), Error> {
+    let mut pending = Vec::with_capacity(files.len());
+    for &(path, contents) in files {
+        pending.push(Pending::fill(path, |file| file.write_all(contents))?);
+    }
+    for file in &mut pending {
+        if let Some(e) = file.failure.take() {
+            return Err(Error::io_msg(
+                &file.path,
+                format!("cannot write: {}", describe_io(&e)),
+            ));
+        }
+    }
+    let mut placed: Vec<(&Pending, Replaced)> = Vec::with_capacity(pending.len());
+    for file in &pending {
+        match replace_undoably(&file.temporary, &file.path) {
+            Ok(how) => placed.push((file, how)),
+            Err(e) => {
+                for (earlier, how) in placed.into_iter().rev() {
+                    // Back at the temporary name, the new file goes with the Pending's drop.
+                    let _ = match how {
+                        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+                        Replaced::Exchanged => exchange(&earlier.temporary, &earlier.path),
+                        Replaced::Renamed => std::fs::rename(&earlier.path, &earlier.temporary),
+                    };
+                }
+                return Err(Error::io_msg(
+                    &file.path,
+                    format!("cannot write: {}", describe_io(&e)),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// How [`replace_undoably`] put a file in place.
+enum Replaced {
+    /// Exchanged with the file that was there, which now has the temporary name.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    Exchanged,
+    /// Renamed over the target (nothing was there, or what was there is gone).
+    Renamed,
+}
+
+/// [`replace`], saying which way it went.
+fn replace_undoably(temporary: &Path, target: &Path) -> std::io::Result<Replaced> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        let over_a_file = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_file());
+        if over_a_file && exchange(temporary, target).is_ok() {
+            return Ok(Replaced::Exchanged);
+        }
+    }
+    std::fs::rename(temporary, target).map(|()| Replaced::Renamed)
+}
+
 /// A file written in full under a temporary name beside its target, waiting to be renamed
 /// over it (by [`commit_in_order`] for the §5 files). Dropped without [`Pending::commit`], it removes the temporary: the target is
 /// as it was.
@@ -109,14 +171,7 @@ impl Pending {
 /// possible (no file there yet, a directory or link there, a file system without it), it is a
 /// plain rename, with rename's errors.
 fn replace(temporary: &Path, target: &Path) -> std::io::Result<()> {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        let over_a_file = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_file());
-        if over_a_file && exchange(temporary, target).is_ok() {
-            return Ok(());
-        }
-    }
-    std::fs::rename(temporary, target)
+    replace_undoably(temporary, target).map(|_| ())
 }
 
 /// `renameat2(a, b, RENAME_EXCHANGE)`: swaps the two names atomically.

@@ -298,6 +298,7 @@ impl Viewer<'_> {
                 "L" => self.mode = DrawMode::Solid,
                 "l" => self.mode = DrawMode::Wire,
                 "w" => self.write_files(),
+                "g" => self.write_gltf(),
                 "i" => self.camera.translate(DVec3::Z * -STEP),
                 "I" => self.camera.translate(DVec3::Z * STEP),
                 "t" => self.camera.rotate(DVec3::X, -TURN_DEGREES),
@@ -321,6 +322,23 @@ impl Viewer<'_> {
     fn write_files(&self) {
         let scene = self.scene;
         match write_outputs(&self.config.out_dir, &scene.mesh, &scene.bvh, &scene.rig) {
+            Ok(paths) => {
+                for path in paths {
+                    println!("{}", path.display());
+                }
+            }
+            Err(e) => eprintln!("personviewer: {e}"),
+        }
+    }
+}
+
+impl Viewer<'_> {
+    /// §12 via `g`: MESH.glb into `--out-dir`, listed on stdout; a failure is one line on
+    /// stderr and the viewer keeps running.
+    fn write_gltf(&self) {
+        let (config, scene) = (self.config, self.scene);
+        let file = crate::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
+        match crate::gltf::write_gltf(&file, scene, &config.mesh, &config.motion) {
             Ok(paths) => {
                 for path in paths {
                     println!("{}", path.display());
