@@ -2,7 +2,8 @@
 # Installs what personviewer needs to build, run and test on Debian (as root, or through sudo):
 # the Vulkan loader, Mesa's lavapipe (a CPU Vulkan driver), the Khronos validation layer,
 # winit's X11 libraries, Xvfb + xdotool + ImageMagick for the window tests, and
-# cmake/ninja/python3 for building shaderc from source. Installs only what is missing, so a
+# cmake/ninja/python3 for building shaderc from source, Node and the glTF validator for the
+# glTF tests (below). Installs only what is missing, so a
 # second run costs a few milliseconds. Also installs Rust through rustup when cargo is missing.
 set -eu
 
@@ -32,4 +33,18 @@ if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then
         DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq curl ca-certificates >&2
     fi
     curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal >&2
+fi
+
+# The glTF export's tests run the Khronos glTF Validator (npm package gltf-validator, pinned in
+# scripts/package.json) with Node: Debian's nodejs and npm when there is no node or npm, and the
+# package into scripts/node_modules (ignored by git) when it is not there yet.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+    echo "setup: installing Debian packages: nodejs npm" >&2
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends nodejs npm >&2
+fi
+scripts_dir=$(cd "$(dirname "$0")" && pwd)
+if [ ! -f "$scripts_dir/node_modules/gltf-validator/package.json" ]; then
+    echo "setup: installing the glTF validator (npm gltf-validator) into scripts/node_modules" >&2
+    (cd "$scripts_dir" && npm ci --no-audit --no-fund --loglevel=error >&2)
 fi
