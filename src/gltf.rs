@@ -532,7 +532,7 @@ impl GltfAsset {
 }
 
 /// The figure of `scene` as glTF 2.0 (the module docs say what it holds). `mesh_name` names the
-/// mesh, its node and the skin; `animation_name` the animation (the BVH file's stem).
+/// scene, the mesh and its node; `animation_name` the animation (the BVH file's stem).
 pub fn build_gltf(scene: &Scene, mesh_name: &str, animation_name: &str) -> Result<GltfAsset> {
     let bvh = &scene.bvh;
     if bvh.nodes.len() > u32::MAX as usize / 2 {
@@ -610,7 +610,7 @@ pub fn build_gltf(scene: &Scene, mesh_name: &str, animation_name: &str) -> Resul
             primitives: vec![primitive],
         }],
         skins: vec![SkinJson {
-            name: mesh_name.to_string(),
+            name: "skeleton".into(),
             inverse_bind_matrices,
             skeleton: skeleton_root,
             joints: joints.nodes.clone(),

@@ -1,0 +1,218 @@
+#!/usr/bin/env python3
+"""Checks personviewer's glTF export (SPEC §12) in Blender: imports the .glb with Blender's own
+glTF importer (the `bpy` module, Blender as a Python package), sets frame k, reads the mesh as
+Blender evaluates it (armature deformation applied, through the depsgraph), and compares it with
+`personviewer --pose-out --frame k --skin linear` of the same frame. Prints, per frame, the
+largest distance between the two divided by the figure's height; exits 1 when a frame is over
+--tolerance (default 1e-3, §12). With --render it also renders one frame with Cycles on the CPU.
+
+Blender's importer turns glTF's +Y up into Blender's +Z up: a glTF point (x, y, z) becomes
+(x, -z, y); the comparison turns it back. Keys are compared where Blender put them: the frame
+of key k is read from the imported action (the scene's fps is first set to 1 / Frame Time, so
+they fall on whole frames, but the read-back makes that not matter).
+
+Not part of `make test` (bpy is ~400 MB). Set-up and use, from the repository root:
+
+    python3 -m venv /work/venv-bpy && /work/venv-bpy/bin/pip install bpy==5.0.1
+    cargo build --release
+    /work/venv-bpy/bin/python scripts/blender_gltf_check.py assets/figure.obj assets/figure.bvh \\
+        --frames 0,50,100 [--render-frame 50 --render /tmp/blender.png]
+"""
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import bpy  # noqa: E402  (Blender as a module)
+from mathutils import Vector  # noqa: E402
+
+
+def read_obj_positions(path):
+    """The `v` lines of an OBJ file, in order."""
+    positions = []
+    with open(path, encoding="utf-8", errors="replace") as f:
+        for line in f:
+            if line.startswith("v "):
+                x, y, z = line.split()[1:4]
+                positions.append((float(x), float(y), float(z)))
+    return positions
+
+
+def frame_time_of(bvh_path):
+    with open(bvh_path, encoding="utf-8", errors="replace") as f:
+        for line in f:
+            if line.strip().lower().startswith("frame time:"):
+                return float(line.split(":", 1)[1])
+    raise SystemExit(f"{bvh_path}: no 'Frame Time:' line")
+
+
+def figure_height(positions):
+    return max(max(p[c] for p in positions) - min(p[c] for p in positions) for c in range(3))
+
+
+def run(program, *args):
+    result = subprocess.run([program, *args, "--quiet"], capture_output=True, text=True)
+    if result.returncode != 0:
+        raise SystemExit(f"{program} {' '.join(args)} failed: {result.stderr.strip()}")
+
+
+def import_glb(path, frame_time):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    fps = max(1, round(1.0 / frame_time))
+    scene.render.fps = fps
+    scene.render.fps_base = fps * frame_time  # fps / fps_base = 1 / Frame Time
+    bpy.ops.import_scene.gltf(filepath=path)
+    # The skinned mesh (Blender also makes a bone-shape sphere, in no scene collection's use).
+    meshes = [o for o in scene.objects
+              if o.type == "MESH" and any(m.type == "ARMATURE" for m in o.modifiers)]
+    armatures = [o for o in scene.objects if o.type == "ARMATURE"]
+    if len(meshes) != 1 or len(armatures) != 1:
+        raise SystemExit(f"expected one mesh and one armature, found {len(meshes)} and {len(armatures)}")
+    return scene, meshes[0], armatures[0]
+
+
+def key_frames(armature):
+    """The Blender frame of each key of the imported animation, in key order."""
+    action = armature.animation_data.action if armature.animation_data else None
+    if action is None:
+        raise SystemExit("the armature has no animation")
+    curves = []
+    # Blender 5 keeps f-curves in layered actions (layers → strips → channel bags).
+    for layer in getattr(action, "layers", []):
+        for strip in layer.strips:
+            for bag in strip.channelbags:
+                curves.extend(bag.fcurves)
+    if not curves:
+        curves = list(action.fcurves)
+    longest = max(curves, key=lambda c: len(c.keyframe_points))
+    return [k.co.x for k in longest.keyframe_points]
+
+
+def evaluated_positions(scene, mesh_object, frame):
+    whole = math.floor(frame)
+    scene.frame_set(whole, subframe=frame - whole)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    evaluated = mesh_object.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    world = evaluated.matrix_world
+    # Blender (X, Y, Z) = glTF (x, -z, y): back to glTF's (and the OBJ's) axes.
+    positions = []
+    for v in mesh.vertices:
+        p = world @ v.co
+        positions.append((p.x, p.z, -p.y))
+    evaluated.to_mesh_clear()
+    return positions
+
+
+# Where the camera stands, in glTF axes, as the Blender (X, Y, Z) direction and the camera's
+# rotation (Blender cameras look down their -Z): glTF +z is Blender -Y, glTF -z is Blender +Y.
+VIEWS = {
+    "+z": (Vector((0, -1, 0)), (math.pi / 2, 0, 0)),
+    "-z": (Vector((0, 1, 0)), (math.pi / 2, 0, math.pi)),
+    "+x": (Vector((1, 0, 0)), (math.pi / 2, 0, math.pi / 2)),
+    "-x": (Vector((-1, 0, 0)), (math.pi / 2, 0, -math.pi / 2)),
+}
+
+
+def render(scene, mesh_object, frame, out_path, size, view):
+    whole = math.floor(frame)
+    scene.frame_set(whole, subframe=frame - whole)
+    # A camera on the `view` side framing the posed figure's bounding box, a sun from the
+    # camera's side, a dark world: a picture to set beside personviewer's --render.
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    evaluated = mesh_object.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    points = [evaluated.matrix_world @ v.co for v in mesh.vertices]
+    evaluated.to_mesh_clear()
+    low = Vector([min(p[c] for p in points) for c in range(3)])
+    high = Vector([max(p[c] for p in points) for c in range(3)])
+    centre, extent = (low + high) / 2, high - low
+    camera_data = bpy.data.cameras.new("camera")
+    camera_data.lens = 50
+    camera = bpy.data.objects.new("camera", camera_data)
+    scene.collection.objects.link(camera)
+    direction, rotation = VIEWS[view]
+    across = extent.x if direction.x == 0 else extent.y
+    depth = extent.y if direction.x == 0 else extent.x
+    distance = 1.3 * max(across, extent.z) * camera_data.lens / camera_data.sensor_width + depth
+    camera.location = centre + direction * distance
+    camera.rotation_euler = rotation
+    scene.camera = camera
+    sun_data = bpy.data.lights.new("sun", type="SUN")
+    sun_data.energy = 3
+    sun = bpy.data.objects.new("sun", sun_data)
+    sun.rotation_euler = (math.radians(70), 0, rotation[2] - math.radians(20))
+    scene.collection.objects.link(sun)
+    world = bpy.data.worlds.new("world")
+    world.color = (0.02, 0.02, 0.02)
+    scene.world = world
+    material = bpy.data.materials.new("white")
+    material.diffuse_color = (0.8, 0.8, 0.8, 1)
+    mesh_object.data.materials.clear()
+    mesh_object.data.materials.append(material)
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = 16
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    scene.render.filepath = out_path
+    bpy.ops.render.render(write_still=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("mesh")
+    parser.add_argument("motion")
+    parser.add_argument("--frames", default="0", help="comma-separated 0-based motion frames")
+    parser.add_argument("--program", default="./target/release/personviewer")
+    parser.add_argument("--tolerance", type=float, default=1e-3, help="of the figure's height")
+    parser.add_argument("--render", help="PNG of the imported figure at --render-frame")
+    parser.add_argument("--render-frame", type=int, default=0)
+    parser.add_argument("--size", default="400x300")
+    parser.add_argument("--view", choices=sorted(VIEWS), default="+z",
+                        help="the side the camera looks from, in glTF axes (default +z, the front)")
+    parser.add_argument("--work", help="folder for the exported files (default: a temporary one)")
+    args = parser.parse_args()
+
+    work = args.work or tempfile.mkdtemp(prefix="blender-gltf-")
+    os.makedirs(work, exist_ok=True)
+    stem = os.path.splitext(os.path.basename(args.mesh))[0]
+    glb = os.path.join(work, f"{stem}.glb")
+    run(args.program, args.mesh, args.motion, "--gltf", glb)
+    frame_time = frame_time_of(args.motion)
+    height = figure_height(read_obj_positions(args.mesh))
+    scene, mesh_object, armature = import_glb(glb, frame_time)
+    keys = key_frames(armature)
+    print(f"{glb}: imported by Blender {bpy.app.version_string}; fps {scene.render.fps}/"
+          f"{scene.render.fps_base:.6f}; keys at frames {keys[0]:g}, {keys[1] if len(keys) > 1 else keys[0]:g}, …")
+
+    failed = False
+    for frame in [int(f) for f in args.frames.split(",")]:
+        pose = os.path.join(work, f"pose-{frame}.obj")
+        run(args.program, args.mesh, args.motion, "--pose-out", pose, "--frame", str(frame),
+            "--skin", "linear")
+        ours = read_obj_positions(pose)
+        blender = evaluated_positions(scene, mesh_object, keys[frame])
+        if len(blender) != len(ours):
+            print(f"frame {frame}: Blender's mesh has {len(blender)} vertices, the OBJ {len(ours)}")
+            failed = True
+            continue
+        worst, at = max((math.dist(a, b), i) for i, (a, b) in enumerate(zip(ours, blender)))
+        ok = worst <= args.tolerance * height
+        failed |= not ok
+        print(f"frame {frame} (Blender frame {keys[frame]:g}): max difference {worst:.4g} = "
+              f"{worst / height:.3e} of the height {height:.4g} (vertex {at + 1})"
+              f"{'' if ok else f'  OVER {args.tolerance:g}'}")
+    if args.render:
+        w, h = (int(x) for x in args.size.lower().split("x"))
+        render(scene, mesh_object, keys[args.render_frame], os.path.abspath(args.render), (w, h), args.view)
+        print(f"rendered frame {args.render_frame} to {args.render}")
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
