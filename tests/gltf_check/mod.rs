@@ -292,6 +292,20 @@ pub fn play(read: &ReadBack) -> Played {
                 }
                 _ => panic!("§12: only rotation and translation channels"),
             };
+            if rotation {
+                // §12: unit quaternions, sign-continuous, so LINEAR's slerp between two keys
+                // takes the short way (checked here: playing at the keys alone cannot see it).
+                for (k, pair) in values.windows(2).enumerate() {
+                    let (a, b) = (DQuat::from_array(pair[0]), DQuat::from_array(pair[1]));
+                    assert!(
+                        (b.length() - 1.0).abs() < 1e-6 && a.dot(b) >= 0.0,
+                        "node {}: rotation keys {k} and {} should be unit quaternions on the \
+                         same side of the sphere, are {a} and {b}",
+                        channel.target().node().index(),
+                        k + 1
+                    );
+                }
+            }
             tracks.push(Track {
                 node: channel.target().node().index(),
                 rotation,
