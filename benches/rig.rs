@@ -4,17 +4,19 @@
 //!
 //! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh, `--large-only`
 //! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
-//! hash of every bit of the large rigs instead of timing them).
+//! hash of every bit of the large rigs instead of timing them, `--gltf` for the glTF export
+//! rows alone: person-small beside its rig, and person-small ×289, a million vertices).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use personviewer::bvh::read_bvh;
+use personviewer::gltf::{build_gltf, write_gltf};
 use personviewer::obj::{read_obj, Corner, ObjMesh};
 use personviewer::outputs::write_outputs;
 use personviewer::rig::{rig, Rig};
-use personviewer::scene::{load_scene, write_scene_files, Reporter};
+use personviewer::scene::{load_scene, write_scene_files, Reporter, Scene};
 use personviewer::skeleton::Skeleton;
 
 fn data(name: &str) -> PathBuf {
@@ -229,7 +231,84 @@ fn rig_digest(r: &Rig) -> u64 {
     hash
 }
 
+/// The glTF export (SPEC §12) of `scene`, `runs` times: the whole `--gltf FILE.glb` write
+/// (document and buffer built, GLB laid out, written atomically), its split, and the `.gltf`
+/// + `.bin` pair; `rig_ms` (the rig's own median, timed beside it) for the ratio.
+fn gltf_rows(scene: &Scene, label: &str, runs: usize, rig_ms: Option<f64>) {
+    let base =
+        std::env::var_os("PERSONVIEWER_BENCH_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
+    let dir = base.join(format!("personviewer-bench-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let (glb, gltf) = (dir.join("figure.glb"), dir.join("figure.gltf"));
+    let (mesh_path, motion_path) = (Path::new("figure.obj"), Path::new("rundive.bvh"));
+    let mut samples: [Vec<Duration>; 4] = Default::default();
+    let mut bytes = 0;
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        write_gltf(&glb, scene, mesh_path, motion_path).expect("write the GLB");
+        samples[0].push(t0.elapsed());
+        let t0 = Instant::now();
+        let asset = build_gltf(scene, "figure", "rundive").expect("build");
+        let t1 = Instant::now();
+        let laid_out = asset.to_glb();
+        samples[1].push(t1 - t0);
+        samples[2].push(t1.elapsed());
+        bytes = laid_out.len();
+        drop((asset, laid_out));
+        let t0 = Instant::now();
+        write_gltf(&gltf, scene, mesh_path, motion_path).expect("write the .gltf");
+        samples[3].push(t0.elapsed());
+    }
+    let [total, build, layout, pair] = samples.map(|v| ms(median(v)));
+    let ratio = rig_ms.map_or(String::new(), |r| {
+        format!("{:.1} % of the rig's {r:.1}", 100.0 * total / r)
+    });
+    println!(
+        "| glTF {label} ({} vertices) | {runs} | {total:.1} | {build:.1} | {layout:.1} | {pair:.1} | {:.1} | {ratio} |",
+        scene.mesh.vertex_count(),
+        bytes as f64 / (1 << 20) as f64,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// person-small loaded and rigged, with the rig's median time over `runs` (rigs interleaved
+/// with nothing else: the export rows run after).
+fn gltf_bench(quick: bool) {
+    let quiet = Reporter { quiet: true };
+    let (mesh, motion) = (data("person-small.obj"), data("rundive.bvh"));
+    let scene = load_scene(&mesh, &motion, &quiet).expect("scene");
+    let rigs: Vec<Duration> = (0..21)
+        .map(|_| {
+            let t0 = Instant::now();
+            rig(&scene.mesh, &scene.skeleton, &mut |_| {}).expect("rig");
+            t0.elapsed()
+        })
+        .collect();
+    println!("| what | runs | median ms --gltf FILE.glb | build ms | GLB layout ms | .gltf + .bin ms | GLB MiB | beside the rig |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    gltf_rows(&scene, "person-small", 21, Some(ms(median(rigs))));
+    if quick {
+        return;
+    }
+    let large = subdivide(&scene.mesh, 17);
+    let rigged = rig(&large, &scene.skeleton, &mut |_| {}).expect("rig");
+    let large_scene = Scene {
+        rest_normals: large.vertex_normals(),
+        triangles: large.triangles(),
+        edges: large.edges(),
+        mesh: large,
+        bvh: scene.bvh.clone(),
+        skeleton: scene.skeleton.clone(),
+        rig: rigged,
+    };
+    gltf_rows(&large_scene, "person-small ×289", 5, None);
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--gltf") {
+        gltf_bench(std::env::args().any(|a| a == "--quick"));
+        return;
+    }
     let quick = std::env::args().any(|a| a == "--quick");
     let large_only = std::env::args().any(|a| a == "--large-only");
     if std::env::args().any(|a| a == "--end-to-end") {
@@ -288,4 +367,6 @@ fn main() {
     }
     println!();
     println!("100 000 vertices, on the line between ×25 and ×36 (same runs): {at_100k:.1} ms");
+    println!();
+    gltf_bench(quick);
 }

@@ -146,18 +146,30 @@ impl Joints {
 /// 1) goes with the parent joint of its closest bone.
 pub fn joint_weights(scene: &Scene, joints: &Joints) -> JointWeights {
     const K: usize = MAX_JOINTS_PER_VERTEX;
+    // Vertices per task: W's columns are read a chunk at a time, and person-small's 3561
+    // vertices are four tasks for the two cores.
+    const CHUNK: usize = 1024;
     let rig = &scene.rig;
     let (v, b) = (rig.vertex_count, rig.bone_count);
     let joint_count = joints.nodes.len();
     let mut kept_joints = vec![[0u16; K]; v];
     let mut kept_weights = vec![[0f32; K]; v];
-    const CHUNK: usize = 4096;
     let most = kept_joints
         .par_chunks_mut(CHUNK)
         .zip(kept_weights.par_chunks_mut(CHUNK))
         .enumerate()
         .map(|(chunk, (out_joints, out_weights))| {
-            let mut sums = vec![0f64; joint_count];
+            let (first, len) = (chunk * CHUNK, out_joints.len());
+            // The chunk's joint sums, joint after joint: each bone's column of W (column-major)
+            // is added to its joint's row in one contiguous pass.
+            let mut sums = vec![0f64; joint_count * len];
+            for j in 0..b {
+                let column = &rig.weights[j * v + first..j * v + first + len];
+                let joint = usize::from(joints.of_bone[j]);
+                for (sum, &w) in sums[joint * len..(joint + 1) * len].iter_mut().zip(column) {
+                    *sum += w;
+                }
+            }
             let mut row: Vec<(u16, f64)> = Vec::with_capacity(joint_count);
             let mut most = 0;
             for (k, (slot_joints, slot_weights)) in out_joints
@@ -165,33 +177,22 @@ pub fn joint_weights(scene: &Scene, joints: &Joints) -> JointWeights {
                 .zip(out_weights.iter_mut())
                 .enumerate()
             {
-                let i = chunk * CHUNK + k;
-                sums.fill(0.0);
-                for j in 0..b {
-                    sums[usize::from(joints.of_bone[j])] += rig.weights[j * v + i];
-                }
                 row.clear();
-                row.extend(
-                    sums.iter()
-                        .enumerate()
-                        .filter(|&(_, &w)| w > 0.0)
-                        .map(|(joint, &w)| (joint as u16, w)),
-                );
-                row.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-                let mut dropped = 0.0;
-                while row.len() > 1 {
-                    let w = row[row.len() - 1].1;
-                    if dropped + w > JOINT_WEIGHT_PRUNE_TOTAL {
-                        break;
-                    }
-                    dropped += w;
-                    row.pop();
-                }
-                row.truncate(K);
-                if row.is_empty() {
-                    let closest = rig.closest.row(i).first().map_or(0, |&bone| bone as usize);
+                row.extend((0..joint_count).filter_map(|joint| {
+                    let w = sums[joint * len + k];
+                    (w > 0.0).then_some((joint as u16, w))
+                }));
+                let kept = cut_row(&mut row);
+                if kept == 0 {
+                    let closest = rig
+                        .closest
+                        .row(first + k)
+                        .first()
+                        .map_or(0, |&b| b as usize);
+                    row.clear();
                     row.push((joints.of_bone.get(closest).copied().unwrap_or(0), 1.0));
                 }
+                let row = &row[..kept.max(1)];
                 let total: f64 = row.iter().map(|&(_, w)| w).sum();
                 let mut rest = 0.0;
                 for (slot, &(joint, w)) in row.iter().enumerate().skip(1) {
@@ -220,6 +221,34 @@ pub fn joint_weights(scene: &Scene, joints: &Joints) -> JointWeights {
         joints: joints_out,
         weights: weights_out,
     }
+}
+
+/// Orders the first entries of `row` (joint, weight > 0) heaviest first (ties by joint) and
+/// returns how many of them are kept: the smallest dropped while together they stay within
+/// [`JOINT_WEIGHT_PRUNE_TOTAL`] (never the last one), then at most [`MAX_JOINTS_PER_VERTEX`].
+/// Only the heaviest eight need an order: when the rest sum to more than the allowance, the
+/// dropping stops among them and the cut keeps the eight; otherwise all of them go and the
+/// dropping goes on among the eight.
+fn cut_row(row: &mut [(u16, f64)]) -> usize {
+    const K: usize = MAX_JOINTS_PER_VERTEX;
+    let heavier = |a: &(u16, f64), b: &(u16, f64)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
+    let mut dropped = 0.0;
+    if row.len() > K {
+        row.select_nth_unstable_by(K - 1, heavier);
+        dropped = row[K..].iter().map(|&(_, w)| w).sum();
+        if dropped > JOINT_WEIGHT_PRUNE_TOTAL {
+            row[..K].sort_unstable_by(heavier);
+            return K;
+        }
+    }
+    let top = row.len().min(K);
+    row[..top].sort_unstable_by(heavier);
+    let mut kept = top;
+    while kept > 1 && dropped + row[kept - 1].1 <= JOINT_WEIGHT_PRUNE_TOTAL {
+        dropped += row[kept - 1].1;
+        kept -= 1;
+    }
+    kept
 }
 
 /// The rotation of a node's rotation channels for one motion row: the axis rotations
@@ -776,33 +805,47 @@ fn animation(bvh: &Bvh, name: &str, buffer: &mut BufferBuilder) -> Result<Vec<An
             target: Target { node, path },
         });
     };
-    for (n, node) in bvh.nodes.iter().enumerate() {
-        let values = |f: usize| &bvh.frame(f)[node.first_channel..][..node.channels.len()];
-        if node.channels.iter().any(|c| c.is_rotation()) {
-            let mut rotations = Vec::with_capacity(4 * bvh.frame_count);
-            let mut previous = DQuat::IDENTITY;
-            for f in 0..bvh.frame_count {
-                let mut q = node_rotation(&node.channels, values(f))
-                    .unwrap_or(DQuat::IDENTITY)
-                    .normalize();
-                // q and −q are the same rotation; the one nearer the last key keeps slerp
-                // between keys on the short arc.
-                if q.dot(previous) < 0.0 {
-                    q = -q;
+    // The keys of every node at once (on all cores), then into the buffer in node order.
+    let keys: Vec<_> = bvh
+        .nodes
+        .par_iter()
+        .map(|node| {
+            let values = |f: usize| &bvh.frame(f)[node.first_channel..][..node.channels.len()];
+            let rotations = node.channels.iter().any(|c| c.is_rotation()).then(|| {
+                let mut rotations = Vec::with_capacity(4 * bvh.frame_count);
+                let mut previous = DQuat::IDENTITY;
+                for f in 0..bvh.frame_count {
+                    let mut q = node_rotation(&node.channels, values(f))
+                        .unwrap_or(DQuat::IDENTITY)
+                        .normalize();
+                    // q and −q are the same rotation; the one nearer the last key keeps
+                    // slerp between keys on the short arc.
+                    if q.dot(previous) < 0.0 {
+                        q = -q;
+                    }
+                    previous = q;
+                    rotations.extend(q.to_array().map(|x| x as f32));
                 }
-                previous = q;
-                rotations.extend(q.to_array().map(|x| x as f32));
-            }
-            let accessor = buffer.push(&rotations, 4, None, false);
+                rotations
+            });
+            let translations = node.channels.iter().any(|c| !c.is_rotation()).then(|| {
+                let mut translations = Vec::with_capacity(3 * bvh.frame_count);
+                for f in 0..bvh.frame_count {
+                    let t = node_translation(node.offset, &node.channels, values(f));
+                    translations.extend(t.to_array().map(|x| x as f32));
+                }
+                translations
+            });
+            (rotations, translations)
+        })
+        .collect();
+    for (n, (rotations, translations)) in keys.iter().enumerate() {
+        if let Some(rotations) = rotations {
+            let accessor = buffer.push(rotations, 4, None, false);
             add(n, "rotation", accessor);
         }
-        if node.channels.iter().any(|c| !c.is_rotation()) {
-            let mut translations = Vec::with_capacity(3 * bvh.frame_count);
-            for f in 0..bvh.frame_count {
-                let t = node_translation(node.offset, &node.channels, values(f));
-                translations.extend(t.to_array().map(|x| x as f32));
-            }
-            let accessor = buffer.push(&translations, 3, None, false);
+        if let Some(translations) = translations {
+            let accessor = buffer.push(translations, 3, None, false);
             add(n, "translation", accessor);
         }
     }
