@@ -36,9 +36,11 @@ use crate::error::{Error, Result};
 use crate::outputs::{write_atomically, write_atomically_together};
 use crate::scene::Scene;
 
-/// A vertex keeps at most this many joints: two sets of four (`JOINTS_0`/`WEIGHTS_0`,
-/// `JOINTS_1`/`WEIGHTS_1`), as many as glTF tools read (three.js, Godot and Unity read the
-/// first set only; Blender both).
+/// A vertex keeps at most this many joints (SPEC §12): sets of four, `JOINTS_0`/`WEIGHTS_0`,
+/// then `JOINTS_1`/`WEIGHTS_1` when any vertex needs more than four. Blender reads every set
+/// (scripts/blender_gltf_check.py; with 12 it reads `JOINTS_2` as well); some engines read only
+/// the first (three.js's loader, for one). On person-tiny eight is not enough for §12's 1e-3
+/// of the height (docs/gltf.md): twelve would be.
 pub const MAX_JOINTS_PER_VERTEX: usize = 8;
 
 /// A vertex drops its smallest joint weights as long as together they sum to at most this,
@@ -209,7 +211,8 @@ pub fn joint_weights(scene: &Scene, joints: &Joints) -> JointWeights {
         })
         .max()
         .unwrap_or(0);
-    let slots = if most <= 4 { 4 } else { K };
+    // Whole sets of four: 4 when no vertex needs more, else 8.
+    let slots = most.div_ceil(4).max(1) * 4;
     let (mut joints_out, mut weights_out) =
         (Vec::with_capacity(v * slots), Vec::with_capacity(v * slots));
     for (j, w) in kept_joints.iter().zip(&kept_weights) {
@@ -342,7 +345,7 @@ struct MeshJson {
 
 #[derive(Serialize)]
 struct Primitive {
-    attributes: BTreeMap<&'static str, usize>,
+    attributes: BTreeMap<String, usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     indices: Option<usize>,
     mode: u32,
@@ -675,7 +678,7 @@ fn mesh_primitive(scene: &Scene, joints: &Joints, buffer: &mut BufferBuilder) ->
         .flat_map_iter(|p| p.as_vec3().to_array())
         .collect();
     attributes.insert(
-        "POSITION",
+        "POSITION".into(),
         buffer.push(&positions, 3, Some(ARRAY_BUFFER), true),
     );
     drop(positions);
@@ -686,13 +689,13 @@ fn mesh_primitive(scene: &Scene, joints: &Joints, buffer: &mut BufferBuilder) ->
         .flat_map_iter(|n| n.as_vec3().normalize_or(glam::Vec3::Y).to_array())
         .collect();
     attributes.insert(
-        "NORMAL",
+        "NORMAL".into(),
         buffer.push(&normals, 3, Some(ARRAY_BUFFER), false),
     );
     drop(normals);
     if let Some(texcoords) = vertex_texcoords(scene) {
         attributes.insert(
-            "TEXCOORD_0",
+            "TEXCOORD_0".into(),
             buffer.push(&texcoords, 2, Some(ARRAY_BUFFER), false),
         );
     }
@@ -714,8 +717,8 @@ fn mesh_primitive(scene: &Scene, joints: &Joints, buffer: &mut BufferBuilder) ->
             .flat_map(|v| weights.weights[columns(v)].iter().copied())
             .collect();
         let weight_accessor = buffer.push(&weight_values, 4, Some(ARRAY_BUFFER), false);
-        attributes.insert(["JOINTS_0", "JOINTS_1"][set], joint_accessor);
-        attributes.insert(["WEIGHTS_0", "WEIGHTS_1"][set], weight_accessor);
+        attributes.insert(format!("JOINTS_{set}"), joint_accessor);
+        attributes.insert(format!("WEIGHTS_{set}"), weight_accessor);
     }
     // Indices in u16 where every index fits below 65535 (the value glTF reserves for a strip
     // restart), otherwise u32. A mesh without faces is its points.
