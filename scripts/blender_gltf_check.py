@@ -108,21 +108,12 @@ def evaluated_positions(scene, mesh_object, frame):
     return positions
 
 
-# Where the camera stands, in glTF axes, as the Blender (X, Y, Z) direction and the camera's
-# rotation (Blender cameras look down their -Z): glTF +z is Blender -Y, glTF -z is Blender +Y.
-VIEWS = {
-    "+z": (Vector((0, -1, 0)), (math.pi / 2, 0, 0)),
-    "-z": (Vector((0, 1, 0)), (math.pi / 2, 0, math.pi)),
-    "+x": (Vector((1, 0, 0)), (math.pi / 2, 0, math.pi / 2)),
-    "-x": (Vector((-1, 0, 0)), (math.pi / 2, 0, -math.pi / 2)),
-}
-
-
-def render(scene, mesh_object, frame, out_path, size, view):
+def render(scene, mesh_object, frame, out_path, size, view_degrees):
     whole = math.floor(frame)
     scene.frame_set(whole, subframe=frame - whole)
-    # A camera on the `view` side framing the posed figure's bounding box, a sun from the
-    # camera's side, a dark world: a picture to set beside personviewer's --render.
+    # A level camera looking at the posed figure's box from the horizontal direction
+    # view_degrees (about glTF's +Y up, from +Z towards +X; Blender's (sin, -cos, 0)), far
+    # enough that the box's bounding sphere fits; a sun from the camera's side; a dark world.
     depsgraph = bpy.context.evaluated_depsgraph_get()
     evaluated = mesh_object.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
@@ -135,17 +126,17 @@ def render(scene, mesh_object, frame, out_path, size, view):
     camera_data.lens = 50
     camera = bpy.data.objects.new("camera", camera_data)
     scene.collection.objects.link(camera)
-    direction, rotation = VIEWS[view]
-    across = extent.x if direction.x == 0 else extent.y
-    depth = extent.y if direction.x == 0 else extent.x
-    distance = 1.3 * max(across, extent.z) * camera_data.lens / camera_data.sensor_width + depth
+    angle = math.radians(view_degrees)
+    direction = Vector((math.sin(angle), -math.cos(angle), 0))
+    half_view = math.atan(camera_data.sensor_width / (2 * camera_data.lens))
+    distance = 1.1 * (extent.length / 2) / math.sin(half_view)
     camera.location = centre + direction * distance
-    camera.rotation_euler = rotation
+    camera.rotation_euler = (math.pi / 2, 0, angle)
     scene.camera = camera
     sun_data = bpy.data.lights.new("sun", type="SUN")
     sun_data.energy = 3
     sun = bpy.data.objects.new("sun", sun_data)
-    sun.rotation_euler = (math.radians(70), 0, rotation[2] - math.radians(20))
+    sun.rotation_euler = (math.radians(70), 0, angle - math.radians(20))
     scene.collection.objects.link(sun)
     world = bpy.data.worlds.new("world")
     world.color = (0.02, 0.02, 0.02)
@@ -173,8 +164,9 @@ def main():
     parser.add_argument("--render", help="PNG of the imported figure at --render-frame")
     parser.add_argument("--render-frame", type=int, default=0)
     parser.add_argument("--size", default="400x300")
-    parser.add_argument("--view", choices=sorted(VIEWS), default="+z",
-                        help="the side the camera looks from, in glTF axes (default +z, the front)")
+    parser.add_argument("--view-degrees", type=float, default=0.0,
+                        help="where the camera stands: degrees about the up axis from glTF's +Z "
+                             "(the front) towards +X")
     parser.add_argument("--work", help="folder for the exported files (default: a temporary one)")
     args = parser.parse_args()
 
@@ -209,7 +201,7 @@ def main():
               f"{'' if ok else f'  OVER {args.tolerance:g}'}")
     if args.render:
         w, h = (int(x) for x in args.size.lower().split("x"))
-        render(scene, mesh_object, keys[args.render_frame], os.path.abspath(args.render), (w, h), args.view)
+        render(scene, mesh_object, keys[args.render_frame], os.path.abspath(args.render), (w, h), args.view_degrees)
         print(f"rendered frame {args.render_frame} to {args.render}")
     sys.exit(1 if failed else 0)
 
