@@ -341,6 +341,41 @@ mod tests {
     }
 
     #[test]
+    fn gltf_takes_a_glb_or_gltf_file_and_runs_alone() {
+        for name in ["out/fig.glb", "fig.GLTF"] {
+            let config = parse(&["a.obj", "b.bvh", "--gltf", name]).expect("a glTF file name");
+            assert_eq!(
+                config.action,
+                Action::Gltf {
+                    file: PathBuf::from(name)
+                },
+                "--gltf {name}"
+            );
+        }
+        for (args, reason) in [
+            (vec!["--gltf", "fig.obj"], ".glb or .gltf"),
+            (
+                vec!["--gltf", "fig.glb", "--render", "x.png"],
+                "each run alone",
+            ),
+            (
+                vec!["--gltf", "fig.glb", "--frames", "0:9:1"],
+                "whole motion",
+            ),
+        ] {
+            let mut all = vec!["a.obj", "b.bvh"];
+            all.extend(args.iter());
+            let message = parse(&all)
+                .expect_err(&format!("{all:?} should be refused"))
+                .to_string();
+            assert!(
+                message.contains(reason) && message.contains("try --help"),
+                "message for {all:?} should say '{reason}' and point to --help, got: {message}"
+            );
+        }
+    }
+
+    #[test]
     fn bad_options_are_refused_with_a_reason() {
         for (args, reason) in [
             (vec!["a.obj"], "expected two files"),

@@ -567,9 +567,6 @@ impl GltfAsset {
 /// scene, the mesh and its node; `animation_name` the animation (the BVH file's stem).
 pub fn build_gltf(scene: &Scene, mesh_name: &str, animation_name: &str) -> Result<GltfAsset> {
     let bvh = &scene.bvh;
-    if bvh.nodes.len() > u32::MAX as usize / 2 {
-        return Err(Error::Usage("glTF: too many skeleton nodes".into()));
-    }
     let joints = Joints::new(scene)?;
     let mut buffer = BufferBuilder::default();
 
@@ -862,9 +859,12 @@ fn animation(bvh: &Bvh, name: &str, buffer: &mut BufferBuilder) -> Result<Vec<An
 /// A file name as a relative URI reference: every byte outside RFC 3986's unreserved set
 /// percent-encoded.
 fn uri_of_file_name(name: &std::ffi::OsStr) -> String {
-    use std::os::unix::ffi::OsStrExt as _;
+    #[cfg(unix)]
+    let bytes = std::os::unix::ffi::OsStrExt::as_bytes(name).to_vec();
+    #[cfg(not(unix))]
+    let bytes = name.to_string_lossy().into_owned().into_bytes();
     let mut uri = String::new();
-    for &byte in name.as_bytes() {
+    for &byte in &bytes {
         if byte.is_ascii_alphanumeric() || b"-._~".contains(&byte) {
             uri.push(byte as char);
         } else {

@@ -750,3 +750,23 @@ fn bad_targets_fail_with_one_line_and_leave_nothing() {
         "no temporary file left"
     );
 }
+
+#[test]
+fn a_gltf_names_its_bin_by_an_escaped_relative_uri() {
+    let dir = TempDir::new("gltf-uri");
+    let file = dir.0.join("two words%.gltf");
+    export(Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION), &file);
+    let document: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&file).expect("read the .gltf")).expect("JSON");
+    assert_eq!(
+        document["buffers"][0]["uri"], "two%20words%25.bin",
+        "the .bin's name percent-encoded (RFC 3986)"
+    );
+    assert_valid(&file);
+    let played = play(&read_back(&file));
+    assert_eq!(
+        played.positions.len(),
+        figure().mesh.vertex_count(),
+        "the buffer reads back"
+    );
+}
