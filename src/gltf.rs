@@ -110,30 +110,25 @@ pub struct Joints {
 
 impl Joints {
     pub fn new(scene: &Scene) -> Result<Joints> {
-        let mut joint_of_node = vec![None; scene.bvh.nodes.len()];
-        let mut nodes = Vec::new();
-        for bone in &scene.skeleton.bones {
-            if joint_of_node[bone.parent].is_none() {
-                joint_of_node[bone.parent] = Some(usize::MAX);
-            }
+        let bones = &scene.skeleton.bones;
+        let mut is_joint = vec![false; scene.bvh.nodes.len()];
+        for bone in bones {
+            is_joint[bone.parent] = true;
         }
-        for (node, joint) in joint_of_node.iter_mut().enumerate() {
-            if joint.is_some() {
-                *joint = Some(nodes.len());
-                nodes.push(node);
-            }
-        }
+        let nodes: Vec<usize> = (0..is_joint.len()).filter(|&n| is_joint[n]).collect();
         if nodes.len() > usize::from(u16::MAX) + 1 {
             return Err(Error::Usage(format!(
                 "glTF: the skeleton has {} joints; a glTF skin holds at most 65536",
                 nodes.len()
             )));
         }
-        let of_bone = scene
-            .skeleton
-            .bones
+        let mut joint_of_node = vec![0u16; is_joint.len()];
+        for (joint, &node) in nodes.iter().enumerate() {
+            joint_of_node[node] = joint as u16;
+        }
+        let of_bone = bones
             .iter()
-            .map(|bone| joint_of_node[bone.parent].unwrap_or(0) as u16)
+            .map(|bone| joint_of_node[bone.parent])
             .collect();
         Ok(Joints { nodes, of_bone })
     }
