@@ -10,6 +10,7 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Parser, ValueEnum};
 
 use crate::error::Error;
+use crate::io::gltf::GltfForm;
 use crate::render::{DrawMode, SAMPLE_COUNTS};
 use crate::skinning::SkinMethod;
 
@@ -24,6 +25,8 @@ pub enum Action {
     Render { file: PathBuf },
     /// `--pose-out FILE.obj --frame N`: the skinned mesh at frame N, no window.
     PoseOut { file: PathBuf, frame: usize },
+    /// `--gltf FILE.glb|FILE.gltf`: the rigged, animated figure as glTF 2.0 (§12), no window.
+    Gltf { file: PathBuf },
     /// `--help` and `--version`: `text` is what to print.
     Help { text: String },
 }
@@ -36,6 +39,7 @@ impl Action {
             Action::Write => "--write",
             Action::Render { .. } => "--render",
             Action::PoseOut { .. } => "--pose-out",
+            Action::Gltf { .. } => "--gltf",
             Action::Help { .. } => "--help",
         }
     }
@@ -86,7 +90,7 @@ pub const VIEWER_SAMPLES: u32 = 1;
 const KEYS: &str = "\
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
-m multisampling (anti-aliasing) on/off;
+g write MESH.glb into --out-dir; m multisampling (anti-aliasing) on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
 const ACTIONS: &str = "Actions without a window (each runs alone; with none, the viewer opens)";
@@ -120,6 +124,10 @@ struct Args {
     /// Write the mesh skinned at --frame as an OBJ, then exit
     #[arg(long, value_name = "FILE.obj", help_heading = ACTIONS)]
     pose_out: Option<PathBuf>,
+    /// Write the rigged, animated figure as glTF 2.0 (FILE.gltf: JSON with FILE.bin beside
+    /// it), then exit
+    #[arg(long, value_name = "FILE.glb", help_heading = ACTIONS, value_parser = parse_gltf)]
+    gltf: Option<PathBuf>,
     /// Where --write and the key w put their files [default: .]
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
@@ -176,6 +184,7 @@ enum Kind {
     Write,
     Render,
     PoseOut,
+    Gltf,
 }
 
 fn kind(action: &Action) -> Option<Kind> {
@@ -184,6 +193,7 @@ fn kind(action: &Action) -> Option<Kind> {
         Action::Write => Some(Kind::Write),
         Action::Render { .. } => Some(Kind::Render),
         Action::PoseOut { .. } => Some(Kind::PoseOut),
+        Action::Gltf { .. } => Some(Kind::Gltf),
         Action::Help { .. } => None,
     }
 }
@@ -227,10 +237,15 @@ fn help_config(text: String) -> Config {
 
 /// The action the arguments ask for, and the options checked against it.
 fn validate(args: Args) -> Result<Config, Error> {
-    let chosen = [args.write, args.render.is_some(), args.pose_out.is_some()];
+    let chosen = [
+        args.write,
+        args.render.is_some(),
+        args.pose_out.is_some(),
+        args.gltf.is_some(),
+    ];
     if chosen.iter().filter(|&&x| x).count() > 1 {
         return Err(usage_error(
-            "--write, --render and --pose-out each run alone; give one",
+            "--write, --render, --pose-out and --gltf each run alone; give one",
         ));
     }
     if args.frame.is_some() && args.frames.is_some() {
@@ -245,6 +260,8 @@ fn validate(args: Args) -> Result<Config, Error> {
             return Err(usage_error("--pose-out needs --frame N"));
         };
         Action::PoseOut { file, frame }
+    } else if let Some(file) = args.gltf.clone() {
+        Action::Gltf { file }
     } else {
         Action::View
     };
@@ -303,6 +320,7 @@ fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
                     Write => "--write",
                     Render => "--render",
                     PoseOut => "--pose-out",
+                    Gltf => "--gltf",
                 })
                 .collect();
             return Err(usage_error(format!(
@@ -389,6 +407,16 @@ fn first_line(e: &clap::Error) -> String {
     let text = e.render().to_string();
     let line = text.lines().next().unwrap_or_default();
     line.strip_prefix("error: ").unwrap_or(line).to_string()
+}
+
+fn parse_gltf(text: &str) -> Result<PathBuf, String> {
+    let file = PathBuf::from(text);
+    match GltfForm::of(&file) {
+        Some(_) => Ok(file),
+        None => Err(format!(
+            "--gltf needs a file name ending in .glb or .gltf, found '{text}'"
+        )),
+    }
 }
 
 fn parse_frame(text: &str) -> Result<usize, String> {
@@ -626,6 +654,14 @@ mod tests {
             (
                 vec!["a.obj", "b.bvh", "--render", "x.png", "--out-dir", "d"],
                 "--out-dir does not apply to --render",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--gltf", "fig.glb", "--frames", "0:9:1"],
+                "--frames does not apply to --gltf",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--gltf", "fig.glb", "--skin", "dq"],
+                "--skin does not apply to --gltf",
             ),
         ] {
             let err = parse(&args).expect_err(&format!("{args:?} should be refused"));

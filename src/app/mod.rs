@@ -59,6 +59,16 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Action::Gltf { file } => {
+            let written =
+                crate::io::gltf::write_gltf(file, &scene.figure(), &config.mesh, &config.motion)?;
+            if !config.quiet {
+                for path in written {
+                    println!("{}", path.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         // Answered before anything was read.
         Action::Help { .. } | Action::Write => Ok(ExitCode::SUCCESS),
     }

@@ -7,6 +7,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::io::bvh::read_bvh;
+use crate::io::gltf::RiggedFigure;
 use crate::io::obj::read_obj;
 use crate::io::outputs::{fill_mesh_file, fill_motion_file, finish_files};
 use crate::model::mesh::ObjMesh;
@@ -30,6 +31,18 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The figure as the glTF export reads it.
+    pub fn figure(&self) -> RiggedFigure<'_> {
+        RiggedFigure {
+            mesh: &self.mesh,
+            bvh: &self.bvh,
+            skeleton: &self.skeleton,
+            rig: &self.rig,
+            rest_normals: &self.rest_normals,
+            triangles: &self.triangles,
+        }
+    }
+
     /// The skinning of this figure: its rest positions and normals bound by the rig's W.
     pub fn skinning(&self) -> Skinning {
         Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig)

@@ -5,6 +5,7 @@
 //! shortest text that reads back to the same bits ([`numfmt`]).
 
 pub mod bvh;
+pub mod gltf;
 pub mod numfmt;
 pub mod obj;
 pub mod outputs;
