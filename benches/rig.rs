@@ -4,7 +4,9 @@
 //!
 //! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh, `--large-only`
 //! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
-//! hash of every bit of the large rigs instead of timing them).
+//! hash of every bit of the large rigs instead of timing them, `--visibility` for the
+//! visibility queries alone, one thread, every vertex against every bone: `--visibility
+//! --once` makes one pass, for `valgrind --tool=callgrind`).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -12,8 +14,9 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 use personviewer::bvh::read_bvh;
 use personviewer::obj::{read_obj, Corner, ObjMesh};
+use personviewer::occlusion::Occluders;
 use personviewer::outputs::write_outputs;
-use personviewer::rig::{rig, Rig};
+use personviewer::rig::{closest_point_on_segment, rig, Rig};
 use personviewer::scene::{load_scene, write_scene_files, Reporter};
 use personviewer::skeleton::Skeleton;
 
@@ -229,7 +232,61 @@ fn rig_digest(r: &Rig) -> u64 {
     hash
 }
 
+/// The visibility queries alone on one thread: every vertex of `mesh` against every bone at a
+/// distance above 0 (a superset of the rig's queries, which stop at the first visible bone),
+/// `runs` passes; prints the tree's build time, the median pass and the blocked count.
+fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usize) {
+    let triangles = mesh.triangles();
+    let t0 = Instant::now();
+    let occluders = Occluders::new(&mesh.positions, &triangles);
+    let build = t0.elapsed();
+    let queries: Vec<(u32, DVec3, DVec3)> = mesh
+        .positions
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &p)| {
+            skeleton.bones.iter().filter_map(move |bone| {
+                let q = closest_point_on_segment(p, bone.head, bone.tail);
+                (p != q).then_some((i as u32, p, q))
+            })
+        })
+        .collect();
+    let mut passes = Vec::new();
+    let mut blocked = 0;
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        blocked = queries
+            .iter()
+            .filter(|&&(i, p, q)| occluders.blocked(i, p, q))
+            .count();
+        passes.push(t0.elapsed());
+    }
+    let pass = median(passes);
+    println!(
+        "| visibility {label} ({} triangles) | {runs} | {:.1} | {} | {blocked} | {:.1} | {:.0} |",
+        triangles.len(),
+        ms(build),
+        queries.len(),
+        ms(pass),
+        pass.as_secs_f64() * 1e9 / queries.len() as f64,
+    );
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--visibility") {
+        let runs = if std::env::args().any(|a| a == "--once") {
+            1
+        } else {
+            7
+        };
+        let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
+        let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+        println!("| what | runs | tree build ms | queries | blocked | median pass ms (one thread) | ns per query |");
+        println!("| --- | --- | --- | --- | --- | --- | --- |");
+        visibility_alone(&small, "person-small", &skeleton, runs);
+        visibility_alone(&subdivide(&small, 3), "person-small ×9", &skeleton, runs);
+        return;
+    }
     let quick = std::env::args().any(|a| a == "--quick");
     let large_only = std::env::args().any(|a| a == "--large-only");
     if std::env::args().any(|a| a == "--end-to-end") {
