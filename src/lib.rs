@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod camera;
 pub mod cli;
 pub mod error;
+pub mod exact;
 pub mod figure;
 pub mod frame;
 pub mod headless;
