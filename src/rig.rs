@@ -168,15 +168,31 @@ impl Rig {
     }
 }
 
-/// The closest point of the segment `a`–`b` (a point when a = b) to `p`.
+/// The closest point q of the bone segment `a`→`b` to `p`, computed exactly as §4 pins it
+/// (every later test uses this q, so its bits are part of the contract):
+/// `t = clamp(((p − a)·(b − a)) / ((b − a)·(b − a)), 0, 1)`, `q = a + t (b − a)`, each dot
+/// product summed x + y + z in that order. The arithmetic is written out here rather than left
+/// to glam's `dot` and operators, so that the order is visible and cannot change with glam's
+/// internals; Rust never fuses `x * y + z` into a fused multiply-add unless asked (`mul_add`),
+/// and nothing here asks. A zero-length bone (b − a = 0, so (b − a)·(b − a) = 0) is the point
+/// a; so is a bone so short that (b − a)·(b − a) underflows to 0, where the formula would
+/// divide by zero.
 pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
-    let ab = b - a;
-    let length2 = ab.length_squared();
+    let (abx, aby, abz) = (b.x - a.x, b.y - a.y, b.z - a.z);
+    let length2 = abx * abx + aby * aby + abz * abz;
     if length2 == 0.0 {
         return a;
     }
-    let t = ((p - a).dot(ab) / length2).clamp(0.0, 1.0);
-    a + ab * t
+    let (apx, apy, apz) = (p.x - a.x, p.y - a.y, p.z - a.z);
+    let t = ((apx * abx + apy * aby + apz * abz) / length2).clamp(0.0, 1.0);
+    DVec3::new(a.x + t * abx, a.y + t * aby, a.z + t * abz)
+}
+
+/// |p − q|, the distance d of §4: `sqrt(dx·dx + dy·dy + dz·dz)`, summed x + y + z, written out
+/// as [`closest_point_on_segment`] is.
+pub fn distance(p: DVec3, q: DVec3) -> f64 {
+    let (dx, dy, dz) = (p.x - q.x, p.y - q.y, p.z - q.z);
+    (dx * dx + dy * dy + dz * dz).sqrt()
 }
 
 /// True when `d` ties with `smaller` (≤ d): they differ by at most 1e-9 of the larger.
@@ -266,7 +282,7 @@ fn attach_vertex(
     answers.clear();
     for (j, bone) in skeleton.bones.iter().enumerate() {
         let q = closest_point_on_segment(p, bone.head, bone.tail);
-        order.push((p.distance(q), j as u32, q));
+        order.push((distance(p, q), j as u32, q));
     }
     let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
     out.closest
