@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 use personviewer::bvh::read_bvh;
 use personviewer::obj::{read_obj, Corner, ObjMesh};
-use personviewer::occlusion::Occluders;
+use personviewer::occlusion::{Occluders, TestCounts};
 use personviewer::outputs::write_outputs;
 use personviewer::rig::{closest_point_on_segment, rig, Rig};
 use personviewer::scene::{load_scene, write_scene_files, Reporter};
@@ -262,6 +262,18 @@ fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usiz
         passes.push(t0.elapsed());
     }
     let pass = median(passes);
+    // One more pass, counting how the triangle tests were decided (outside the timings).
+    let mut counts = TestCounts::default();
+    for &(i, p, q) in &queries {
+        occluders.blocked_counted(i, p, q, &mut counts);
+    }
+    println!(
+        "{label}: {} triangle tests, {} decided by the exact predicates ({:.4}%), {:.1} tests per query",
+        counts.tests,
+        counts.exact,
+        100.0 * counts.exact as f64 / counts.tests as f64,
+        counts.tests as f64 / queries.len() as f64,
+    );
     println!(
         "| visibility {label} ({} triangles) | {runs} | {:.1} | {} | {blocked} | {:.1} | {:.0} |",
         triangles.len(),

@@ -1,5 +1,6 @@
-//! Visibility queries for the attachment (SPEC §4): does the open segment from a vertex to a
-//! point on a bone meet a triangle of the mesh?
+//! Visibility queries for the attachment (SPEC §4): does the open segment from a vertex to its
+//! closest point on a bone meet a triangle of the mesh? Decided exactly, as if in rational
+//! arithmetic, on the f64 values of the points (docs/exact-visibility.md).
 //!
 //! A bounding volume hierarchy over the triangles (binned surface-area heuristic along the
 //! longest axis, f64 boxes, the two halves of large nodes built on both cores) makes a query
@@ -7,9 +8,22 @@
 //! hit rule is exact and peculiar (closed triangle, open segment, triangles that contain the
 //! query vertex skipped, parallel segments never hit), the queries are segments rather than
 //! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
+//!
+//! Exact, in three parts:
+//! - Each triangle test is a floating-point filter ([`filter`]) that computes the five
+//!   determinants of the hit rule with a proven bound on their error and settles nearly every
+//!   test; where a sign is too close to call, the exact predicates of [`crate::exact`] decide.
+//! - The box tests are conservative: the slab test's comparison is widened by a proven bound
+//!   on its rounding ([`WIDEN`]), so a box the exact segment meets is never culled.
+//! - Both proofs assume plain coordinates (0 or magnitudes in [2^-200, 2^300], see
+//!   [`crate::exact`]): a triangle with another corner goes straight to the exact predicates,
+//!   and boxes are rounded outward to plain values; a query whose own ends are not plain tests
+//!   every triangle with the exact predicates.
 
 use glam::DVec3;
 use rayon::prelude::*;
+
+use crate::exact::{self, is_plain, is_plain_point, PLAIN_MAX, PLAIN_MIN};
 
 /// Triangles at most per leaf.
 const LEAF_SIZE: usize = 4;
@@ -57,39 +71,102 @@ struct Node {
 /// costs more in copying and joining than it saves.
 const PARALLEL_BUILD_MIN: usize = 8192;
 
-/// A triangle as the hit test uses it: a corner, the two edges from it and their lengths,
-/// computed once here exactly as the test would compute them for every query (so the
-/// answers are the same bits as [`segment_hits_triangle`] on the corners).
+/// A triangle abc as the filter uses it: the corner a, the rounded edges fl(b − a) and
+/// fl(c − a), and the largest magnitude of each edge's components (for the error bounds),
+/// made once here.
 #[derive(Clone, Copy, Debug)]
 struct Triangle {
     origin: DVec3,
     e1: DVec3,
     e2: DVec3,
-    e1_length: f64,
-    e2_length: f64,
+    /// max |e1_k|; +∞ when a corner has a coordinate that is not plain: the filter's bounds are
+    /// then ∞ or NaN, it decides nothing, and every test of the triangle is exact.
+    e1_norm: f64,
+    e2_norm: f64,
 }
 
 impl Triangle {
     fn new(corners: &[DVec3; 3]) -> Triangle {
         let e1 = corners[1] - corners[0];
         let e2 = corners[2] - corners[0];
+        let plain = corners.iter().all(|&c| is_plain_point(c));
+        let norm = |e: DVec3| if plain { max_abs(e) } else { f64::INFINITY };
         Triangle {
             origin: corners[0],
             e1,
             e2,
-            e1_length: e1.length(),
-            e2_length: e2.length(),
+            e1_norm: norm(e1),
+            e2_norm: norm(e2),
+        }
+    }
+}
+
+/// How triangle tests were decided: counted for benchmarks and tests
+/// ([`Occluders::blocked_counted`]); the rig's queries count nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TestCounts {
+    /// Triangle tests made (their boxes passed; the query vertex's own triangles skipped).
+    pub tests: u64,
+    /// Of those, the ones the filter could not settle, decided by the exact predicates.
+    pub exact: u64,
+}
+
+/// What a query counts: nothing (`()`, which compiles away) or [`TestCounts`].
+trait Tally {
+    fn test(&mut self);
+    fn exact(&mut self);
+}
+
+impl Tally for () {
+    #[inline(always)]
+    fn test(&mut self) {}
+    #[inline(always)]
+    fn exact(&mut self) {}
+}
+
+impl Tally for TestCounts {
+    fn test(&mut self) {
+        self.tests += 1;
+    }
+    fn exact(&mut self) {
+        self.exact += 1;
+    }
+}
+
+/// A segment query: its ends, and what every triangle and box test of it shares.
+struct Query {
+    from: DVec3,
+    to: DVec3,
+    /// fl(to − from).
+    dir: DVec3,
+    inv_dir: DVec3,
+    /// K · max |dir_k|: the part of the filter's error bounds that [`filter`] would otherwise
+    /// multiply out for every triangle.
+    k_dir: f64,
+}
+
+impl Query {
+    fn new(from: DVec3, to: DVec3) -> Query {
+        let dir = to - from;
+        Query {
+            from,
+            to,
+            dir,
+            inv_dir: dir.recip(),
+            k_dir: K * max_abs(dir),
         }
     }
 }
 
 /// The triangles of a mesh, arranged for segment queries.
 pub struct Occluders {
-    /// Each triangle ready for the hit test, in the order of the tree's leaves.
+    /// Each triangle ready for the filter, in the order of the tree's leaves.
     triangles: Vec<Triangle>,
-    /// Corner vertex indices of each triangle, same order (to skip the query vertex's own).
+    /// Corner vertex indices of each triangle, same order (to skip the query vertex's own, and
+    /// for the exact predicates, which take the corners themselves).
     vertices: Vec<[u32; 3]>,
     nodes: Vec<Node>,
+    positions: Vec<DVec3>,
 }
 
 impl Occluders {
@@ -118,18 +195,12 @@ impl Occluders {
             root_box.merge(b);
         }
         let mut nodes = build_subtree(&mut order, 0, root_box, &centroids, &boxes);
-        // Pad every box outwards by a little more than rounding, so the box test can only
-        // err on the side of testing a triangle; the triangle test alone decides a hit.
-        let scale = root_box
-            .max
-            .abs()
-            .max(root_box.min.abs())
-            .max_element()
-            .max(1.0);
-        let pad = DVec3::splat(scale * 1e-12);
+        // The boxes are the exact extremes of their corners (min and max round nothing). The
+        // box test's proof wants plain bounds: round any other outward to a plain value or ∞
+        // (a no-op on a mesh whose coordinates are all plain).
         for node in &mut nodes {
-            node.bounds.min -= pad;
-            node.bounds.max += pad;
+            node.bounds.min = node.bounds.min.map(plain_at_most);
+            node.bounds.max = node.bounds.max.map(|x| -plain_at_most(-x));
         }
         Occluders {
             triangles: order
@@ -138,19 +209,49 @@ impl Occluders {
                 .collect(),
             vertices: order.iter().map(|&t| triangles[t as usize]).collect(),
             nodes,
+            positions: positions.to_vec(),
         }
     }
 
     /// True when the open segment from `from` (the position of vertex `vertex`) to `to` meets
-    /// a triangle that does not contain `vertex`, under the hit rule of §4.
+    /// a triangle that does not contain `vertex`, under the hit rule of §4, decided exactly.
     pub fn blocked(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
+        self.blocked_tallied(vertex, from, to, &mut ())
+    }
+
+    /// [`Occluders::blocked`], adding to `counts` how its triangle tests were decided.
+    pub fn blocked_counted(
+        &self,
+        vertex: u32,
+        from: DVec3,
+        to: DVec3,
+        counts: &mut TestCounts,
+    ) -> bool {
+        self.blocked_tallied(vertex, from, to, counts)
+    }
+
+    fn blocked_tallied<T: Tally>(
+        &self,
+        vertex: u32,
+        from: DVec3,
+        to: DVec3,
+        tally: &mut T,
+    ) -> bool {
         if self.triangles.is_empty() {
             return false;
         }
-        let dir = to - from;
-        let dir_length = dir.length();
-        let inv_dir = dir.recip();
-        if segment_enters_box(from, inv_dir, &self.nodes[0].bounds).is_none() {
+        if !(is_plain_point(from) && is_plain_point(to)) {
+            // Neither the box tests' proof nor the filter's holds: every triangle, exactly.
+            return (0..self.triangles.len()).any(|t| {
+                !self.vertices[t].contains(&vertex) && {
+                    tally.test();
+                    tally.exact();
+                    exact::segment_hits_triangle(from, to, &self.corners(t))
+                }
+            });
+        }
+        let query = Query::new(from, to);
+        if segment_enters_box(from, query.inv_dir, &self.nodes[0].bounds).is_none() {
             return false;
         }
         // Children are tested before they are pushed, the nearer one pushed last so that it
@@ -165,12 +266,12 @@ impl Occluders {
                 if top + 2 > stack.len() {
                     // Deeper than any tree SAH builds for 2^32 triangles; test by brute force
                     // rather than lose a hit.
-                    return self.blocked_brute_force(vertex, from, to);
+                    return self.blocked_brute_force(vertex, &query, tally);
                 }
                 let (left, right) = (node.first, node.first + 1);
                 match segment_enters_boxes(
                     from,
-                    inv_dir,
+                    query.inv_dir,
                     &self.nodes[left as usize].bounds,
                     &self.nodes[right as usize].bounds,
                 ) {
@@ -196,7 +297,7 @@ impl Occluders {
                     if self.vertices[t].contains(&vertex) {
                         continue;
                     }
-                    if hits(from, dir, dir_length, &self.triangles[t]) {
+                    if self.hits(t, &query, tally) {
                         return true;
                     }
                 }
@@ -205,14 +306,52 @@ impl Occluders {
         false
     }
 
-    fn blocked_brute_force(&self, vertex: u32, from: DVec3, to: DVec3) -> bool {
-        let dir = to - from;
-        let dir_length = dir.length();
-        self.triangles
-            .iter()
-            .zip(&self.vertices)
-            .any(|(t, v)| !v.contains(&vertex) && hits(from, dir, dir_length, t))
+    /// The hit rule for triangle `t` (in leaf order): the filter, and the exact predicates
+    /// where it cannot decide.
+    #[inline(always)]
+    fn hits<T: Tally>(&self, t: usize, query: &Query, tally: &mut T) -> bool {
+        tally.test();
+        match filter(query, &self.triangles[t]) {
+            Verdict::Hit => true,
+            Verdict::Miss => false,
+            Verdict::Unsure => {
+                tally.exact();
+                exact::segment_hits_triangle(query.from, query.to, &self.corners(t))
+            }
+        }
     }
+
+    /// The corners of triangle `t` (in leaf order).
+    fn corners(&self, t: usize) -> [DVec3; 3] {
+        self.vertices[t].map(|v| self.positions[v as usize])
+    }
+
+    /// Every triangle tested, no boxes (plain queries only).
+    fn blocked_brute_force<T: Tally>(&self, vertex: u32, query: &Query, tally: &mut T) -> bool {
+        (0..self.triangles.len())
+            .any(|t| !self.vertices[t].contains(&vertex) && self.hits(t, query, tally))
+    }
+}
+
+/// The largest value ≤ `x` that is plain (see [`crate::exact`]), or −∞.
+fn plain_at_most(x: f64) -> f64 {
+    if is_plain(x) {
+        x
+    } else if x > PLAIN_MAX {
+        PLAIN_MAX
+    } else if x < -PLAIN_MAX {
+        f64::NEG_INFINITY
+    } else if x > 0.0 {
+        0.0
+    } else {
+        -PLAIN_MIN
+    }
+}
+
+/// max |v_k| (exact: no rounding).
+#[inline(always)]
+fn max_abs(v: DVec3) -> f64 {
+    v.x.abs().max(v.y.abs()).max(v.z.abs())
 }
 
 /// The tree over `order` (triangles `offset..offset + order.len()` of the final order),
@@ -404,28 +543,53 @@ fn split(
     Some((left, left_box, right_box[last_left + 1]))
 }
 
+/// The slab test's comparison `enter ≤ leave` is made as `enter ≤ fl(leave · WIDEN)`,
+/// WIDEN = 1 + 2^-49, so that a box the exact segment meets is never culled by rounding.
+///
+/// Why that suffices, for plain `from`, `to` and bounds (and ±∞ bounds). The exact segment
+/// from + λ·(to − from), λ ∈ [0, 1], meets the box when e ≤ l, with e = max(0, near_x,
+/// near_y, near_z), l = min(1, far_x, far_y, far_z), near and far the smaller and larger of
+/// the exact slab parameters λ = (bound − from)/(to − from) of each axis. The test computes
+/// fl(fl(bound − from) · fl(1/fl(to − from))): four roundings of plain quantities, none of
+/// them under- or overflowing (differences of plain numbers are 0 or between 2^-252 and
+/// 2^301), so each computed λ̃ = λ(1 + θ) with |θ| ≤ (1 + ε)³/(1 − ε) − 1 ≤ 4.0001ε
+/// (ε = 2^-53). An axis with to − from = 0 is decided exactly: ±∞ when the segment lies
+/// outside or strictly inside the slab, and no constraint when it lies on a face (see
+/// [`segment_enters_box`]). min and max are monotone, so when e ≤ l: every computed near ≤ its exact value + 4.0001ε·|it|,
+/// giving ẽ ≤ e(1 + 4.0001ε) (the near values below 0 stay below 0), and l̃ ≥ l(1 − 4.0001ε)
+/// (l ≥ e ≥ 0, so the far values that matter are ≥ 0). Then ẽ ≤ l̃ (1 + 4.0001ε)/(1 − 4.0001ε)
+/// ≤ l̃ (1 + 8.001ε) ≤ l̃ · (1 + 16ε)(1 − ε) ≤ fl(l̃ · WIDEN). When l̃ < 0 the exact l is < 0
+/// too and the box is rightly culled (l̃ · WIDEN is then only smaller).
+const WIDEN: f64 = 1.0 + 1.0 / (1u64 << 49) as f64;
+
 /// Slab test of the closed segment `from + λ·dir`, λ ∈ [0, 1], against a box: the λ at
-/// which it enters, or None when it misses. Branch-free min/max; a NaN from 0·∞ (segment
-/// parallel to a slab and on its face) is ignored by min/max, which can only let more boxes
-/// through — the triangle test alone decides a hit.
+/// which it enters, or None when it misses; conservative (see [`WIDEN`]). Branch-free.
+/// An axis along which the segment does not move (dir = ±0, inv_dir = ±∞) gives ±∞ exactly
+/// when the segment lies inside or outside that slab, and NaN (0·∞) when it lies on one of
+/// the slab's faces, i.e. inside the closed slab: that axis then constrains nothing (near
+/// −∞, far +∞). (Ignoring the NaN instead would take the other bound's ±∞, which for a
+/// segment on the lower face of a slab is +∞ as the near value: a box the segment touches
+/// culled. A flat box, a triangle in a plane x = const, is all face.)
 fn segment_enters_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> Option<f64> {
     let t0 = (b.min - from) * inv_dir;
     let t1 = (b.max - from) * inv_dir;
-    let near = t0.min(t1);
-    let far = t0.max(t1);
+    let on_face = t0.is_nan_mask() | t1.is_nan_mask();
+    let near = DVec3::select(on_face, DVec3::NEG_INFINITY, t0.min(t1));
+    let far = DVec3::select(on_face, DVec3::INFINITY, t0.max(t1));
     let enter = near.x.max(near.y).max(near.z).max(0.0);
     let leave = far.x.min(far.y).min(far.z).min(1.0);
-    (enter <= leave).then_some(enter)
+    (enter <= leave * WIDEN).then_some(enter)
 }
 
 /// [`segment_enters_box`] for two boxes at once, the same answers bit for bit: on x86-64 the
 /// two boxes go in the two lanes of SSE2 registers (half the instructions of two calls, and
 /// the box tests are most of a query). The scalar test takes each axis's near and far with
-/// glam's `DVec3::min`/`max` (a comparison and a select: `minpd`/`maxpd` exactly) and then
-/// folds them with `f64::max`/`min`, whose rule for NaN (the other operand is returned) is
-/// rebuilt here around `maxpd`/`minpd` (which return the second operand when either is NaN).
-/// A test compares it with two calls on segments lying on box faces and with zero direction
-/// components, where the NaNs arise.
+/// glam's `DVec3::min`/`max` (a comparison and a select: `minpd`/`maxpd` exactly), puts ∓∞
+/// where a face gave a NaN (`cmpunordpd` and a blend), and then folds them with
+/// `f64::max`/`min`, whose rule for NaN (the other operand is returned) is rebuilt here around
+/// `maxpd`/`minpd` (which return the second operand when either is NaN); the widened
+/// comparison is the same multiplication, `mulpd`. A test compares it with two calls on
+/// segments lying on box faces and with zero direction components, where the NaNs arise.
 #[inline(always)]
 fn segment_enters_boxes(
     from: DVec3,
@@ -454,8 +618,18 @@ fn segment_enters_boxes(
                 let t0 = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(lo_b, low), f), i);
                 let t1 = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(hi_b, high), f), i);
                 // glam's DVec3::min/max are `if x < y { x } else { y }` (and `>`): minpd and
-                // maxpd exactly.
-                (_mm_min_pd(t0, t1), _mm_max_pd(t0, t1))
+                // maxpd exactly; on a face (a NaN in either), −∞ and +∞ as the scalar test.
+                let on_face = _mm_cmpunord_pd(t0, t1);
+                let pick = |face: f64, other: __m128d| {
+                    _mm_or_pd(
+                        _mm_and_pd(on_face, _mm_set1_pd(face)),
+                        _mm_andnot_pd(on_face, other),
+                    )
+                };
+                (
+                    pick(f64::NEG_INFINITY, _mm_min_pd(t0, t1)),
+                    pick(f64::INFINITY, _mm_max_pd(t0, t1)),
+                )
             };
             let (near_x, far_x) = axis(a.min.x, a.max.x, b.min.x, b.max.x, from.x, inv_dir.x);
             let (near_y, far_y) = axis(a.min.y, a.max.y, b.min.y, b.max.y, from.y, inv_dir.y);
@@ -464,7 +638,8 @@ fn segment_enters_boxes(
             // those are f64's max and min.
             let enter = max(max(max(near_x, near_y), near_z), _mm_set1_pd(0.0));
             let leave = min(min(min(far_x, far_y), far_z), _mm_set1_pd(1.0));
-            let inside = _mm_movemask_pd(_mm_cmple_pd(enter, leave));
+            let widened = _mm_mul_pd(leave, _mm_set1_pd(WIDEN));
+            let inside = _mm_movemask_pd(_mm_cmple_pd(enter, widened));
             let mut entered = [0.0f64; 2];
             _mm_storeu_pd(entered.as_mut_ptr(), enter);
             (
@@ -482,47 +657,163 @@ fn segment_enters_boxes(
     }
 }
 
-/// The hit rule of §4 for the segment `from + λ·dir`: β ≥ 0, γ ≥ 0, β + γ ≤ 1, 0 < λ < 1
-/// (triangle closed, segment open); a segment parallel to the triangle's plane never hits.
-/// Möller–Trumbore, in f64.
-pub fn segment_hits_triangle(from: DVec3, dir: DVec3, corners: &[DVec3; 3]) -> bool {
-    hits(from, dir, dir.length(), &Triangle::new(corners))
+/// The hit rule of §4 for the open segment `from`→`to` and the closed triangle `corners`,
+/// decided exactly: the filter, and the exact predicates where it cannot decide (what every
+/// query does for each triangle it tests).
+pub fn segment_hits_triangle(from: DVec3, to: DVec3, corners: &[DVec3; 3]) -> bool {
+    if !(is_plain_point(from) && is_plain_point(to)) {
+        return exact::segment_hits_triangle(from, to, corners);
+    }
+    match filter(&Query::new(from, to), &Triangle::new(corners)) {
+        Verdict::Hit => true,
+        Verdict::Miss => false,
+        Verdict::Unsure => exact::segment_hits_triangle(from, to, corners),
+    }
 }
 
-/// [`segment_hits_triangle`] with the segment's length and the triangle's edges given.
-/// Always inlined: it is the inner loop of every leaf, and a call per triangle showed up in
-/// profiles.
+/// K = 49·2^-53: for three rounded difference vectors whose largest components in magnitude
+/// are n1, n2, n3, fl(fl(fl(K·n1)·n2)·n3) bounds the error of their determinant as [`filter`]
+/// evaluates it.
+///
+/// The proof (plain inputs: nothing under- or overflows, see [`crate::exact`]). A row is
+/// R̃ = fl(x − y) = R(1 + δ) componentwise, |δ| ≤ ε = 2^-53, for the exact difference R. The
+/// determinant is evaluated as Σ_i R̃1_i·fl(fl(R̃2_j R̃3_k) − fl(R̃2_k R̃3_j)), summed left to
+/// right: each of its six monomials r1·r2·r3 passes through at most five roundings (product,
+/// minor, times r1, two sums), so the computed value differs from the determinant of the
+/// rounded rows by at most γ5·Σ|monomials of R̃| (γn = nε/(1 − nε)), and that determinant
+/// differs from the exact one by at most γ3·Σ|monomials of R| ≤ γ3/(1 − ε)³·Σ|monomials of R̃|:
+/// in all at most 8.0001ε·Σ|monomials of R̃|. Each monomial is at most n1·n2·n3 in magnitude
+/// and there are six: the error is at most 48.001ε·n1·n2·n3, and the three roundings of the
+/// bound's own product (each at most a factor 1 − ε) leave 49ε·n1·n2·n3·(1 − ε)³ above that
+/// by more than 2%.
+const K: f64 = 49.0 * (f64::EPSILON / 2.0);
+
+/// 2ε = 2^-52: a derived value fl(x̃ − ỹ), within |x̃ − x| ≤ b_x and |ỹ − y| ≤ b_y of exact x
+/// and y, is within b_x + b_y + ε·|fl(x̃ − ỹ)| of x − y (round to nearest: |fl(z) − z| ≤
+/// ε·|fl(z)|). [`filter`] adds 2ε·|fl(x̃ − ỹ)| to the bounds: twice the need, and the direct
+/// bounds carry 2% over theirs, which covers the rounding of the bounds' own sums (at most
+/// three of them, each a factor 1 − ε).
+const TWO_EPS: f64 = f64::EPSILON;
+
+/// A sign the filter is sure of: 1, −1, 0 (the value is exactly 0: a bound of 0 means a
+/// row of zeros), or [`UNSURE`].
+type Sign = i8;
+const UNSURE: Sign = 2;
+
+/// The sign of exact x, given its estimate `x` and a bound on the estimate's error (a NaN or
+/// infinite bound gives UNSURE).
 #[inline(always)]
-fn hits(from: DVec3, dir: DVec3, dir_length: f64, triangle: &Triangle) -> bool {
+fn sign(x: f64, bound: f64) -> Sign {
+    if x > bound {
+        1
+    } else if x < -bound {
+        -1
+    } else if bound == 0.0 {
+        0
+    } else {
+        UNSURE
+    }
+}
+
+/// Sure and strictly opposite (UNSURE · anything is never −1).
+#[inline(always)]
+fn opposite(a: Sign, b: Sign) -> bool {
+    a * b == -1
+}
+
+/// The filter's answer for one triangle.
+enum Verdict {
+    Hit,
+    Miss,
+    /// A sign the hit rule needs is too close to call: the exact predicates decide.
+    Unsure,
+}
+
+#[inline(always)]
+fn cross(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+#[inline(always)]
+fn dot(a: DVec3, b: DVec3) -> f64 {
+    a.x * b.x + a.y * b.y + a.z * b.z
+}
+
+/// The hit rule of §4 for the query's segment p→q and a triangle abc, as Möller–Trumbore
+/// lays out its arithmetic but without its divisions, every quantity a determinant of rounded
+/// differences with a proven error bound ([`K`], [`TWO_EPS`]); Unsure when a sign it needs is
+/// too close to call.
+///
+/// With E1 = b − a, E2 = c − a, S = p − a, D = q − p (exact), the five orient3d of the rule
+/// (orient3d(w,x,y,z) = det[w − z; x − z; y − z]) are, by row operations on the determinants:
+///   orient3d(p,q,c,a) = u = S·(D × E2),  orient3d(p,q,a,b) = v = D·(S × E1),
+///   orient3d(p,q,b,c) = w = det − u − v with det = E1·(D × E2),
+///   orient3d(a,b,c,p) = −t with t = E2·(S × E1),  orient3d(a,b,c,q) = det − t.
+/// A hit: u, v, w all ≥ 0 or all ≤ 0 (the line meets the closed triangle), and t, det − t
+/// nonzero with the same sign (p and q strictly on either side of the plane). Since
+/// det = u + v + w, a u, v, w or v + w strictly opposite to det or to u rules a hit out.
+/// The checks come in the order that lets most triangles go after the fewest products.
+#[inline(always)]
+fn filter(query: &Query, triangle: &Triangle) -> Verdict {
     let Triangle {
         origin,
         e1,
         e2,
-        e1_length,
-        e2_length,
+        e1_norm,
+        e2_norm,
     } = *triangle;
-    let p = dir.cross(e2);
-    let det = e1.dot(p);
-    // Parallel: det is the triple product dir · (e2 × e1); compare it with the product of the
-    // lengths so the test does not depend on the mesh's units. A degenerate (zero-area)
-    // triangle has det = 0 as well and hits nothing.
-    let scale = dir_length * e1_length * e2_length;
-    if det.abs() <= scale * 1e-12 || scale == 0.0 {
-        return false;
+    let d = query.dir;
+    let s = query.from - origin;
+    let s_norm = max_abs(s);
+    let pvec = cross(d, e2);
+    let det = dot(e1, pvec);
+    let u = dot(s, pvec);
+    let det_bound = query.k_dir * e1_norm * e2_norm;
+    let k_ds = query.k_dir * s_norm;
+    let u_bound = k_ds * e2_norm;
+    let (sign_det, sign_u) = (sign(det, det_bound), sign(u, u_bound));
+    if opposite(sign_det, sign_u) {
+        return Verdict::Miss;
     }
-    let inv = 1.0 / det;
-    let s = from - origin;
-    let beta = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&beta) {
-        return false;
+    // v + w.
+    let r = det - u;
+    let r_bound = (det_bound + u_bound) + TWO_EPS * r.abs();
+    let sign_r = sign(r, r_bound);
+    if opposite(sign_r, sign_det) || opposite(sign_r, sign_u) {
+        return Verdict::Miss;
     }
-    let q = s.cross(e1);
-    let gamma = dir.dot(q) * inv;
-    if gamma < 0.0 || beta + gamma > 1.0 {
-        return false;
+    let qvec = cross(s, e1);
+    let v = dot(d, qvec);
+    let v_bound = k_ds * e1_norm;
+    let sign_v = sign(v, v_bound);
+    if opposite(sign_v, sign_det) || opposite(sign_v, sign_u) {
+        return Verdict::Miss;
     }
-    let lambda = e2.dot(q) * inv;
-    lambda > 0.0 && lambda < 1.0
+    let w = r - v;
+    let w_bound = (r_bound + v_bound) + TWO_EPS * w.abs();
+    let sign_w = sign(w, w_bound);
+    if opposite(sign_w, sign_det) || opposite(sign_w, sign_u) || opposite(sign_w, sign_v) {
+        return Verdict::Miss;
+    }
+    // The line meets the triangle, or passes too near an edge to tell: the plane.
+    let t = dot(e2, qvec);
+    let t_bound = K * s_norm * e1_norm * e2_norm;
+    let y = det - t;
+    let y_bound = (det_bound + t_bound) + TWO_EPS * y.abs();
+    let (sign_t, sign_y) = (sign(t, t_bound), sign(y, y_bound));
+    if sign_t == 0 || sign_y == 0 || opposite(sign_t, sign_y) {
+        return Verdict::Miss;
+    }
+    let edges_sure = sign_u != UNSURE && sign_v != UNSURE && sign_w != UNSURE;
+    if edges_sure && sign_t == sign_y && sign_t != UNSURE {
+        Verdict::Hit
+    } else {
+        Verdict::Unsure
+    }
 }
 
 #[cfg(test)]
@@ -582,13 +873,216 @@ mod tests {
         );
     }
 
+    fn xorshift(state: &mut u64) -> u64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        *state
+    }
+
+    #[test]
+    fn filter_never_contradicts_the_exact_predicates() {
+        // Points on the small grid {−2, …, 2}³ (edges, corners and planes met exactly, all the
+        // time) and the same points nudged by a few ulps or scaled by messy factors (signs
+        // within a few roundings of zero). Wherever the filter decides, it must decide as the
+        // exact predicates do; it may only say Unsure.
+        let mut state = 0x5151_5151_2468_ACE0u64;
+        let (mut decided, mut unsure, mut hits) = (0, 0, 0);
+        for k in 0..300_000 {
+            let point = |state: &mut u64| {
+                let mut c = || {
+                    let x = (xorshift(state) % 5) as f64 - 2.0;
+                    match k % 3 {
+                        0 => x,
+                        1 => x * 0.1 + 1.7,
+                        _ => {
+                            let nudge = (xorshift(state) % 5) as i64 - 2;
+                            f64::from_bits((x * 0.37 + 1.3).to_bits().wrapping_add(nudge as u64))
+                        }
+                    }
+                };
+                DVec3::new(c(), c(), c())
+            };
+            let corners = [point(&mut state), point(&mut state), point(&mut state)];
+            let (from, to) = (point(&mut state), point(&mut state));
+            let exact = exact::segment_hits_triangle(from, to, &corners);
+            match filter(&Query::new(from, to), &Triangle::new(&corners)) {
+                Verdict::Hit => {
+                    assert!(exact, "filter hit, exact miss: {from} → {to}, {corners:?}")
+                }
+                Verdict::Miss => {
+                    assert!(!exact, "filter miss, exact hit: {from} → {to}, {corners:?}")
+                }
+                Verdict::Unsure => unsure += 1,
+            }
+            decided += 1;
+            hits += usize::from(exact);
+        }
+        assert!(
+            hits > 10_000,
+            "only {hits} hits among the cases: too few to test"
+        );
+        assert!(
+            unsure > 1_000 && unsure < decided / 2,
+            "the filter was unsure {unsure} times of {decided}: expected the grid's exact \
+             contacts (over 1000) but most cases decided"
+        );
+    }
+
+    #[test]
+    fn filter_settles_messy_cases_and_is_unsure_where_a_sign_is_zero() {
+        // A segment through the interior of a triangle with messy coordinates: decided. The
+        // same segment moved to pass exactly through a corner: unsure (a zero the filter
+        // cannot tell from a rounding), and the exact predicates say hit.
+        let corners = [
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(1.3, 0.1, 0.2),
+            DVec3::new(0.2, 1.7, 0.1),
+        ];
+        let through = |x: DVec3| (x + DVec3::new(0.0, 0.0, 1.0), x - DVec3::new(0.0, 0.0, 1.0));
+        let (from, to) = through(DVec3::new(0.5, 0.6, 0.0));
+        assert!(matches!(
+            filter(&Query::new(from, to), &Triangle::new(&corners)),
+            Verdict::Hit
+        ));
+        // x and y of the corner exactly; the segment is vertical, so it meets the corner.
+        let (from, to) = (
+            DVec3::new(corners[0].x, corners[0].y, 1.5),
+            DVec3::new(corners[0].x, corners[0].y, -1.5),
+        );
+        assert!(matches!(
+            filter(&Query::new(from, to), &Triangle::new(&corners)),
+            Verdict::Unsure
+        ));
+        assert!(segment_hits_triangle(from, to, &corners));
+    }
+
+    #[test]
+    fn box_test_never_culls_a_box_the_segment_touches() {
+        // Segments through a corner of a box at λ = 1/m, m odd: every slab parameter is an
+        // inexact division, so the computed entry and exit at the corner differ by roundings.
+        // The exact segment touches the box, so it must never be culled. Counted: how often an
+        // unwidened comparison would have culled it (so that the test is not vacuous).
+        let mut state = 0x0F0F_1234_9876_ABCDu64;
+        let mut unwidened_misses = 0;
+        for _ in 0..100_000 {
+            let mut int = |n: u64| (xorshift(&mut state) % n) as f64;
+            let lo = DVec3::new(int(4), int(4), int(4)) - 2.0;
+            let hi = lo + DVec3::new(1.0 + int(3), 1.0 + int(3), 1.0 + int(3));
+            let b = Aabb { min: lo, max: hi };
+            // A corner, and a direction that leaves the box there (outward in every axis).
+            let pick = [int(2), int(2), int(2)];
+            let corner = DVec3::new(
+                if pick[0] == 0.0 { lo.x } else { hi.x },
+                if pick[1] == 0.0 { lo.y } else { hi.y },
+                if pick[2] == 0.0 { lo.z } else { hi.z },
+            );
+            let outward = DVec3::new(
+                if pick[0] == 0.0 { -1.0 } else { 1.0 },
+                if pick[1] == 0.0 { -1.0 } else { 1.0 },
+                if pick[2] == 0.0 { -1.0 } else { 1.0 },
+            );
+            let w = outward * DVec3::new(1.0 + int(7), 1.0 + int(7), 1.0 + int(7));
+            let m = [3.0, 5.0, 7.0, 9.0, 11.0, 13.0][int(6) as usize];
+            // from + (1/m)·(to − from) = corner exactly; from is inside, to outside.
+            let (from, to) = (corner - w, corner + w * (m - 1.0));
+            let inv_dir = (to - from).recip();
+            assert!(
+                segment_enters_box(from, inv_dir, &b).is_some(),
+                "segment {from} → {to} through corner {corner} of {b:?} culled"
+            );
+            // From outside, through the corner at λ = 1/m and on into the box; and the box
+            // that is that corner alone, which the segment only touches.
+            let (from, to) = (corner + w, corner - w * (m - 1.0));
+            let touch = Aabb {
+                min: corner,
+                max: corner,
+            };
+            let inv_dir = (to - from).recip();
+            for bx in [b, touch] {
+                assert!(
+                    segment_enters_box(from, inv_dir, &bx).is_some(),
+                    "segment {from} → {to} through corner {corner} of {bx:?} culled"
+                );
+                let both = segment_enters_boxes(from, inv_dir, &bx, &bx);
+                assert!(
+                    both.0.is_some() && both.1.is_some(),
+                    "two at once culled {bx:?}"
+                );
+                let t0 = (bx.min - from) * inv_dir;
+                let t1 = (bx.max - from) * inv_dir;
+                let (near, far) = (t0.min(t1), t0.max(t1));
+                let enter = near.x.max(near.y).max(near.z).max(0.0);
+                let leave = far.x.min(far.y).min(far.z).min(1.0);
+                unwidened_misses += usize::from(enter > leave);
+            }
+        }
+        eprintln!("unwidened slab test: {unwidened_misses} of 200 000 touching boxes culled");
+        assert!(
+            unwidened_misses > 1_000,
+            "an unwidened slab test culled only {unwidened_misses} touching boxes: the cases \
+             do not exercise the rounding"
+        );
+        // Segments in a face of a box (no motion along that axis): inside the closed slab,
+        // never culled; flat boxes (a triangle in a plane x = const) are all face.
+        for (lo, hi) in [(0.0, 1.0), (1.0, 1.0)] {
+            let b = Aabb {
+                min: DVec3::new(lo, 0.0, 0.0),
+                max: DVec3::new(hi, 1.0, 1.0),
+            };
+            for x in [lo, hi] {
+                for (from, to) in [
+                    (DVec3::new(x, -1.0, 0.5), DVec3::new(x, 2.0, 0.5)),
+                    (DVec3::new(x, 2.0, 0.5), DVec3::new(x, -1.0, 0.5)),
+                    (DVec3::new(x, 0.5, 0.5), DVec3::new(x, 0.5, 0.5)),
+                    (DVec3::new(x, 1.0, -1.0), DVec3::new(x, 1.0, 3.0)),
+                ] {
+                    let inv_dir = (to - from).recip();
+                    assert!(
+                        segment_enters_box(from, inv_dir, &b).is_some(),
+                        "segment {from} → {to} in a face of {b:?} culled"
+                    );
+                    let both = segment_enters_boxes(from, inv_dir, &b, &b);
+                    assert!(
+                        both.0.is_some() && both.1.is_some(),
+                        "two at once culled {b:?}"
+                    );
+                }
+                // Just outside that face: culled.
+                let (from, to) = (
+                    DVec3::new(x + 0.5, -1.0, 0.5),
+                    DVec3::new(x + 0.5, 2.0, 0.5),
+                );
+                if x == hi {
+                    assert!(segment_enters_box(from, (to - from).recip(), &b).is_none());
+                }
+            }
+        }
+        // And the widening is tiny: a segment that misses by a millionth is culled.
+        let b = Aabb {
+            min: DVec3::ZERO,
+            max: DVec3::ONE,
+        };
+        let (from, to) = (
+            DVec3::new(1.000001, -1.0, 0.5),
+            DVec3::new(1.000001, 2.0, 0.5),
+        );
+        assert!(segment_enters_box(from, (to - from).recip(), &b).is_none());
+    }
+
     /// The triangle (0,0,0), (1,0,0), (0,1,0) in the plane z = 0.
     fn unit_triangle() -> [DVec3; 3] {
         [DVec3::ZERO, DVec3::X, DVec3::Y]
     }
 
     fn hits(from: DVec3, to: DVec3) -> bool {
-        segment_hits_triangle(from, to - from, &unit_triangle())
+        let answer = segment_hits_triangle(from, to, &unit_triangle());
+        assert_eq!(
+            answer,
+            exact::segment_hits_triangle(from, to, &unit_triangle()),
+            "filter and exact predicates disagree on {from} → {to}"
+        );
+        answer
     }
 
     #[test]
@@ -720,7 +1214,7 @@ mod tests {
                 -0.5 * (t * 0.3).cos(),
             );
             let fast = occluders.blocked(vertex, from, to);
-            let slow = occluders.blocked_brute_force(vertex, from, to);
+            let slow = occluders.blocked_brute_force(vertex, &Query::new(from, to), &mut ());
             assert_eq!(
                 fast, slow,
                 "tree and brute force disagree for segment {from} → {to} from vertex {vertex}"

@@ -4,8 +4,8 @@ use std::path::Path;
 
 use glam::DVec3;
 use personviewer::bvh::parse_bvh;
+use personviewer::exact::segment_hits_triangle;
 use personviewer::obj::parse_obj;
-use personviewer::occlusion::segment_hits_triangle;
 use personviewer::rig::{rig, TIE_TOLERANCE};
 use personviewer::scene::{load_scene, Reporter, Scene};
 use personviewer::skeleton::Skeleton;
@@ -130,7 +130,7 @@ fn visible_brute_force(scene: &Scene, i: usize, bone: usize) -> bool {
     }
     !scene.triangles.iter().any(|t| {
         !t.contains(&(i as u32))
-            && segment_hits_triangle(p, q - p, &t.map(|v| scene.mesh.positions[v as usize]))
+            && segment_hits_triangle(p, q, &t.map(|v| scene.mesh.positions[v as usize]))
     })
 }
 
