@@ -1170,14 +1170,15 @@ mod tests {
         tree_agrees_with_brute_force_on_a_sheet(91);
     }
 
-    /// A wavy n×n sheet over [0, (n−1)/10]² and segments crossing it in many directions.
-    fn tree_agrees_with_brute_force_on_a_sheet(n: usize) {
+    /// A wavy n×n sheet over [0, 2]², scaled by `scale`.
+    fn sheet(n: usize, scale: f64) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let spacing = 2.0 / (n - 1) as f64;
         let mut positions = Vec::new();
         for j in 0..n {
             for i in 0..n {
                 let (x, y) = (i as f64 * spacing, j as f64 * spacing);
-                positions.push(DVec3::new(x, y, 0.1 * (3.0 * x).sin() * (2.0 * y).cos()));
+                let p = DVec3::new(x, y, 0.1 * (3.0 * x).sin() * (2.0 * y).cos());
+                positions.push(p * scale);
             }
         }
         let mut triangles = Vec::new();
@@ -1188,31 +1189,46 @@ mod tests {
                 triangles.push([a + 1, a + n as u32 + 1, a + n as u32]);
             }
         }
+        (positions, triangles)
+    }
+
+    /// Segments crossing the sheet in many directions, scaled by `scale`: odd ones start at a
+    /// vertex of the sheet (`u32::MAX`: none), so that skipping that vertex's own triangles is
+    /// compared too.
+    fn sheet_queries(positions: &[DVec3], count: usize, scale: f64) -> Vec<(u32, DVec3, DVec3)> {
+        (0..count)
+            .map(|k| {
+                let t = k as f64;
+                let vertex = if k % 2 == 1 {
+                    ((k * 7919) % positions.len()) as u32
+                } else {
+                    u32::MAX
+                };
+                let from = if vertex == u32::MAX {
+                    DVec3::new(
+                        (t * 0.37).sin() + 1.0,
+                        (t * 0.11).cos() + 1.0,
+                        0.5 * (t * 0.7).sin(),
+                    ) * scale
+                } else {
+                    positions[vertex as usize]
+                };
+                let to = DVec3::new(
+                    (t * 0.23).cos() + 1.0,
+                    (t * 0.53).sin() + 1.0,
+                    -0.5 * (t * 0.3).cos(),
+                ) * scale;
+                (vertex, from, to)
+            })
+            .collect()
+    }
+
+    /// The tree against brute force (every triangle, no boxes) on an n×n sheet.
+    fn tree_agrees_with_brute_force_on_a_sheet(n: usize) {
+        let (positions, triangles) = sheet(n, 1.0);
         let occluders = Occluders::new(&positions, &triangles);
         let mut hits_seen = 0;
-        for k in 0..2000 {
-            let t = k as f64;
-            // Odd k: the segment starts at a vertex of the sheet, so the tree's skipping of
-            // that vertex's own triangles is compared with brute force's too.
-            let vertex = if k % 2 == 1 {
-                ((k * 7919) % (n * n)) as u32
-            } else {
-                u32::MAX
-            };
-            let from = if vertex == u32::MAX {
-                DVec3::new(
-                    (t * 0.37).sin() + 1.0,
-                    (t * 0.11).cos() + 1.0,
-                    0.5 * (t * 0.7).sin(),
-                )
-            } else {
-                positions[vertex as usize]
-            };
-            let to = DVec3::new(
-                (t * 0.23).cos() + 1.0,
-                (t * 0.53).sin() + 1.0,
-                -0.5 * (t * 0.3).cos(),
-            );
+        for (vertex, from, to) in sheet_queries(&positions, 2000, 1.0) {
             let fast = occluders.blocked(vertex, from, to);
             let slow = occluders.blocked_brute_force(vertex, &Query::new(from, to), &mut ());
             assert_eq!(
@@ -1224,6 +1240,65 @@ mod tests {
         assert!(
             hits_seen > 100,
             "the test segments should hit the sheet often, hit {hits_seen}"
+        );
+    }
+
+    #[test]
+    fn coordinates_that_are_not_plain_get_the_answers_of_plain_ones() {
+        // Scaling every point by a power of two scales each orient3d by its cube, exactly: the
+        // answers must not change. At 2^-700 and 2^320 no coordinate is plain (Shewchuk's
+        // products would underflow or overflow), so the tree answers with big integers.
+        let n = 9;
+        let (positions, triangles) = sheet(n, 1.0);
+        let plain = Occluders::new(&positions, &triangles);
+        let queries = sheet_queries(&positions, 300, 1.0);
+        let answers: Vec<bool> = queries
+            .iter()
+            .map(|&(v, from, to)| plain.blocked(v, from, to))
+            .collect();
+        assert!(answers.iter().filter(|&&a| a).count() > 30);
+        for scale in [2f64.powi(-700), 2f64.powi(320)] {
+            let (positions, triangles) = sheet(n, scale);
+            let scaled = Occluders::new(&positions, &triangles);
+            for (&(v, from, to), &answer) in
+                sheet_queries(&positions, 300, scale).iter().zip(&answers)
+            {
+                let mut counts = TestCounts::default();
+                assert_eq!(
+                    scaled.blocked_counted(v, from, to, &mut counts),
+                    answer,
+                    "scaled by {scale:e}: segment {from} → {to} from vertex {v}"
+                );
+                assert_eq!(counts.exact, counts.tests, "every test exact at {scale:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_corner_that_is_not_plain_makes_its_triangles_exact_and_keeps_the_tree_conservative() {
+        // One vertex of the sheet moved to x = 1e-70 (not plain): its triangles' filter bounds
+        // are infinite and the boxes holding it are rounded out to plain bounds; the tree must
+        // still answer as every triangle tested by the exact predicates.
+        let n = 11;
+        let (mut positions, triangles) = sheet(n, 1.0);
+        positions[0].x = 1e-70;
+        positions[5].y = -3e-80;
+        let occluders = Occluders::new(&positions, &triangles);
+        let (mut exact_tests, mut hits_seen) = (0, 0);
+        for (vertex, from, to) in sheet_queries(&positions, 2000, 1.0) {
+            let mut counts = TestCounts::default();
+            let fast = occluders.blocked_counted(vertex, from, to, &mut counts);
+            let slow = triangles.iter().any(|t| {
+                !t.contains(&vertex)
+                    && exact::segment_hits_triangle(from, to, &t.map(|k| positions[k as usize]))
+            });
+            assert_eq!(fast, slow, "segment {from} → {to} from vertex {vertex}");
+            exact_tests += counts.exact;
+            hits_seen += usize::from(fast);
+        }
+        assert!(
+            hits_seen > 100 && exact_tests > 0,
+            "{hits_seen} hits, {exact_tests} exact tests"
         );
     }
 }
