@@ -254,6 +254,25 @@ impl Occluders {
         if segment_enters_box(from, query.inv_dir, &self.nodes[0].bounds).is_none() {
             return false;
         }
+        // A segment that moves along every axis meets no NaN in the box tests (see
+        // [`segment_enters_boxes`]); one that does not (a vertex and a bone point on a symmetry
+        // plane) takes the variant that handles faces.
+        if query.dir.cmpeq(DVec3::ZERO).any() {
+            self.traverse::<true, T>(vertex, &query, tally)
+        } else {
+            self.traverse::<false, T>(vertex, &query, tally)
+        }
+    }
+
+    /// The search of the tree for a segment whose root box test passed; `FACES`: whether a
+    /// component of its direction is zero.
+    #[inline(always)]
+    fn traverse<const FACES: bool, T: Tally>(
+        &self,
+        vertex: u32,
+        query: &Query,
+        tally: &mut T,
+    ) -> bool {
         // Children are tested before they are pushed, the nearer one pushed last so that it
         // is searched first: a blocked segment usually meets its occluder early.
         let mut stack = [0u32; 64];
@@ -266,11 +285,11 @@ impl Occluders {
                 if top + 2 > stack.len() {
                     // Deeper than any tree SAH builds for 2^32 triangles; test by brute force
                     // rather than lose a hit.
-                    return self.blocked_brute_force(vertex, &query, tally);
+                    return self.blocked_brute_force(vertex, query, tally);
                 }
                 let (left, right) = (node.first, node.first + 1);
-                match segment_enters_boxes(
-                    from,
+                match segment_enters_boxes::<FACES>(
+                    query.from,
                     query.inv_dir,
                     &self.nodes[left as usize].bounds,
                     &self.nodes[right as usize].bounds,
@@ -297,7 +316,7 @@ impl Occluders {
                     if self.vertices[t].contains(&vertex) {
                         continue;
                     }
-                    if self.hits(t, &query, tally) {
+                    if self.hits(t, query, tally) {
                         return true;
                     }
                 }
@@ -586,12 +605,13 @@ fn segment_enters_box(from: DVec3, inv_dir: DVec3, b: &Aabb) -> Option<f64> {
 /// the box tests are most of a query). The scalar test takes each axis's near and far with
 /// glam's `DVec3::min`/`max` (a comparison and a select: `minpd`/`maxpd` exactly), puts ∓∞
 /// where a face gave a NaN (`cmpunordpd` and a blend), and then folds them with
-/// `f64::max`/`min`, whose rule for NaN (the other operand is returned) is rebuilt here around
-/// `maxpd`/`minpd` (which return the second operand when either is NaN); the widened
-/// comparison is the same multiplication, `mulpd`. A test compares it with two calls on
-/// segments lying on box faces and with zero direction components, where the NaNs arise.
+/// `f64::max`/`min`, which on values without NaN are `maxpd`/`minpd`; the widened comparison
+/// is the same multiplication, `mulpd`. `FACES = false` leaves out the faces' blend, for a
+/// segment with no zero direction component (no NaN can arise): most segments, and the box
+/// tests are most of a query. A test compares both with two calls on segments lying on box
+/// faces and with zero direction components, where the NaNs arise.
 #[inline(always)]
-fn segment_enters_boxes(
+fn segment_enters_boxes<const FACES: bool>(
     from: DVec3,
     inv_dir: DVec3,
     a: &Aabb,
@@ -603,15 +623,6 @@ fn segment_enters_boxes(
         // SAFETY: SSE2 is part of the x86-64 baseline, so these intrinsics are always
         // available; they only compute on values (loads and stores go through arrays here).
         unsafe {
-            // f64::min / f64::max: minpd(x, y) is y when either is NaN; where y is NaN take x.
-            let min = |x: __m128d, y: __m128d| {
-                let y_nan = _mm_cmpunord_pd(y, y);
-                _mm_or_pd(_mm_and_pd(y_nan, x), _mm_andnot_pd(y_nan, _mm_min_pd(x, y)))
-            };
-            let max = |x: __m128d, y: __m128d| {
-                let y_nan = _mm_cmpunord_pd(y, y);
-                _mm_or_pd(_mm_and_pd(y_nan, x), _mm_andnot_pd(y_nan, _mm_max_pd(x, y)))
-            };
             let axis = |low: f64, high: f64, lo_b: f64, hi_b: f64, from: f64, inv: f64| {
                 // Lane 0 box a, lane 1 box b: (bound − from) · inv, as the scalar test.
                 let (f, i) = (_mm_set1_pd(from), _mm_set1_pd(inv));
@@ -619,6 +630,11 @@ fn segment_enters_boxes(
                 let t1 = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(hi_b, high), f), i);
                 // glam's DVec3::min/max are `if x < y { x } else { y }` (and `>`): minpd and
                 // maxpd exactly; on a face (a NaN in either), −∞ and +∞ as the scalar test.
+                // Without a zero direction component no t is NaN (inv is finite and nonzero;
+                // a bound rounded out to ±∞ gives ±∞): no face to handle.
+                if !FACES {
+                    return (_mm_min_pd(t0, t1), _mm_max_pd(t0, t1));
+                }
                 let on_face = _mm_cmpunord_pd(t0, t1);
                 let pick = |face: f64, other: __m128d| {
                     _mm_or_pd(
@@ -634,10 +650,17 @@ fn segment_enters_boxes(
             let (near_x, far_x) = axis(a.min.x, a.max.x, b.min.x, b.max.x, from.x, inv_dir.x);
             let (near_y, far_y) = axis(a.min.y, a.max.y, b.min.y, b.max.y, from.y, inv_dir.y);
             let (near_z, far_z) = axis(a.min.z, a.max.z, b.min.z, b.max.z, from.z, inv_dir.z);
-            // The same nesting as near.x.max(near.y).max(near.z).max(0.0), and for far:
-            // those are f64's max and min.
-            let enter = max(max(max(near_x, near_y), near_z), _mm_set1_pd(0.0));
-            let leave = min(min(min(far_x, far_y), far_z), _mm_set1_pd(1.0));
+            // The same nesting as near.x.max(near.y).max(near.z).max(0.0), and for far. No
+            // NaN is left, so maxpd and minpd are f64's max and min (up to the sign of a zero,
+            // which orders nothing differently).
+            let enter = _mm_max_pd(
+                _mm_max_pd(_mm_max_pd(near_x, near_y), near_z),
+                _mm_set1_pd(0.0),
+            );
+            let leave = _mm_min_pd(
+                _mm_min_pd(_mm_min_pd(far_x, far_y), far_z),
+                _mm_set1_pd(1.0),
+            );
             let widened = _mm_mul_pd(leave, _mm_set1_pd(WIDEN));
             let inside = _mm_movemask_pd(_mm_cmple_pd(enter, widened));
             let mut entered = [0.0f64; 2];
@@ -859,12 +882,19 @@ mod tests {
                 segment_enters_box(from, inv_dir, &a),
                 segment_enters_box(from, inv_dir, &b),
             );
-            let both = segment_enters_boxes(from, inv_dir, &a, &b);
+            let both = segment_enters_boxes::<true>(from, inv_dir, &a, &b);
             // Equal as numbers (a −0 for a +0 orders children the same way).
             assert_eq!(
                 both, one_by_one,
                 "from {from} to {to}, boxes {a:?} and {b:?}: two at once {both:?}, one at a time {one_by_one:?}"
             );
+            if inv_dir.is_finite() {
+                let both = segment_enters_boxes::<false>(from, inv_dir, &a, &b);
+                assert_eq!(
+                    both, one_by_one,
+                    "from {from} to {to}, boxes {a:?} and {b:?}: two at once without faces {both:?}, one at a time {one_by_one:?}"
+                );
+            }
             unbounded += usize::from(!inv_dir.is_finite());
         }
         assert!(
@@ -1004,7 +1034,7 @@ mod tests {
                     segment_enters_box(from, inv_dir, &bx).is_some(),
                     "segment {from} → {to} through corner {corner} of {bx:?} culled"
                 );
-                let both = segment_enters_boxes(from, inv_dir, &bx, &bx);
+                let both = segment_enters_boxes::<false>(from, inv_dir, &bx, &bx);
                 assert!(
                     both.0.is_some() && both.1.is_some(),
                     "two at once culled {bx:?}"
@@ -1042,7 +1072,7 @@ mod tests {
                         segment_enters_box(from, inv_dir, &b).is_some(),
                         "segment {from} → {to} in a face of {b:?} culled"
                     );
-                    let both = segment_enters_boxes(from, inv_dir, &b, &b);
+                    let both = segment_enters_boxes::<true>(from, inv_dir, &b, &b);
                     assert!(
                         both.0.is_some() && both.1.is_some(),
                         "two at once culled {b:?}"
