@@ -1,20 +1,29 @@
-//! Floats as SPEC §5 prints them: the shortest text that reads back to the same f64, in the
-//! form of Rust's `{}` (`0`, `1`, `0.25`, `0.0000001`, `-0`, `inf`).
+//! Floats as SPEC §5 prints them: the shortest text that reads back to the same f64, plain
+//! decimals (Rust's `{}`: `0`, `1`, `0.25`, `-0`) for 0 and for 1e-4 ≤ |x| < 1e16, Rust's
+//! exponent form (`{:e}`: `7.394515218603181e-44`, `1e-5`, `-2.5e20`) otherwise, and `inf`
+//! for infinity. Plain decimals alone spelled out hundreds of zeros for the tiny
+//! heat-diffusion weights of W.out (docs/numbers.md).
 //!
-//! `{}` goes through `core::fmt` and Grisu with a Dragon fallback, which was a third of all
-//! the work of `--write` on person-small. `zmij` (Schubfach with xjb's refinements, by
+//! `{}` and `{:e}` go through `core::fmt` and Grisu with a Dragon fallback, which was a third
+//! of all the work of `--write` on person-small. `zmij` (Schubfach with xjb's refinements, by
 //! ryu's author) finds the same shortest digits several times faster, and faster than ryu;
-//! we only lay them out as `{}` does (no exponent). A test compares the two on millions of
-//! values.
+//! we only lay them out as `{}` or `{:e}` does. Tests compare the two on millions of values.
 
-/// The short line texts are laid out in (sign, `0.`, zeros and digits): nearly all of them.
-const LINE: usize = 64;
+/// The line every text is laid out in: the longest is an exponent form, `-` and 17 digits
+/// with their point, then `e-324`, 24 bytes; plain texts (|x| in [1e-4, 1e16)) are at most
+/// `-0.0001` and 17 digits, 23 bytes.
+const LINE: usize = 32;
 
-/// The longest text `{}` prints: `-0.`, the 323 zeros after the point of −5e-324's digits,
-/// and at most 17 digits.
-const LONGEST: usize = 3 + 323 + 17;
+/// True when §5 writes `value` (finite, nonzero) in exponent form: |value| < 1e-4 or
+/// ≥ 1e16. (The f64 nearest 1e-4 lies above 10^-4 and the one below it under, so the
+/// comparison with the f64 is the comparison with 10^-4; 1e16 is exact.)
+#[inline]
+fn exponent_form(value: f64) -> bool {
+    !(1e-4..1e16).contains(&value.abs())
+}
 
-/// Appends `value` to `out` exactly as `format!("{value}")` would.
+/// Appends `value` to `out` as §5 writes it: exactly `format!("{value}")` for 0, ±inf, NaN
+/// and 1e-4 ≤ |value| < 1e16, and exactly `format!("{value:e}")` for every other value.
 pub fn push_f64(out: &mut String, value: f64) {
     if !value.is_finite() {
         out.push_str(if value.is_nan() {
@@ -34,9 +43,9 @@ pub fn push_f64(out: &mut String, value: f64) {
     let text = buffer.format_finite(value).as_bytes();
     // zmij writes `[-]d[.ddd]e(+|-)x[x[x]]` (`1e-7`, `5.2592017182379746e-24`) or, for
     // decimal exponents −5 to 15, `[-]ddd.ddd` (`12.34`, `0.001234`, `12340000000.0`). All
-    // `{}` needs is the significant digits and the decimal point's place (digits before it):
-    // it never uses an exponent. The pieces are found by position and copied whole (a pass
-    // over every byte was most of this function's work).
+    // either layout needs is the significant digits and the decimal point's place (digits
+    // before it). The pieces are found by position and copied whole (a pass over every byte
+    // was most of this function's work).
     let body = &text[usize::from(text[0] == b'-')..];
     let mut digits = [0u8; 40];
     let mut count;
@@ -82,15 +91,35 @@ pub fn push_f64(out: &mut String, value: f64) {
         end -= 1;
     }
     let digits = &digits[start..end];
-    // At an exact tie two shortest candidates read back to `value`, and zmij and
-    // core::fmt (half-up) may choose differently: core::fmt decides.
+    let exponent_form = exponent_form(value);
+    // At an exact tie two shortest candidates read back to `value`, and zmij and core::fmt
+    // (half-up) may choose differently: core::fmt decides. `{}` and `{:e}` take their digits
+    // from the same shortest-digit search (core's flt2dec `format_shortest`), so the rule is
+    // the same for both forms.
     if is_exact_tie(digits, point, value.abs()) {
         use std::fmt::Write as _;
-        let _ = write!(out, "{value}");
+        let _ = if exponent_form {
+            write!(out, "{value:e}")
+        } else {
+            write!(out, "{value}")
+        };
         return;
     }
-    let n = digits.len() as i32;
     let negative = usize::from(value < 0.0);
+    if exponent_form {
+        push_exponent_form(out, digits, point - 1, negative);
+    } else {
+        push_plain(out, digits, point, negative);
+    }
+}
+
+/// Appends `digits` with the decimal point `point` digits in (before them when ≤ 0, zeros
+/// after them when past their end), `-` first if `negative`, laid out in a line of zeros and
+/// appended at once: one copy into `out` instead of four or five small ones (this was a third
+/// of the time of W.out).
+#[inline]
+fn push_plain(out: &mut String, digits: &[u8], point: i32, negative: usize) {
+    let n = digits.len() as i32;
     // The text's length: `0.` and −point zeros before the digits, or the digits and
     // point − n zeros, or the digits with a point inside them.
     let length = negative
@@ -101,28 +130,7 @@ pub fn push_f64(out: &mut String, value: f64) {
         } else {
             digits.len() + 1
         };
-    // Laid out in a line of zeros and appended at once: one copy into `out` instead of four or
-    // five small ones (this was a third of the time of W.out). Nearly every text fits the short
-    // line; only |value| below about 1e-40 or above 1e60 needs the long one.
-    if length <= LINE {
-        push_laid_out::<LINE>(out, digits, point, negative, length);
-    } else {
-        push_laid_out::<LONGEST>(out, digits, point, negative, length);
-    }
-}
-
-/// Appends the `length`-byte text of `digits` with the decimal point `point` digits in
-/// (before them when ≤ 0, zeros after them when past their end), `-` first if `negative`,
-/// laid out in a line of N zeros (N ≥ `length`).
-fn push_laid_out<const N: usize>(
-    out: &mut String,
-    digits: &[u8],
-    point: i32,
-    negative: usize,
-    length: usize,
-) {
-    let n = digits.len() as i32;
-    let mut line = [b'0'; N];
+    let mut line = [b'0'; LINE];
     if negative == 1 {
         line[0] = b'-';
     }
@@ -141,6 +149,47 @@ fn push_laid_out<const N: usize>(
     }
     // SAFETY: `line` holds only ASCII (`-`, `.` and digits), so it is valid UTF-8.
     out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..length]) });
+}
+
+/// Appends `digits` as `{:e}` lays them out: `[-]d[.ddd]e[-]x`, the exponent `exponent` with
+/// no `+` and no leading zeros.
+#[inline]
+fn push_exponent_form(out: &mut String, digits: &[u8], exponent: i32, negative: usize) {
+    let mut line = [0u8; LINE];
+    let mut at = 0;
+    if negative == 1 {
+        line[0] = b'-';
+        at = 1;
+    }
+    line[at] = digits[0];
+    at += 1;
+    if digits.len() > 1 {
+        line[at] = b'.';
+        line[at + 1..at + digits.len()].copy_from_slice(&digits[1..]);
+        at += digits.len();
+    }
+    line[at] = b'e';
+    at += 1;
+    if exponent < 0 {
+        line[at] = b'-';
+        at += 1;
+    }
+    let magnitude = exponent.unsigned_abs();
+    let width = if magnitude >= 100 {
+        3
+    } else if magnitude >= 10 {
+        2
+    } else {
+        1
+    };
+    let mut rest = magnitude;
+    for k in (0..width).rev() {
+        line[at + k] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+    }
+    at += width;
+    // SAFETY: `line[..at]` holds only ASCII (`-`, `.`, `e` and digits), so it is valid UTF-8.
+    out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..at]) });
 }
 
 /// True when `value` lies exactly halfway between the n-digit decimal `digits`·10^k and one of
@@ -190,15 +239,48 @@ fn is_exact_tie(digits: &[u8], point: i32, value: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::push_f64;
+    use crate::text::parse_finite;
+    use std::path::Path;
 
-    fn same_as_display(value: f64) {
+    /// What §5 says the text of `value` is, written out here: Rust's `{}` for 0, non-finite
+    /// values and 1e-4 ≤ |value| < 1e16, Rust's `{:e}` otherwise.
+    fn spec_text(value: f64) -> String {
+        let magnitude = value.abs();
+        if value == 0.0 || !value.is_finite() || (1e-4..1e16).contains(&magnitude) {
+            format!("{value}")
+        } else {
+            format!("{value:e}")
+        }
+    }
+
+    /// Ours must be §5's text bit for bit, and (when finite) read back by the OBJ/BVH
+    /// readers' number parser to the same bits.
+    fn check(value: f64) {
         let mut ours = String::new();
         push_f64(&mut ours, value);
-        assert_eq!(ours, format!("{value}"), "bits {:#x}", value.to_bits());
+        assert_eq!(ours, spec_text(value), "bits {:#x}", value.to_bits());
+        if value.is_finite() {
+            let back = parse_finite(Path::new("test.obj"), 1, &ours)
+                .unwrap_or_else(|e| panic!("'{ours}' does not read back: {e}"));
+            assert_eq!(
+                back.to_bits(),
+                value.to_bits(),
+                "'{ours}' reads back as {back:e}, not {value:e}"
+            );
+        }
+    }
+
+    /// The neighbouring f64 below and above `x` (for x > 0).
+    fn neighbours(x: f64) -> [f64; 3] {
+        [
+            f64::from_bits(x.to_bits() - 1),
+            x,
+            f64::from_bits(x.to_bits() + 1),
+        ]
     }
 
     #[test]
-    fn special_and_edge_values_print_as_rust_does() {
+    fn special_and_edge_values_print_as_the_spec_says() {
         for v in [
             0.0,
             -0.0,
@@ -207,67 +289,128 @@ mod tests {
             0.25,
             5.841255391913258,
             0.0083333,
+            7.394515218603181e-44,
             1e-7,
             1.5e-7,
             1e-5,
             9.999e-6,
+            -2.5e20,
             1e15,
-            1e16,
             1e21,
             1.7976931348623157e308,
+            -1.7976931348623157e308,
             5e-324,
+            -5e-324,
             2.2250738585072014e-308,
+            2.225073858507201e-308,
             123456789012345680.0,
             0.1 + 0.2,
             f64::INFINITY,
             f64::NEG_INFINITY,
             f64::NAN,
-            // An exact tie: …562.25 lies halfway between …562.2 and …562.3.
+            // Exact ties, where zmij (half-even) and core::fmt (half-up) choose different
+            // digits: …562.25 lies halfway between …562.2 and …562.3 (plain), and
+            // 6.1511993408203125e-5 between …0312e-5 and …0313e-5 (exponent form).
             f64::from_bits(0x4317_9085_685d_83c9),
+            f64::from_bits(0x3f10_2000_0000_0000),
+            f64::from_bits(0x3f10_a000_0000_0000),
+            -f64::from_bits(0x3f10_2000_0000_0000),
         ] {
-            same_as_display(v);
+            check(v);
         }
+        let mut text = String::new();
+        push_f64(&mut text, 7.394515218603181e-44);
+        push_f64(&mut text, 1e-5);
+        push_f64(&mut text, -2.5e20);
+        push_f64(&mut text, 1e16);
+        assert_eq!(text, "7.394515218603181e-441e-5-2.5e201e16");
     }
 
     #[test]
-    fn texts_around_the_one_piece_length_print_as_rust_does() {
-        // Lengths from a few characters to past the 64 laid out in one piece, both signs,
-        // small and large magnitudes, short and 17-digit significands.
-        for k in 0..90 {
-            for significand in [1.0, 1.5, 1.2345678901234567, 9.999999999999998] {
-                for sign in [1.0, -1.0] {
-                    same_as_display(sign * significand * 10f64.powi(-k));
-                    same_as_display(sign * significand * 10f64.powi(k));
+    fn values_around_both_thresholds_print_as_the_spec_says() {
+        // 1e-4 and 1e16 and their f64 neighbours each side (a few ulps), both signs.
+        for threshold in [1e-4, 1e16] {
+            let bits = f64::to_bits(threshold);
+            for k in -8i64..=8 {
+                let v = f64::from_bits((bits as i64 + k) as u64);
+                check(v);
+                check(-v);
+            }
+            for v in neighbours(threshold) {
+                check(v);
+            }
+        }
+        let mut below = String::new();
+        push_f64(&mut below, f64::from_bits(1e-4f64.to_bits() - 1));
+        assert_eq!(below, "9.999999999999999e-5");
+        let mut at = String::new();
+        push_f64(&mut at, 1e-4);
+        assert_eq!(at, "0.0001");
+        let mut below = String::new();
+        push_f64(&mut below, f64::from_bits(1e16f64.to_bits() - 1));
+        assert_eq!(below, "9999999999999998");
+    }
+
+    #[test]
+    fn subnormals_the_largest_values_and_powers_of_ten_print_as_the_spec_says() {
+        for k in 0..2000u64 {
+            // The smallest subnormals, the largest ones, and the largest finite values.
+            check(f64::from_bits(1 + k));
+            check(f64::from_bits(0x000f_ffff_ffff_ffff - k));
+            check(f64::from_bits(0x7fef_ffff_ffff_ffff - k));
+            check(-f64::from_bits(0x7fef_ffff_ffff_ffff - k));
+        }
+        for k in -324..=308 {
+            let v: f64 = format!("1e{k}").parse().expect("a power of ten");
+            for v in neighbours(v) {
+                if v > 0.0 && v.is_finite() {
+                    check(v);
+                    check(-v);
                 }
             }
         }
     }
 
     #[test]
-    fn random_bit_patterns_print_as_rust_does() {
-        // A fixed xorshift sequence: every exponent range, subnormals included.
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        for _ in 0..1_000_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            same_as_display(f64::from_bits(state));
+    fn texts_of_every_length_print_as_the_spec_says() {
+        // Short and 17-digit significands, every decimal magnitude, both signs.
+        for k in 0..330 {
+            for significand in [1.0, 1.5, 1.2345678901234567, 9.999999999999998] {
+                for sign in [1.0, -1.0] {
+                    check(sign * significand * 10f64.powi(-k));
+                    check(sign * significand * 10f64.powi(k));
+                }
+            }
         }
     }
 
     #[test]
-    fn typical_data_values_print_as_rust_does() {
-        // Six-decimal course data, weights near 0 and 1, and integers.
+    fn random_bit_patterns_print_as_the_spec_says() {
+        // A fixed xorshift sequence: every exponent range, subnormals included.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..2_000_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            check(f64::from_bits(state));
+        }
+    }
+
+    #[test]
+    fn typical_data_values_print_as_the_spec_says() {
+        // Six-decimal course data, weights near 0 (tiny heat-diffusion weights) and 1, and
+        // integers.
         let mut state = 12345u64;
         for k in 0..300_000 {
             state = state
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
-            same_as_display(unit);
-            same_as_display((unit * 2e7).round() / 1e6 - 10.0);
-            same_as_display(1.0 - unit * 1e-9);
-            same_as_display(k as f64);
+            check(unit);
+            check((unit * 2e7).round() / 1e6 - 10.0);
+            check(1.0 - unit * 1e-9);
+            check(unit * 1e-3 * 10f64.powi(-(((state >> 3) % 300) as i32)));
+            check(k as f64);
         }
     }
 }

@@ -33,15 +33,20 @@ fn write_files(mesh: &str, dir: &Path) -> String {
     String::from_utf8(output.stdout).expect("utf-8 stdout")
 }
 
-/// A float as §5 prints it: the shortest text that reads back to the same f64.
+/// A float as §5 prints it: the shortest text that reads back to the same f64, Rust's `{}`
+/// for 0 and 1e-4 ≤ |x| < 1e16 (and `inf`), Rust's `{:e}` otherwise.
 fn check_float(text: &str, what: &str) -> f64 {
     let value: f64 = text
         .parse()
         .unwrap_or_else(|_| panic!("{what}: '{text}' is not a number"));
+    let expected = if value == 0.0 || !value.is_finite() || (1e-4..1e16).contains(&value.abs()) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    };
     assert_eq!(
-        format!("{value}"),
-        text,
-        "{what}: '{text}' is not in Rust's shortest round-trip form"
+        expected, text,
+        "{what}: '{text}' is not in §5's shortest round-trip form"
     );
     value
 }
