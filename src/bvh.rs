@@ -704,8 +704,9 @@ fn parse_node(
     Ok(())
 }
 
-/// Writes the skeleton and whole motion as BVH text (tabs, LF), numbers in Rust's shortest
-/// round-trip form, so that reading it back gives the same values bit for bit (SPEC §5).
+/// Writes the skeleton and whole motion as BVH text (tabs, LF), every number as SPEC §5 writes
+/// floats ([`push_f64`]: shortest round-trip text, plain or exponent form), so that reading it
+/// back gives the same values bit for bit.
 pub fn write_bvh_text(bvh: &Bvh) -> String {
     let mut out = String::with_capacity(64 * bvh.nodes.len() + 12 * bvh.motion.len());
     out.push_str("HIERARCHY\n");
@@ -717,7 +718,9 @@ pub fn write_bvh_text(bvh: &Bvh) -> String {
     }
     out.push_str("MOTION\n");
     let _ = writeln!(out, "Frames: {}", bvh.frame_count);
-    let _ = writeln!(out, "Frame Time: {}", bvh.frame_time);
+    out.push_str("Frame Time: ");
+    push_f64(&mut out, bvh.frame_time);
+    out.push('\n');
     for f in 0..bvh.frame_count {
         let row = bvh.frame(f);
         for (k, &value) in row.iter().enumerate() {
@@ -749,11 +752,12 @@ fn write_node(out: &mut String, bvh: &Bvh, children: &[Vec<usize>], i: usize, de
         }
     }
     let _ = writeln!(out, "{indent}{{");
-    let _ = writeln!(
-        out,
-        "{indent}\tOFFSET {} {} {}",
-        node.offset.x, node.offset.y, node.offset.z
-    );
+    let _ = write!(out, "{indent}\tOFFSET");
+    for value in [node.offset.x, node.offset.y, node.offset.z] {
+        out.push(' ');
+        push_f64(out, value);
+    }
+    out.push('\n');
     if !node.channels.is_empty() {
         let _ = write!(out, "{indent}\tCHANNELS {}", node.channels.len());
         for c in &node.channels {

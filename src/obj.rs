@@ -553,8 +553,8 @@ fn resolve_index(
 }
 
 /// Writes the mesh as OBJ text: every `v`, `vt`, `vn` in order, then the faces with their
-/// statements between them, indices absolute and 1-based, numbers in Rust's shortest
-/// round-trip form (SPEC §5).
+/// statements between them, indices absolute and 1-based, numbers as SPEC §5 writes floats
+/// ([`push_f64`]: shortest round-trip text, plain or exponent form).
 pub fn write_obj_text(mesh: &ObjMesh) -> String {
     write_obj_text_with(mesh, &mesh.positions, &mesh.normals)
 }
