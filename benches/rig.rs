@@ -6,7 +6,8 @@
 //! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
 //! hash of every bit of the large rigs instead of timing them, `--visibility` for the
 //! visibility queries alone, one thread, every vertex against every bone: `--visibility
-//! --once` makes one pass, for `valgrind --tool=callgrind`).
+//! --once` makes one pass, for `valgrind --tool=callgrind`; `--write-subdivided MESH.obj N
+//! OUT.obj` writes MESH with every triangle split into N² as an OBJ, to time `--write` on).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -285,6 +286,23 @@ fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usiz
 }
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--write-subdivided") {
+        let [mesh, n, out] = [1, 2, 3].map(|k| {
+            args.get(at + k)
+                .unwrap_or_else(|| panic!("--write-subdivided MESH.obj N OUT.obj"))
+        });
+        let mesh = read_obj(Path::new(mesh)).expect("the mesh reads");
+        let n: u32 = n.parse().expect("N is a whole number");
+        let fine = subdivide(&mesh, n);
+        std::fs::write(out, personviewer::obj::write_obj_text(&fine)).expect("write OUT.obj");
+        println!(
+            "{out}: {} vertices, {} triangles",
+            fine.vertex_count(),
+            fine.face_count()
+        );
+        return;
+    }
     if std::env::args().any(|a| a == "--visibility") {
         let runs = if std::env::args().any(|a| a == "--once") {
             1

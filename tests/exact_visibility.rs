@@ -123,7 +123,7 @@ fn segment_through_the_shared_edge_of_two_triangles_hits_both() {
     // Not a check of the program: that these cases are ones where rounding lets a segment
     // slip through the crack between the two triangles (else the test would prove little).
     assert!(
-        naive_cracks > 50,
+        naive_cracks > 300,
         "a rounding test slipped through only {naive_cracks} of 5000 shared edges"
     );
 }
@@ -163,12 +163,11 @@ fn segment_through_a_corner_shared_by_two_three_or_six_triangles_hits_each() {
             );
             naive_cracks += usize::from(!triangles.iter().any(|&t| naive_hit(p, q, t)));
         }
-        if fan == 2 {
-            assert!(
-                naive_cracks > 20,
-                "a rounding test missed both corners of only {naive_cracks} of 2000 bow ties"
-            );
-        }
+        assert!(
+            naive_cracks > 40,
+            "a rounding test missed all {fan} triangles at their corner in only {naive_cracks} \
+             of 2000 cases"
+        );
     }
 }
 
