@@ -5,7 +5,11 @@
 //! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh, `--large-only`
 //! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
 //! hash of every bit of the large rigs instead of timing them, `--gltf` for the glTF export
-//! rows alone: person-small beside its rig, and person-small ×289, a million vertices).
+//! rows alone: person-small beside its rig, and person-small ×289, a million vertices;
+//! `--visibility` for the visibility queries alone, one thread, every vertex against every
+//! bone: `--visibility --once` makes one pass, for `valgrind --tool=callgrind`;
+//! `--write-subdivided MESH.obj N OUT.obj` writes MESH with every triangle split into N² as an
+//! OBJ, to time `--write` on).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -18,7 +22,8 @@ use personviewer::io::obj::read_obj;
 use personviewer::io::outputs::write_outputs;
 use personviewer::model::mesh::{Corner, ObjMesh};
 use personviewer::model::skeleton::Skeleton;
-use personviewer::rig::{rig, Rig};
+use personviewer::rig::occlusion::{Occluders, TestCounts};
+use personviewer::rig::{closest_point_on_segment, rig, Rig};
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(format!(
@@ -305,9 +310,92 @@ fn gltf_bench(quick: bool) {
     gltf_rows(&large_scene, "person-small ×289", 5, None);
 }
 
+/// The visibility queries alone on one thread: every vertex of `mesh` against every bone at a
+/// distance above 0 (a superset of the rig's queries, which stop at the first visible bone),
+/// `runs` passes; prints the tree's build time, the median pass and the blocked count.
+fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usize) {
+    let triangles = mesh.triangles();
+    let t0 = Instant::now();
+    let occluders = Occluders::new(&mesh.positions, &triangles);
+    let build = t0.elapsed();
+    let queries: Vec<(u32, DVec3, DVec3)> = mesh
+        .positions
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &p)| {
+            skeleton.bones.iter().filter_map(move |bone| {
+                let q = closest_point_on_segment(p, bone.head, bone.tail);
+                (p != q).then_some((i as u32, p, q))
+            })
+        })
+        .collect();
+    let mut passes = Vec::new();
+    let mut blocked = 0;
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        blocked = queries
+            .iter()
+            .filter(|&&(i, p, q)| occluders.blocked(i, p, q))
+            .count();
+        passes.push(t0.elapsed());
+    }
+    let pass = median(passes);
+    // One more pass, counting how the triangle tests were decided (outside the timings).
+    let mut counts = TestCounts::default();
+    for &(i, p, q) in &queries {
+        occluders.blocked_counted(i, p, q, &mut counts);
+    }
+    println!(
+        "{label}: {} triangle tests, {} decided by the exact predicates ({:.4}%), {:.1} tests per query",
+        counts.tests,
+        counts.exact,
+        100.0 * counts.exact as f64 / counts.tests as f64,
+        counts.tests as f64 / queries.len() as f64,
+    );
+    println!(
+        "| visibility {label} ({} triangles) | {runs} | {:.1} | {} | {blocked} | {:.1} | {:.0} |",
+        triangles.len(),
+        ms(build),
+        queries.len(),
+        ms(pass),
+        pass.as_secs_f64() * 1e9 / queries.len() as f64,
+    );
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--gltf") {
         gltf_bench(std::env::args().any(|a| a == "--quick"));
+        return;
+    }
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--write-subdivided") {
+        let [mesh, n, out] = [1, 2, 3].map(|k| {
+            args.get(at + k)
+                .unwrap_or_else(|| panic!("--write-subdivided MESH.obj N OUT.obj"))
+        });
+        let mesh = read_obj(Path::new(mesh)).expect("the mesh reads");
+        let n: u32 = n.parse().expect("N is a whole number");
+        let fine = subdivide(&mesh, n);
+        std::fs::write(out, personviewer::io::obj::write_obj_text(&fine)).expect("write OUT.obj");
+        println!(
+            "{out}: {} vertices, {} triangles",
+            fine.vertex_count(),
+            fine.face_count()
+        );
+        return;
+    }
+    if std::env::args().any(|a| a == "--visibility") {
+        let runs = if std::env::args().any(|a| a == "--once") {
+            1
+        } else {
+            7
+        };
+        let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
+        let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+        println!("| what | runs | tree build ms | queries | blocked | median pass ms (one thread) | ns per query |");
+        println!("| --- | --- | --- | --- | --- | --- | --- |");
+        visibility_alone(&small, "person-small", &skeleton, runs);
+        visibility_alone(&subdivide(&small, 3), "person-small ×9", &skeleton, runs);
         return;
     }
     let quick = std::env::args().any(|a| a == "--quick");

@@ -7,7 +7,7 @@ use personviewer::app::scene::{load_scene, Reporter, Scene};
 use personviewer::io::bvh::parse_bvh;
 use personviewer::io::obj::parse_obj;
 use personviewer::model::skeleton::Skeleton;
-use personviewer::rig::occlusion::segment_hits_triangle;
+use personviewer::rig::exact::segment_hits_triangle;
 use personviewer::rig::{rig, TIE_TOLERANCE};
 
 /// The closest point of segment a–b to p, written here rather than borrowed from the rig, so
@@ -130,7 +130,7 @@ fn visible_brute_force(scene: &Scene, i: usize, bone: usize) -> bool {
     }
     !scene.triangles.iter().any(|t| {
         !t.contains(&(i as u32))
-            && segment_hits_triangle(p, q - p, &t.map(|v| scene.mesh.positions[v as usize]))
+            && segment_hits_triangle(p, q, &t.map(|v| scene.mesh.positions[v as usize]))
     })
 }
 

@@ -10,6 +10,7 @@
 //! fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only.
 
 mod attachment;
+pub mod exact;
 mod laplacian;
 pub mod occlusion;
 mod solve;
@@ -23,7 +24,7 @@ use crate::model::skeleton::Skeleton;
 use attachment::{attach_all, Attachments, SolveInput};
 use solve::{solve_weights, Pattern};
 
-pub use attachment::{closest_point_on_segment, BoneSets, TIE_TOLERANCE};
+pub use attachment::{closest_point_on_segment, distance, BoneSets, TIE_TOLERANCE};
 pub use laplacian::{connected_components, Laplacian};
 
 /// From this many vertices on, each stage of the rig says on stderr that it has begun (§9:
