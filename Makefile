@@ -21,9 +21,11 @@ run: setup personviewer
 	./personviewer $(FIGURE)
 
 # Tests build in the release profile: the same build of shaderc (8 minutes from source) then
-# serves the binary and the tests.
+# serves the binary and the tests. The course-data suite (tests/course) runs as well whenever
+# ../shared/data holds the course files; without them the main suite runs alone.
+COURSE_DATA = $(wildcard ../shared/data/person-small.obj)
 test: setup
-	$(CARGO) test --release --locked
+	$(CARGO) test --release --locked $(if $(COURSE_DATA),--features course-data)
 
 bench: setup
 	$(CARGO) bench --locked

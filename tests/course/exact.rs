@@ -10,9 +10,7 @@ use personviewer::app::scene::{load_scene, Reporter};
 use personviewer::rig::exact;
 use personviewer::rig::{closest_point_on_segment, distance};
 
-fn data(name: &str) -> String {
-    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+use crate::data::data;
 
 #[test]
 fn person_small_vertex_2242_sees_bone_17_only() {

@@ -6,19 +6,16 @@
 //! not on person-tiny, whose coarse mesh has vertices with 12 joints that matter (measured
 //! 7.7e-3; docs/gltf.md).
 
-mod common;
-mod gltf_check;
-
 use std::path::Path;
 
-use common::TempDir;
-use gltf_check::{
+use crate::common::TempDir;
+use crate::gltf_check::{
     assert_valid, difference_from_linear_skinning, difference_with_the_files_weights, export, play,
     read_back,
 };
 use personviewer::app::scene::{load_scene, Reporter};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data");
+use crate::data::DATA;
 
 /// Checks both forms of `name`'s export and returns the largest difference from linear
 /// skinning with the full W, over every frame of the motion, as a fraction of the height.

@@ -1,0 +1,16 @@
+//! The course-data suite (SPEC §10): tests on the real course files in `../shared/data`, which
+//! are not the project's to ship. Built only with the `course-data` feature, which `make test`
+//! turns on whenever that folder holds the files; each property tested here also has a test on
+//! the project's own data in the main suite.
+
+#[path = "../common/mod.rs"]
+mod common;
+#[path = "../gltf_check/mod.rs"]
+mod gltf_check;
+#[path = "../picture/mod.rs"]
+mod picture;
+
+mod data;
+
+mod exact;
+mod gltf;
