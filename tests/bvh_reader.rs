@@ -1,4 +1,5 @@
-//! Our BVH reader (SPEC §2, §3): the quirks of real files, bone numbering, forward kinematics.
+//! Our BVH reader (SPEC §2, §3): the quirks of real files, bone numbering (on the project's own
+//! figure; rundive's B = 37 is in tests/course/readers.rs), forward kinematics.
 
 use std::path::Path;
 
@@ -6,10 +7,6 @@ use glam::DVec3;
 use personviewer::io::bvh::{parse_bvh, read_bvh, write_bvh_text};
 use personviewer::model::motion::{Channel, NodeKind};
 use personviewer::model::skeleton::{world_transforms, Skeleton};
-
-fn data(name: &str) -> String {
-    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Two ROOTs, CRLF, tabs, trailing blanks, a named End Site, position channels on a JOINT,
 /// mixed channel orders, lower-case channel names, `.0083333`.
@@ -87,41 +84,121 @@ fn rotation_channels_multiply_in_listed_order() {
     );
 }
 
+/// A node of a BVH text as read here, by the braces: its name, its parent, its rest position.
+struct TextNode {
+    name: String,
+    parent: Option<usize>,
+    offset: DVec3,
+    rest: DVec3,
+}
+
+/// The hierarchy of a BVH text read plainly, line by line (ROOT, JOINT, End Site, OFFSET and
+/// the braces), and its frame count: what the numbering of §2 is checked against.
+fn read_hierarchy_plainly(text: &str) -> (Vec<TextNode>, usize) {
+    let mut nodes: Vec<TextNode> = Vec::new();
+    let mut open: Vec<usize> = Vec::new();
+    let mut frames = None;
+    for line in text.lines().map(str::trim) {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            ["ROOT" | "JOINT", name] | ["End", "Site", name] => nodes.push(TextNode {
+                name: name.to_string(),
+                parent: open.last().copied(),
+                offset: DVec3::ZERO,
+                rest: DVec3::ZERO,
+            }),
+            ["End", "Site"] => nodes.push(TextNode {
+                name: String::new(),
+                parent: open.last().copied(),
+                offset: DVec3::ZERO,
+                rest: DVec3::ZERO,
+            }),
+            ["{"] => open.push(nodes.len() - 1),
+            ["}"] => {
+                open.pop();
+            }
+            ["OFFSET", x, y, z] => {
+                let node = nodes.len() - 1;
+                let offset = DVec3::new(x.parse().unwrap(), y.parse().unwrap(), z.parse().unwrap());
+                let base = nodes[node].parent.map_or(DVec3::ZERO, |p| nodes[p].rest);
+                nodes[node].offset = offset;
+                nodes[node].rest = base + offset;
+            }
+            ["Frames:", n] => frames = Some(n.parse().expect("a frame count")),
+            _ => {}
+        }
+    }
+    (nodes, frames.expect("a Frames: line"))
+}
+
 #[test]
-fn rundive_bones_are_numbered_as_the_spec_says() {
-    let bvh = read_bvh(Path::new(&data("rundive.bvh"))).expect("rundive reads");
-    let joints = bvh
-        .nodes
-        .iter()
-        .filter(|n| n.kind != NodeKind::EndSite)
+fn figure_bones_are_numbered_as_the_spec_says() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.bvh");
+    let text = std::fs::read_to_string(path).expect("assets/figure.bvh");
+    let (nodes, frames) = read_hierarchy_plainly(&text);
+    let bvh = read_bvh(Path::new(path)).expect("the figure's motion reads");
+    let names: Vec<&str> = bvh.nodes.iter().map(|n| n.name.as_str()).collect();
+    let expected: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(
+        names, expected,
+        "every node, in the depth-first order of the text"
+    );
+    let ends = text
+        .lines()
+        .filter(|l| l.trim().starts_with("End Site"))
         .count();
-    let ends = bvh.nodes.len() - joints;
-    assert_eq!((joints, ends), (31, 7), "31 joints and 7 End Sites");
-    assert_eq!(bvh.frame_count, 427);
+    assert_eq!(
+        bvh.nodes
+            .iter()
+            .filter(|n| n.kind == NodeKind::EndSite)
+            .count(),
+        ends,
+        "one End Site node per End Site of the text"
+    );
+    assert_eq!(
+        bvh.frame_count, frames,
+        "the frame count of the Frames: line"
+    );
+    // One bone per parent→child link, numbered by the child in depth-first order: the nodes
+    // of the text after the ROOTs, each from its parent's rest position to its own.
+    let links: Vec<(usize, usize)> = (0..nodes.len())
+        .filter_map(|c| nodes[c].parent.map(|p| (p, c)))
+        .collect();
     let skeleton = Skeleton::new(&bvh);
-    assert_eq!(skeleton.bones.len(), 37, "B = 37 for rundive (§2)");
-    let first = skeleton.bones[0];
     assert_eq!(
-        (
-            bvh.nodes[first.parent].name.as_str(),
-            bvh.nodes[first.child].name.as_str()
-        ),
-        ("Hips", "LHipJoint")
+        skeleton.bones.len(),
+        links.len(),
+        "B = nodes − ROOTs = {} for the figure (§2)",
+        links.len()
     );
-    let last = skeleton.bones[36];
-    assert_eq!(
-        bvh.nodes[last.parent].name, "RThumb",
-        "bone 37 starts at RThumb"
-    );
-    assert_eq!(
-        bvh.nodes[last.child].kind,
-        NodeKind::EndSite,
-        "bone 37 ends at RThumb's End Site"
-    );
+    for (b, (bone, &(parent, child))) in skeleton.bones.iter().zip(&links).enumerate() {
+        assert_eq!(
+            (bone.parent, bone.child),
+            (parent, child),
+            "bone {} links {} to {}",
+            b + 1,
+            nodes[parent].name,
+            nodes[child].name
+        );
+        let close = |a: DVec3, b: DVec3| (a - b).length() <= 1e-12;
+        assert!(
+            close(bone.head, nodes[parent].rest) && close(bone.tail, nodes[child].rest),
+            "bone {} runs from {} to {}, found {} to {}",
+            b + 1,
+            nodes[parent].rest,
+            nodes[child].rest,
+            bone.head,
+            bone.tail
+        );
+    }
+    let zero_offsets = links
+        .iter()
+        .filter(|&&(_, c)| nodes[c].offset == DVec3::ZERO)
+        .count();
     let zero_length = skeleton.bones.iter().filter(|b| b.head == b.tail).count();
     assert_eq!(
-        zero_length, 10,
-        "rundive has 10 zero-length links, each still a bone"
+        zero_length, zero_offsets,
+        "a zero-length bone for each OFFSET 0 0 0, each still a bone"
     );
 }
 

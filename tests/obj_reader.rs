@@ -1,15 +1,14 @@
 //! Our OBJ reader (SPEC §2): file order kept, every index form, negative indices, groups, and
-//! the same triangles as tobj once tobj's renumbering is mapped back.
+//! the same triangles as tobj once tobj's renumbering is mapped back, on the project's own
+//! figure as real files differ from it (quads, `vt`, groups, CRLF, each `vn` before its `v`).
+//! The course meshes get the same checks in tests/course/readers.rs.
 
 use std::path::Path;
 
 use glam::DVec3;
-use personviewer::io::obj::{parse_obj, read_obj, write_obj_text};
-use personviewer::model::mesh::Corner;
-
-fn data(name: &str) -> String {
-    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+use personviewer::figure::variants::{figure, obj_text, TextStyle, Variant};
+use personviewer::io::obj::{parse_obj, write_obj_text};
+use personviewer::model::mesh::{Corner, ObjMesh};
 
 const MIXED: &str = "# two objects, groups, every face form, relative indices\r\n\
 mtllib skin.mtl\n\
@@ -162,62 +161,171 @@ fn errors_name_the_file_and_line() {
     }
 }
 
+/// The figure's quads with a `vt` per vertex and groups, as the course files have them.
+const REAL_FILE_LIKE: Variant = Variant {
+    blind_piece: true,
+    vertex_on_bone: false,
+    polygons: true,
+    texcoords: true,
+    groups: true,
+};
+
+/// Every layout of the text: LF or CRLF, normals after the vertices or each before its `v`.
+const STYLES: [TextStyle; 4] = [
+    TextStyle {
+        crlf: false,
+        normals_first: false,
+    },
+    TextStyle {
+        crlf: true,
+        normals_first: false,
+    },
+    TextStyle {
+        crlf: false,
+        normals_first: true,
+    },
+    TextStyle {
+        crlf: true,
+        normals_first: true,
+    },
+];
+
+/// Our triangles of `mesh` (its faces fan-triangulated from their first corner, §4), as f32
+/// positions.
+fn our_triangles(mesh: &ObjMesh) -> Vec<[[f32; 3]; 3]> {
+    mesh.triangles()
+        .iter()
+        .map(|t| t.map(|v| mesh.positions[v as usize].as_vec3().to_array()))
+        .collect()
+}
+
+/// tobj's triangles of the OBJ `text`, its indices mapped back through its positions.
+fn tobj_triangles(text: &str) -> Vec<[[f32; 3]; 3]> {
+    let (models, _) = tobj::load_obj_buf(
+        &mut text.as_bytes(),
+        &tobj::LoadOptions {
+            single_index: false,
+            triangulate: true,
+            ..Default::default()
+        },
+        |_| Err(tobj::LoadError::OpenFileFailed),
+    )
+    .expect("tobj reads the figure");
+    let mut theirs = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        for t in m.indices.chunks(3) {
+            theirs.push([0, 1, 2].map(|k| {
+                let i = t[k] as usize;
+                [
+                    m.positions[3 * i],
+                    m.positions[3 * i + 1],
+                    m.positions[3 * i + 2],
+                ]
+            }));
+        }
+    }
+    theirs
+}
+
 /// tobj renumbers positions by first use and drops unused ones; mapped back through the
 /// positions, its triangles must be ours.
 #[test]
-fn same_triangles_as_tobj_on_the_course_meshes() {
-    for name in ["person-tiny.obj", "person-small.obj"] {
-        let path = data(name);
-        let ours = read_obj(Path::new(&path)).expect("course mesh reads");
-        let (models, _) = tobj::load_obj(
-            &path,
-            &tobj::LoadOptions {
-                single_index: false,
-                triangulate: true,
-                ..Default::default()
-            },
-        )
-        .expect("tobj reads the course mesh");
-        let mut theirs: Vec<[[f32; 3]; 3]> = Vec::new();
-        for model in &models {
-            let m = &model.mesh;
-            for t in m.indices.chunks(3) {
-                theirs.push([0, 1, 2].map(|k| {
-                    let i = t[k] as usize;
-                    [
-                        m.positions[3 * i],
-                        m.positions[3 * i + 1],
-                        m.positions[3 * i + 2],
-                    ]
-                }));
-            }
-        }
-        let ours_tris: Vec<[[f32; 3]; 3]> = ours
-            .triangles()
-            .iter()
-            .map(|t| t.map(|v| ours.positions[v as usize].as_vec3().to_array()))
-            .collect();
-        assert_eq!(
-            ours_tris.len(),
-            theirs.len(),
-            "{name}: triangle count differs from tobj"
-        );
-        for (k, (a, b)) in ours_tris.iter().zip(&theirs).enumerate() {
+fn same_triangles_as_tobj_on_the_figure_and_its_variants() {
+    for (variant, what) in [
+        (Variant::default(), "the default figure"),
+        (
+            REAL_FILE_LIKE,
+            "the figure with quads, vt, groups and a cube",
+        ),
+    ] {
+        let (mesh, _) = figure(variant);
+        for style in STYLES {
+            let text = obj_text(&mesh, style);
+            let ours = parse_obj(Path::new("figure.obj"), &text).expect("the figure reads");
+            let (ours, theirs) = (our_triangles(&ours), tobj_triangles(&text));
             assert_eq!(
-                a, b,
-                "{name}: triangle {k} differs from tobj's after mapping its indices back"
+                ours.len(),
+                theirs.len(),
+                "{what}, {style:?}: triangle count differs from tobj"
             );
+            for (k, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                assert_eq!(
+                    a, b,
+                    "{what}, {style:?}: triangle {k} differs from tobj's after mapping its \
+                     indices back"
+                );
+            }
         }
     }
 }
 
+/// The numbers on a statement's line, read here rather than by the reader under test.
+fn numbers(line: &str) -> Vec<f64> {
+    line.split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().expect("a number"))
+        .collect()
+}
+
 #[test]
-fn course_mesh_keeps_the_file_order_and_counts() {
-    let mesh = read_obj(Path::new(&data("person-tiny.obj"))).expect("person-tiny reads");
-    assert_eq!(mesh.vertex_count(), 1030);
-    assert_eq!(mesh.face_count(), 1999);
-    assert_eq!(mesh.normals.len(), 1030);
-    // The first v line of the file is vertex 1 (the file puts a vn before each v).
-    assert_eq!(mesh.positions[0], DVec3::new(0.399710, 6.430270, 0.879869));
-    assert_eq!(mesh.positions[1], DVec3::new(0.168443, 6.513324, 0.861873));
+fn figure_file_keeps_the_file_order_and_counts() {
+    let (mesh, _) = figure(REAL_FILE_LIKE);
+    for style in STYLES {
+        let text = obj_text(&mesh, style);
+        let read = parse_obj(Path::new("figure.obj"), &text).expect("the figure reads");
+        let lines: Vec<&str> = text.lines().map(|l| l.trim_end_matches('\r')).collect();
+        let count = |keyword: &str| lines.iter().filter(|l| l.starts_with(keyword)).count();
+        assert_eq!(
+            (
+                read.vertex_count(),
+                read.normals.len(),
+                read.texcoords.len()
+            ),
+            (count("v "), count("vn "), count("vt ")),
+            "{style:?}: one vertex per v line, one normal per vn line, one vt per vt line"
+        );
+        assert_eq!(
+            read.face_count(),
+            count("f "),
+            "{style:?}: one face per f line"
+        );
+        let f_lines = lines.iter().filter(|l| l.starts_with("f "));
+        for (k, (face, line)) in read.faces().zip(f_lines).enumerate() {
+            assert_eq!(
+                face.len(),
+                line.split_whitespace().count() - 1,
+                "{style:?}: face {} has the corners of the {}-th f line (quads stay quads)",
+                k + 1,
+                k + 1
+            );
+        }
+        // The k-th v line of the file is vertex k, wherever the vn lines are.
+        let v_lines: Vec<&str> = lines
+            .iter()
+            .copied()
+            .filter(|l| l.starts_with("v "))
+            .collect();
+        let vn_lines: Vec<&str> = lines
+            .iter()
+            .copied()
+            .filter(|l| l.starts_with("vn "))
+            .collect();
+        for k in [0, 1, v_lines.len() - 1] {
+            assert_eq!(
+                read.positions[k].to_array().to_vec(),
+                numbers(v_lines[k]),
+                "{style:?}: vertex {} is the {}-th v line",
+                k + 1,
+                k + 1
+            );
+            assert_eq!(
+                read.normals[k].to_array().to_vec(),
+                numbers(vn_lines[k]),
+                "{style:?}: normal {} is the {}-th vn line",
+                k + 1,
+                k + 1
+            );
+        }
+    }
 }

@@ -1,220 +1,106 @@
-//! `--write` end to end on the course data: the seven files of SPEC §5, their formats to the
-//! character, and bit-identical read-back of meshout.obj and motionout.bvh.
-
-use std::path::{Path, PathBuf};
-use std::process::Command;
+//! `--write` end to end on the project's own figure (SPEC §5): the seven files, their formats
+//! to the character, and bit-identical read-back of meshout.obj and motionout.bvh, for the
+//! default figure and for the figure as real files differ from it (a piece that sees no bone,
+//! a vertex on a bone, quads, `vt`, groups, CRLF, each `vn` before its `v`); h.out against
+//! §4's definition. (The checks: tests/files_check; the course meshes: tests/course/files.rs.)
 
 mod common;
+mod files_check;
+mod reference_rig;
 
-use common::{section5_files_sorted, TempDir, SECTION5_FILES};
-use personviewer::io::bvh::read_bvh;
-use personviewer::io::obj::read_obj;
+use std::path::{Path, PathBuf};
 
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(format!(
-        "{}/../shared/data/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    ))
+use common::{write_figure, TempDir};
+use files_check::{check_files, section5_text, write_files};
+use personviewer::figure::variants::{figure, TextStyle, Variant, BLIND_CUBE_VERTICES};
+use personviewer::model::skeleton::Skeleton;
+
+fn asset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets")
+        .join(name)
 }
 
-fn write_files(mesh: &str, dir: &Path) -> String {
-    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-        .arg(data(mesh))
-        .arg(data("rundive.bvh"))
-        .args(["--write", "--out-dir"])
-        .arg(dir)
-        .output()
-        .expect("run personviewer");
-    assert!(
-        output.status.success(),
-        "--write failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8(output.stdout).expect("utf-8 stdout")
+/// Every oddity of the course files at once.
+const ODD: Variant = Variant {
+    blind_piece: true,
+    vertex_on_bone: true,
+    polygons: true,
+    texcoords: true,
+    groups: true,
+};
+
+/// V: the `v` lines of an OBJ file, counted here.
+fn vertices_in(mesh: &Path) -> usize {
+    let text = std::fs::read_to_string(mesh).expect("read the mesh");
+    text.lines().filter(|l| l.starts_with("v ")).count()
 }
 
-/// A float as §5 prints it: the shortest text that reads back to the same f64, Rust's `{}`
-/// for 0 and 1e-4 ≤ |x| < 1e16 (and `inf`), Rust's `{:e}` otherwise.
-fn check_float(text: &str, what: &str) -> f64 {
-    let value: f64 = text
-        .parse()
-        .unwrap_or_else(|_| panic!("{what}: '{text}' is not a number"));
-    let expected = if value == 0.0 || !value.is_finite() || (1e-4..1e16).contains(&value.abs()) {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
+/// B: the nodes of a BVH file (ROOT, JOINT and End Site lines) less its ROOTs (§2), counted
+/// here.
+fn bones_in(motion: &Path) -> usize {
+    let text = std::fs::read_to_string(motion).expect("read the motion");
+    let starts = |word: &str| {
+        text.lines()
+            .filter(|l| l.trim_start().starts_with(word))
+            .count()
     };
-    assert_eq!(
-        expected, text,
-        "{what}: '{text}' is not in §5's shortest round-trip form"
-    );
-    value
+    starts("JOINT ") + starts("End Site")
 }
 
-fn check_files(mesh: &str, vertex_count: usize) {
-    let temp = TempDir::new(mesh);
-    let dir = temp.0.clone();
-    let listed = write_files(mesh, &dir);
-    let names = SECTION5_FILES;
-    let listed: Vec<&str> = listed.lines().collect();
-    let expected: Vec<String> = names
-        .iter()
-        .map(|n| dir.join(n).display().to_string())
-        .collect();
-    assert_eq!(listed, expected, "stdout lists the seven files in order");
-    assert_eq!(
-        temp.entries(),
-        section5_files_sorted(),
-        "exactly the seven files, no temporary left"
-    );
+#[test]
+fn figure_files_follow_section_5() {
+    let (mesh, motion) = (asset("figure.obj"), asset("figure.bvh"));
+    check_files(&mesh, &motion, vertices_in(&mesh), bones_in(&motion));
+}
 
-    let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect(name);
-    let bone_count = 37;
-    for name in ["S.out", "C.out"] {
-        let text = read(name);
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), vertex_count, "{name}: one line per vertex");
-        assert!(
-            text.ends_with('\n') && !text.contains('\r'),
-            "{name}: LF line ends"
-        );
-        for (k, line) in lines.iter().enumerate() {
-            let fields: Vec<&str> = line.split(' ').collect();
-            assert_eq!(
-                fields[0],
-                (k + 1).to_string(),
-                "{name}: line {} starts with its vertex number",
-                k + 1
-            );
-            let bones: Vec<usize> = fields[1..]
-                .iter()
-                .map(|b| b.parse().expect("bone number"))
-                .collect();
-            assert!(
-                bones.windows(2).all(|w| w[0] < w[1]),
-                "{name} line {}: bones ascending",
-                k + 1
-            );
-            assert!(
-                bones.iter().all(|&b| (1..=bone_count).contains(&b)),
-                "{name} line {}: bones 1..=37",
-                k + 1
-            );
-            if name == "S.out" {
-                assert!(
-                    !bones.is_empty(),
-                    "S.out line {}: every vertex has a closest bone",
-                    k + 1
-                );
-            }
-        }
-    }
-    let h = read("h.out");
-    for (k, line) in h.lines().enumerate() {
-        let (i, value) = line.split_once(' ').expect("h.out: 'i h'");
-        assert_eq!(i, (k + 1).to_string());
-        let value = check_float(value, "h.out");
-        assert!(value >= 0.0, "h.out line {}: h ≥ 0", k + 1);
-    }
-    assert_eq!(h.lines().count(), vertex_count);
-    let l = read("L.out");
-    assert_eq!(l.lines().count(), vertex_count);
-    for (k, line) in l.lines().enumerate() {
-        let mut fields = line.split(' ');
-        assert_eq!(fields.next(), Some((k + 1).to_string().as_str()));
-        let mut last = 0;
-        for pair in fields {
-            let inner = pair
-                .strip_prefix('(')
-                .and_then(|p| p.strip_suffix(')'))
-                .unwrap_or_else(|| panic!("L.out line {}: '{pair}' is not (k,v)", k + 1));
-            let (col, value) = inner.split_once(',').expect("(k,v)");
-            let col: usize = col.parse().expect("column");
-            assert!(col > last, "L.out line {}: columns ascending", k + 1);
-            last = col;
-            check_float(value, "L.out");
-        }
-    }
-    let w = read("W.out");
-    assert_eq!(w.lines().count(), vertex_count);
-    for (k, line) in w.lines().enumerate() {
-        let fields: Vec<&str> = line.split(' ').collect();
+#[test]
+fn odd_figure_files_follow_section_5() {
+    let input = TempDir::new("odd-figure");
+    let style = TextStyle {
+        crlf: true,
+        normals_first: true,
+    };
+    let (mesh, motion) = write_figure(&input.0, "odd", ODD, style);
+    check_files(&mesh, &motion, vertices_in(&mesh), bones_in(&motion));
+}
+
+/// h.out's lines for the first vertex, the blind cube's first (no bone visible: 0) and the
+/// vertex on a bone (∞) are §4's h, found here by brute force, in §5's form.
+#[test]
+fn h_out_holds_one_over_the_squared_distance_of_the_closest_visible_bone() {
+    let input = TempDir::new("h-figure");
+    let odd = Variant {
+        blind_piece: true,
+        vertex_on_bone: true,
+        ..Variant::default()
+    };
+    let (mesh_path, motion_path) = write_figure(&input.0, "odd", odd, TextStyle::default());
+    let dir = TempDir::new("h-figure-out");
+    write_files(&mesh_path, &motion_path, &dir.0);
+    let h = std::fs::read_to_string(dir.0.join("h.out")).expect("h.out");
+    let lines: Vec<&str> = h.lines().collect();
+    let (mesh, bvh) = figure(odd);
+    let skeleton = Skeleton::new(&bvh);
+    let triangles = mesh.triangles();
+    let v = mesh.positions.len();
+    for (i, what) in [
+        (0, "the first vertex"),
+        (v - 3 - BLIND_CUBE_VERTICES, "the cube's first vertex"),
+        (v - 3, "the vertex on the chest joint"),
+    ] {
+        let expected = reference_rig::row(&mesh.positions, &triangles, &skeleton, i).heat;
         assert_eq!(
-            fields.len(),
-            1 + bone_count,
-            "W.out line {}: i and 37 weights",
-            k + 1
-        );
-        assert_eq!(fields[0], (k + 1).to_string());
-        let sum: f64 = fields[1..].iter().map(|f| check_float(f, "W.out")).sum();
-        assert!(
-            (sum - 1.0).abs() < 1e-9,
-            "W.out line {}: weights sum to {sum}",
-            k + 1
+            lines[i],
+            format!("{} {}", i + 1, section5_text(expected)),
+            "h.out line {} ({what}): 1/d² of its closest visible bone, §5's form",
+            i + 1
         );
     }
-    // C.out lines of the blind pieces are bare, with h = 0 (§4).
-    let c = read("C.out");
-    for (c_line, h_line) in c.lines().zip(h.lines()) {
-        if !c_line.contains(' ') {
-            assert!(
-                h_line.ends_with(" 0"),
-                "a bare C line ({c_line}) goes with h = 0, found '{h_line}'"
-            );
-        }
-    }
-
-    // meshout.obj and motionout.bvh read back to the same data, bit for bit.
-    let original = read_obj(&data(mesh)).expect("input");
-    let written = read_obj(&dir.join("meshout.obj")).expect("meshout.obj reads");
-    let bits = |m: &personviewer::model::mesh::ObjMesh| -> Vec<u64> {
-        m.positions
-            .iter()
-            .chain(&m.normals)
-            .flat_map(|p| p.to_array())
-            .map(f64::to_bits)
-            .collect()
-    };
-    assert_eq!(
-        bits(&written),
-        bits(&original),
-        "meshout.obj positions/normals differ in some bit"
+    assert!(
+        lines[v - 3].ends_with(" inf") && lines[v - 3 - BLIND_CUBE_VERTICES].ends_with(" 0"),
+        "h = inf on a bone and 0 where no bone is visible: {:?}, {:?}",
+        lines[v - 3],
+        lines[v - 3 - BLIND_CUBE_VERTICES]
     );
-    assert_eq!(
-        written.corners, original.corners,
-        "meshout.obj faces differ"
-    );
-    assert_eq!(written.face_start, original.face_start);
-    let motion = read_bvh(&data("rundive.bvh")).expect("input");
-    let written = read_bvh(&dir.join("motionout.bvh")).expect("motionout.bvh reads");
-    assert_eq!(
-        written, motion,
-        "motionout.bvh reads back to a different skeleton or motion"
-    );
-    let motion_bits: Vec<u64> = motion.motion.iter().map(|v| v.to_bits()).collect();
-    let written_bits: Vec<u64> = written.motion.iter().map(|v| v.to_bits()).collect();
-    assert_eq!(
-        written_bits, motion_bits,
-        "motion values must be bit-identical (−0 included)"
-    );
-    assert_eq!(written.frame_time.to_bits(), motion.frame_time.to_bits());
-}
-
-#[test]
-fn person_tiny_files_follow_section_5() {
-    check_files("person-tiny.obj", 1030);
-}
-
-#[test]
-fn person_small_files_follow_section_5() {
-    check_files("person-small.obj", 3561);
-}
-
-#[test]
-fn h_out_starts_with_the_values_the_spec_shows() {
-    // SPEC §5 quotes 5.841255391913258: person-tiny's first vertex.
-    let dir = TempDir::new("h-example");
-    write_files("person-tiny.obj", &dir.0);
-    let h = std::fs::read_to_string(dir.0.join("h.out")).unwrap();
-    assert_eq!(h.lines().next(), Some("1 5.841255391913258"));
 }

@@ -475,17 +475,21 @@ mod tests {
     }
 
     #[test]
-    fn edges_of_person_small_are_every_side_once_sorted() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/data/person-small.obj"
-        );
-        let mesh = read_obj(Path::new(path)).expect("person-small.obj");
-        let edges = mesh.edges();
-        assert_eq!(
-            edges,
-            edges_by_sorting(&mesh),
-            "edges of person-small differ from sorting all sides"
-        );
+    fn edges_of_the_figure_are_every_side_once_sorted() {
+        // The default figure's triangles, and its quads kept as quads (whose diagonals are
+        // no edges). person-small's: the course suite (tests/course/readers.rs).
+        use crate::figure::variants::{figure, Variant};
+        for polygons in [false, true] {
+            let (mesh, _) = figure(Variant {
+                polygons,
+                ..Variant::default()
+            });
+            let edges = mesh.edges();
+            assert_eq!(
+                edges,
+                edges_by_sorting(&mesh),
+                "edges of the figure (quads: {polygons}) differ from sorting all sides"
+            );
+        }
     }
 }

@@ -62,3 +62,32 @@ impl Drop for TempDir {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// Writes the default figure with `variant`'s additions as `NAME.obj` (laid out as `style`
+/// says) and `NAME.bvh` (CRLF when the style is) into `dir`; returns their paths.
+pub fn write_figure(
+    dir: &Path,
+    name: &str,
+    variant: personviewer::figure::variants::Variant,
+    style: personviewer::figure::variants::TextStyle,
+) -> (PathBuf, PathBuf) {
+    use personviewer::figure::variants::{bvh_text, figure, obj_text};
+    let (mesh, bvh) = figure(variant);
+    let (mesh_path, motion_path) = (
+        dir.join(format!("{name}.obj")),
+        dir.join(format!("{name}.bvh")),
+    );
+    std::fs::write(&mesh_path, obj_text(&mesh, style)).expect("write the figure's mesh");
+    std::fs::write(&motion_path, bvh_text(&bvh, style.crlf)).expect("write the figure's motion");
+    (mesh_path, motion_path)
+}
+
+/// The number on the `Frames:` line of the BVH file `path`, read here rather than by the
+/// program's reader.
+pub fn frames_line(path: &Path) -> usize {
+    let text = std::fs::read_to_string(path).expect("read the BVH file");
+    text.lines()
+        .find_map(|l| l.trim().strip_prefix("Frames:"))
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("{}: a Frames: line", path.display()))
+}

@@ -5,12 +5,25 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+#[path = "../files_check/mod.rs"]
+mod files_check;
 #[path = "../gltf_check/mod.rs"]
 mod gltf_check;
 #[path = "../picture/mod.rs"]
 mod picture;
+#[path = "../reference_rig/mod.rs"]
+mod reference_rig;
+#[path = "../render_check/mod.rs"]
+mod render_check;
+#[path = "../skinning_check/mod.rs"]
+mod skinning_check;
 
 mod data;
 
 mod exact;
+mod files;
 mod gltf;
+mod pictures;
+mod readers;
+mod rig;
+mod skinning;

@@ -1,9 +1,9 @@
-//! Checks of a glTF export shared by `gltf_export.rs` (the project's own figures) and
-//! `course_gltf.rs` (the course meshes): the Khronos glTF Validator run through
-//! `scripts/validate_gltf.js`, and a reader of our own over the `gltf` crate that plays the
-//! file by the glTF rules (node TRS animated by LINEAR samplers, joint matrices = global joint
-//! transform × inverse bind matrix, weighted sum over JOINTS_n/WEIGHTS_n) to compare with the
-//! program's own f64 linear blend skinning.
+//! Checks of a glTF export shared by `gltf_export.rs` (the project's own figures) and the
+//! course suite's `course/gltf.rs` (the course meshes): the Khronos glTF Validator run
+//! through `scripts/validate_gltf.js`, and a reader of our own over the `gltf` crate that
+//! plays the file by the glTF rules (node TRS animated by LINEAR samplers, joint matrices =
+//! global joint transform × inverse bind matrix, weighted sum over JOINTS_n/WEIGHTS_n) to
+//! compare with the program's own f64 linear blend skinning.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
