@@ -15,7 +15,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use picture::{scratch_dir, Picture, BINARY, MESH_TINY, MOTION};
+use picture::{scratch_dir, Picture, BINARY, FIGURE_MESH, FIGURE_MOTION};
 
 const PATIENCE: Duration = Duration::from_secs(10);
 
@@ -103,7 +103,7 @@ impl<'a> Viewer<'a> {
         require_tool("xdotool");
         require_tool("import");
         let mut process = Command::new(BINARY)
-            .args([MESH_TINY, MOTION, "--validate", "--out-dir"])
+            .args([FIGURE_MESH, FIGURE_MOTION, "--validate", "--out-dir"])
             .arg(out_dir)
             .env("DISPLAY", &display.name)
             .stdout(Stdio::piped())
@@ -266,11 +266,11 @@ fn the_window_obeys_the_keys_of_section_6() {
     wait_for("m to show msaa in the title", || {
         viewer.title().contains("4× msaa").then_some(())
     });
-    let smooth = viewer.settled();
-    let partial = partly_covered(&smooth);
-    assert!(
-        partial > 200,
-        "m turns multisampling on: the wire frame shows partly covered pixels, found {partial}"
+    // The title changes at the key press, the picture once the multisampled images are
+    // built and drawn: wait for the picture.
+    wait_for(
+        "m to turn multisampling on: the wire frame showing over 200 partly covered pixels",
+        || (partly_covered(&viewer.screenshot()) > 200).then_some(()),
     );
     viewer.key("m", 1);
     wait_for("m again to bring back the aliased wire frame", || {
@@ -443,14 +443,18 @@ fn the_window_obeys_the_keys_of_section_6() {
         viewer.title().contains("msaa").then_some(())
     });
     display.tool("xdotool", &["windowsize", &viewer.window, "500", "700"]);
-    let resized = wait_for("the window to redraw at 500x700", || {
-        let shot = viewer.screenshot();
-        (shot.width == 500 && shot.height == 700 && shot.lit_count() > 200).then_some(shot)
-    });
-    let (bx0, by0, bx1, by1) = resized.lit_bounds().expect("figure drawn after resize");
-    assert!(
-        bx0 > 0 && by0 > 0 && bx1 < 499 && by1 < 699,
-        "nothing is lost in a narrower window: box ({bx0},{by0})–({bx1},{by1})"
+    // X reports the new size before the viewer has drawn at it: the first screenshots may
+    // still hold the old 800×600 picture, cut to 500 wide. Nothing is lost once it redraws.
+    wait_for(
+        "the window to redraw at 500x700 with the whole figure inside",
+        || {
+            let shot = viewer.screenshot();
+            let inside = shot
+                .lit_bounds()
+                .is_some_and(|(x0, y0, x1, y1)| x0 > 0 && y0 > 0 && x1 < 499 && y1 < 699);
+            (shot.width == 500 && shot.height == 700 && shot.lit_count() > 200 && inside)
+                .then_some(())
+        },
     );
     viewer.key("l", 1);
     let resized_wire = wait_for("the multisampled wire frame at 500x700", || {

@@ -6,16 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-pub const MESH_TINY: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/person-tiny.obj"
-);
-pub const MESH_SMALL: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/person-small.obj"
-);
-pub const MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/rundive.bvh");
-/// The project's own default figure (SPEC §10): tests with it need no course data.
+/// The project's own default figure (SPEC §10): tests with it need no course data (the course
+/// files' paths are in tests/course/data.rs).
 pub const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
 pub const FIGURE_MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.bvh");
 pub const BINARY: &str = env!("CARGO_BIN_EXE_personviewer");
