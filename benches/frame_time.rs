@@ -1,8 +1,9 @@
 //! Frame time of the viewer on its real per-frame path (SPEC §10, issue 3): person-small +
-//! rundive playing in a real window under its own Xvfb server, at 800×600 and 1280×720, wire
-//! and solid, each with one sample per pixel and with four (§11 multisampling, `--samples`),
-//! with the split of each frame (GPU wait, acquire, skinning written straight into the mapped
-//! vertex slice, command recording, submit + present).
+//! rundive (without `../shared/data`, the default figure: benches/data) playing in a real
+//! window under its own Xvfb server, at 800×600 and 1280×720, wire and solid, each with one
+//! sample per pixel and with four (§11 multisampling, `--samples`), with the split of each
+//! frame (GPU wait, acquire, skinning written straight into the mapped vertex slice, command
+//! recording, submit + present).
 //!
 //! `cargo bench --bench frame_time`. Each configuration runs in a fresh process (winit allows
 //! one event loop per process) RUNS times; each run draws FRAMES frames after WARM_UP. Printed:
@@ -27,9 +28,7 @@ const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
 /// Samples per pixel compared: none, and §11's four.
 const SAMPLES: [u32; 2] = [1, 4];
 
-fn data(name: &str) -> String {
-    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+mod data;
 
 /// The `q` quantile (0..1) by nearest rank.
 fn quantile(values: &mut [f64], q: f64) -> f64 {
@@ -60,9 +59,10 @@ fn child(spec: &str) {
         .collect::<Vec<_>>()
         .try_into()
         .expect("child spec is 'WxH mode samples'");
+    let input = data::main_input();
     let args = [
-        data("person-small.obj"),
-        data("rundive.bvh"),
+        input.mesh.display().to_string(),
+        input.motion.display().to_string(),
         "--size".into(),
         size.into(),
         "--mode".into(),
@@ -73,7 +73,7 @@ fn child(spec: &str) {
     ];
     let config = parse_args(args).expect("benchmark arguments are valid");
     let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
-        .expect("the course data loads");
+        .expect("the mesh and motion load");
     // CPU time of this process (all its threads: skinning, lavapipe's rasteriser, the WSI)
     // over the measured frames: unlike wall time, it hardly depends on the machine's load.
     let cpu = std::rc::Rc::new(std::cell::Cell::new((0.0, 0.0)));
@@ -161,8 +161,11 @@ fn main() {
         std::thread::sleep(Duration::from_millis(50));
     }
     let exe = std::env::current_exe().expect("the bench knows its own path");
+    let input = data::main_input();
+    println!("{}", data::describe());
     println!(
-        "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
+        "{} + {}, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)",
+        input.name, input.motion_name
     );
     println!(
         "| size | mode | samples | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",

@@ -1,6 +1,7 @@
 //! Rig benchmark (issue 2): `--write` end to end (parse, rig, write) on the course meshes, and
 //! the rig alone on person-small subdivided to about 100 000 and 1 000 000 vertices, with the
-//! split between visibility, factorisation and solves. Medians of several runs.
+//! split between visibility, factorisation and solves. Medians of several runs. Without
+//! `../shared/data` it runs on the default figure instead (benches/data), and says so.
 //!
 //! `cargo bench --bench rig` (add `-- --quick` to skip the million-vertex mesh, `--large-only`
 //! to skip the `--write` rows, `--end-to-end` for those rows alone, `--digest` to print a
@@ -25,12 +26,9 @@ use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::occlusion::{Occluders, TestCounts};
 use personviewer::rig::{closest_point_on_segment, rig, Rig};
 
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(format!(
-        "{}/../shared/data/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-}
+mod data;
+
+use data::{end_to_end_inputs, main_input, splits_around, splits_for, Input};
 
 fn median(mut samples: Vec<Duration>) -> Duration {
     samples.sort();
@@ -129,7 +127,7 @@ fn peak_rss_mib() -> f64 {
 /// `--write` in-process, two ways, runs interleaved: as the program does it
 /// (`write_scene_files`: the files laid out beside the reading and the rig), which gives the
 /// total; and in steps (`load_scene`, then `write_outputs`), which gives the split.
-fn end_to_end(mesh_name: &str, runs: usize) {
+fn end_to_end(input: &Input, runs: usize) {
     // The system's temporary directory (here ext4 on disk), or $PERSONVIEWER_BENCH_OUT (e.g.
     // /dev/shm, where the process timings of BENCHMARKS.md write).
     let base =
@@ -144,14 +142,15 @@ fn end_to_end(mesh_name: &str, runs: usize) {
     let mut split = [Vec::new(), Vec::new(), Vec::new()];
     let mut last: Option<Rig> = None;
     let quiet = Reporter { quiet: true };
-    let (mesh, motion) = (data(mesh_name), data("rundive.bvh"));
+    let (mesh, motion) = (&input.mesh, &input.motion);
+    let mesh_name = format!("{}.obj", input.name);
     for _ in 0..runs {
         let t0 = Instant::now();
-        write_scene_files(&mesh, &motion, &dir, &quiet).expect("write");
+        write_scene_files(mesh, motion, &dir, &quiet).expect("write");
         pipelined.push(t0.elapsed());
 
         let t0 = Instant::now();
-        let scene = load_scene(&mesh, &motion, &quiet).expect("scene");
+        let scene = load_scene(mesh, motion, &quiet).expect("scene");
         let t2 = Instant::now();
         write_outputs(&dir, &scene.mesh, &scene.bvh, &scene.rig).expect("write");
         let t3 = Instant::now();
@@ -240,13 +239,14 @@ fn rig_digest(r: &Rig) -> u64 {
 /// The glTF export (SPEC §12) of `scene`, `runs` times: the whole `--gltf FILE.glb` write
 /// (document and buffer built, GLB laid out, written atomically), its split, and the `.gltf`
 /// + `.bin` pair; `rig_ms` (the rig's own median, timed beside it) for the ratio.
-fn gltf_rows(scene: &Scene, label: &str, runs: usize, rig_ms: Option<f64>) {
+fn gltf_rows(scene: &Scene, label: &str, motion_name: &str, runs: usize, rig_ms: Option<f64>) {
     let base =
         std::env::var_os("PERSONVIEWER_BENCH_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
     let dir = base.join(format!("personviewer-bench-gltf-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let (glb, gltf) = (dir.join("figure.glb"), dir.join("figure.gltf"));
-    let (mesh_path, motion_path) = (Path::new("figure.obj"), Path::new("rundive.bvh"));
+    let motion_file = format!("{motion_name}.bvh");
+    let (mesh_path, motion_path) = (Path::new("figure.obj"), Path::new(&motion_file));
     let mut samples: [Vec<Duration>; 4] = Default::default();
     let mut bytes = 0;
     for _ in 0..runs {
@@ -254,7 +254,7 @@ fn gltf_rows(scene: &Scene, label: &str, runs: usize, rig_ms: Option<f64>) {
         write_gltf(&glb, &scene.figure(), mesh_path, motion_path).expect("write the GLB");
         samples[0].push(t0.elapsed());
         let t0 = Instant::now();
-        let asset = build_gltf(&scene.figure(), "figure", "rundive").expect("build");
+        let asset = build_gltf(&scene.figure(), "figure", motion_name).expect("build");
         let t1 = Instant::now();
         let laid_out = asset.to_glb();
         samples[1].push(t1 - t0);
@@ -277,12 +277,12 @@ fn gltf_rows(scene: &Scene, label: &str, runs: usize, rig_ms: Option<f64>) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// person-small loaded and rigged, with the rig's median time over `runs` (rigs interleaved
-/// with nothing else: the export rows run after).
+/// person-small (or the figure) loaded and rigged, with the rig's median time over `runs`
+/// (rigs interleaved with nothing else: the export rows run after).
 fn gltf_bench(quick: bool) {
     let quiet = Reporter { quiet: true };
-    let (mesh, motion) = (data("person-small.obj"), data("rundive.bvh"));
-    let scene = load_scene(&mesh, &motion, &quiet).expect("scene");
+    let input = main_input();
+    let scene = load_scene(&input.mesh, &input.motion, &quiet).expect("scene");
     let rigs: Vec<Duration> = (0..21)
         .map(|_| {
             let t0 = Instant::now();
@@ -292,11 +292,18 @@ fn gltf_bench(quick: bool) {
         .collect();
     println!("| what | runs | median ms --gltf FILE.glb | build ms | GLB layout ms | .gltf + .bin ms | GLB MiB | beside the rig |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
-    gltf_rows(&scene, "person-small", 21, Some(ms(median(rigs))));
+    gltf_rows(
+        &scene,
+        input.name,
+        input.motion_name,
+        21,
+        Some(ms(median(rigs))),
+    );
     if quick {
         return;
     }
-    let large = subdivide(&scene.mesh, 17);
+    let n = splits_for(scene.mesh.vertex_count(), 1e6);
+    let large = subdivide(&scene.mesh, n);
     let rigged = rig(&large, &scene.skeleton, &mut |_| {}).expect("rig");
     let large_scene = Scene {
         rest_normals: large.vertex_normals(),
@@ -307,7 +314,8 @@ fn gltf_bench(quick: bool) {
         skeleton: scene.skeleton.clone(),
         rig: rigged,
     };
-    gltf_rows(&large_scene, "person-small ×289", 5, None);
+    let label = format!("{} ×{}", input.name, n * n);
+    gltf_rows(&large_scene, &label, input.motion_name, 5, None);
 }
 
 /// The visibility queries alone on one thread: every vertex of `mesh` against every bone at a
@@ -363,6 +371,16 @@ fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usiz
 }
 
 fn main() {
+    if !std::env::args().any(|a| a == "--write-subdivided") {
+        println!("{}", data::describe());
+    }
+    let input = main_input();
+    let name = input.name;
+    let load = || {
+        let mesh = read_obj(&input.mesh).expect("the mesh reads");
+        let skeleton = Skeleton::new(&read_bvh(&input.motion).expect("the motion reads"));
+        (mesh, skeleton)
+    };
     if std::env::args().any(|a| a == "--gltf") {
         gltf_bench(std::env::args().any(|a| a == "--quick"));
         return;
@@ -390,12 +408,16 @@ fn main() {
         } else {
             7
         };
-        let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
-        let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+        let (small, skeleton) = load();
         println!("| what | runs | tree build ms | queries | blocked | median pass ms (one thread) | ns per query |");
         println!("| --- | --- | --- | --- | --- | --- | --- |");
-        visibility_alone(&small, "person-small", &skeleton, runs);
-        visibility_alone(&subdivide(&small, 3), "person-small ×9", &skeleton, runs);
+        visibility_alone(&small, name, &skeleton, runs);
+        visibility_alone(
+            &subdivide(&small, 3),
+            &format!("{name} ×9"),
+            &skeleton,
+            runs,
+        );
         return;
     }
     let quick = std::env::args().any(|a| a == "--quick");
@@ -404,16 +426,18 @@ fn main() {
         // Only the two `--write` rows (seconds, not minutes, for comparing two versions).
         println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-        end_to_end("person-tiny.obj", 21);
-        end_to_end("person-small.obj", 21);
+        for input in end_to_end_inputs() {
+            end_to_end(&input, 21);
+        }
         return;
     }
     if std::env::args().any(|a| a == "--digest") {
         // `cargo bench --bench rig -- --digest`: the digest of the ×25 rig (and ×289 unless
-        // --quick), to compare two versions bit for bit.
-        let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
-        let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
-        let factors: &[u32] = if quick { &[5] } else { &[5, 17] };
+        // --quick), to compare two versions bit for bit (×16 and ×169 of the figure).
+        let (small, skeleton) = load();
+        let v = small.vertex_count();
+        let (n_100k, n_1m) = (splits_around(v, 1e5).0, splits_for(v, 1e6));
+        let factors: &[u32] = if quick { &[n_100k] } else { &[n_100k, n_1m] };
         for &n in factors {
             let r = rig(&subdivide(&small, n), &skeleton, &mut |_| {}).expect("rig");
             println!(
@@ -428,34 +452,41 @@ fn main() {
     if !large_only {
         println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-        end_to_end("person-tiny.obj", 21);
-        end_to_end("person-small.obj", 21);
+        for input in end_to_end_inputs() {
+            end_to_end(&input, 21);
+        }
         println!();
     }
-    let small = read_obj(Path::new(&data("person-small.obj"))).expect("person-small");
-    let skeleton = Skeleton::new(&read_bvh(&data("rundive.bvh")).expect("motion"));
+    let (small, skeleton) = load();
     println!("| what | runs | median total ms | visibility ms | (graph ms, beside it) | factorisation ms | solves ms | peak RSS MiB so far |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
-    // n = 5 and n = 6 bracket 100 000 vertices (87 765 and 126 316); no whole n lands on it,
-    // so it is read off the line between the two, timed in the same runs.
-    let (x25, x36) = (subdivide(&small, 5), subdivide(&small, 6));
-    let totals = rig_alone(
-        &[(&x25, "person-small ×25"), (&x36, "person-small ×36")],
-        &skeleton,
-        9,
+    // n = 5 and n = 6 bracket 100 000 vertices (87 765 and 126 316 from person-small; 4 and
+    // 5 from the figure); no whole n lands on it, so it is read off the line between the two,
+    // timed in the same runs.
+    let (lo, hi) = splits_around(small.vertex_count(), 1e5);
+    let (x25, x36) = (subdivide(&small, lo), subdivide(&small, hi));
+    let (label_lo, label_hi) = (
+        format!("{name} ×{}", lo * lo),
+        format!("{name} ×{}", hi * hi),
     );
+    let totals = rig_alone(&[(&x25, &label_lo), (&x36, &label_hi)], &skeleton, 9);
     let (v25, v36) = (x25.vertex_count() as f64, x36.vertex_count() as f64);
     let at_100k = totals[0] + (100_000.0 - v25) / (v36 - v25) * (totals[1] - totals[0]);
     drop((x25, x36));
     if !quick {
+        let n = splits_for(small.vertex_count(), 1e6);
         rig_alone(
-            &[(&subdivide(&small, 17), "person-small ×289")],
+            &[(&subdivide(&small, n), &format!("{name} ×{}", n * n))],
             &skeleton,
             3,
         );
     }
     println!();
-    println!("100 000 vertices, on the line between ×25 and ×36 (same runs): {at_100k:.1} ms");
+    println!(
+        "100 000 vertices, on the line between ×{} and ×{} (same runs): {at_100k:.1} ms",
+        lo * lo,
+        hi * hi
+    );
     println!();
     gltf_bench(quick);
 }

@@ -3,18 +3,19 @@
 //! a copy of the same number of output bytes measured in the same run (the machine's
 //! streaming bandwidth for that size).
 //!
-//! The meshes are person-small rigged to rundive (our own rig), then subdivided here: every
+//! The meshes are person-small rigged to rundive (our own rig; without `../shared/data`, the
+//! default figure, benches/data), then subdivided here: every
 //! triangle cut into n² by splitting each edge into n (vertices on shared edges shared), the
 //! positions, normals and rows of W interpolated barycentrically at the new vertices. Skinning
 //! does not look at faces, so only the vertices are made.
 //!
 //! `cargo bench --bench skinning [-- FRAMES [N...]]`: FRAMES motion frames spread over rundive
-//! (default 40), on the meshes of edge splits N (default 2 5 17), timed one after another, methods and copies interleaved frame by frame so
+//! (default 40), on the meshes of edge splits N (default 2 5 17 for person-small, 1 4 13 for
+//! the figure), timed one after another, methods and copies interleaved frame by frame so
 //! that all see the same machine; medians reported.
 
 use std::collections::HashMap;
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Instant;
 
 use glam::{DMat4, DVec3};
@@ -23,14 +24,11 @@ use personviewer::skinning::Vertex;
 use personviewer::skinning::{SkinMethod, Skinning};
 use rayon::prelude::*;
 
-const MESH: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/person-small.obj"
-);
-const MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/rundive.bvh");
+mod data;
 
-/// Edge splits giving about 14 000, 88 000 and 1 010 000 vertices from person-small.
-const SUBDIVISIONS: [usize; 3] = [2, 5, 17];
+/// The vertex counts aimed at: edge splits 2, 5 and 17 give about 14 000, 88 000 and
+/// 1 010 000 vertices from person-small.
+const TARGETS: [f64; 3] = [1e4, 1e5, 1e6];
 
 /// Warm-up calls of each kernel before timing (page faults, caches, thread pool).
 const WARM_UP: usize = 3;
@@ -150,17 +148,18 @@ fn main() {
         .filter_map(|a| a.parse().ok())
         .collect();
     let frame_count = numbers.first().copied().unwrap_or(40).max(1);
+    println!("{}", data::describe());
+    let input = data::main_input();
+    let scene = load_scene(&input.mesh, &input.motion, &Reporter { quiet: true })
+        .expect("the mesh and motion load and rig");
     let subdivisions: Vec<usize> = if numbers.len() > 1 {
         numbers[1..].iter().map(|&n| n.max(1)).collect()
     } else {
-        SUBDIVISIONS.to_vec()
+        let v = scene.mesh.vertex_count();
+        TARGETS
+            .map(|target| data::splits_for(v, target) as usize)
+            .to_vec()
     };
-    let scene = load_scene(
-        Path::new(MESH),
-        Path::new(MOTION),
-        &Reporter { quiet: true },
-    )
-    .expect("person-small and rundive load and rig");
     let frames: Vec<usize> = (0..frame_count)
         .map(|k| k * scene.bvh.frame_count / frame_count)
         .collect();
@@ -169,8 +168,10 @@ fn main() {
         .map(|&f| scene.skeleton.bone_transforms_at(&scene.bvh, Some(f)))
         .collect();
     println!(
-        "skinning bench: person-small ({} vertices) subdivided, rundive, {} frames per kernel, {} threads",
+        "skinning bench: {} ({} vertices) subdivided, {}, {} frames per kernel, {} threads",
+        input.name,
         scene.mesh.positions.len(),
+        input.motion_name,
         frame_count,
         rayon::current_num_threads()
     );
