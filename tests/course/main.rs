@@ -20,6 +20,7 @@ mod skinning_check;
 
 mod data;
 
+mod bad_input;
 mod exact;
 mod files;
 mod gltf;
