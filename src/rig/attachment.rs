@@ -227,8 +227,9 @@ impl Attachments {
 /// closest bone for h (§4).
 pub(super) struct SolveInput<'a> {
     attachments: &'a Attachments,
-    /// Whether each vertex lies in a piece that sees no bone.
-    blind: Vec<bool>,
+    /// Whether each vertex lies in a piece that sees no bone (kept by the rig as
+    /// [`super::Rig::fallback`]).
+    pub blind: Vec<bool>,
     /// h as the solve uses it.
     pub heat: Vec<f64>,
     /// How many pieces, and vertices in them, took the fallback.

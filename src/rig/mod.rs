@@ -63,6 +63,9 @@ pub struct Rig {
     /// Connected pieces in which no vertex sees a bone, and their vertices (§4 fallback).
     pub fallback_components: usize,
     pub fallback_vertices: usize,
+    /// Per vertex: whether it lies in one of those pieces (its row of W came from the
+    /// fallback). The visibility view of §11 colours these vertices.
+    pub fallback: Vec<bool>,
     pub timings: RigTimings,
 }
 
@@ -178,7 +181,12 @@ fn rig_from_parts(
         progress,
         large,
     )?;
-    let (fallback_components, fallback_vertices) = (input.blind_pieces, input.blind_vertices);
+    let SolveInput {
+        blind: fallback,
+        blind_pieces: fallback_components,
+        blind_vertices: fallback_vertices,
+        ..
+    } = input;
     Ok(Rig {
         vertex_count,
         bone_count,
@@ -189,6 +197,7 @@ fn rig_from_parts(
         weights: solved.weights,
         fallback_components,
         fallback_vertices,
+        fallback,
         timings: RigTimings {
             visibility,
             graph: graph.time,
