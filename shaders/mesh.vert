@@ -1,10 +1,13 @@
 #version 450
-// Solid figure (SPEC §6): skinned positions and normals in world space.
-// Vertex input must match src/skinning/vertex.rs `Vertex`; push constants must match
-// src/render/pipelines.rs `PushConstants`.
+// Solid figure (SPEC §6): skinned positions and normals in world space, and the static
+// per-vertex colour of §11 (white unless a weight or visibility view colours the figure).
+// Vertex input must match src/skinning/vertex.rs `Vertex` (binding 0, locations 0 and 1),
+// src/render/frames.rs `VertexColour` (binding 1, location 2) and src/render/pipelines.rs
+// `create_pipeline`; push constants must match src/render/pipelines.rs `PushConstants`.
 
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
+layout(location = 2) in vec4 colour;
 
 layout(push_constant) uniform Push {
     mat4 mvp;
@@ -15,9 +18,11 @@ layout(push_constant) uniform Push {
 
 layout(location = 0) out vec3 world_position;
 layout(location = 1) out vec3 world_normal;
+layout(location = 2) out vec3 vertex_colour;
 
 void main() {
     world_position = position;
     world_normal = normal;
+    vertex_colour = colour.rgb;
     gl_Position = push.mvp * vec4(position, 1.0);
 }

@@ -231,7 +231,7 @@ fn the_window_obeys_the_keys_of_section_6() {
         "while playing the picture changes over time"
     );
     let title = viewer.title();
-    for part in ["frame", "linear", "solid", "ms"] {
+    for part in ["frame", "linear", "wire", "ms"] {
         assert!(title.contains(part), "the title shows {part}: {title}");
     }
     viewer.key("P", 1);
@@ -250,16 +250,27 @@ fn the_window_obeys_the_keys_of_section_6() {
         (viewer.screenshot() == rest).then_some(())
     });
 
-    // l: wire frame (white lines only), L: solid again.
-    viewer.key("l", 1);
-    let wire = viewer.settled();
-    assert!(wire != rest, "l switches to the wire frame");
-    for p in wire.rgb.chunks_exact(3) {
+    // The start is the wire frame of §6 (white lines only, one sample: black and white);
+    // L: solid, l: the wire frame again.
+    for p in rest.rgb.chunks_exact(3) {
         assert!(
             p == [0, 0, 0] || p == [255, 255, 255],
-            "wire is white on black with 1 sample (the viewer's default), found {p:?}"
+            "the viewer starts in the wire frame, white on black with 1 sample (its default), found {p:?}"
         );
     }
+    viewer.key("L", 1);
+    let solid = viewer.settled();
+    assert!(solid != rest, "L switches to the solid figure");
+    assert!(
+        solid.grey_levels() > 8,
+        "the solid figure is shaded: {} grey levels",
+        solid.grey_levels()
+    );
+    viewer.key("l", 1);
+    wait_for("l to bring back the wire frame", || {
+        (viewer.screenshot() == rest).then_some(())
+    });
+    let wire = rest.clone();
     // m: 4 samples (§11), the lines anti-aliased (pixels partly covered: 64, 128, 191 of
     // white), the title says so; m again: 1 sample, the first wire picture again.
     viewer.key("m", 1);
@@ -281,10 +292,6 @@ fn the_window_obeys_the_keys_of_section_6() {
         "the title drops msaa: {}",
         viewer.title()
     );
-    viewer.key("L", 1);
-    wait_for("L to bring back the solid picture", || {
-        (viewer.screenshot() == rest).then_some(())
-    });
 
     // b/B/D: the skin mode in the title.
     for (key, name) in [("B", "spherical"), ("D", "dq"), ("b", "linear")] {

@@ -256,6 +256,16 @@ impl Camera {
         self.orientation = (turn * self.orientation).normalize();
     }
 
+    /// The same camera moved by `by` in world space (eye and target alike): the followed
+    /// camera of §6 is the user's camera shifted with the figure.
+    pub fn shifted(&self, by: DVec3) -> Camera {
+        Camera {
+            eye: self.eye + by,
+            target: self.target + by,
+            ..*self
+        }
+    }
+
     /// Mouse wheel: move towards the target (positive steps) or away, by 10% a step.
     pub fn zoom(&mut self, steps: f64) {
         let offset = self.eye - self.target;

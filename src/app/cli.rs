@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Parser, ValueEnum};
 
+use crate::app::colouring::{BoneChoice, Show};
 use crate::error::Error;
 use crate::render::{DrawMode, SAMPLE_COUNTS};
 use crate::skinning::SkinMethod;
@@ -64,9 +65,17 @@ pub struct Config {
     pub motion: PathBuf,
     pub out_dir: PathBuf,
     pub frames: FrameSelection,
+    /// `--mode`, or the action's default: solid for `--render`, the wire frame in the viewer
+    /// (§6: the window starts as the assignment's part 3(a) asks).
     pub mode: DrawMode,
     pub skin: SkinMethod,
     pub size: (u32, u32),
+    /// `--show`: what the figure is coloured by (§11), in `--render`'s pictures and as the
+    /// viewer's first view.
+    pub show: Show,
+    /// `--bone` (only with `--show weights`): the bone the weight view starts on, checked
+    /// against the skeleton as soon as the motion is read; `None` is bone 1.
+    pub bone: Option<BoneChoice>,
     pub validate: bool,
     /// `--samples`: samples per pixel asked of the renderer (§11 anti-aliasing; 1 is none),
     /// or `None` for the default of the action ([`RENDER_SAMPLES`], [`VIEWER_SAMPLES`]). The
@@ -85,8 +94,9 @@ pub const VIEWER_SAMPLES: u32 = 1;
 /// The keys of the viewer, after the options in `--help`.
 const KEYS: &str = "\
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
-b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame; w write files;
-m multisampling (anti-aliasing) on/off;
+b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame (the start); w write files;
+m multisampling (anti-aliasing) on/off; v weight view on/off, [ ] previous/next bone,
+V visibility view on/off; f camera that follows the figure on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 
 const ACTIONS: &str = "Actions without a window (each runs alone; with none, the viewer opens)";
@@ -129,7 +139,7 @@ struct Args {
     /// One picture per frame START, START+STEP, … below END; {} in FILE is the frame number
     #[arg(long, value_name = "START:END:STEP", help_heading = PICTURES, value_parser = parse_range)]
     frames: Option<FrameSelection>,
-    /// Wire frame or solid [default: solid]
+    /// Wire frame or solid [default: solid for --render, wire in the window]
     #[arg(long, value_enum, help_heading = PICTURES)]
     mode: Option<ModeArg>,
     /// Skinning [default: linear]
@@ -142,6 +152,14 @@ struct Args {
     /// [default: 4 for --render, 1 in the window, where the key m turns it on and off]
     #[arg(long, value_name = "1|2|4|8", help_heading = PICTURES, value_parser = parse_samples)]
     samples: Option<u32>,
+    /// Colour the figure by the weights of one bone (--bone) or by which vertices see no bone;
+    /// in the window, the first view (keys v and V)
+    #[arg(long, value_enum, value_name = "weights|visibility", help_heading = PICTURES)]
+    show: Option<ShowArg>,
+    /// The bone of --show weights: its number (1 to B, in the order of the BVH's nodes) or the
+    /// name of the joint it ends at, e.g. LeftForeArm [default: 1]
+    #[arg(long, value_name = "N|NAME", help_heading = PICTURES, value_parser = parse_bone)]
+    bone: Option<BoneChoice>,
     /// Playback speed in motion frames per second [default: 120]
     #[arg(long, value_name = "N", help_heading = WINDOW, value_parser = parse_fps)]
     fps: Option<f64>,
@@ -158,6 +176,13 @@ struct Args {
 enum ModeArg {
     Wire,
     Solid,
+}
+
+/// `--show`, as the command line spells it.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ShowArg {
+    Weights,
+    Visibility,
 }
 
 /// `--skin`, as the command line spells it.
@@ -218,6 +243,8 @@ fn help_config(text: String) -> Config {
         mode: DrawMode::Solid,
         skin: SkinMethod::Linear,
         size: (800, 600),
+        show: Show::Figure,
+        bone: None,
         validate: false,
         samples: None,
         fps: 120.0,
@@ -249,10 +276,17 @@ fn validate(args: Args) -> Result<Config, Error> {
         Action::View
     };
     check_options_apply(&args, &action)?;
+    if args.bone.is_some() && !matches!(args.show, Some(ShowArg::Weights)) {
+        return Err(usage_error("--bone goes with --show weights"));
+    }
     let frames = match (args.frame, args.frames) {
         (Some(f), _) => FrameSelection::One(f),
         (None, Some(range)) => range,
         (None, None) => FrameSelection::Rest,
+    };
+    let mode = match (args.mode, &action) {
+        (Some(ModeArg::Wire), _) | (None, Action::View) => DrawMode::Wire,
+        (Some(ModeArg::Solid), _) | (None, _) => DrawMode::Solid,
     };
     Ok(Config {
         action,
@@ -260,16 +294,19 @@ fn validate(args: Args) -> Result<Config, Error> {
         motion: args.motion,
         out_dir: args.out_dir.unwrap_or_else(|| PathBuf::from(".")),
         frames,
-        mode: match args.mode {
-            Some(ModeArg::Wire) => DrawMode::Wire,
-            Some(ModeArg::Solid) | None => DrawMode::Solid,
-        },
+        mode,
         skin: match args.skin {
             Some(SkinArg::Linear) | None => SkinMethod::Linear,
             Some(SkinArg::Spherical) => SkinMethod::Spherical,
             Some(SkinArg::Dq) => SkinMethod::DualQuaternion,
         },
         size: args.size.unwrap_or((800, 600)),
+        show: match args.show {
+            None => Show::Figure,
+            Some(ShowArg::Weights) => Show::Weights,
+            Some(ShowArg::Visibility) => Show::Visibility,
+        },
+        bone: args.bone,
         validate: args.validate,
         samples: args.samples,
         fps: args.fps.unwrap_or(120.0),
@@ -280,7 +317,7 @@ fn validate(args: Args) -> Result<Config, Error> {
 /// §9: an option given for an action it does not apply to is an error, not silently ignored.
 fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
     use Kind::*;
-    let given: [(&str, bool, &[Kind]); 9] = [
+    let given: [(&str, bool, &[Kind]); 11] = [
         ("--out-dir", args.out_dir.is_some(), &[View, Write]),
         ("--frame", args.frame.is_some(), &[Render, PoseOut]),
         ("--frames", args.frames.is_some(), &[Render]),
@@ -288,6 +325,8 @@ fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
         ("--skin", args.skin.is_some(), &[View, Render, PoseOut]),
         ("--size", args.size.is_some(), &[View, Render]),
         ("--samples", args.samples.is_some(), &[View, Render]),
+        ("--show", args.show.is_some(), &[View, Render]),
+        ("--bone", args.bone.is_some(), &[View, Render]),
         ("--fps", args.fps.is_some(), &[View]),
         ("--validate", args.validate, &[View, Render]),
     ];
@@ -428,6 +467,18 @@ fn parse_samples(text: &str) -> Result<u32, String> {
     }
 }
 
+/// `--bone N|NAME`: 0 is refused at once (§2 counts from 1); a number past the last bone
+/// and an unknown name once the motion is read, before the rig.
+fn parse_bone(text: &str) -> Result<BoneChoice, String> {
+    match BoneChoice::parse(text) {
+        BoneChoice::Number(0) => Err("--bone 0: bones are numbered from 1 (SPEC §2)".to_string()),
+        BoneChoice::Name(name) if name.trim().is_empty() => {
+            Err("--bone needs a bone number or a joint's name".to_string())
+        }
+        choice => Ok(choice),
+    }
+}
+
 fn parse_fps(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(fps) if fps.is_finite() && fps > 0.0 && fps <= 1e6 => Ok(fps),
@@ -453,6 +504,88 @@ mod tests {
         assert_eq!(config.motion, PathBuf::from("b.bvh"));
         assert_eq!(config.fps, 120.0);
         assert_eq!(config.out_dir, PathBuf::from("."));
+        assert_eq!(
+            config.mode,
+            DrawMode::Wire,
+            "§6: the window starts in the wire frame"
+        );
+        assert_eq!(config.show, Show::Figure);
+        let render = parse(&["a.obj", "b.bvh", "--render", "x.png"]).expect("valid --render");
+        assert_eq!(
+            render.mode,
+            DrawMode::Solid,
+            "--render draws solid unless told"
+        );
+    }
+
+    /// §11: `--show weights --bone N|NAME` and `--show visibility`, for --render and as the
+    /// viewer's first view; `--bone` only with `--show weights`.
+    #[test]
+    fn show_and_bone_are_read_and_checked() {
+        let config = parse(&[
+            "a.obj",
+            "b.bvh",
+            "--render",
+            "x.png",
+            "--show",
+            "weights",
+            "--bone",
+            "LeftForeArm",
+        ])
+        .expect("valid weights picture");
+        assert_eq!(config.show, Show::Weights);
+        assert_eq!(config.bone, Some(BoneChoice::Name("LeftForeArm".into())));
+        let config = parse(&["a.obj", "b.bvh", "--show", "weights", "--bone", "12"])
+            .expect("the viewer may start in the weight view");
+        assert_eq!(config.bone, Some(BoneChoice::Number(12)));
+        let config = parse(&[
+            "a.obj",
+            "b.bvh",
+            "--render",
+            "x.png",
+            "--show",
+            "visibility",
+        ])
+        .expect("valid visibility picture");
+        assert_eq!((config.show, config.bone), (Show::Visibility, None));
+        for (args, reason) in [
+            (
+                vec!["a.obj", "b.bvh", "--render", "x.png", "--bone", "3"],
+                "--bone goes with --show weights",
+            ),
+            (
+                vec![
+                    "a.obj",
+                    "b.bvh",
+                    "--render",
+                    "x.png",
+                    "--show",
+                    "visibility",
+                    "--bone",
+                    "3",
+                ],
+                "--bone goes with --show weights",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--show", "weights", "--bone", "0"],
+                "--bone 0: bones are numbered from 1",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--show", "heat"],
+                "--show is weights or visibility, found 'heat'",
+            ),
+            (
+                vec!["a.obj", "b.bvh", "--write", "--show", "weights"],
+                "--show does not apply to --write",
+            ),
+        ] {
+            let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
+            let message = err.to_string();
+            assert!(
+                message.contains(reason) && !message.contains('\n'),
+                "message for {args:?} should be one line saying '{reason}', got: {message}"
+            );
+        }
     }
 
     #[test]

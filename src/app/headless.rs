@@ -1,11 +1,14 @@
 //! `--render FILE.png` (SPEC §9): the figure drawn offscreen with the initial camera of §6,
-//! for the rest pose, one frame or a range of frames, each written as a PNG atomically.
+//! for the rest pose, one frame or a range of frames, each written as a PNG atomically; with
+//! `--show` coloured by a bone's weights (and a colour bar) or by visibility (§11).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::app::camera::{figure_up, Camera};
 use crate::app::cli::{Config, FrameSelection, RENDER_SAMPLES};
+use crate::app::colour_bar::ColourBar;
+use crate::app::colouring::{resolve_bone, vertex_colours, viridis, View};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -72,6 +75,15 @@ pub fn initial_camera(scene: &Scene, poser: &Poser, size: (u32, u32)) -> Camera 
     Camera::framing(&poser.pose_bounds(), up, aspect)
 }
 
+/// The view `--show` and `--bone` ask for (bone 1 when `--bone` is not given).
+pub fn first_view(config: &Config, scene: &Scene) -> Result<View> {
+    let bone = match &config.bone {
+        Some(choice) => resolve_bone(choice, &scene.bvh, &config.motion)?,
+        None => 0,
+    };
+    Ok(View::of(config.show, bone))
+}
+
 /// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).
 pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
     let rgb: Vec<u8> = rgba
@@ -102,9 +114,14 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
             pattern.display()
         )));
     }
+    let view = first_view(config, scene)?;
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
     let push = push_constants(&camera, config.size, config.mode);
+    let colour_bar = match view {
+        View::Weights { .. } => ColourBar::layout(config.size),
+        View::Figure | View::Visibility => None,
+    };
     {
         let mut renderer = HeadlessRenderer::new(
             config.validate,
@@ -115,9 +132,15 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
             &scene.triangles,
             &scene.edges,
         )?;
+        if view != View::Figure {
+            renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view));
+        }
         for frame in frames {
             poser.pose_into(config.skin, frame, renderer.vertices_mut());
-            let rgba = renderer.render(config.mode, &push)?;
+            let mut rgba = renderer.render(config.mode, &push, view.highlight())?;
+            if let Some(bar) = colour_bar {
+                bar.draw(&mut rgba, config.size, viridis);
+            }
             let path = picture_path(pattern, frame);
             write_atomically(&path, &encode_png(&rgba, config.size)?)?;
             if !config.quiet {

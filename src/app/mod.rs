@@ -1,11 +1,16 @@
 //! The program: the command line ([`cli`]) turned into one action, the scene loaded and rigged
 //! ([`scene`]), and each action run — the viewer window ([`viewer`]), offscreen pictures
 //! ([`headless`]), the posed mesh ([`pose_out`]) and the §5 files. [`pose`] turns a frame
-//! into the vertices the renderer draws; [`camera`] frames the figure (§6). In: the user's
-//! arguments and keys; out: windows, pictures and files.
+//! into the vertices the renderer draws; [`camera`] frames the figure (§6) and [`follow`]
+//! moves it with the figure; [`colouring`] makes the colours of the weight and visibility
+//! views (§11) and [`colour_bar`] the bar of a weights picture. In: the user's arguments and
+//! keys; out: windows, pictures and files.
 
 pub mod camera;
 pub mod cli;
+pub mod colour_bar;
+pub mod colouring;
+pub mod follow;
 pub mod headless;
 pub mod pose;
 pub mod pose_out;
@@ -35,15 +40,20 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
         _ => {}
     }
     // Before the rig, which takes seconds on a large mesh: the display the viewer needs, and
-    // the frames asked for against the motion.
+    // the frames and the bone asked for against the motion.
     let display = match config.action {
         Action::View => Some(viewer::open_display()?),
         _ => None,
     };
-    let check = |bvh: &crate::model::motion::Bvh| match &config.action {
-        Action::Render { .. } => headless::selected_frames(config.frames, bvh).map(|_| ()),
-        Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
-        _ => Ok(()),
+    let check = |bvh: &crate::model::motion::Bvh| {
+        if let Some(bone) = &config.bone {
+            colouring::resolve_bone(bone, bvh, &config.motion)?;
+        }
+        match &config.action {
+            Action::Render { .. } => headless::selected_frames(config.frames, bvh).map(|_| ()),
+            Action::PoseOut { frame, .. } => bvh.check_frame(*frame),
+            _ => Ok(()),
+        }
     };
     let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
     match &config.action {

@@ -27,6 +27,11 @@ impl<'a> Poser<'a> {
         }
     }
 
+    /// The skinning the poses are made with (its pruned rows of W colour the weight view).
+    pub fn skinning(&self) -> &Skinning {
+        &self.skinning
+    }
+
     /// Writes the figure at `frame` (`None`: rest pose) into `out` (V mesh vertices, then 2 per bone):
     /// the skinned mesh, then the parent and child node positions of every bone.
     pub fn pose_into(&self, method: SkinMethod, frame: Option<usize>, out: &mut [Vertex]) {

@@ -1,6 +1,8 @@
-//! The viewer window (SPEC §6): winit 0.30's `ApplicationHandler` over the
+//! The viewer window (SPEC §6, §11): winit 0.30's `ApplicationHandler` over the
 //! [`WindowRenderer`], with the keys of §6, a wall-clock playback clock, mouse orbit and zoom,
-//! and a title that shows frame, playback speed, skin mode, draw mode and frame time.
+//! the weight and visibility views (`v`, `[`, `]`, `V`), the camera that follows the figure
+//! (`f`), and a title that shows frame, playback speed, skin mode, draw mode, view and frame
+//! time.
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -14,9 +16,11 @@ use winit::keyboard::{Key, NamedKey};
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
-use crate::app::camera::Camera;
+use crate::app::camera::{figure_up, Camera};
 use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
-use crate::app::headless::{initial_camera, push_constants, VALIDATION_FAILED};
+use crate::app::colouring::{bone_label, vertex_colours, View, VisibilityCounts};
+use crate::app::follow::FollowPath;
+use crate::app::headless::{first_view, initial_camera, push_constants, VALIDATION_FAILED};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -75,10 +79,19 @@ struct Viewer<'a> {
     scene: &'a Scene,
     poser: Poser<'a>,
     initial_camera: Camera,
+    /// The user's camera; while `following`, relative to the followed figure.
     camera: Camera,
+    /// `f`: the camera follows the figure, shifted by `follow_path` (§6).
+    following: bool,
+    follow_path: FollowPath,
     playback: Playback,
     skin: SkinMethod,
     mode: DrawMode,
+    /// §11: how the figure is coloured, and the bone `[`/`]` select (0-based), kept while the
+    /// weight view is off.
+    view: View,
+    bone: usize,
+    visibility: VisibilityCounts,
     // The renderer is declared (and dropped) before the window it draws into.
     renderer: Option<WindowRenderer>,
     window: Option<Window>,
@@ -149,6 +162,18 @@ fn run(
 ) -> Result<ExitCode> {
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
+    let view = first_view(config, scene)?;
+    let bone = match view {
+        View::Weights { bone } => bone,
+        View::Figure | View::Visibility => 0,
+    };
+    let names: Vec<&str> = scene.bvh.nodes.iter().map(|n| n.name.as_str()).collect();
+    let up = figure_up(
+        &scene.mesh.positions,
+        &scene.skeleton.rest_positions(),
+        &names,
+    );
+    let follow_path = FollowPath::new(&scene.bvh, up, camera.target);
     let playback = if bench.is_some() {
         Playback::Playing {
             first: 0,
@@ -163,9 +188,14 @@ fn run(
         poser,
         initial_camera: camera,
         camera,
+        following: false,
+        follow_path,
         playback,
         skin: config.skin,
         mode: config.mode,
+        view,
+        bone,
+        visibility: VisibilityCounts::of(&scene.rig),
         renderer: None,
         window: None,
         size: PhysicalSize::new(config.size.0, config.size.1),
@@ -224,8 +254,44 @@ impl Viewer<'_> {
         self.size = window.inner_size();
         self.renderer = Some(renderer);
         self.window = Some(window);
+        if self.view != View::Figure {
+            self.write_colours()?;
+        }
         self.update_title(true);
         Ok(())
+    }
+
+    /// §11: the colours of the current view into the renderer's static colour buffer (once
+    /// per change of view or bone; the renderer waits for the frames in flight first).
+    fn write_colours(&mut self) -> Result<()> {
+        let colours = vertex_colours(&self.scene.rig, self.poser.skinning(), self.view);
+        match self.renderer.as_mut() {
+            Some(renderer) => renderer.set_colours(&colours),
+            None => Ok(()),
+        }
+    }
+
+    /// Shows `view`, rewriting the colours if it differs from the current one.
+    fn set_view(&mut self, event_loop: &ActiveEventLoop, view: View) {
+        if let View::Weights { bone } = view {
+            self.bone = bone;
+        }
+        if view != self.view {
+            self.view = view;
+            if let Err(e) = self.write_colours() {
+                self.fail(event_loop, e);
+            }
+        }
+    }
+
+    /// The camera the frame is drawn with: the user's, shifted with the figure while
+    /// following.
+    fn drawn_camera(&self, frame: Option<usize>) -> Camera {
+        if self.following {
+            self.camera.shifted(self.follow_path.offset(frame))
+        } else {
+            self.camera
+        }
     }
 
     fn shown_frame(&self) -> Option<usize> {
@@ -257,8 +323,20 @@ impl Viewer<'_> {
         } else {
             String::new()
         };
+        let scene = self.scene;
+        let view = match self.view {
+            View::Figure => String::new(),
+            View::Weights { bone } => format!(
+                " — bone {}/{} {}",
+                bone + 1,
+                scene.skeleton.bones.len(),
+                bone_label(&scene.bvh, &scene.skeleton, bone)
+            ),
+            View::Visibility => format!(" — {}", self.visibility.describe()),
+        };
+        let follow = if self.following { " — follow" } else { "" };
         window.set_title(&format!(
-            "personviewer — {frame} — {state} — {} — {}{antialiasing} — {time}",
+            "personviewer — {frame} — {state} — {} — {}{antialiasing}{view}{follow} — {time}",
             self.skin.name(),
             self.mode.name()
         ));
@@ -268,15 +346,17 @@ impl Viewer<'_> {
     fn redraw(&mut self, event_loop: &ActiveEventLoop) {
         // The size from the last Resized (asking X for it every frame is a round trip).
         let (size, frame) = (self.size, self.shown_frame());
+        let camera = self.drawn_camera(frame);
         let (Some(window), Some(renderer)) = (&self.window, self.renderer.as_mut()) else {
             return;
         };
-        let (poser, skin, camera, mode) = (&self.poser, self.skin, self.camera, self.mode);
+        let (poser, skin, mode) = (&self.poser, self.skin, self.mode);
         // What the slice will hold: the method and the frame (the rest pose apart).
         let pose = frame.map_or(0, |f| f as u64 + 1) * 4 + skin as u64;
         let drawn = renderer.draw(
             (size.width, size.height),
             mode,
+            self.view.highlight(),
             pose,
             |out| poser.pose_into(skin, frame, out),
             |w, h| push_constants(&camera, (w, h), mode),
@@ -331,6 +411,32 @@ impl Viewer<'_> {
                 "s" => {
                     self.playback = Playback::Rest;
                     self.camera = self.initial_camera;
+                    self.following = false;
+                }
+                "f" => self.following = !self.following,
+                "v" => {
+                    let view = match self.view {
+                        View::Weights { .. } => View::Figure,
+                        View::Figure | View::Visibility => View::Weights { bone: self.bone },
+                    };
+                    self.set_view(event_loop, view);
+                }
+                "V" => {
+                    let view = match self.view {
+                        View::Visibility => View::Figure,
+                        View::Figure | View::Weights { .. } => View::Visibility,
+                    };
+                    self.set_view(event_loop, view);
+                }
+                "[" | "]" => {
+                    // Wrapping over 1..B; either key also turns the weight view on.
+                    let count = self.scene.skeleton.bones.len();
+                    let step = if text.as_str() == "]" { 1 } else { count - 1 };
+                    let bone = match self.view {
+                        View::Weights { bone } => (bone + step) % count,
+                        View::Figure | View::Visibility => self.bone,
+                    };
+                    self.set_view(event_loop, View::Weights { bone });
                 }
                 "q" => {
                     event_loop.exit();

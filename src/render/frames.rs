@@ -1,7 +1,9 @@
 //! Frames in flight and the figure's buffers: one host-visible, persistently mapped vertex
 //! buffer split into one slice per frame in flight, which the skinning writes directly every
-//! frame (no per-frame allocation, kajiya's ring pattern), and the static index buffers of the
-//! triangle list and the line list (mesh edges, then bones).
+//! frame (no per-frame allocation, kajiya's ring pattern), the static index buffers of the
+//! triangle list and the line list (mesh edges, then bones), and the static per-vertex colour
+//! buffer of §11 (a second vertex binding, white unless a weight or visibility view colours
+//! the figure; written only when that view changes, never per frame).
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -16,6 +18,24 @@ use crate::skinning::Vertex;
 /// Two: the CPU fills one slice while the GPU draws from the other.
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
+/// One vertex's colour in the static colour buffer: R, G, B, A as 8-bit unsigned normalised
+/// values (`R8G8B8A8_UNORM`, location 2 of the shaders). The shaders multiply the lit (solid)
+/// or flat (lines) colour by it, so white leaves the figure as §6 draws it.
+pub type VertexColour = [u8; 4];
+
+/// The colour every vertex has until a view colours the figure.
+pub const WHITE: VertexColour = [255, 255, 255, 255];
+
+/// A bone drawn over the figure with no depth test, in a colour of its own (§11: the selected
+/// bone of the weight view, visible inside a solid figure).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Highlight {
+    /// 0-based bone number.
+    pub bone: usize,
+    /// Linear RGBA the line is drawn in.
+    pub colour: [f32; 4],
+}
+
 /// The figure's geometry on the GPU.
 pub struct FigureBuffers {
     /// `FRAMES_IN_FLIGHT` slices of `slice_len` vertices: the V mesh vertices, then the two
@@ -28,6 +48,9 @@ pub struct FigureBuffers {
     triangle_index_count: u32,
     line_indices: GpuBuffer,
     line_index_count: u32,
+    /// `slice_len` [`VertexColour`]s, one per vertex of a slice (binding 1, the same for every
+    /// slice): host-visible, written by [`Self::set_colours`] only.
+    colours: GpuBuffer,
 }
 
 impl FigureBuffers {
@@ -71,6 +94,25 @@ impl FigureBuffers {
                 }
             }
         }
+        let colours = base.create_buffer(
+            "figure vertex colours",
+            (slice_len * std::mem::size_of::<VertexColour>()) as u64,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+        );
+        let colours = match colours {
+            Ok(buffer) => buffer,
+            Err(e) => {
+                // SAFETY: nothing has used these buffers.
+                unsafe {
+                    vertices.destroy(base);
+                    for mut buffer in made {
+                        buffer.destroy(base);
+                    }
+                }
+                return Err(e);
+            }
+        };
         let line_indices = made.pop().expect("two index buffers were made");
         let triangle_indices = made.pop().expect("two index buffers were made");
         let mut figure = FigureBuffers {
@@ -82,10 +124,12 @@ impl FigureBuffers {
             triangle_index_count: triangle_list.len() as u32,
             line_indices,
             line_index_count: line_list.len() as u32,
+            colours,
         };
         for k in 0..FRAMES_IN_FLIGHT {
             figure.slice_mut(k).fill(Vertex::default());
         }
+        figure.colours_mut().fill(WHITE);
         Ok(figure)
     }
 
@@ -100,6 +144,7 @@ impl FigureBuffers {
             triangle_index_count: 0,
             line_indices: GpuBuffer::null(),
             line_index_count: 0,
+            colours: GpuBuffer::null(),
         }
     }
 
@@ -118,11 +163,34 @@ impl FigureBuffers {
         &mut all[k * len..(k + 1) * len]
     }
 
+    fn colours_mut(&mut self) -> &mut [VertexColour] {
+        let bytes = self
+            .colours
+            .mapped_mut()
+            .expect("the colour buffer is host-visible and persistently mapped");
+        bytemuck::cast_slice_mut(bytes)
+    }
+
+    /// Writes the static per-vertex colours: `colours[..V]` for the mesh vertices, then two
+    /// per bone (the bones' lines), `slice_len` in all. The caller must make sure the GPU is
+    /// not drawing with the buffer (a submission that used it has completed).
+    pub fn set_colours(&mut self, colours: &[VertexColour]) {
+        assert_eq!(
+            colours.len(),
+            self.slice_len,
+            "one colour per vertex of a slice (mesh vertices, then two per bone)"
+        );
+        self.colours_mut().copy_from_slice(colours);
+    }
+
     /// Records the figure's draw for slice `k` inside a begun render pass: the triangle list
-    /// (solid) or the line list (wire: every edge once, then the bones).
+    /// (solid) or the line list (wire: every edge once, then the bones); then, with a
+    /// `highlight`, that bone's line again over everything (no depth test) in its colour,
+    /// three pixels wide in a target of `extent`.
     ///
     /// # Safety
     /// `cb` is recording inside a render pass compatible with `pipelines`.
+    #[allow(clippy::too_many_arguments)]
     pub unsafe fn cmd_draw(
         &self,
         device: &ash::Device,
@@ -131,6 +199,8 @@ impl FigureBuffers {
         k: usize,
         mode: DrawMode,
         push: &PushConstants,
+        highlight: Option<Highlight>,
+        extent: vk::Extent2D,
     ) {
         let offset = (k * self.slice_len * std::mem::size_of::<Vertex>()) as u64;
         let (pipeline, indices, count) = match mode {
@@ -155,9 +225,59 @@ impl FigureBuffers {
                 0,
                 bytemuck::bytes_of(push),
             );
-            device.cmd_bind_vertex_buffers(cb, 0, &[self.vertices.buffer], &[offset]);
+            device.cmd_bind_vertex_buffers(
+                cb,
+                0,
+                &[self.vertices.buffer, self.colours.buffer],
+                &[offset, 0],
+            );
             device.cmd_bind_index_buffer(cb, indices, 0, vk::IndexType::UINT32);
             device.cmd_draw_indexed(cb, count, 1, 0, 0, 0);
+        }
+        let Some(highlight) = highlight.filter(|h| h.bone < self.bone_count) else {
+            return;
+        };
+        // The bones' two indices each close the line list.
+        let first_bone_index = self.line_index_count - 2 * self.bone_count as u32;
+        // SAFETY: as above; the vertex buffers stay bound.
+        unsafe {
+            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipelines.overlay);
+            device.cmd_bind_index_buffer(cb, self.line_indices.buffer, 0, vk::IndexType::UINT32);
+        }
+        // Three pixels wide: the line again one pixel to each side, across and along (lines
+        // wider than one pixel are an optional device feature; five thin ones are not).
+        let pixel = [
+            2.0 / extent.width.max(1) as f32,
+            2.0 / extent.height.max(1) as f32,
+        ];
+        for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+            let mut over = PushConstants {
+                diffuse: highlight.colour,
+                ..*push
+            };
+            // Clip-space x' = x + dx·w moves the line by dx in normalised device coordinates.
+            for column in &mut over.mvp {
+                column[0] += dx * pixel[0] * column[3];
+                column[1] += dy * pixel[1] * column[3];
+            }
+            // SAFETY: as above.
+            unsafe {
+                device.cmd_push_constants(
+                    cb,
+                    pipelines.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&over),
+                );
+                device.cmd_draw_indexed(
+                    cb,
+                    2,
+                    1,
+                    first_bone_index + 2 * highlight.bone as u32,
+                    0,
+                    0,
+                );
+            }
         }
     }
 
@@ -169,6 +289,7 @@ impl FigureBuffers {
             self.vertices.destroy(base);
             self.triangle_indices.destroy(base);
             self.line_indices.destroy(base);
+            self.colours.destroy(base);
         }
     }
 }

@@ -9,7 +9,7 @@ use gpu_allocator::MemoryLocation;
 use super::attachments::{supported_samples, DrawAttachments};
 use super::core::Core;
 use super::device::{Base, GpuBuffer, GpuImage};
-use super::frames::{FigureBuffers, Frame};
+use super::frames::{FigureBuffers, Frame, Highlight, VertexColour};
 use super::pipelines::{create_render_pass, Pipelines, PushConstants};
 use super::vk_error;
 use crate::error::Result;
@@ -183,8 +183,20 @@ impl HeadlessRenderer {
         self.figure.slice_mut(0)
     }
 
-    /// Draws the figure and returns the picture as RGBA rows, top row first.
-    pub fn render(&mut self, mode: DrawMode, push: &PushConstants) -> Result<Vec<u8>> {
+    /// Sets the static per-vertex colours (§11 views; white at first): one per vertex of
+    /// [`Self::vertices_mut`]. `render` waits for its submission, so the buffer is free.
+    pub fn set_colours(&mut self, colours: &[VertexColour]) {
+        self.figure.set_colours(colours);
+    }
+
+    /// Draws the figure (and `highlight`'s bone over it) and returns the picture as RGBA rows,
+    /// top row first.
+    pub fn render(
+        &mut self,
+        mode: DrawMode,
+        push: &PushConstants,
+        highlight: Option<Highlight>,
+    ) -> Result<Vec<u8>> {
         let device = &self.base.device;
         let cb = self.frame.command_buffer;
         let extent = self.target.extent;
@@ -201,8 +213,16 @@ impl HeadlessRenderer {
                 self.target.framebuffer,
                 extent,
             )?;
-            self.figure
-                .cmd_draw(device, cb, &self.pipelines, 0, mode, push);
+            self.figure.cmd_draw(
+                device,
+                cb,
+                &self.pipelines,
+                0,
+                mode,
+                push,
+                highlight,
+                extent,
+            );
             device.cmd_end_render_pass(cb);
             // The render pass left the colour image in TRANSFER_SRC_OPTIMAL, and its external
             // dependency orders the copy after the colour writes.

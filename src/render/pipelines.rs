@@ -1,5 +1,8 @@
-//! The render pass and the two pipelines of SPEC §6: a line list (every mesh edge once plus
-//! the bones) and a depth-tested triangle list with smooth normals and push-constant lighting.
+//! The render pass and the pipelines of SPEC §6 and §11: a line list (every mesh edge once plus
+//! the bones) and a depth-tested triangle list with smooth normals and push-constant lighting,
+//! both reading the static per-vertex colour of [`super::frames::VertexColour`] beside the
+//! skinned vertices; and the same line list without a depth test, for the selected bone drawn
+//! over the figure.
 //! The same objects serve the window and the offscreen target; only the render pass's final
 //! layout differs. Above one sample per pixel (§11 anti-aliasing) the pass draws into
 //! multisampled attachments and resolves the colour into the target at its end, and the
@@ -8,6 +11,7 @@
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
+use super::frames::VertexColour;
 use super::{read_spirv, vk_error};
 use crate::error::Result;
 use crate::skinning::Vertex;
@@ -146,11 +150,21 @@ pub fn create_render_pass(
     unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("creating a render pass"))
 }
 
-/// The pipeline layout and the two pipelines.
+/// The pipeline layout and the three pipelines.
 pub struct Pipelines {
     pub layout: vk::PipelineLayout,
     pub line: vk::Pipeline,
     pub mesh: vk::Pipeline,
+    /// Lines with no depth test and no depth write: drawn last, over everything.
+    pub overlay: vk::Pipeline,
+}
+
+/// What a pipeline draws: its primitives and whether they are depth-tested.
+#[derive(Clone, Copy, PartialEq)]
+enum Primitives {
+    Lines,
+    Triangles,
+    LinesOnTop,
 }
 
 impl Pipelines {
@@ -160,6 +174,7 @@ impl Pipelines {
             layout: vk::PipelineLayout::null(),
             line: vk::Pipeline::null(),
             mesh: vk::Pipeline::null(),
+            overlay: vk::Pipeline::null(),
         }
     }
 
@@ -186,26 +201,13 @@ impl Pipelines {
             layout,
             line: vk::Pipeline::null(),
             mesh: vk::Pipeline::null(),
+            overlay: vk::Pipeline::null(),
         };
         let made = (|| -> Result<()> {
-            pipelines.line = create_pipeline(
-                device,
-                render_pass,
-                layout,
-                LINE_VERT,
-                LINE_FRAG,
-                vk::PrimitiveTopology::LINE_LIST,
-                samples,
-            )?;
-            pipelines.mesh = create_pipeline(
-                device,
-                render_pass,
-                layout,
-                MESH_VERT,
-                MESH_FRAG,
-                vk::PrimitiveTopology::TRIANGLE_LIST,
-                samples,
-            )?;
+            let create = |what| create_pipeline(device, render_pass, layout, what, samples);
+            pipelines.line = create(Primitives::Lines)?;
+            pipelines.mesh = create(Primitives::Triangles)?;
+            pipelines.overlay = create(Primitives::LinesOnTop)?;
             Ok(())
         })();
         match made {
@@ -225,10 +227,12 @@ impl Pipelines {
         unsafe {
             device.destroy_pipeline(self.line, None);
             device.destroy_pipeline(self.mesh, None);
+            device.destroy_pipeline(self.overlay, None);
             device.destroy_pipeline_layout(self.layout, None);
         }
         self.line = vk::Pipeline::null();
         self.mesh = vk::Pipeline::null();
+        self.overlay = vk::Pipeline::null();
         self.layout = vk::PipelineLayout::null();
     }
 }
@@ -244,11 +248,15 @@ fn create_pipeline(
     device: &ash::Device,
     render_pass: vk::RenderPass,
     layout: vk::PipelineLayout,
-    vertex_spirv: &[u8],
-    fragment_spirv: &[u8],
-    topology: vk::PrimitiveTopology,
+    primitives: Primitives,
     samples: vk::SampleCountFlags,
 ) -> Result<vk::Pipeline> {
+    let (vertex_spirv, fragment_spirv, topology) = match primitives {
+        Primitives::Triangles => (MESH_VERT, MESH_FRAG, vk::PrimitiveTopology::TRIANGLE_LIST),
+        Primitives::Lines | Primitives::LinesOnTop => {
+            (LINE_VERT, LINE_FRAG, vk::PrimitiveTopology::LINE_LIST)
+        }
+    };
     let vertex = create_shader(device, vertex_spirv)?;
     let fragment = match create_shader(device, fragment_spirv) {
         Ok(f) => f,
@@ -268,13 +276,29 @@ fn create_pipeline(
             .module(fragment)
             .name(c"main"),
     ];
-    let bindings = [vk::VertexInputBindingDescription {
-        binding: 0,
-        stride: std::mem::size_of::<Vertex>() as u32,
-        input_rate: vk::VertexInputRate::VERTEX,
-    }];
-    // Must match frame::Vertex: position at 0, normal at 12. The line shader reads only the
-    // position, so it declares only location 0.
+    // Binding 0: the skinned vertices (a slice of the per-frame ring); binding 1: the static
+    // colours, one per vertex, the same for every slice.
+    let bindings = [
+        vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<Vertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: std::mem::size_of::<VertexColour>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+    ];
+    // Must match skinning::Vertex (position at 0, normal at 12) and frames::VertexColour, and
+    // the inputs of shaders/mesh.vert (locations 0, 1, 2) and shaders/line.vert (0 and 2: the
+    // lines read no normal).
+    let colour = vk::VertexInputAttributeDescription {
+        location: 2,
+        binding: 1,
+        format: vk::Format::R8G8B8A8_UNORM,
+        offset: 0,
+    };
     let all_attributes = [
         vk::VertexInputAttributeDescription {
             location: 0,
@@ -288,9 +312,11 @@ fn create_pipeline(
             format: vk::Format::R32G32B32_SFLOAT,
             offset: 12,
         },
+        colour,
     ];
+    let line_attributes = [all_attributes[0], colour];
     let attributes = if topology == vk::PrimitiveTopology::LINE_LIST {
-        &all_attributes[..1]
+        &line_attributes[..]
     } else {
         &all_attributes[..]
     };
@@ -312,9 +338,10 @@ fn create_pipeline(
     // edges of triangles and lines are smoothed, at little more fragment work.
     let multisample =
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+    let depth_tested = primitives != Primitives::LinesOnTop;
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(true)
-        .depth_write_enable(true)
+        .depth_test_enable(depth_tested)
+        .depth_write_enable(depth_tested)
         .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
     let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];

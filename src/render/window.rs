@@ -13,7 +13,7 @@ use winit::raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 use super::attachments::supported_samples;
 use super::core::Core;
 use super::device::Base;
-use super::frames::{FigureBuffers, Frame, FRAMES_IN_FLIGHT};
+use super::frames::{FigureBuffers, Frame, Highlight, VertexColour, FRAMES_IN_FLIGHT};
 use super::offscreen::begin_figure_commands;
 use super::pipelines::{create_render_pass, Pipelines, PushConstants};
 use super::swapchain::{choose_surface_format, SurfaceTarget, SwapchainState};
@@ -186,6 +186,17 @@ impl WindowRenderer {
         self.wanted_samples.as_raw()
     }
 
+    /// Sets the static per-vertex colours (§11 views), one per vertex of a slice (mesh, then
+    /// two per bone). Waits for the device to be idle first, since frames in flight read the
+    /// buffer: this is for a change of view or selection (a key press), not for every frame.
+    pub fn set_colours(&mut self, colours: &[VertexColour]) -> Result<()> {
+        // SAFETY: plain Vulkan call; after it no submission reads the colour buffer.
+        unsafe { self.base.device.device_wait_idle() }
+            .map_err(vk_error("waiting for the device"))?;
+        self.figure.set_colours(colours);
+        Ok(())
+    }
+
     /// The window changed size: rebuild the swapchain before the next acquire.
     pub fn resized(&mut self) {
         self.needs_rebuild = true;
@@ -246,11 +257,12 @@ impl WindowRenderer {
     /// size (width, height). `pose` names what `fill` writes (the same key, the same
     /// vertices): a slice that already holds it is drawn again as it is, so a still pose
     /// that is orbited, or a motion frame shown for several display frames, is skinned
-    /// once per slice, not once per display frame.
+    /// once per slice, not once per display frame. `highlight` draws a bone over the figure.
     pub fn draw(
         &mut self,
         window_size: (u32, u32),
         mode: DrawMode,
+        highlight: Option<Highlight>,
         pose: u64,
         fill: impl FnOnce(&mut [Vertex]),
         push: impl FnOnce(u32, u32) -> PushConstants,
@@ -326,8 +338,16 @@ impl WindowRenderer {
                 swapchain.framebuffers[image],
                 extent,
             )?;
-            self.figure
-                .cmd_draw(device, cb, &self.pipelines, self.next_frame, mode, &push);
+            self.figure.cmd_draw(
+                device,
+                cb,
+                &self.pipelines,
+                self.next_frame,
+                mode,
+                &push,
+                highlight,
+                extent,
+            );
             device.cmd_end_render_pass(cb);
             device
                 .end_command_buffer(cb)

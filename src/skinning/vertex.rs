@@ -5,8 +5,9 @@
 use bytemuck::{Pod, Zeroable};
 
 /// One mesh vertex as the shaders see it.
-/// Must match the vertex input of `shaders/mesh.vert` and `shaders/line.vert` (location 0:
-/// position, location 1: normal; stride 24 bytes).
+/// Must match the vertex input of `shaders/mesh.vert` and `shaders/line.vert` (binding 0;
+/// location 0: position, location 1: normal; stride 24 bytes) and `create_pipeline` in
+/// `src/render/pipelines.rs`. (Location 2, the static colour, is binding 1.)
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Vertex {
