@@ -16,71 +16,14 @@ use personviewer::app::colour_bar::ColourBar;
 use personviewer::app::colouring::{viridis, SELECTED_BONE};
 use picture::{scratch_dir, Picture, BINARY, FIGURE_MESH, FIGURE_MOTION};
 use weights_checks::{
-    bone_from, check_forearm_pictures, check_visibility_pictures, class_of, load, render, Class,
-    Projection,
+    bone_from, check_forearm_pictures, check_visibility_pictures, class_of, figure_with_boxes,
+    load, render, Class, Projection,
 };
 
 #[test]
 fn each_forearm_is_at_the_top_of_the_ramp_in_its_own_picture_and_at_the_bottom_in_the_other() {
     let dir = scratch_dir("weights-figure-forearms");
     check_forearm_pictures(FIGURE_MESH, FIGURE_MOTION, &dir, (1200, 900));
-}
-
-/// A closed box of 8 vertices (each with its own normal, pointing out of the corner) centred
-/// at `centre` with half sizes `half`, as OBJ lines after `before` vertices and normals.
-fn box_obj(centre: [f64; 3], half: [f64; 3], before: usize) -> String {
-    let mut text = String::new();
-    for k in 0..8 {
-        let sign = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
-        let s = [sign(1), sign(2), sign(4)];
-        text.push_str(&format!(
-            "v {} {} {}\n",
-            centre[0] + s[0] * half[0],
-            centre[1] + s[1] * half[1],
-            centre[2] + s[2] * half[2]
-        ));
-        let n = 1.0 / 3f64.sqrt();
-        text.push_str(&format!("vn {} {} {}\n", s[0] * n, s[1] * n, s[2] * n));
-    }
-    // Corner k has x from bit 1, y from bit 2, z from bit 4; two triangles per side, outward.
-    let faces = [
-        [0, 2, 3],
-        [0, 3, 1], // z−
-        [4, 5, 7],
-        [4, 7, 6], // z+
-        [0, 1, 5],
-        [0, 5, 4], // y−
-        [2, 6, 7],
-        [2, 7, 3], // y+
-        [0, 4, 6],
-        [0, 6, 2], // x−
-        [1, 3, 7],
-        [1, 7, 5], // x+
-    ];
-    for f in faces {
-        let [a, b, c] = f.map(|k| k + before + 1);
-        text.push_str(&format!("f {a}//{a} {b}//{b} {c}//{c}\n"));
-    }
-    text
-}
-
-/// The default figure with two boxes in front of it: one that floats outside the body (the
-/// closed body hides every bone from it: a piece that takes the §4 fallback) and one that
-/// sticks half out of the belly (its corners outside the body see no bone, those inside do).
-fn figure_with_boxes(dir: &Path) -> String {
-    let figure = std::fs::read_to_string(FIGURE_MESH).expect("the default figure is readable");
-    let before = figure.lines().filter(|l| l.starts_with("v ")).count();
-    assert_eq!(
-        before,
-        figure.lines().filter(|l| l.starts_with("vn ")).count(),
-        "the default figure has one normal per vertex, numbered alike"
-    );
-    // The chest's front is at z ≈ 1.08 at y = 11.5, the belly's at z ≈ 1.01 at y = 9.5.
-    let blind = box_obj([0.0, 11.5, 2.2], [0.3, 0.3, 0.3], before);
-    let half_out = box_obj([0.0, 9.5, 1.0], [0.3, 0.3, 0.45], before + 8);
-    let path = dir.join("figure-with-boxes.obj");
-    std::fs::write(&path, format!("{figure}{blind}{half_out}")).expect("write the test mesh");
-    path.to_str().expect("UTF-8 scratch path").to_string()
 }
 
 #[test]
