@@ -154,10 +154,16 @@ struct Args {
     samples: Option<u32>,
     /// Colour the figure by the weights of one bone (--bone) or by which vertices see no bone;
     /// in the window, the first view (keys v and V)
-    #[arg(long, value_enum, value_name = "weights|visibility", help_heading = PICTURES)]
+    #[arg(
+        long,
+        value_enum,
+        value_name = "weights|visibility",
+        hide_possible_values = true,
+        help_heading = PICTURES
+    )]
     show: Option<ShowArg>,
     /// The bone of --show weights: its number (1 to B, in the order of the BVH's nodes) or the
-    /// name of the joint it ends at, e.g. LeftForeArm [default: 1]
+    /// name of the node it ends at (LeftHand: the left forearm) [default: 1]
     #[arg(long, value_name = "N|NAME", help_heading = PICTURES, value_parser = parse_bone)]
     bone: Option<BoneChoice>,
     /// Playback speed in motion frames per second [default: 120]

@@ -16,7 +16,7 @@ use winit::keyboard::{Key, NamedKey};
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
-use crate::app::camera::{figure_up, Camera};
+use crate::app::camera::Camera;
 use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
@@ -167,13 +167,8 @@ fn run(
         View::Weights { bone } => bone,
         View::Figure | View::Visibility => 0,
     };
-    let names: Vec<&str> = scene.bvh.nodes.iter().map(|n| n.name.as_str()).collect();
-    let up = figure_up(
-        &scene.mesh.positions,
-        &scene.skeleton.rest_positions(),
-        &names,
-    );
-    let follow_path = FollowPath::new(&scene.bvh, up, camera.target);
+    // The initial camera's up is the figure's (§6).
+    let follow_path = FollowPath::new(&scene.bvh, camera.up, camera.target);
     let playback = if bench.is_some() {
         Playback::Playing {
             first: 0,
