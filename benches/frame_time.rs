@@ -9,7 +9,12 @@
 //! the median over runs of each run's median, in milliseconds, frames per second, and the
 //! median over runs of each run's 90th percentile of the frame period; then, per size and
 //! mode, what four samples cost against one (the ratio of the median periods, and the median
-//! of the per-round ratios, the rounds being interleaved).
+//! of the per-round ratios, the rounds being interleaved); and what the weight view of §11
+//! costs against the plain figure (800×600 solid, `--show weights --bone 1`: the same
+//! per-frame path, with the static colour buffer bound and the selected bone drawn over).
+//!
+//! `PERSONVIEWER_FRAME_TIME_ONLY=weights` runs only the configurations of that last
+//! comparison.
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -53,14 +58,30 @@ const COLUMNS: [&str; 7] = [
     "period", "draw", "gpu wait", "acquire", "skinning", "record", "present",
 ];
 
+/// What the figure is coloured by: as §6 draws it, or §11's weight view.
+#[derive(Clone, Copy, PartialEq)]
+enum View {
+    Figure,
+    Weights,
+}
+
+impl View {
+    fn name(self) -> &'static str {
+        match self {
+            View::Figure => "figure",
+            View::Weights => "weights",
+        }
+    }
+}
+
 /// In the child: run the viewer and print one line per frame, the COLUMNS in ms.
 fn child(spec: &str) {
-    let [size, mode, samples] = spec
+    let [size, mode, samples, view] = spec
         .split(' ')
         .collect::<Vec<_>>()
         .try_into()
-        .expect("child spec is 'WxH mode samples'");
-    let args = [
+        .expect("child spec is 'WxH mode samples view'");
+    let mut args = vec![
         data("person-small.obj"),
         data("rundive.bvh"),
         "--size".into(),
@@ -71,6 +92,9 @@ fn child(spec: &str) {
         samples.into(),
         "--quiet".into(),
     ];
+    if view == View::Weights.name() {
+        args.extend(["--show", "weights", "--bone", "1"].map(String::from));
+    }
     let config = parse_args(args).expect("benchmark arguments are valid");
     let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
         .expect("the course data loads");
@@ -165,18 +189,30 @@ fn main() {
         "person-small + rundive, playing; median over {RUNS} runs of each run's median of {FRAMES} frames (ms)"
     );
     println!(
-        "| size | mode | samples | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
+        "| size | mode | samples | view | {} | fps (1/period) | period p90 | viewer CPU/frame | Xvfb CPU/frame |",
         COLUMNS.join(" | ")
     );
     println!(
-        "|---|---|---|{}---|---|---|---|",
+        "|---|---|---|---|{}---|---|---|---|",
         "---|".repeat(COLUMNS.len())
     );
-    let configurations: Vec<(&str, DrawMode, u32)> = ["800x600", "1280x720"]
-        .into_iter()
-        .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
-        .flat_map(|(size, mode)| SAMPLES.map(|samples| (size, mode, samples)))
-        .collect();
+    let weights_only = std::env::var("PERSONVIEWER_FRAME_TIME_ONLY").as_deref() == Ok("weights");
+    let mut configurations: Vec<Configuration> = if weights_only {
+        Vec::new()
+    } else {
+        ["800x600", "1280x720"]
+            .into_iter()
+            .flat_map(|size| [(size, DrawMode::Wire), (size, DrawMode::Solid)])
+            .flat_map(|(size, mode)| SAMPLES.map(|samples| (size, mode, samples, View::Figure)))
+            .filter(|&(size, mode, _, _)| !(size == "800x600" && mode == DrawMode::Solid))
+            .collect()
+    };
+    // The weight view's comparison, each next to the plain figure it is compared with.
+    for samples in SAMPLES {
+        for view in [View::Figure, View::Weights] {
+            configurations.push(("800x600", DrawMode::Solid, samples, view));
+        }
+    }
     // per_run[configuration][column][run]. The runs of the configurations are interleaved,
     // so that a change in the machine's load (it is shared) falls on all of them alike.
     let mut per_run = vec![vec![Vec::new(); COLUMNS.len()]; configurations.len()];
@@ -187,10 +223,13 @@ fn main() {
     let mut cpu = vec![Vec::new(); configurations.len()];
     let mut server_cpu = vec![Vec::new(); configurations.len()];
     for _ in 0..RUNS {
-        for (c, (size, mode, samples)) in configurations.iter().enumerate() {
+        for (c, (size, mode, samples, view)) in configurations.iter().enumerate() {
             let server_before = cpu_seconds(&xvfb_pid);
             let output = Command::new(&exe)
-                .env(CHILD, format!("{size} {} {samples}", mode.name()))
+                .env(
+                    CHILD,
+                    format!("{size} {} {samples} {}", mode.name(), view.name()),
+                )
                 .env("DISPLAY", &display)
                 .output()
                 .expect("the benchmark child runs");
@@ -223,7 +262,7 @@ fn main() {
     }
     // The period of every run before the medians below sort the lists.
     let periods: Vec<Vec<f64>> = per_run.iter().map(|runs| runs[0].clone()).collect();
-    for (c, (((size, mode, samples), runs), slow)) in configurations
+    for (c, (((size, mode, samples, view), runs), slow)) in configurations
         .iter()
         .zip(&mut per_run)
         .zip(&mut slow)
@@ -232,8 +271,9 @@ fn main() {
         let medians: Vec<f64> = runs.iter_mut().map(|r| median(r)).collect();
         let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3}")).collect();
         println!(
-            "| {size} | {} | {samples} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
+            "| {size} | {} | {samples} | {} | {} | {:.0} | {:.3} | {:.2} | {:.2} |",
             mode.name(),
+            view.name(),
             cells.join(" | "),
             1e3 / medians[0],
             median(slow),
@@ -242,22 +282,61 @@ fn main() {
         );
     }
     print_sample_costs(&configurations, &periods);
+    print_view_costs(&configurations, &periods);
+}
+
+/// A run's settings: size, draw mode, samples per pixel, view.
+type Configuration = (&'static str, DrawMode, u32, View);
+
+/// The median of `a`'s periods over `b`'s, and the median of the per-round ratios.
+fn ratios(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let mut round_ratios: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    (
+        median(&mut a.to_vec()) / median(&mut b.to_vec()),
+        median(&mut round_ratios),
+    )
+}
+
+/// The weight view against the plain figure, at the same size, mode and samples.
+fn print_view_costs(configurations: &[Configuration], periods: &[Vec<f64>]) {
+    println!();
+    println!("the weight view's cost: period with --show weights / period without (medians)");
+    println!("| size | mode | samples | period figure (ms) | period weights (ms) | ratio of medians | median of round ratios |");
+    println!("|---|---|---|---|---|---|---|");
+    for (c, &(size, mode, samples, view)) in configurations.iter().enumerate() {
+        if view != View::Weights {
+            continue;
+        }
+        let Some(plain) = configurations
+            .iter()
+            .position(|&(s, m, n, v)| s == size && m == mode && n == samples && v == View::Figure)
+        else {
+            continue;
+        };
+        let (of_medians, of_rounds) = ratios(&periods[c], &periods[plain]);
+        println!(
+            "| {size} | {} | {samples} | {:.3} | {:.3} | {of_medians:.3} | {of_rounds:.3} |",
+            mode.name(),
+            median(&mut periods[plain].clone()),
+            median(&mut periods[c].clone()),
+        );
+    }
 }
 
 /// Per size and mode: the median periods at each sample count against one sample, and the
 /// median over rounds of the ratio within a round (runs of one round are seconds apart, so
 /// that ratio is the least disturbed by the machine's load).
-fn print_sample_costs(configurations: &[(&str, DrawMode, u32)], periods: &[Vec<f64>]) {
+fn print_sample_costs(configurations: &[Configuration], periods: &[Vec<f64>]) {
     println!();
     println!("multisampling's cost: period with N samples / period with 1 (medians)");
     println!(
-        "| size | mode | samples | period (ms) | fps | ratio of medians | median of round ratios |"
+        "| size | mode | samples | view | period (ms) | fps | ratio of medians | median of round ratios |"
     );
-    println!("|---|---|---|---|---|---|---|");
-    for (c, &(size, mode, samples)) in configurations.iter().enumerate() {
+    println!("|---|---|---|---|---|---|---|---|");
+    for (c, &(size, mode, samples, view)) in configurations.iter().enumerate() {
         let Some(one) = configurations
             .iter()
-            .position(|&(s, m, n)| s == size && m == mode && n == 1)
+            .position(|&(s, m, n, v)| s == size && m == mode && n == 1 && v == view)
         else {
             continue;
         };
@@ -269,8 +348,9 @@ fn print_sample_costs(configurations: &[(&str, DrawMode, u32)], periods: &[Vec<f
             .map(|(n, one)| n / one)
             .collect();
         println!(
-            "| {size} | {} | {samples} | {period:.3} | {:.0} | {:.3} | {:.3} |",
+            "| {size} | {} | {samples} | {} | {period:.3} | {:.0} | {:.3} | {:.3} |",
             mode.name(),
+            view.name(),
             1e3 / period,
             period / base,
             median(&mut round_ratios)
