@@ -2,12 +2,14 @@
 //! (hypermine style): [`core::Core`] (entry, instance, validation messenger) →
 //! [`device::Base`] (physical device, device, queue, allocator) → [`swapchain::SwapchainState`]
 //! or [`offscreen::OffscreenTarget`] (each with its [`attachments::DrawAttachments`]: depth and
-//! the multisampled colour of §11) → [`pipelines::Pipelines`] → [`frames`] (frames in flight
-//! and the host-visible vertex ring the skinning writes into). [`window::WindowRenderer`] and
-//! [`offscreen::HeadlessRenderer`] own a whole stack each.
+//! the multisampled colour of §11) → [`pipelines::Pipelines`] → [`frames`] (frames in flight,
+//! the host-visible vertex ring the skinning writes into, and the static per-vertex colours of
+//! §11's views). [`window::WindowRenderer`] and [`offscreen::HeadlessRenderer`] own a whole
+//! stack each.
 //!
 //! The renderer knows nothing of OBJ or BVH: it draws a triangle list and a line list over
-//! [`crate::skinning::Vertex`] records that the caller fills every frame.
+//! [`crate::skinning::Vertex`] records that the caller fills every frame, each vertex times a
+//! colour the caller sets when it changes, and optionally one bone's line over everything.
 
 pub mod attachments;
 pub mod core;
