@@ -17,6 +17,8 @@ mod reference_rig;
 mod render_check;
 #[path = "../skinning_check/mod.rs"]
 mod skinning_check;
+#[path = "../weights_checks/mod.rs"]
+mod weights_checks;
 
 mod data;
 
@@ -28,3 +30,4 @@ mod pictures;
 mod readers;
 mod rig;
 mod skinning;
+mod weights;
