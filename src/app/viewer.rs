@@ -476,11 +476,12 @@ impl Viewer<'_> {
         }
     }
 
-    /// §5 via `w`: the files listed on stdout; a failure is one line on stderr and the
-    /// viewer keeps running.
-    fn write_files(&self) {
-        let scene = self.scene;
-        match write_outputs(&self.config.out_dir, &scene.mesh, &scene.bvh, &scene.rig) {
+    /// §12 via `g`: MESH.glb into `--out-dir`, listed on stdout; a failure is one line on
+    /// stderr and the viewer keeps running.
+    fn write_gltf(&self) {
+        let (config, scene) = (self.config, self.scene);
+        let file = crate::io::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
+        match crate::io::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion) {
             Ok(paths) => {
                 for path in paths {
                     println!("{}", path.display());
@@ -489,15 +490,12 @@ impl Viewer<'_> {
             Err(e) => eprintln!("personviewer: {e}"),
         }
     }
-}
 
-impl Viewer<'_> {
-    /// §12 via `g`: MESH.glb into `--out-dir`, listed on stdout; a failure is one line on
-    /// stderr and the viewer keeps running.
-    fn write_gltf(&self) {
-        let (config, scene) = (self.config, self.scene);
-        let file = crate::io::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
-        match crate::io::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion) {
+    /// §5 via `w`: the files listed on stdout; a failure is one line on stderr and the
+    /// viewer keeps running.
+    fn write_files(&self) {
+        let scene = self.scene;
+        match write_outputs(&self.config.out_dir, &scene.mesh, &scene.bvh, &scene.rig) {
             Ok(paths) => {
                 for path in paths {
                     println!("{}", path.display());
