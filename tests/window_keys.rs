@@ -8,183 +8,12 @@
 
 mod common;
 mod picture;
+mod xvfb;
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use picture::{scratch_dir, Picture, FIGURE_MESH, FIGURE_MOTION};
+use xvfb::{wait_for, Display, Viewer};
 
-use picture::{scratch_dir, Picture, BINARY, FIGURE_MESH, FIGURE_MOTION};
-
-const PATIENCE: Duration = Duration::from_secs(10);
-
-fn require_tool(name: &str) {
-    let found = std::env::var_os("PATH")
-        .map(|paths| std::env::split_paths(&paths).any(|dir| dir.join(name).is_file()))
-        .unwrap_or(false);
-    assert!(
-        found,
-        "the window tests need `{name}` on PATH (Debian: xvfb, xdotool, imagemagick; the README's test command installs them)"
-    );
-}
-
-/// Polls `check` every 50 ms until it gives a value or `PATIENCE` runs out.
-fn wait_for<T>(what: &str, mut check: impl FnMut() -> Option<T>) -> T {
-    let start = Instant::now();
-    loop {
-        if let Some(value) = check() {
-            return value;
-        }
-        assert!(
-            start.elapsed() < PATIENCE,
-            "timed out after {PATIENCE:?} waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// An Xvfb server on a display of its own, stopped on drop.
-struct Display {
-    server: Child,
-    name: String,
-}
-
-impl Display {
-    fn start() -> Display {
-        require_tool("Xvfb");
-        // A display number from the process id, skipping any that is taken.
-        let mut number = 200 + std::process::id() % 500;
-        while Path::new(&format!("/tmp/.X{number}-lock")).exists()
-            || Path::new(&format!("/tmp/.X11-unix/X{number}")).exists()
-        {
-            number += 1;
-        }
-        let name = format!(":{number}");
-        let server = Command::new("Xvfb")
-            .args([&name, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("Xvfb starts");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
-        wait_for("Xvfb's socket", || socket.exists().then_some(()));
-        Display { server, name }
-    }
-
-    fn tool(&self, program: &str, args: &[&str]) -> std::process::Output {
-        Command::new(program)
-            .args(args)
-            .env("DISPLAY", &self.name)
-            .output()
-            .unwrap_or_else(|e| panic!("{program} runs: {e}"))
-    }
-}
-
-impl Drop for Display {
-    fn drop(&mut self) {
-        let _ = self.server.kill();
-        let _ = self.server.wait();
-    }
-}
-
-/// The viewer process, its window, and its stdout lines as they come.
-struct Viewer<'a> {
-    display: &'a Display,
-    process: Child,
-    window: String,
-    stdout: mpsc::Receiver<String>,
-    /// Drained as it comes, so a chatty stderr cannot fill the pipe and stall the viewer.
-    stderr: Option<std::thread::JoinHandle<String>>,
-}
-
-impl<'a> Viewer<'a> {
-    fn start(display: &'a Display, out_dir: &Path) -> Viewer<'a> {
-        require_tool("xdotool");
-        require_tool("import");
-        let mut process = Command::new(BINARY)
-            .args([FIGURE_MESH, FIGURE_MOTION, "--validate", "--out-dir"])
-            .arg(out_dir)
-            .env("DISPLAY", &display.name)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the viewer starts");
-        let (sender, stdout) = mpsc::channel();
-        let pipe = process.stdout.take().expect("piped stdout");
-        std::thread::spawn(move || {
-            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
-                let _ = sender.send(line);
-            }
-        });
-        let mut errors = process.stderr.take().expect("piped stderr");
-        let stderr = std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = std::io::Read::read_to_string(&mut errors, &mut text);
-            text
-        });
-        let output = display.tool("xdotool", &["search", "--sync", "--name", "personviewer"]);
-        let window = String::from_utf8_lossy(&output.stdout)
-            .lines()
-            .next()
-            .unwrap_or_else(|| panic!("the viewer's window appears (xdotool: {output:?})"))
-            .to_string();
-        // XTEST key presses go to the focused window; with no window manager, focus it.
-        display.tool("xdotool", &["windowfocus", "--sync", &window]);
-        Viewer {
-            display,
-            process,
-            window,
-            stdout,
-            stderr: Some(stderr),
-        }
-    }
-
-    fn key(&self, key: &str, times: usize) {
-        let times = times.to_string();
-        let output = self
-            .display
-            .tool("xdotool", &["key", "--delay", "5", "--repeat", &times, key]);
-        assert!(output.status.success(), "xdotool key {key}: {output:?}");
-    }
-
-    fn screenshot(&self) -> Picture {
-        let output = self
-            .display
-            .tool("import", &["-window", &self.window, "png:-"]);
-        assert!(
-            output.status.success(),
-            "import of the window works: {output:?}"
-        );
-        Picture::decode(&output.stdout)
-    }
-
-    /// Waits until the window shows the same picture twice 150 ms apart, and returns it.
-    fn settled(&self) -> Picture {
-        let mut last = self.screenshot();
-        wait_for("the picture to settle", || {
-            std::thread::sleep(Duration::from_millis(150));
-            let now = self.screenshot();
-            let same = now == last && now.lit_count() > 0;
-            last = now;
-            same.then(|| last.clone())
-        })
-    }
-
-    fn title(&self) -> String {
-        let output = self
-            .display
-            .tool("xdotool", &["getwindowname", &self.window]);
-        String::from_utf8_lossy(&output.stdout).trim().to_string()
-    }
-}
-
-impl Drop for Viewer<'_> {
-    fn drop(&mut self) {
-        let _ = self.process.kill();
-        let _ = self.process.wait();
-    }
-}
+use std::time::Duration;
 
 /// Pixels of a white-on-black wire frame that 1, 2 or 3 of 4 samples cover (grey 64, 128 or
 /// 191, within 1 for rounding): none with one sample per pixel.
@@ -204,9 +33,13 @@ fn centre(picture: &Picture, what: &str) -> (f64, f64) {
 
 #[test]
 fn the_window_obeys_the_keys_of_section_6() {
-    let display = Display::start();
+    let display = Display::start(200);
     let out_dir = scratch_dir("window-out");
-    let mut viewer = Viewer::start(&display, &out_dir);
+    let out_text = out_dir.to_str().expect("UTF-8 scratch path");
+    let mut viewer = Viewer::start(
+        &display,
+        &[FIGURE_MESH, FIGURE_MOTION, "--out-dir", out_text],
+    );
 
     let rest = viewer.settled();
     assert!(rest.lit_count() > 500, "the rest pose is drawn at start");
@@ -433,14 +266,7 @@ fn the_window_obeys_the_keys_of_section_6() {
         let shot = viewer.screenshot();
         (shot.lit_count() > 200 && shot != first).then_some(())
     });
-    assert!(
-        viewer
-            .process
-            .try_wait()
-            .expect("poll the viewer")
-            .is_none(),
-        "the viewer survives being hidden"
-    );
+    assert!(viewer.is_running(), "the viewer survives being hidden");
 
     // Resizing keeps drawing, at the new size; with multisampling on, so that its images are
     // rebuilt with the swapchain.
@@ -474,16 +300,7 @@ fn the_window_obeys_the_keys_of_section_6() {
     );
 
     // q: exit status 0, and no validation error all along (teardown included).
-    viewer.key("q", 1);
-
-    let status = wait_for("q to end the viewer", || {
-        viewer.process.try_wait().ok().flatten()
-    });
-    let stderr = viewer
-        .stderr
-        .take()
-        .map(|reader| reader.join().unwrap_or_default())
-        .unwrap_or_default();
+    let (status, stderr) = viewer.quit();
     assert!(
         !stderr.contains("validation"),
         "validation messages:\n{stderr}"

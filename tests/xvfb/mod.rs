@@ -1,13 +1,14 @@
-//! The real viewer window under Xvfb for the window tests of the weight views and the
-//! following camera: an X server of its own, the viewer started with `--validate`, real key
+//! The real viewer window under Xvfb, for every window test: an X server of its own, the viewer started with `--validate`, real key
 //! presses (xdotool, XTEST), screenshots (ImageMagick `import`) and the window's title.
 //!
 //! Needs `Xvfb`, `xdotool` and `import` (the README's test command installs them); fails with
 //! a message naming what is missing. The parent module must also hold `picture`.
 #![allow(dead_code)] // each test file uses its own subset
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use super::picture::{Picture, BINARY};
@@ -97,29 +98,67 @@ pub struct Viewer<'a> {
     display: &'a Display,
     process: Child,
     pub window: String,
-    /// Drained as it comes, so a chatty stderr cannot fill the pipe and stall the viewer.
-    stderr: Option<std::thread::JoinHandle<String>>,
+    /// Its stdout, a line at a time as it comes (the files `w` and `g` list).
+    pub stdout: mpsc::Receiver<String>,
+    /// Its stderr, a line at a time as it comes: drained by a thread, so a chatty stderr cannot
+    /// fill the pipe and stall the viewer.
+    stderr: mpsc::Receiver<String>,
+    /// The stderr lines taken from `stderr` so far.
+    stderr_seen: Vec<String>,
+}
+
+/// The lines of a child's pipe as they come.
+fn lines_of(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (sender, lines) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            let _ = sender.send(line);
+        }
+    });
+    lines
+}
+
+/// Waits up to [`PATIENCE`] for the line `expected` among `lines`, keeping every line seen in
+/// `seen`.
+fn wait_for_line(
+    lines: &mpsc::Receiver<String>,
+    seen: &mut Vec<String>,
+    expected: &str,
+    what: &str,
+) {
+    let start = Instant::now();
+    while !seen.iter().any(|l| l == expected) {
+        assert!(
+            start.elapsed() < PATIENCE,
+            "expected {expected:?} on {what}, found {seen:?}"
+        );
+        if let Ok(line) = lines.recv_timeout(Duration::from_millis(100)) {
+            seen.push(line);
+        }
+    }
 }
 
 impl<'a> Viewer<'a> {
     /// Starts `personviewer ARGS --validate` and waits for its window.
     pub fn start(display: &'a Display, args: &[&str]) -> Viewer<'a> {
+        Viewer::start_in(display, Path::new("."), args)
+    }
+
+    /// [`Viewer::start`] in the folder `dir` (the arguments' paths are relative to it).
+    pub fn start_in(display: &'a Display, dir: &Path, args: &[&str]) -> Viewer<'a> {
         require_tool("xdotool");
         require_tool("import");
         let mut process = Command::new(BINARY)
             .args(args)
             .arg("--validate")
+            .current_dir(dir)
             .env("DISPLAY", &display.name)
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("the viewer starts");
-        let mut errors = process.stderr.take().expect("piped stderr");
-        let stderr = std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = std::io::Read::read_to_string(&mut errors, &mut text);
-            text
-        });
+        let stdout = lines_of(process.stdout.take().expect("piped stdout"));
+        let stderr = lines_of(process.stderr.take().expect("piped stderr"));
         let output = display.tool("xdotool", &["search", "--sync", "--name", "personviewer"]);
         let window = String::from_utf8_lossy(&output.stdout)
             .lines()
@@ -132,7 +171,9 @@ impl<'a> Viewer<'a> {
             display,
             process,
             window,
-            stderr: Some(stderr),
+            stdout,
+            stderr,
+            stderr_seen: Vec::new(),
         }
     }
 
@@ -183,19 +224,35 @@ impl<'a> Viewer<'a> {
         })
     }
 
+    /// Whether the viewer process is still running.
+    pub fn is_running(&mut self) -> bool {
+        self.process.try_wait().expect("poll the viewer").is_none()
+    }
+
+    /// Waits for the line `expected` on stdout; returns the lines seen until then.
+    pub fn wait_for_stdout(&self, expected: &str) -> Vec<String> {
+        let mut seen = Vec::new();
+        wait_for_line(&self.stdout, &mut seen, expected, "stdout");
+        seen
+    }
+
+    /// Waits for the line `expected` on stderr.
+    pub fn wait_for_stderr(&mut self, expected: &str) {
+        wait_for_line(&self.stderr, &mut self.stderr_seen, expected, "stderr");
+    }
+
     /// Presses `q` and waits for the viewer to end: its exit status and everything it wrote
-    /// on stderr.
+    /// on stderr, one line after another.
     pub fn quit(mut self) -> (ExitStatus, String) {
         self.key("q", 1);
         let status = wait_for("q to end the viewer", || {
             self.process.try_wait().ok().flatten()
         });
-        let stderr = self
-            .stderr
-            .take()
-            .map(|reader| reader.join().unwrap_or_default())
-            .unwrap_or_default();
-        (status, stderr)
+        // The pipe closes with the process: take every line left.
+        while let Ok(line) = self.stderr.recv_timeout(PATIENCE) {
+            self.stderr_seen.push(line);
+        }
+        (status, self.stderr_seen.join("\n"))
     }
 }
 
