@@ -1,5 +1,6 @@
-//! The real viewer window under Xvfb, for every window test: an X server of its own, the viewer started with `--validate`, real key
-//! presses (xdotool, XTEST), screenshots (ImageMagick `import`) and the window's title.
+//! The real viewer window under Xvfb, for every window test: an X server of its own, the
+//! viewer started with `--validate`, real key presses (xdotool, XTEST), screenshots
+//! (ImageMagick `import`), the window's title, and the viewer's stdout and stderr lines.
 //!
 //! Needs `Xvfb`, `xdotool` and `import` (the README's test command installs them); fails with
 //! a message naming what is missing. The parent module must also hold `picture`.
