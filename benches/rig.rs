@@ -130,6 +130,14 @@ fn peak_rss_mib() -> f64 {
 /// (`write_scene_files`: the files laid out beside the reading and the rig), which gives the
 /// total; and in steps (`load_scene`, then `write_outputs`), which gives the split.
 fn end_to_end(mesh_name: &str, runs: usize) {
+    end_to_end_of(&data(mesh_name), &data("rundive.bvh"), runs);
+}
+
+/// [`end_to_end`] on any mesh and motion (`--split MESH.obj MOTION.bvh [RUNS]`).
+fn end_to_end_of(mesh: &Path, motion: &Path, runs: usize) {
+    let mesh_name = mesh
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
     // The system's temporary directory (here ext4 on disk), or $PERSONVIEWER_BENCH_OUT (e.g.
     // /dev/shm, where the process timings of BENCHMARKS.md write).
     let base =
@@ -144,14 +152,14 @@ fn end_to_end(mesh_name: &str, runs: usize) {
     let mut split = [Vec::new(), Vec::new(), Vec::new()];
     let mut last: Option<Rig> = None;
     let quiet = Reporter { quiet: true };
-    let (mesh, motion) = (data(mesh_name), data("rundive.bvh"));
+    let mut graph = Vec::new();
     for _ in 0..runs {
         let t0 = Instant::now();
-        write_scene_files(&mesh, &motion, &dir, &quiet).expect("write");
+        write_scene_files(mesh, motion, &dir, &quiet).expect("write");
         pipelined.push(t0.elapsed());
 
         let t0 = Instant::now();
-        let scene = load_scene(&mesh, &motion, &quiet).expect("scene");
+        let scene = load_scene(mesh, motion, &quiet).expect("scene");
         let t2 = Instant::now();
         write_outputs(&dir, &scene.mesh, &scene.bvh, &scene.rig).expect("write");
         let t3 = Instant::now();
@@ -164,10 +172,17 @@ fn end_to_end(mesh_name: &str, runs: usize) {
         split[0].push(r.timings.visibility);
         split[1].push(r.timings.factorisation);
         split[2].push(r.timings.solves);
+        graph.push(r.timings.graph);
         last = Some(r);
     }
     let r = last.expect("at least one run");
     let [visibility, factorisation, solves] = split;
+    if std::env::args().any(|a| a == "--split") {
+        println!(
+            "(graph, beside the visibility: {:.1} ms)",
+            ms(median(graph))
+        );
+    }
     println!(
         "| --write {mesh_name} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
         r.vertex_count,
@@ -382,6 +397,19 @@ fn main() {
             fine.vertex_count(),
             fine.face_count()
         );
+        return;
+    }
+    if let Some(at) = args.iter().position(|a| a == "--split") {
+        let [mesh, motion] = [1, 2].map(|k| {
+            args.get(at + k)
+                .unwrap_or_else(|| panic!("--split MESH.obj MOTION.bvh [RUNS]"))
+        });
+        let runs = args
+            .get(at + 3)
+            .map_or(5, |r| r.parse().expect("RUNS is a whole number"));
+        println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        end_to_end_of(Path::new(mesh), Path::new(motion), runs);
         return;
     }
     if std::env::args().any(|a| a == "--visibility") {

@@ -12,7 +12,7 @@
 /// The line every text is laid out in: the longest is an exponent form, `-` and 17 digits
 /// with their point, then `e-324`, 24 bytes; plain texts (|x| in [1e-4, 1e16)) are at most
 /// `-0.0001` and 17 digits, 23 bytes.
-const LINE: usize = 32;
+pub const LINE: usize = 32;
 
 /// True when §5 writes `value` (finite, nonzero) in exponent form: |value| < 1e-4 or
 /// ≥ 1e16. (The f64 nearest 1e-4 lies above 10^-4 and the one below it under, so the
@@ -25,22 +25,120 @@ fn exponent_form(value: f64) -> bool {
 /// Appends `value` to `out` as §5 writes it: exactly `format!("{value}")` for 0, ±inf, NaN
 /// and 1e-4 ≤ |value| < 1e16, and exactly `format!("{value:e}")` for every other value.
 pub fn push_f64(out: &mut String, value: f64) {
-    if !value.is_finite() {
-        out.push_str(if value.is_nan() {
-            "NaN"
-        } else if value > 0.0 {
-            "inf"
-        } else {
-            "-inf"
-        });
-        return;
+    let mut line = [0u8; LINE];
+    let length = format_f64(value, &mut line);
+    // SAFETY: `format_f64` writes only ASCII.
+    out.push_str(unsafe { std::str::from_utf8_unchecked(&line[..length]) });
+}
+
+/// Appends ` x` — a space, then x as [`push_f64`] writes it — for every x of `values`, with one
+/// reservation for all of them and each text stored as one fixed-size copy (a W.out row is
+/// B of these: per-value `push_str`s, each a reservation check and a call to `memcpy`, cost
+/// as much as finding the digits).
+pub fn push_spaced_f64s(out: &mut String, values: impl ExactSizeIterator<Item = f64>) {
+    // SAFETY: only ASCII is written (a space and `format_f64`'s texts), so the String stays
+    // UTF-8; every write lies within the capacity reserved here (each value writes at most
+    // 1 + LINE bytes from the current length, the whole line copied, of which its length is
+    // kept), and the length is set to what was written.
+    unsafe {
+        let bytes = out.as_mut_vec();
+        bytes.reserve(values.len() * (1 + LINE));
+        let mut length = bytes.len();
+        let base = bytes.as_mut_ptr();
+        for value in values {
+            *base.add(length) = b' ';
+            let mut line = [0u8; LINE];
+            let n = format_f64(value, &mut line);
+            std::ptr::copy_nonoverlapping(line.as_ptr(), base.add(length + 1), LINE);
+            length += 1 + n;
+        }
+        bytes.set_len(length);
     }
-    if value == 0.0 {
-        out.push_str(if value.is_sign_negative() { "-0" } else { "0" });
-        return;
+}
+
+/// Copies `text` (at most [`LINE`] bytes) to the start of `line` with fixed-size moves: two
+/// that overlap for texts of 16 bytes or more, and so on down (a `copy_from_slice` of a
+/// variable length is a call to `memcpy`).
+#[inline(always)]
+fn copy_short(text: &[u8], line: &mut [u8; LINE]) {
+    let n = text.len();
+    debug_assert!(n <= LINE);
+    if n >= 16 {
+        line[..16].copy_from_slice(&text[..16]);
+        line[n - 16..n].copy_from_slice(&text[n - 16..]);
+    } else if n >= 8 {
+        line[..8].copy_from_slice(&text[..8]);
+        line[n - 8..n].copy_from_slice(&text[n - 8..]);
+    } else if n >= 4 {
+        line[..4].copy_from_slice(&text[..4]);
+        line[n - 4..n].copy_from_slice(&text[n - 4..]);
+    } else if n > 0 {
+        // 1 to 3 bytes: the first, the middle and the last cover them all.
+        line[0] = text[0];
+        line[n / 2] = text[n / 2];
+        line[n - 1] = text[n - 1];
+    }
+}
+
+/// Writes §5's text of `value` (see [`push_f64`]) at the start of `line`; returns its length.
+#[inline]
+pub fn format_f64(value: f64, line: &mut [u8; LINE]) -> usize {
+    let magnitude = value.abs();
+    // Below 2^-25 (most of W.out: the tiny heat-diffusion weights) zmij writes the exponent
+    // form, `{:e}`'s text, and no value can be an exact tie (see `NO_TIES_BELOW`).
+    if magnitude < NO_TIES_BELOW && magnitude > 0.0 {
+        let mut buffer = zmij::Buffer::new();
+        let text = buffer.format_finite(value).as_bytes();
+        copy_short(text, line);
+        return text.len();
+    }
+    if !value.is_finite() || value == 0.0 {
+        let text: &[u8] = if value.is_nan() {
+            b"NaN"
+        } else if value == f64::INFINITY {
+            b"inf"
+        } else if value == f64::NEG_INFINITY {
+            b"-inf"
+        } else if value.is_sign_negative() {
+            b"-0"
+        } else {
+            b"0"
+        };
+        copy_short(text, line);
+        return text.len();
+    }
+    // Whole numbers below 2^53 (L's values, integral coordinates): `{}` writes the integer,
+    // digit for digit (f64s there are at most 1 apart, so no shorter text reads back, and no
+    // two texts tie), and itoa is cheaper than a shortest-digit search.
+    // (`as` truncates toward zero; `f64::trunc` is a call into libm on baseline x86-64.)
+    if magnitude < TWO_TO_53 && (value as i64) as f64 == value {
+        let mut buffer = itoa::Buffer::new();
+        let text = buffer.format(value as i64).as_bytes();
+        copy_short(text, line);
+        return text.len();
     }
     let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(value).as_bytes();
+    // Most texts are already §5's: zmij's exponent form below 1e-5 (`5.2592017182379746e-24`)
+    // is `{:e}`'s, and its plain form from 1e-4 on (`0.25`, `0.001234`), when not a whole
+    // number (`12340000000.0`), is `{}`'s. Those go out as they are, unless the value could
+    // be an exact tie; the rest are taken apart and laid out by `push_rare`.
+    if let Some(k) = last_digit_exponent(text, magnitude) {
+        if !tie_possible(k, magnitude) {
+            copy_short(text, line);
+            return text.len();
+        }
+    }
+    let mut out = String::new();
+    push_rare(&mut out, value, text);
+    copy_short(out.as_bytes(), line);
+    out.len()
+}
+
+/// §5's text of a finite, nonzero `value` whose zmij text `text` is not already it (or may be
+/// an exact tie), appended to `out`.
+#[cold]
+fn push_rare(out: &mut String, value: f64, text: &[u8]) {
     // zmij writes `[-]d[.ddd]e(+|-)x[x[x]]` (`1e-7`, `5.2592017182379746e-24`) or, for
     // decimal exponents −5 to 15, `[-]ddd.ddd` (`12.34`, `0.001234`, `12340000000.0`). All
     // either layout needs is the significant digits and the decimal point's place (digits
@@ -111,6 +209,66 @@ pub fn push_f64(out: &mut String, value: f64) {
     } else {
         push_plain(out, digits, point, negative);
     }
+}
+
+/// 2^-25. An exact tie needs 2·value = t·10^k with t odd; for k < 0 that is value =
+/// (t / 5^−k)·2^(k−1), so 5^−k divides t, and t = 2D ± 1 with D at most 17 digits gives
+/// 5^−k < 2·10^17, k ≥ −24; the odd integer t / 5^−k is at least 1, so value ≥ 2^(k−1) ≥
+/// 2^-25. (For k ≥ 0, value = t·10^k/2 ≥ 1/2.) So no value below 2^-25 is a tie.
+const NO_TIES_BELOW: f64 = 2.980_232_238_769_531_2e-8;
+
+/// 2^53: from here on, f64s are 2 or more apart.
+const TWO_TO_53: f64 = 9_007_199_254_740_992.0;
+
+/// For a zmij text that is already §5's text of a value of magnitude `magnitude` — the
+/// exponent form `[-]d[.ddd]e-x` below 1e-4, or the plain form `[-]ddd.ddd` in [1e-4, 1e16)
+/// — the power of ten of its last digit (`1.25e-7`: −9; `0.0125`: −4); None for any other
+/// text, and for one whose last digit is a 0 (then the digits are not the shortest list the
+/// tie test needs, and the general path decides).
+#[inline]
+fn last_digit_exponent(text: &[u8], magnitude: f64) -> Option<i32> {
+    let n = text.len();
+    if magnitude < 1e-4 {
+        // `e`, `-`, and one to three digits at the end.
+        let e = (n.saturating_sub(5)..n.saturating_sub(2))
+            .rev()
+            .find(|&k| text[k] == b'e')?;
+        if text[e + 1] != b'-' || text[e - 1] == b'0' {
+            return None;
+        }
+        let exponent = text[e + 2..]
+            .iter()
+            .fold(0i32, |acc, &c| acc * 10 + (c - b'0') as i32);
+        // Digits: one before the point, and those between the point and the `e`.
+        let body = e - usize::from(text[0] == b'-');
+        let fraction = body.saturating_sub(2) as i32;
+        Some(-exponent - fraction)
+    } else if magnitude < 1e16 {
+        // (zmij writes every value below 1e16 from 1e-5 on in plain form: no `e` here.)
+        if text[n - 1] == b'0' {
+            return None;
+        }
+        let dot = text.iter().rposition(|&c| c == b'.')?;
+        Some(-((n - 1 - dot) as i32))
+    } else {
+        None
+    }
+}
+
+/// False when `value` (finite, > 0) cannot lie exactly halfway between two decimals whose
+/// last digit is at 10^k: 2·value = (2D ± 1)·10^k needs the power of two of 2·value to be k.
+/// The first test of [`is_exact_tie`]; almost every value fails it.
+#[inline]
+fn tie_possible(k: i32, value: f64) -> bool {
+    let bits = value.to_bits();
+    let exponent_bits = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exponent_bits == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), exponent_bits - 1075)
+    };
+    m.trailing_zeros() as i32 + e + 1 == k
 }
 
 /// Appends `digits` with the decimal point `point` digits in (before them when ≤ 0, zeros
@@ -305,6 +463,23 @@ mod tests {
             2.2250738585072014e-308,
             2.225073858507201e-308,
             123456789012345680.0,
+            // Whole numbers each side of 2^53, where the integer path ends.
+            9007199254740991.0,
+            -9007199254740991.0,
+            9007199254740992.0,
+            9007199254740994.0,
+            4503599627370497.0,
+            -6.0,
+            // Texts zmij ends in a 0 (`1234.0`, `1e+16`), and a 0 last before `e`.
+            1234.5,
+            1.0000000000000002,
+            1e-10,
+            f64::from_bits(1e-10f64.to_bits() + 1),
+            f64::from_bits(1e-300f64.to_bits() + 1),
+            // Each side of 2^-25, below which no value is an exact tie.
+            f64::from_bits(super::NO_TIES_BELOW.to_bits() - 1),
+            super::NO_TIES_BELOW,
+            f64::from_bits(super::NO_TIES_BELOW.to_bits() + 1),
             0.1 + 0.2,
             f64::INFINITY,
             f64::NEG_INFINITY,

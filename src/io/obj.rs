@@ -11,7 +11,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-use crate::io::numfmt::push_f64;
+use crate::io::numfmt::{push_f64, push_spaced_f64s};
 use crate::io::text::{lines, read_text_file, Place};
 use crate::model::mesh::{Corner, ObjMesh, Passthrough};
 
@@ -369,10 +369,7 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
     let mut extras = mesh.position_extras.iter().peekable();
     for (i, p) in positions.iter().enumerate() {
         out.push('v');
-        for value in [p.x, p.y, p.z] {
-            out.push(' ');
-            push_f64(&mut out, value);
-        }
+        push_spaced_f64s(&mut out, [p.x, p.y, p.z].into_iter());
         if let Some((_, extra)) = extras.next_if(|(index, _)| *index as usize == i) {
             for &value in extra {
                 out.push(' ');
@@ -391,10 +388,7 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
     }
     for n in normals {
         out.push_str("vn");
-        for value in [n.x, n.y, n.z] {
-            out.push(' ');
-            push_f64(&mut out, value);
-        }
+        push_spaced_f64s(&mut out, [n.x, n.y, n.z].into_iter());
         out.push('\n');
     }
     let mut statements = mesh.passthrough.iter().peekable();

@@ -10,7 +10,7 @@ use crate::model::motion::Bvh;
 use rayon::prelude::*;
 
 use crate::error::{describe_io, Error};
-use crate::io::numfmt::push_f64;
+use crate::io::numfmt::{push_f64, push_spaced_f64s};
 use crate::io::obj::write_obj_text;
 use crate::model::mesh::ObjMesh;
 use crate::rig::{BoneSets, Rig};
@@ -286,10 +286,7 @@ fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
 /// `W.out` row: `i w_i1 … w_iB`.
 fn weight_row(rig: &Rig, i: usize, out: &mut String) {
     push_index(out, i + 1);
-    for j in 0..rig.bone_count {
-        out.push(' ');
-        push_f64(out, rig.weight(i, j));
-    }
+    push_spaced_f64s(out, (0..rig.bone_count).map(|j| rig.weight(i, j)));
     out.push('\n');
 }
 
