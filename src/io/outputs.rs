@@ -213,36 +213,53 @@ impl Drop for Pending {
 type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
 
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
-/// W.out (~700 MB) never has to be in memory at once.
+/// W.out (~700 MB) never has to be in memory at once. A batch of chunks is written while the
+/// next one is formatted (the writes of W.out at 137 000 vertices, 78 MB, no longer leave a
+/// core idle), and the two batches' buffers take turns, so the pages they touch are reused.
 fn write_rows(file: &mut std::fs::File, count: usize, row: RowWriter) -> std::io::Result<()> {
     // Small enough that person-small's W.out (3561 rows, the longest file by far) is 14
     // pieces for the two cores to share while the other files are laid out: with 2048 rows
     // it was two unequal halves and one core waited on the other.
     const CHUNK: usize = 256;
-    const BATCH: usize = 512 * CHUNK;
-    let mut batch_start = 0;
-    while batch_start < count {
-        let batch_end = (batch_start + BATCH).min(count);
-        let chunks: Vec<String> = (batch_start..batch_end)
-            .into_par_iter()
-            .step_by(CHUNK)
-            .map(|first| {
-                // Sized from the chunk's first row: growing by doubling copied each chunk
-                // several times and touched fresh pages each time.
-                let last = (first + CHUNK).min(batch_end);
-                let mut text = String::new();
-                row(first, &mut text);
-                text.reserve((text.len() + text.len() / 4 + 16) * (last - first));
-                for i in first + 1..last {
-                    row(i, &mut text);
+    const BATCH: usize = 64 * CHUNK;
+    let format = |start: usize, chunks: &mut Vec<String>| {
+        let end = (start + BATCH).min(count);
+        chunks.resize_with((end - start).div_ceil(CHUNK), String::new);
+        chunks.par_iter_mut().enumerate().for_each(|(k, text)| {
+            let first = start + k * CHUNK;
+            let last = (first + CHUNK).min(end);
+            text.clear();
+            row(first, text);
+            // Sized from the chunk's first row: growing by doubling copied each chunk
+            // several times and touched fresh pages each time.
+            text.reserve((text.len() + text.len() / 4 + 16) * (last - first - 1));
+            for i in first + 1..last {
+                row(i, text);
+            }
+        });
+    };
+    let mut ready = Vec::new();
+    let mut spare = Vec::new();
+    format(0, &mut ready);
+    let mut start = 0;
+    while start < count {
+        let next = start + BATCH;
+        let (written, ()) = rayon::join(
+            || -> std::io::Result<()> {
+                for chunk in &ready {
+                    file.write_all(chunk.as_bytes())?;
                 }
-                text
-            })
-            .collect();
-        for chunk in chunks {
-            file.write_all(chunk.as_bytes())?;
-        }
-        batch_start = batch_end;
+                Ok(())
+            },
+            || {
+                if next < count {
+                    format(next, &mut spare);
+                }
+            },
+        );
+        written?;
+        std::mem::swap(&mut ready, &mut spare);
+        start = next;
     }
     Ok(())
 }
