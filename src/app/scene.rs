@@ -9,11 +9,11 @@ use crate::error::{Error, Result};
 use crate::io::bvh::read_bvh;
 use crate::io::gltf::RiggedFigure;
 use crate::io::obj::read_obj;
-use crate::io::outputs::{fill_mesh_file, fill_motion_file, finish_files};
+use crate::io::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
-use crate::rig::{rig, rig_with_topology, Rig};
+use crate::rig::{rig_beside, rig_with_topology, Rig};
 use crate::skinning::Skinning;
 
 /// A rigged figure.
@@ -121,13 +121,18 @@ pub fn write_scene_files(
     );
     let (mesh, (bvh, motion_file)) = (mesh?, motion?);
     let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
-    let (rig, mesh_file) = rayon::join(
-        || rig(&mesh, &skeleton, &mut |line| reporter.say(line)),
+    // S, C, h and L are laid out beside the factorisation, W after the solves.
+    let (rigged, mesh_file) = rayon::join(
+        || {
+            rig_beside(&mesh, &skeleton, &mut |line| reporter.say(line), |before| {
+                fill_rig_files(dir, &before)
+            })
+        },
         || fill_mesh_file(dir, &mesh),
     );
-    let rig = rig?;
+    let (rig, rig_files) = rigged?;
     report_fallback(&rig, reporter);
-    finish_files(dir, mesh_file, motion_file, &rig)
+    finish_files(dir, mesh_file, motion_file, rig_files, &rig)
 }
 
 /// The skeleton of `bvh`, which must have a bone; a warning when it lies outside the mesh.

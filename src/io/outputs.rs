@@ -13,7 +13,7 @@ use crate::error::{describe_io, Error};
 use crate::io::numfmt::{push_f64, push_spaced_f64s};
 use crate::io::obj::write_obj_text;
 use crate::model::mesh::ObjMesh;
-use crate::rig::{BoneSets, Rig};
+use crate::rig::{BeforeWeights, BoneSets, Laplacian, Rig};
 
 /// The names of the §5 files, in the order they are written and listed.
 pub const OUTPUT_FILES: [&str; 7] = [
@@ -280,17 +280,17 @@ fn bone_row(sets: &BoneSets, i: usize, out: &mut String) {
 }
 
 /// `h.out` row: `i h_i` (`inf` for a vertex on a bone).
-fn heat_row(rig: &Rig, i: usize, out: &mut String) {
+fn heat_row(heat: &[f64], i: usize, out: &mut String) {
     push_index(out, i + 1);
     out.push(' ');
-    push_f64(out, rig.heat[i]);
+    push_f64(out, heat[i]);
     out.push('\n');
 }
 
 /// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
-fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
+fn laplacian_row(laplacian: &Laplacian, i: usize, out: &mut String) {
     push_index(out, i + 1);
-    for (k, v) in rig.laplacian.row(i) {
+    for (k, v) in laplacian.row(i) {
         out.push_str(" (");
         push_index(out, k as usize + 1);
         out.push(',');
@@ -316,9 +316,11 @@ pub fn write_outputs(
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    let (mesh_file, motion_file) =
-        rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh));
-    finish_files(dir, mesh_file, motion_file, rig)
+    let ((mesh_file, motion_file), rig_files) = rayon::join(
+        || rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh)),
+        || fill_rig_files(dir, &rig.before_weights()),
+    );
+    finish_files(dir, mesh_file, motion_file, rig_files, rig)
 }
 
 /// `meshout.obj` in its temporary file, waiting for [`commit_in_order`]. It depends on the
@@ -337,42 +339,42 @@ pub fn fill_motion_file(dir: &Path, bvh: &Bvh) -> Result<Pending, Error> {
     })
 }
 
-/// The five files of the rig (S, C, h, L, W) filled, and all seven renamed over their
-/// targets in order; returns their paths. The files are laid out at once on all cores, so
-/// that one file's system calls overlap the others' formatting, and the six before W.out are
-/// renamed while W.out, by far the longest, is still being laid out: on ext4 a rename over
-/// an existing file writes the new one back and frees the old one, 8–12 ms for the seven
-/// here. The order of [`commit_in_order`] holds: W.out is renamed only after the six before
-/// it, and not at all if one of them failed.
+/// `S.out`, `C.out`, `h.out` and `L.out` in their temporary files, laid out at once on all
+/// cores. They need the rig without its weights, so `--write` fills them beside the
+/// factorisation ([`crate::rig::rig_beside`]).
+pub fn fill_rig_files(dir: &Path, rig: &BeforeWeights<'_>) -> Vec<Result<Pending, Error>> {
+    let v = rig.vertex_count;
+    let rows: [RowWriter; 4] = [
+        &|i, out| bone_row(rig.closest, i, out),
+        &|i, out| bone_row(rig.visible, i, out),
+        &|i, out| heat_row(rig.heat, i, out),
+        &|i, out| laplacian_row(rig.laplacian, i, out),
+    ];
+    rows.par_iter()
+        .enumerate()
+        .map(|(k, row)| Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row)))
+        .collect()
+}
+
+/// W.out filled, and all seven files renamed over their targets in order; returns their
+/// paths. The six before W.out are renamed while W.out, by far the longest, is still being
+/// laid out: on ext4 a rename over an existing file writes the new one back and frees the
+/// old one. The order of [`commit_in_order`] holds: W.out is renamed only after the six
+/// before it, and not at all if one of them failed.
 pub fn finish_files(
     dir: &Path,
     mesh_file: Result<Pending, Error>,
     motion_file: Result<Pending, Error>,
+    rig_files: Vec<Result<Pending, Error>>,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    let v = rig.vertex_count;
-    let rows: [RowWriter; 4] = [
-        &|i, out| bone_row(&rig.closest, i, out),
-        &|i, out| bone_row(&rig.visible, i, out),
-        &|i, out| heat_row(rig, i, out),
-        &|i, out| laplacian_row(rig, i, out),
-    ];
     let (weights_file, earlier) = rayon::join(
         || {
             Pending::fill(&dir.join(OUTPUT_FILES[6]), |f| {
-                write_rows(f, v, &|i, out| weight_row(rig, i, out))
+                write_rows(f, rig.vertex_count, &|i, out| weight_row(rig, i, out))
             })
         },
-        || {
-            let files: Vec<Result<Pending, Error>> = rows
-                .par_iter()
-                .enumerate()
-                .map(|(k, row)| {
-                    Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row))
-                })
-                .collect();
-            commit_in_order(mesh_file, motion_file, files)
-        },
+        || commit_in_order(mesh_file, motion_file, rig_files),
     );
     let mut paths = earlier?;
     let weights_file = weights_file?;

@@ -68,6 +68,16 @@ pub struct Rig {
 }
 
 impl Rig {
+    /// The rig without its weights, as [`rig_beside`] hands it on.
+    pub fn before_weights(&self) -> BeforeWeights<'_> {
+        BeforeWeights {
+            vertex_count: self.vertex_count,
+            closest: &self.closest,
+            visible: &self.visible,
+            heat: &self.heat,
+            laplacian: &self.laplacian,
+        }
+    }
     /// W_ij (0-based vertex and bone).
     pub fn weight(&self, vertex: usize, bone: usize) -> f64 {
         self.weights[bone * self.vertex_count + vertex]
@@ -81,6 +91,20 @@ impl Rig {
     }
 }
 
+/// What the rig knows before its weights: S, C, h and L, all final (what the §5 files of
+/// them need), handed to the work that [`rig_beside`] runs beside the factorisation.
+#[derive(Clone, Copy)]
+pub struct BeforeWeights<'a> {
+    pub vertex_count: usize,
+    /// S: the closest bones of each vertex.
+    pub closest: &'a BoneSets,
+    /// C: the closest visible bones of each vertex.
+    pub visible: &'a BoneSets,
+    /// h (as §4 and h.out have it).
+    pub heat: &'a [f64],
+    pub laplacian: &'a Laplacian,
+}
+
 /// Computes S, C, h, L and W for `mesh` bound to `skeleton`. `progress` gets a line for each
 /// stage of a large rig (§9: progress for steps that take over about a second).
 pub fn rig(
@@ -88,7 +112,20 @@ pub fn rig(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
-    rig_from_parts(mesh, None, None, skeleton, progress)
+    rig_from_parts(mesh, None, None, skeleton, progress, |_| ()).map(|(rig, ())| rig)
+}
+
+/// [`rig`], with `beside` run on S, C, h and L as soon as they are known, on a core that the
+/// numeric factorisation (one core) would leave idle: `--write` lays out S.out, C.out, h.out
+/// and L.out there. Its result comes back with the rig; when the rig fails after it ran, the
+/// result is dropped.
+pub fn rig_beside<R: Send>(
+    mesh: &ObjMesh,
+    skeleton: &Skeleton,
+    progress: &mut dyn FnMut(&str),
+    beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
+) -> Result<(Rig, R), Error> {
+    rig_from_parts(mesh, None, None, skeleton, progress, beside)
 }
 
 /// [`rig`] with the mesh's `triangles()` and `edges()` already made (the scene keeps them for
@@ -100,7 +137,15 @@ pub fn rig_with_topology(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
-    rig_from_parts(mesh, Some(triangles), Some(edges), skeleton, progress)
+    rig_from_parts(
+        mesh,
+        Some(triangles),
+        Some(edges),
+        skeleton,
+        progress,
+        |_| (),
+    )
+    .map(|(rig, ())| rig)
 }
 
 /// The mesh graph's part of the rig: L, each vertex's piece and the system's pattern with its
@@ -129,13 +174,14 @@ impl MeshGraph {
 
 /// [`rig`], with the triangles and edges made here (each on the side of the rig that needs
 /// it, so the edges are sorted beside the visibility) unless they are given.
-fn rig_from_parts(
+fn rig_from_parts<R: Send>(
     mesh: &ObjMesh,
     triangles: Option<&[[u32; 3]]>,
     edges: Option<&[[u32; 2]]>,
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
-) -> Result<Rig, Error> {
+    beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
+) -> Result<(Rig, R), Error> {
     let vertex_count = mesh.vertex_count();
     let bone_count = skeleton.bones.len();
     if bone_count == 0 {
@@ -169,18 +215,35 @@ fn rig_from_parts(
     if large {
         progress("rigging: factorising the system…");
     }
-    let input = SolveInput::new(&attachments, &heat, &graph.component);
-    let solved = solve_weights(
-        &graph.laplacian,
-        &input,
-        graph.pattern,
-        bone_count,
-        started,
-        progress,
-        large,
-    )?;
-    let (fallback_components, fallback_vertices) = (input.blind_pieces, input.blind_vertices);
-    Ok(Rig {
+    let before_weights = BeforeWeights {
+        vertex_count,
+        closest: &attachments.closest,
+        visible: &attachments.visible,
+        heat: &heat,
+        laplacian: &graph.laplacian,
+    };
+    // `beside` is spawned first, so the other core takes it up while this one factorises
+    // (the right-hand sides, the other half of the factorisation's join, are small); either
+    // core takes the solves' blocks as it comes free.
+    let mut beside_result = None;
+    let (solved, input) = rayon::in_place_scope(|scope| {
+        scope.spawn(|_| beside_result = Some(beside(before_weights)));
+        let input = SolveInput::new(&attachments, &heat, &graph.component);
+        let solved = solve_weights(
+            &graph.laplacian,
+            &input,
+            graph.pattern,
+            bone_count,
+            started,
+            progress,
+            large,
+        );
+        (solved, (input.blind_pieces, input.blind_vertices))
+    });
+    let solved = solved?;
+    let beside_result = beside_result.expect("the scope waited for `beside`");
+    let (fallback_components, fallback_vertices) = input;
+    let rig = Rig {
         vertex_count,
         bone_count,
         closest: attachments.closest,
@@ -196,5 +259,6 @@ fn rig_from_parts(
             factorisation: solved.factorisation,
             solves: solved.solves,
         },
-    })
+    };
+    Ok((rig, beside_result))
 }
