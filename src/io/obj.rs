@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::io::numfmt::{push_f64, push_spaced_f64s};
@@ -42,11 +43,89 @@ pub fn read_obj(path: &Path) -> Result<ObjMesh> {
 
 /// Parses OBJ text; `path` is only used in error messages.
 pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
+    // Four pieces a thread: the face lines cost more per byte than the vertex lines, and a
+    // piece of each on its own core would leave one core waiting.
+    let pieces = (4 * rayon::current_num_threads()).min(text.len() / PIECE_MIN_BYTES);
+    if let Some(reader) = parse_in_pieces(path, text, pieces) {
+        return reader.finish(path, text);
+    }
+    parse_line_by_line(path, text)
+}
+
+/// [`parse_obj`] in one piece, line after line.
+fn parse_line_by_line(path: &Path, text: &str) -> Result<ObjMesh> {
     let mut reader = ObjReader::default();
     for (line_no, line) in lines(text) {
         reader.statement(Place::new(path, line_no), line)?;
     }
     reader.finish(path, text)
+}
+
+/// Below this many bytes a file is parsed in one piece (person-small is 466 KB).
+const PIECE_MIN_BYTES: usize = 1 << 20;
+
+/// The file parsed in `pieces` pieces (as many as there are threads, for a large file), each
+/// on its own, split at line ends, and joined: what reading it line by line gives. None for
+/// fewer than 2 pieces, or when a piece fails or needs what came before it (a relative
+/// index, a negative one, counts from the file's start): then the caller reads it line by
+/// line, which gives the error (the first in the file) or the mesh exactly as before.
+fn parse_in_pieces(path: &Path, text: &str, pieces: usize) -> Option<ObjReader> {
+    if pieces < 2 {
+        return None;
+    }
+    // Piece k starts after the first line end at or after k/pieces of the way, with the
+    // number of its first line.
+    let bytes = text.as_bytes();
+    let mut starts = vec![(0usize, 1usize)];
+    for k in 1..pieces {
+        let (previous, line) = *starts.last().expect("the first piece");
+        let Some(end) = bytes[(k * text.len() / pieces).max(previous)..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|at| (k * text.len() / pieces).max(previous) + at + 1)
+        else {
+            break;
+        };
+        let newlines = bytes[previous..end].iter().filter(|&&b| b == b'\n').count();
+        starts.push((end, line + newlines));
+    }
+    let readers: Vec<Option<ObjReader>> = (0..starts.len())
+        .into_par_iter()
+        .map(|k| {
+            let (start, first_line) = starts[k];
+            let end = starts.get(k + 1).map_or(text.len(), |s| s.0);
+            let mut reader = ObjReader {
+                relative_indices: k == 0,
+                ..Default::default()
+            };
+            for (line_no, line) in lines(&text[start..end]) {
+                reader
+                    .statement(Place::new(path, first_line + line_no - 1), line)
+                    .ok()?;
+            }
+            Some(reader)
+        })
+        .collect();
+    let readers: Vec<ObjReader> = readers.into_iter().collect::<Option<_>>()?;
+    let mut all = ObjReader::with_capacity_for(&readers);
+    for piece in readers {
+        all.append(piece);
+    }
+    // The counts each piece checked were its own.
+    let most = u32::MAX as usize / 2;
+    let mesh = &all.mesh;
+    if [
+        mesh.positions.len(),
+        mesh.normals.len(),
+        mesh.texcoords.len(),
+        mesh.corners.len(),
+    ]
+    .iter()
+    .any(|&count| count > most)
+    {
+        return None;
+    }
+    Some(all)
 }
 
 /// The mesh read so far, and what the checks at the end of the file need.
@@ -57,6 +136,10 @@ struct ObjReader {
     face_lines: Vec<usize>,
     /// The last line that is not blank: where a message about the whole file points.
     last_line: usize,
+    /// Whether relative (negative) indices can be resolved: everything before this line has
+    /// been read by this reader (false for the later pieces of [`parse_in_pieces`], where a
+    /// negative index is an error that sends the file to be read line by line).
+    relative_indices: bool,
 }
 
 impl Default for ObjReader {
@@ -67,11 +150,57 @@ impl Default for ObjReader {
             mesh,
             face_lines: Vec::new(),
             last_line: 0,
+            relative_indices: true,
         }
     }
 }
 
 impl ObjReader {
+    /// An empty reader with room for what all of `pieces` read (so that appending them
+    /// copies each once).
+    fn with_capacity_for(pieces: &[ObjReader]) -> ObjReader {
+        let total = |count: &dyn Fn(&ObjReader) -> usize| pieces.iter().map(count).sum::<usize>();
+        let mut reader = ObjReader::default();
+        let mesh = &mut reader.mesh;
+        mesh.positions.reserve(total(&|r| r.mesh.positions.len()));
+        mesh.normals.reserve(total(&|r| r.mesh.normals.len()));
+        mesh.texcoords.reserve(total(&|r| r.mesh.texcoords.len()));
+        mesh.corners.reserve(total(&|r| r.mesh.corners.len()));
+        mesh.face_start.reserve(total(&|r| r.mesh.face_count()));
+        reader.face_lines.reserve(total(&|r| r.face_lines.len()));
+        reader
+    }
+
+    /// The statements of `later`, a reader of the lines that follow this one's, appended:
+    /// its vertex numbers, corner and face counts moved past this one's. (Face corners hold
+    /// absolute indices, which need no change.)
+    fn append(&mut self, later: ObjReader) {
+        let (mesh, more) = (&mut self.mesh, later.mesh);
+        let (vertices, corners, faces) = (
+            mesh.positions.len() as u32,
+            mesh.corners.len() as u32,
+            mesh.face_count(),
+        );
+        mesh.positions.extend_from_slice(&more.positions);
+        mesh.position_extras.extend(
+            more.position_extras
+                .into_iter()
+                .map(|(v, extra)| (v + vertices, extra)),
+        );
+        mesh.texcoords.extend(more.texcoords);
+        mesh.normals.extend_from_slice(&more.normals);
+        mesh.corners.extend_from_slice(&more.corners);
+        mesh.face_start
+            .extend(more.face_start[1..].iter().map(|&s| s + corners));
+        mesh.passthrough
+            .extend(more.passthrough.into_iter().map(|mut p| {
+                p.faces_before += faces;
+                p
+            }));
+        self.face_lines.extend_from_slice(&later.face_lines);
+        self.last_line = self.last_line.max(later.last_line);
+    }
+
     /// One line of the file.
     fn statement(&mut self, at: Place, line: &str) -> Result<()> {
         if !line.trim().is_empty() {
@@ -157,6 +286,9 @@ impl ObjReader {
     fn face<'t>(&mut self, at: Place, fields: impl Iterator<Item = &'t str>) -> Result<()> {
         let start = self.mesh.corners.len();
         for field in fields {
+            if !self.relative_indices && field.contains('-') {
+                return Err(at.error("a relative index, read with the lines before it"));
+            }
             let corner = parse_corner(at, field, &self.mesh)?;
             self.mesh.corners.push(corner);
         }
@@ -432,6 +564,90 @@ pub fn write_obj_text_with(mesh: &ObjMesh, positions: &[DVec3], normals: &[DVec3
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An OBJ text of every kind of statement, spread over many lines: `v` with and
+    /// without extras (w, colours), `vt`, `vn`, faces of every index form, CRLF line ends,
+    /// comments, blank lines and kept statements (o, g, s, usemtl) between the faces.
+    fn varied_obj(rows: usize) -> String {
+        let mut text = String::from("# varied\r\nmtllib a.mtl\n");
+        for i in 0..rows {
+            let x = i as f64 * 0.37;
+            match i % 5 {
+                0 => text.push_str(&format!("v {x} {} {} 0.5\n", -x, x * 1e-6)),
+                1 => text.push_str(&format!("v {x} {} {} 1 0.25 0\r\n", x + 1.0, x)),
+                _ => text.push_str(&format!("v {x} {} {}\n", x * 2.0, -x)),
+            }
+            text.push_str(&format!(
+                "vt {} {}\nvn 0 {} 1\n",
+                x.fract(),
+                1.0 - x.fract(),
+                x
+            ));
+        }
+        for i in 0..rows - 3 {
+            if i % 97 == 0 {
+                text.push_str(&format!("g part{i}\n\no o{i}\ns {}\nusemtl m\n", i % 2));
+            }
+            let (a, b, c, d) = (i + 1, i + 2, i + 3, i + 4);
+            match i % 4 {
+                0 => text.push_str(&format!("f {a} {b} {c}\n")),
+                1 => text.push_str(&format!("f {a}/{a} {b}/{b} {c}/{c} {d}/{d}\r\n")),
+                2 => text.push_str(&format!("f {a}//{a} {b}//{b} {c}//{c}  # tri\n")),
+                _ => text.push_str(&format!("f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}\n")),
+            }
+        }
+        text
+    }
+
+    fn parse_in(pieces: usize, text: &str) -> Result<ObjMesh> {
+        let path = Path::new("pieces.obj");
+        match parse_in_pieces(path, text, pieces) {
+            Some(reader) => reader.finish(path, text),
+            None => parse_line_by_line(path, text),
+        }
+    }
+
+    #[test]
+    fn a_file_read_in_pieces_is_the_file_read_line_by_line() {
+        let text = varied_obj(20_000);
+        let whole = parse_line_by_line(Path::new("pieces.obj"), &text).expect("the text reads");
+        for pieces in [2, 3, 7] {
+            assert!(
+                parse_in_pieces(Path::new("pieces.obj"), &text, pieces).is_some(),
+                "{pieces} pieces: expected the pieces path to be taken"
+            );
+            let mesh = parse_in(pieces, &text).expect("the text reads in pieces");
+            assert!(
+                mesh == whole,
+                "{pieces} pieces: expected the mesh read line by line"
+            );
+        }
+    }
+
+    #[test]
+    fn errors_and_relative_indices_in_a_later_piece_come_out_as_line_by_line() {
+        let text = varied_obj(20_000);
+        let half = text.len() * 3 / 4;
+        let line_end = half + text[half..].find('\n').expect("a line end") + 1;
+        let with = |insert: &str| format!("{}{insert}{}", &text[..line_end], &text[line_end..]);
+        for insert in [
+            "f -1 -2 -3\n",
+            "f 1 2 99999999\n",
+            "v 1 2 three\n",
+            "vt 1 2 3 4\n",
+            "x unknown\n",
+            "f 1 2\n",
+        ] {
+            let changed = with(insert);
+            let expected = parse_line_by_line(Path::new("pieces.obj"), &changed);
+            let got = parse_in(2, &changed);
+            match (&expected, &got) {
+                (Ok(a), Ok(b)) => assert!(a == b, "'{insert}': expected the same mesh"),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "'{insert}'"),
+                _ => panic!("'{insert}': line by line {expected:?}, in pieces {got:?}"),
+            }
+        }
+    }
 
     /// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
     fn edges_by_sorting(mesh: &ObjMesh) -> Vec<[u32; 2]> {
