@@ -286,10 +286,7 @@ impl ObjReader {
     fn face<'t>(&mut self, at: Place, fields: impl Iterator<Item = &'t str>) -> Result<()> {
         let start = self.mesh.corners.len();
         for field in fields {
-            if !self.relative_indices && field.contains('-') {
-                return Err(at.error("a relative index, read with the lines before it"));
-            }
-            let corner = parse_corner(at, field, &self.mesh)?;
+            let corner = parse_corner(at, field, &self.mesh, self.relative_indices)?;
             self.mesh.corners.push(corner);
         }
         let count = self.mesh.corners.len() - start;
@@ -361,16 +358,22 @@ fn check_count(at: Place, count: usize, what: &str) -> Result<()> {
 }
 
 /// "face refers to vertex 9, but the file has 8 vertices".
+#[inline]
 fn check_index(at: Place, index: u32, count: usize, (one, many): (&str, &str)) -> Result<()> {
     if (index as usize) < count {
         Ok(())
     } else {
-        Err(at.error(format!(
-            "face refers to {one} {}, but the file has {count} {}",
-            index as u64 + 1,
-            if count == 1 { one } else { many }
-        )))
+        Err(index_error(at, index, count, one, many))
     }
+}
+
+#[cold]
+fn index_error(at: Place, index: u32, count: usize, one: &str, many: &str) -> Error {
+    at.error(format!(
+        "face refers to {one} {}, but the file has {count} {}",
+        index as u64 + 1,
+        if count == 1 { one } else { many }
+    ))
 }
 
 /// A field as a message quotes it: at most 24 characters, no control codes.
@@ -421,7 +424,9 @@ fn rest_numbers<'a>(
 
 /// One face corner: `v`, `v/vt`, `v//vn` or `v/vt/vn`, 1-based or negative (relative to the
 /// entries read so far).
-fn parse_corner(at: Place, field: &str, mesh: &ObjMesh) -> Result<Corner> {
+/// `relative`: whether relative indices can be resolved here (see `ObjReader`); when not, one
+/// is an error that sends the file to be read line by line.
+fn parse_corner(at: Place, field: &str, mesh: &ObjMesh, relative: bool) -> Result<Corner> {
     let mut parts = field.split('/');
     let v = parts.next().unwrap_or("");
     let vt = parts.next();
@@ -432,7 +437,9 @@ fn parse_corner(at: Place, field: &str, mesh: &ObjMesh) -> Result<Corner> {
             shorten(field)
         )));
     }
-    let index = |text: &str, count: usize, what: &str| resolve_index(at, text, count, what, field);
+    let index = |text: &str, count: usize, what: &str| {
+        resolve_index(at, text, relative.then_some(count), what, field)
+    };
     let v = index(v, mesh.positions.len(), "vertex")?;
     let vt = match vt {
         None | Some("") => None,
@@ -446,11 +453,11 @@ fn parse_corner(at: Place, field: &str, mesh: &ObjMesh) -> Result<Corner> {
 }
 
 /// A 1-based or negative (relative) index of a corner into a list of `count_so_far` entries,
-/// as a 0-based index.
+/// as a 0-based index (`count_so_far` None: not known here, and a relative index is an error).
 fn resolve_index(
     at: Place,
     text: &str,
-    count_so_far: usize,
+    count_so_far: Option<usize>,
     what: &str,
     field: &str,
 ) -> Result<u32> {
@@ -471,6 +478,9 @@ fn resolve_index(
         )));
     }
     if index < 0 {
+        let Some(count_so_far) = count_so_far else {
+            return Err(at.error("a relative index, to be read with the lines before it"));
+        };
         let back = index.unsigned_abs();
         if back as usize > count_so_far {
             return Err(at.error(format!(

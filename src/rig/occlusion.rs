@@ -175,11 +175,11 @@ impl Occluders {
             .par_iter()
             .map(|t| t.map(|v| positions[v as usize]))
             .collect();
-        let centroids: Vec<DVec3> = tri_corners
+        let mut centroids: Vec<DVec3> = tri_corners
             .par_iter()
             .map(|c| (c[0] + c[1] + c[2]) / 3.0)
             .collect();
-        let boxes: Vec<Aabb> = tri_corners
+        let mut boxes: Vec<Aabb> = tri_corners
             .par_iter()
             .map(|c| {
                 let mut b = Aabb::EMPTY;
@@ -190,11 +190,18 @@ impl Occluders {
             })
             .collect();
         let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
-        let mut root_box = Aabb::EMPTY;
-        for b in &boxes {
+        let (mut root_box, mut root_centres) = (Aabb::EMPTY, Aabb::EMPTY);
+        for (b, &c) in boxes.iter().zip(&centroids) {
             root_box.merge(b);
+            root_centres.grow(c);
         }
-        let mut nodes = build_subtree(&mut order, 0, root_box, &centroids, &boxes);
+        let items = Items {
+            order: &mut order,
+            centroids: &mut centroids,
+            boxes: &mut boxes,
+        };
+        let mut nodes = build_subtree(items, 0, root_box, root_centres);
+        drop((centroids, boxes));
         // The boxes are the exact extremes of their corners (min and max round nothing). The
         // box test's proof wants plain bounds: round any other outward to a plain value or ∞
         // (a no-op on a mesh whose coordinates are all plain).
@@ -373,30 +380,81 @@ fn max_abs(v: DVec3) -> f64 {
     v.x.abs().max(v.y.abs()).max(v.z.abs())
 }
 
-/// The tree over `order` (triangles `offset..offset + order.len()` of the final order),
-/// rearranging `order`; node 0 is the root, children of an inner node are adjacent, and node
-/// indices are local to the returned list. Large subtrees build their halves on both cores.
-fn build_subtree(
-    order: &mut [u32],
-    offset: usize,
-    bounds: Aabb,
-    centroids: &[DVec3],
-    boxes: &[Aabb],
-) -> Vec<Node> {
-    if order.len() < PARALLEL_BUILD_MIN {
-        return build_sequential(order, offset, bounds, centroids, boxes);
+/// The triangles of a node being built: their numbers, centroids and boxes, in the same order
+/// in three arrays that the build rearranges together, so that each pass over a node reads
+/// them in sequence (through `order` into whole-mesh arrays, every read was a cache miss at
+/// the top of the tree).
+struct Items<'a> {
+    order: &'a mut [u32],
+    centroids: &'a mut [DVec3],
+    boxes: &'a mut [Aabb],
+}
+
+impl<'a> Items<'a> {
+    fn len(&self) -> usize {
+        self.order.len()
     }
-    let Some((mid, left_box, right_box)) = split(order, &bounds, centroids, boxes) else {
+
+    fn split_at(self, mid: usize) -> (Items<'a>, Items<'a>) {
+        let (order_l, order_r) = self.order.split_at_mut(mid);
+        let (centroids_l, centroids_r) = self.centroids.split_at_mut(mid);
+        let (boxes_l, boxes_r) = self.boxes.split_at_mut(mid);
+        (
+            Items {
+                order: order_l,
+                centroids: centroids_l,
+                boxes: boxes_l,
+            },
+            Items {
+                order: order_r,
+                centroids: centroids_r,
+                boxes: boxes_r,
+            },
+        )
+    }
+
+    fn range(&mut self, range: std::ops::Range<usize>) -> Items<'_> {
+        Items {
+            order: &mut self.order[range.clone()],
+            centroids: &mut self.centroids[range.clone()],
+            boxes: &mut self.boxes[range],
+        }
+    }
+
+    fn swap(&mut self, i: usize, j: usize) {
+        self.order.swap(i, j);
+        self.centroids.swap(i, j);
+        self.boxes.swap(i, j);
+    }
+}
+
+/// The tree over `items` (triangles `offset..offset + items.len()` of the final order),
+/// rearranging them; `bounds` is the box of their boxes and `centres` of their centroids.
+/// Node 0 is the root, children of an inner node are adjacent, and node indices are local
+/// to the returned list. Large subtrees build their halves on both cores.
+fn build_subtree(mut items: Items, offset: usize, bounds: Aabb, centres: Aabb) -> Vec<Node> {
+    if items.len() < PARALLEL_BUILD_MIN {
+        return build_sequential(items, offset, bounds, centres);
+    }
+    let Some(parts) = split(&mut items, &bounds, &centres) else {
         return vec![Node {
             bounds,
             first: offset as u32,
-            count: order.len() as u32,
+            count: items.len() as u32,
         }];
     };
-    let (left_order, right_order) = order.split_at_mut(mid);
+    let mid = parts.left_count;
+    let (left_items, right_items) = items.split_at(mid);
     let (left, right) = rayon::join(
-        || build_subtree(left_order, offset, left_box, centroids, boxes),
-        || build_subtree(right_order, offset + mid, right_box, centroids, boxes),
+        || build_subtree(left_items, offset, parts.left_box, parts.left_centres),
+        || {
+            build_subtree(
+                right_items,
+                offset + mid,
+                parts.right_box,
+                parts.right_centres,
+            )
+        },
     );
     // Root, the two child roots side by side, then the rest of each child's nodes.
     let (left_count, right_count) = (left.len(), right.len());
@@ -430,21 +488,16 @@ fn build_subtree(
 
 /// [`build_subtree`] on one thread: nodes split with an explicit stack, children allocated in
 /// pairs.
-fn build_sequential(
-    order: &mut [u32],
-    offset: usize,
-    bounds: Aabb,
-    centroids: &[DVec3],
-    boxes: &[Aabb],
-) -> Vec<Node> {
-    let mut nodes = Vec::with_capacity(2 * order.len() / LEAF_SIZE + 1);
+fn build_sequential(mut items: Items, offset: usize, bounds: Aabb, centres: Aabb) -> Vec<Node> {
+    let mut nodes = Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1);
     nodes.push(Node {
         bounds,
         first: 0,
-        count: order.len() as u32,
+        count: items.len() as u32,
     });
-    let mut stack = vec![0usize];
-    while let Some(n) = stack.pop() {
+    // Nodes still to split, with the box of their centroids.
+    let mut stack = vec![(0usize, centres)];
+    while let Some((n, centres)) = stack.pop() {
         let Node {
             bounds,
             first,
@@ -454,15 +507,13 @@ fn build_sequential(
             continue;
         }
         let range = first as usize..(first + count) as usize;
-        let Some((mid, left_box, right_box)) =
-            split(&mut order[range.clone()], &bounds, centroids, boxes)
-        else {
+        let Some(parts) = split(&mut items.range(range.clone()), &bounds, &centres) else {
             continue;
         };
-        let left = range.start..range.start + mid;
-        let right = range.start + mid..range.end;
+        let left = range.start..range.start + parts.left_count;
+        let right = range.start + parts.left_count..range.end;
         let child = nodes.len();
-        for (part, b) in [(left, left_box), (right, right_box)] {
+        for (part, b) in [(left, parts.left_box), (right, parts.right_box)] {
             nodes.push(Node {
                 bounds: b,
                 first: part.start as u32,
@@ -471,8 +522,8 @@ fn build_sequential(
         }
         nodes[n].first = child as u32;
         nodes[n].count = 0;
-        stack.push(child);
-        stack.push(child + 1);
+        stack.push((child, parts.left_centres));
+        stack.push((child + 1, parts.right_centres));
     }
     // Leaves name their triangles by place in the whole order.
     for node in &mut nodes {
@@ -483,22 +534,23 @@ fn build_sequential(
     nodes
 }
 
-/// Binned SAH split of `order` (whose triangles' boxes make `bounds`) in place; returns the
-/// size of the left part and the boxes of the two parts, or None when keeping a leaf is
-/// cheaper (or all centroids coincide). The parts are the bins on either side of the best
-/// plane, so their boxes are the unions of their bins' boxes, exact (min and max round
-/// nothing): no further pass over the triangles for them, nor for `bounds`.
-fn split(
-    order: &mut [u32],
-    bounds: &Aabb,
-    centroids: &[DVec3],
-    boxes: &[Aabb],
-) -> Option<(usize, Aabb, Aabb)> {
-    let mut centre_box = Aabb::EMPTY;
-    for &t in order.iter() {
-        centre_box.grow(centroids[t as usize]);
-    }
-    let extent = centre_box.max - centre_box.min;
+/// A node's split: how many triangles go left (they come first), and the boxes of each
+/// part's triangle boxes and of its centroids.
+struct Parts {
+    left_count: usize,
+    left_box: Aabb,
+    right_box: Aabb,
+    left_centres: Aabb,
+    right_centres: Aabb,
+}
+
+/// Binned SAH split of `items` (whose triangles' boxes make `bounds`, their centroids
+/// `centres`) in place; None when keeping a leaf is cheaper (or all centroids coincide). The
+/// parts are the bins on either side of the best plane, so their boxes (of triangles and of
+/// centroids) are the unions of their bins' boxes, exact (min and max round nothing): no
+/// further pass over the triangles for them.
+fn split(items: &mut Items, bounds: &Aabb, centres: &Aabb) -> Option<Parts> {
+    let extent = centres.max - centres.min;
     // Only the longest axis of the centroids is binned: a third of the build's work, and on
     // a body mesh the trees answer queries as fast (benches/rig.rs). The tree's shape never
     // changes an answer, only how many boxes a query opens.
@@ -507,59 +559,69 @@ fn split(
         return None;
     }
     let mut bin_boxes = [Aabb::EMPTY; BINS];
+    let mut bin_centres = [Aabb::EMPTY; BINS];
     let mut bin_counts = [0usize; BINS];
     let scale = BINS as f64 / extent[axis];
-    let bin_of = |t: u32| -> usize {
-        let k = ((centroids[t as usize][axis] - centre_box.min[axis]) * scale) as usize;
-        k.min(BINS - 1)
-    };
-    for &t in order.iter() {
-        let k = bin_of(t);
+    let low = centres.min[axis];
+    let bin_of = |c: DVec3| -> usize { (((c[axis] - low) * scale) as usize).min(BINS - 1) };
+    for (c, b) in items.centroids.iter().zip(items.boxes.iter()) {
+        let k = bin_of(*c);
         bin_counts[k] += 1;
-        bin_boxes[k].merge(&boxes[t as usize]);
+        bin_boxes[k].merge(b);
+        bin_centres[k].grow(*c);
     }
-    // Sweep from the right to know each suffix's box and count.
+    // Sweep from the right to know each suffix's boxes and count.
     let mut right_box = [Aabb::EMPTY; BINS];
+    let mut right_centres = [Aabb::EMPTY; BINS];
     let mut right_count = [0usize; BINS];
-    let mut acc = Aabb::EMPTY;
+    let (mut acc, mut acc_centres) = (Aabb::EMPTY, Aabb::EMPTY);
     let mut n = 0;
     for k in (1..BINS).rev() {
         acc.merge(&bin_boxes[k]);
+        acc_centres.merge(&bin_centres[k]);
         n += bin_counts[k];
         right_box[k] = acc;
+        right_centres[k] = acc_centres;
         right_count[k] = n;
     }
-    // (cost, last bin on the left, left box)
-    let mut best: Option<(f64, usize, Aabb)> = None;
-    let mut acc = Aabb::EMPTY;
+    // (cost, last bin on the left, left box, left centroid box)
+    let mut best: Option<(f64, usize, Aabb, Aabb)> = None;
+    let (mut acc, mut acc_centres) = (Aabb::EMPTY, Aabb::EMPTY);
     let mut n = 0;
     for k in 0..BINS - 1 {
         acc.merge(&bin_boxes[k]);
+        acc_centres.merge(&bin_centres[k]);
         n += bin_counts[k];
         if n == 0 || right_count[k + 1] == 0 {
             continue;
         }
         let cost =
             acc.half_area() * n as f64 + right_box[k + 1].half_area() * right_count[k + 1] as f64;
-        if best.is_none_or(|(c, _, _)| cost < c) {
-            best = Some((cost, k, acc));
+        if best.is_none_or(|(c, ..)| cost < c) {
+            best = Some((cost, k, acc, acc_centres));
         }
     }
-    let (cost, last_left, left_box) = best?;
+    let (cost, last_left, left_box, left_centres) = best?;
     // A leaf costs (its triangles) × area; splitting costs a traversal step plus the children.
-    if order.len() <= 2 * LEAF_SIZE && cost >= bounds.half_area() * order.len() as f64 {
+    if items.len() <= 2 * LEAF_SIZE && cost >= bounds.half_area() * items.len() as f64 {
         return None;
     }
     // By bin, so that each part is exactly the triangles whose boxes made its box; neither
     // part is empty (the sweep skipped empty sides).
     let mut left = 0;
-    for i in 0..order.len() {
-        if bin_of(order[i]) <= last_left {
-            order.swap(i, left);
+    for i in 0..items.len() {
+        if bin_of(items.centroids[i]) <= last_left {
+            items.swap(i, left);
             left += 1;
         }
     }
-    Some((left, left_box, right_box[last_left + 1]))
+    Some(Parts {
+        left_count: left,
+        left_box,
+        right_box: right_box[last_left + 1],
+        left_centres,
+        right_centres: right_centres[last_left + 1],
+    })
 }
 
 /// The slab test's comparison `enter ≤ leave` is made as `enter ≤ fl(leave · WIDEN)`,
