@@ -6,7 +6,10 @@
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{FaerError, SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use rayon::prelude::*;
@@ -22,6 +25,16 @@ use crate::error::Error;
 /// by output blocks, so each entry gets the same arithmetic either way; the `--digest` hashes
 /// of benches/rig.rs (×25 and ×289) and the §5 files are unchanged.
 const FACTOR_PAR: Par = Par::Seq;
+
+/// From this many unknowns on, the factorisation is supernodal whatever faer's estimate of its
+/// work would choose. On the default figure subdivided once (34 310 vertices) faer chose the
+/// simplicial factorisation, which takes 7 instructions a multiply-add: the supernodal one,
+/// whose dense blocks run in faer's matrix kernels, does the --write in 1.62 G instructions
+/// instead of 1.88 G (factorisation 344 M -> 153 M). It changes the rounding of W (a sum
+/// taken in another order): at 34 310 vertices by at most 4.6e-15 (docs/speed.md). Below it
+/// faer's choice stands, so the course meshes and the default figure (at most 5 720 vertices,
+/// where the two are within 1 % of each other) keep every bit.
+const SUPERNODAL_FROM: usize = 16_384;
 
 /// The lower triangle of L over the unknowns, by columns (= rows: it is symmetric), in faer's
 /// compressed-column form: the diagonal first in each column (an isolated vertex gets a 0 there
@@ -71,12 +84,21 @@ impl LowerSystem {
     }
 
     /// faer's ordering (AMD) and symbolic Cholesky factorisation of the pattern: what
-    /// `sp_cholesky` does before the numeric factorisation, so the factor is the same.
+    /// `sp_cholesky` does before the numeric factorisation, except that from
+    /// [`SUPERNODAL_FROM`] unknowns on the factorisation is always supernodal.
     fn symbolic(&self) -> Result<SymbolicCholesky<usize>, FaerError> {
         let n = self.col_ptr.len() - 1;
         let pattern =
             SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        factorize_symbolic_cholesky(pattern, Side::Lower, Default::default(), Default::default())
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: if n >= SUPERNODAL_FROM {
+                SupernodalThreshold::FORCE_SUPERNODAL
+            } else {
+                SupernodalThreshold::AUTO
+            },
+            ..Default::default()
+        };
+        factorize_symbolic_cholesky(pattern, Side::Lower, Default::default(), params)
     }
 }
 
