@@ -2,9 +2,9 @@
 //! closest point on a bone meet a triangle of the mesh? Decided exactly, as if in rational
 //! arithmetic, on the f64 values of the points (docs/exact-visibility.md).
 //!
-//! A bounding volume hierarchy over the triangles (binned surface-area heuristic along the
-//! longest axis, f64 boxes, the two halves of large nodes built on both cores) makes a query
-//! cost about log F instead of F. We wrote our own rather than take a crate: the
+//! A bounding volume hierarchy over the triangles (a linear BVH: the triangles sorted along
+//! the Morton curve of their centroids, ranges split where their codes first differ, f64
+//! boxes) makes a query cost about log F instead of F. We wrote our own rather than take a crate: the
 //! hit rule is exact and peculiar (closed triangle, open segment, triangles that contain the
 //! query vertex skipped, parallel segments never hit), the queries are segments rather than
 //! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
@@ -27,8 +27,6 @@ use super::exact::{self, is_plain, is_plain_point, PLAIN_MAX, PLAIN_MIN};
 
 /// Triangles at most per leaf.
 const LEAF_SIZE: usize = 4;
-/// Bins per axis for the surface-area heuristic.
-const BINS: usize = 12;
 
 #[derive(Clone, Copy, Debug)]
 struct Aabb {
@@ -51,11 +49,6 @@ impl Aabb {
         self.min = self.min.min(other.min);
         self.max = self.max.max(other.max);
     }
-
-    fn half_area(&self) -> f64 {
-        let d = (self.max - self.min).max(DVec3::ZERO);
-        d.x * d.y + d.y * d.z + d.z * d.x
-    }
 }
 
 /// A node: `count == 0` is an inner node whose children are `first` and `first + 1`; otherwise
@@ -66,10 +59,6 @@ struct Node {
     first: u32,
     count: u32,
 }
-
-/// Below this many triangles a subtree is built on one thread: splitting the work further
-/// costs more in copying and joining than it saves.
-const PARALLEL_BUILD_MIN: usize = 8192;
 
 /// A triangle abc as the filter uses it: the corner a, the rounded edges fl(b − a) and
 /// fl(c − a), and the largest magnitude of each edge's components (for the error bounds),
@@ -175,33 +164,11 @@ impl Occluders {
             .par_iter()
             .map(|t| t.map(|v| positions[v as usize]))
             .collect();
-        let mut centroids: Vec<DVec3> = tri_corners
+        let centroids: Vec<DVec3> = tri_corners
             .par_iter()
             .map(|c| (c[0] + c[1] + c[2]) / 3.0)
             .collect();
-        let mut boxes: Vec<Aabb> = tri_corners
-            .par_iter()
-            .map(|c| {
-                let mut b = Aabb::EMPTY;
-                for p in c {
-                    b.grow(*p);
-                }
-                b
-            })
-            .collect();
-        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
-        let (mut root_box, mut root_centres) = (Aabb::EMPTY, Aabb::EMPTY);
-        for (b, &c) in boxes.iter().zip(&centroids) {
-            root_box.merge(b);
-            root_centres.grow(c);
-        }
-        let items = Items {
-            order: &mut order,
-            centroids: &mut centroids,
-            boxes: &mut boxes,
-        };
-        let mut nodes = build_subtree(items, 0, root_box, root_centres);
-        drop((centroids, boxes));
+        let (order, mut nodes) = build_tree(&centroids, &tri_corners);
         // The boxes are the exact extremes of their corners (min and max round nothing). The
         // box test's proof wants plain bounds: round any other outward to a plain value or ∞
         // (a no-op on a mesh whose coordinates are all plain).
@@ -282,7 +249,10 @@ impl Occluders {
     ) -> bool {
         // Children are tested before they are pushed, the nearer one pushed last so that it
         // is searched first: a blocked segment usually meets its occluder early.
-        let mut stack = [0u32; 64];
+        // The tree is at most 63 + 32 levels deep (a split per bit of the Morton codes, then
+        // halvings of a range of equal codes), and the search holds at most one node a level
+        // beside the one it is in.
+        let mut stack = [0u32; 128];
         let mut top = 1;
         stack[0] = 0;
         while top > 0 {
@@ -290,8 +260,8 @@ impl Occluders {
             let node = &self.nodes[stack[top] as usize];
             if node.count == 0 {
                 if top + 2 > stack.len() {
-                    // Deeper than any tree SAH builds for 2^32 triangles; test by brute force
-                    // rather than lose a hit.
+                    // Deeper than the tree can be (see above); test by brute force rather
+                    // than lose a hit.
                     return self.blocked_brute_force(vertex, query, tally);
                 }
                 let (left, right) = (node.first, node.first + 1);
@@ -380,248 +350,116 @@ fn max_abs(v: DVec3) -> f64 {
     v.x.abs().max(v.y.abs()).max(v.z.abs())
 }
 
-/// The triangles of a node being built: their numbers, centroids and boxes, in the same order
-/// in three arrays that the build rearranges together, so that each pass over a node reads
-/// them in sequence (through `order` into whole-mesh arrays, every read was a cache miss at
-/// the top of the tree).
-struct Items<'a> {
-    order: &'a mut [u32],
-    centroids: &'a mut [DVec3],
-    boxes: &'a mut [Aabb],
+/// Spreads the low 21 bits of `x` out to every third bit (bit k to bit 3k).
+fn spread_bits(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
 }
 
-impl<'a> Items<'a> {
-    fn len(&self) -> usize {
-        self.order.len()
+/// The tree over the triangles whose centroids and corners are given: the order of the
+/// triangles in the leaves, and the nodes (node 0 the root, the children of an inner node
+/// adjacent). A linear BVH: each triangle gets the 63-bit Morton code of its centroid
+/// (21 bits an axis in the box of all centroids), they are sorted by code (ties by number,
+/// so the tree is the same on every run), and a range of more than [`LEAF_SIZE`] is split
+/// where the highest bit in which its first and last codes differ turns to 1 (at its middle
+/// when all its codes are equal). Every box is the union of its triangles' corner boxes,
+/// exact (min and max round nothing).
+///
+/// It replaced a binned surface-area-heuristic build (12 bins along the longest axis, the
+/// halves of large nodes on both cores): its passes over every triangle at every level cost
+/// more than all the queries of a rig (at 137 234 vertices 875 M instructions against 588 M),
+/// and on the body meshes the sorted tree answers the queries for 13 % more (663 M) while it
+/// builds in 271 M (docs/speed.md). The tree's shape never changes an answer, only how many
+/// boxes a query opens.
+fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Node>) {
+    let mut centres = Aabb::EMPTY;
+    for &c in centroids {
+        centres.grow(c);
     }
-
-    fn split_at(self, mid: usize) -> (Items<'a>, Items<'a>) {
-        let (order_l, order_r) = self.order.split_at_mut(mid);
-        let (centroids_l, centroids_r) = self.centroids.split_at_mut(mid);
-        let (boxes_l, boxes_r) = self.boxes.split_at_mut(mid);
-        (
-            Items {
-                order: order_l,
-                centroids: centroids_l,
-                boxes: boxes_l,
-            },
-            Items {
-                order: order_r,
-                centroids: centroids_r,
-                boxes: boxes_r,
-            },
-        )
-    }
-
-    fn range(&mut self, range: std::ops::Range<usize>) -> Items<'_> {
-        Items {
-            order: &mut self.order[range.clone()],
-            centroids: &mut self.centroids[range.clone()],
-            boxes: &mut self.boxes[range],
-        }
-    }
-
-    fn swap(&mut self, i: usize, j: usize) {
-        self.order.swap(i, j);
-        self.centroids.swap(i, j);
-        self.boxes.swap(i, j);
-    }
-}
-
-/// The tree over `items` (triangles `offset..offset + items.len()` of the final order),
-/// rearranging them; `bounds` is the box of their boxes and `centres` of their centroids.
-/// Node 0 is the root, children of an inner node are adjacent, and node indices are local
-/// to the returned list. Large subtrees build their halves on both cores.
-fn build_subtree(mut items: Items, offset: usize, bounds: Aabb, centres: Aabb) -> Vec<Node> {
-    if items.len() < PARALLEL_BUILD_MIN {
-        return build_sequential(items, offset, bounds, centres);
-    }
-    let Some(parts) = split(&mut items, &bounds, &centres) else {
-        return vec![Node {
-            bounds,
-            first: offset as u32,
-            count: items.len() as u32,
-        }];
-    };
-    let mid = parts.left_count;
-    let (left_items, right_items) = items.split_at(mid);
-    let (left, right) = rayon::join(
-        || build_subtree(left_items, offset, parts.left_box, parts.left_centres),
-        || {
-            build_subtree(
-                right_items,
-                offset + mid,
-                parts.right_box,
-                parts.right_centres,
-            )
-        },
-    );
-    // Root, the two child roots side by side, then the rest of each child's nodes.
-    let (left_count, right_count) = (left.len(), right.len());
-    let left_index = |k: u32| if k == 0 { 1 } else { k + 2 };
-    let right_index = |k: u32| {
-        if k == 0 {
-            2
-        } else {
-            k + left_count as u32 + 1
-        }
-    };
-    let remap = |node: &Node, index: &dyn Fn(u32) -> u32| {
-        let mut node = *node;
-        if node.count == 0 {
-            node.first = index(node.first);
-        }
-        node
-    };
-    let mut nodes = Vec::with_capacity(1 + left_count + right_count);
+    const CELLS: f64 = ((1u64 << 21) - 1) as f64;
+    let extent = centres.max - centres.min;
+    let scale = extent.map(|e| if e > 0.0 { CELLS / e } else { 0.0 });
+    let mut keyed: Vec<(u64, u32)> = centroids
+        .par_iter()
+        .enumerate()
+        .map(|(t, &c)| {
+            let cell = ((c - centres.min) * scale).clamp(DVec3::ZERO, DVec3::splat(CELLS));
+            let code = spread_bits(cell.x as u64) << 2
+                | spread_bits(cell.y as u64) << 1
+                | spread_bits(cell.z as u64);
+            (code, t as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    let order: Vec<u32> = keyed.iter().map(|&(_, t)| t).collect();
+    let codes: Vec<u64> = keyed.iter().map(|&(code, _)| code).collect();
+    drop(keyed);
+    // The nodes, top down: a node's children come after it.
+    let n = order.len();
+    let mut nodes = Vec::with_capacity(2 * n / LEAF_SIZE + 1);
     nodes.push(Node {
-        bounds,
-        first: 1,
-        count: 0,
-    });
-    nodes.push(remap(&left[0], &left_index));
-    nodes.push(remap(&right[0], &right_index));
-    nodes.extend(left[1..].iter().map(|n| remap(n, &left_index)));
-    nodes.extend(right[1..].iter().map(|n| remap(n, &right_index)));
-    nodes
-}
-
-/// [`build_subtree`] on one thread: nodes split with an explicit stack, children allocated in
-/// pairs.
-fn build_sequential(mut items: Items, offset: usize, bounds: Aabb, centres: Aabb) -> Vec<Node> {
-    let mut nodes = Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1);
-    nodes.push(Node {
-        bounds,
+        bounds: Aabb::EMPTY,
         first: 0,
-        count: items.len() as u32,
+        count: n as u32,
     });
-    // Nodes still to split, with the box of their centroids.
-    let mut stack = vec![(0usize, centres)];
-    while let Some((n, centres)) = stack.pop() {
-        let Node {
-            bounds,
-            first,
-            count,
-        } = nodes[n];
-        if (count as usize) <= LEAF_SIZE {
+    let mut stack = vec![0usize];
+    while let Some(k) = stack.pop() {
+        let Node { first, count, .. } = nodes[k];
+        if count as usize <= LEAF_SIZE {
             continue;
         }
-        let range = first as usize..(first + count) as usize;
-        let Some(parts) = split(&mut items.range(range.clone()), &bounds, &centres) else {
-            continue;
+        let (low, high) = (first as usize, (first + count) as usize);
+        let mid = if codes[low] == codes[high - 1] {
+            low + (high - low) / 2
+        } else {
+            // Every code of the range shares the bits above `bit`: those with it 0 come first.
+            let bit = 63 - (codes[low] ^ codes[high - 1]).leading_zeros();
+            low + codes[low..high].partition_point(|&c| (c >> bit) & 1 == 0)
         };
-        let left = range.start..range.start + parts.left_count;
-        let right = range.start + parts.left_count..range.end;
         let child = nodes.len();
-        for (part, b) in [(left, parts.left_box), (right, parts.right_box)] {
+        for (first, end) in [(low, mid), (mid, high)] {
             nodes.push(Node {
-                bounds: b,
-                first: part.start as u32,
-                count: part.len() as u32,
+                bounds: Aabb::EMPTY,
+                first: first as u32,
+                count: (end - first) as u32,
             });
         }
-        nodes[n].first = child as u32;
-        nodes[n].count = 0;
-        stack.push((child, parts.left_centres));
-        stack.push((child + 1, parts.right_centres));
+        nodes[k].first = child as u32;
+        nodes[k].count = 0;
+        stack.push(child);
+        stack.push(child + 1);
     }
-    // Leaves name their triangles by place in the whole order.
-    for node in &mut nodes {
-        if node.count > 0 {
-            node.first += offset as u32;
-        }
+    // Boxes: the leaves' from their triangles (on all cores), then bottom up.
+    let leaf_boxes: Vec<Aabb> = nodes
+        .par_iter()
+        .map(|node| {
+            let mut b = Aabb::EMPTY;
+            if node.count > 0 {
+                for &t in &order[node.first as usize..(node.first + node.count) as usize] {
+                    for &p in &corners[t as usize] {
+                        b.grow(p);
+                    }
+                }
+            }
+            b
+        })
+        .collect();
+    for k in (0..nodes.len()).rev() {
+        nodes[k].bounds = if nodes[k].count > 0 {
+            leaf_boxes[k]
+        } else {
+            let child = nodes[k].first as usize;
+            let mut b = nodes[child].bounds;
+            b.merge(&nodes[child + 1].bounds);
+            b
+        };
     }
-    nodes
-}
-
-/// A node's split: how many triangles go left (they come first), and the boxes of each
-/// part's triangle boxes and of its centroids.
-struct Parts {
-    left_count: usize,
-    left_box: Aabb,
-    right_box: Aabb,
-    left_centres: Aabb,
-    right_centres: Aabb,
-}
-
-/// Binned SAH split of `items` (whose triangles' boxes make `bounds`, their centroids
-/// `centres`) in place; None when keeping a leaf is cheaper (or all centroids coincide). The
-/// parts are the bins on either side of the best plane, so their boxes (of triangles and of
-/// centroids) are the unions of their bins' boxes, exact (min and max round nothing): no
-/// further pass over the triangles for them.
-fn split(items: &mut Items, bounds: &Aabb, centres: &Aabb) -> Option<Parts> {
-    let extent = centres.max - centres.min;
-    // Only the longest axis of the centroids is binned: a third of the build's work, and on
-    // a body mesh the trees answer queries as fast (benches/rig.rs). The tree's shape never
-    // changes an answer, only how many boxes a query opens.
-    let axis = extent.max_position();
-    if extent[axis] <= 0.0 {
-        return None;
-    }
-    let mut bin_boxes = [Aabb::EMPTY; BINS];
-    let mut bin_centres = [Aabb::EMPTY; BINS];
-    let mut bin_counts = [0usize; BINS];
-    let scale = BINS as f64 / extent[axis];
-    let low = centres.min[axis];
-    let bin_of = |c: DVec3| -> usize { (((c[axis] - low) * scale) as usize).min(BINS - 1) };
-    for (c, b) in items.centroids.iter().zip(items.boxes.iter()) {
-        let k = bin_of(*c);
-        bin_counts[k] += 1;
-        bin_boxes[k].merge(b);
-        bin_centres[k].grow(*c);
-    }
-    // Sweep from the right to know each suffix's boxes and count.
-    let mut right_box = [Aabb::EMPTY; BINS];
-    let mut right_centres = [Aabb::EMPTY; BINS];
-    let mut right_count = [0usize; BINS];
-    let (mut acc, mut acc_centres) = (Aabb::EMPTY, Aabb::EMPTY);
-    let mut n = 0;
-    for k in (1..BINS).rev() {
-        acc.merge(&bin_boxes[k]);
-        acc_centres.merge(&bin_centres[k]);
-        n += bin_counts[k];
-        right_box[k] = acc;
-        right_centres[k] = acc_centres;
-        right_count[k] = n;
-    }
-    // (cost, last bin on the left, left box, left centroid box)
-    let mut best: Option<(f64, usize, Aabb, Aabb)> = None;
-    let (mut acc, mut acc_centres) = (Aabb::EMPTY, Aabb::EMPTY);
-    let mut n = 0;
-    for k in 0..BINS - 1 {
-        acc.merge(&bin_boxes[k]);
-        acc_centres.merge(&bin_centres[k]);
-        n += bin_counts[k];
-        if n == 0 || right_count[k + 1] == 0 {
-            continue;
-        }
-        let cost =
-            acc.half_area() * n as f64 + right_box[k + 1].half_area() * right_count[k + 1] as f64;
-        if best.is_none_or(|(c, ..)| cost < c) {
-            best = Some((cost, k, acc, acc_centres));
-        }
-    }
-    let (cost, last_left, left_box, left_centres) = best?;
-    // A leaf costs (its triangles) × area; splitting costs a traversal step plus the children.
-    if items.len() <= 2 * LEAF_SIZE && cost >= bounds.half_area() * items.len() as f64 {
-        return None;
-    }
-    // By bin, so that each part is exactly the triangles whose boxes made its box; neither
-    // part is empty (the sweep skipped empty sides).
-    let mut left = 0;
-    for i in 0..items.len() {
-        if bin_of(items.centroids[i]) <= last_left {
-            items.swap(i, left);
-            left += 1;
-        }
-    }
-    Some(Parts {
-        left_count: left,
-        left_box,
-        right_box: right_box[last_left + 1],
-        left_centres,
-        right_centres: right_centres[last_left + 1],
-    })
+    (order, nodes)
 }
 
 /// The slab test's comparison `enter ≤ leave` is made as `enter ≤ fl(leave · WIDEN)`,
@@ -1256,9 +1094,8 @@ mod tests {
     }
 
     #[test]
-    fn tree_built_on_both_cores_agrees_with_brute_force() {
-        // 2·90·90 = 16 200 triangles: the top of the tree is built by the parallel path.
-        const { assert!(2 * 90 * 90 > PARALLEL_BUILD_MIN) };
+    fn a_large_tree_agrees_with_brute_force() {
+        // 2·90·90 = 16 200 triangles, sorted and boxed on all cores.
         tree_agrees_with_brute_force_on_a_sheet(91);
     }
 
