@@ -373,9 +373,9 @@ fn spread_bits(x: u64) -> u64 {
 /// It replaced a binned surface-area-heuristic build (12 bins along the longest axis, the
 /// halves of large nodes on both cores): its passes over every triangle at every level cost
 /// more than all the queries of a rig (at 137 234 vertices 875 M instructions against 588 M),
-/// and on the body meshes the sorted tree answers the queries for 13 % more (663 M) while it
-/// builds in 271 M (docs/speed.md). The tree's shape never changes an answer, only how many
-/// boxes a query opens.
+/// and on the body meshes the sorted tree answers the queries for 14 % more (673 M) while it
+/// builds in 268 M (BENCHMARKS.md, "Speed against Blender"). The tree's shape never changes
+/// an answer, only how many boxes a query opens.
 fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Node>) {
     let mut centres = Aabb::EMPTY;
     for &c in centroids {

@@ -31,9 +31,10 @@ const FACTOR_PAR: Par = Par::Seq;
 /// simplicial factorisation, which takes 7 instructions a multiply-add: the supernodal one,
 /// whose dense blocks run in faer's matrix kernels, does the --write in 1.62 G instructions
 /// instead of 1.88 G (factorisation 344 M -> 153 M). It changes the rounding of W (a sum
-/// taken in another order): at 34 310 vertices by at most 4.6e-15 (docs/speed.md). Below it
-/// faer's choice stands, so the course meshes and the default figure (at most 5 720 vertices,
-/// where the two are within 1 % of each other) keep every bit.
+/// taken in another order): at 34 310 vertices by at most 4.6e-15 (BENCHMARKS.md, "Speed
+/// against Blender"). Below it faer's choice stands, so the course meshes and the default
+/// figure (at most 5 720 vertices, where the two are within 1 % of each other) keep every
+/// bit; from about 87 000 vertices on faer chose the supernodal one itself.
 const SUPERNODAL_FROM: usize = 16_384;
 
 /// The lower triangle of L over the unknowns, by columns (= rows: it is symmetric), in faer's
