@@ -9,7 +9,9 @@
 //! `--visibility` for the visibility queries alone, one thread, every vertex against every
 //! bone: `--visibility --once` makes one pass, for `valgrind --tool=callgrind`;
 //! `--write-subdivided MESH.obj N OUT.obj` writes MESH with every triangle split into N² as an
-//! OBJ, to time `--write` on).
+//! OBJ, to time `--write` on; `--split MESH.obj MOTION.bvh [RUNS]` the `--write` row, with its
+//! split and the graph's time beside the visibility, for any mesh, e.g. the subdivided figures
+//! of scripts/blender_compare.py).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
