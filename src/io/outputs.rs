@@ -10,10 +10,10 @@ use crate::model::motion::Bvh;
 use rayon::prelude::*;
 
 use crate::error::{describe_io, Error};
-use crate::io::numfmt::push_f64;
+use crate::io::numfmt::{push_f64, push_spaced_f64s};
 use crate::io::obj::write_obj_text;
 use crate::model::mesh::ObjMesh;
-use crate::rig::{BoneSets, Rig};
+use crate::rig::{BeforeWeights, BoneSets, Laplacian, Rig};
 
 /// The names of the §5 files, in the order they are written and listed.
 pub const OUTPUT_FILES: [&str; 7] = [
@@ -213,36 +213,53 @@ impl Drop for Pending {
 type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
 
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
-/// W.out (~700 MB) never has to be in memory at once.
+/// W.out (~700 MB) never has to be in memory at once. A batch of chunks is written while the
+/// next one is formatted (the writes of W.out at 137 000 vertices, 78 MB, no longer leave a
+/// core idle), and the two batches' buffers take turns, so the pages they touch are reused.
 fn write_rows(file: &mut std::fs::File, count: usize, row: RowWriter) -> std::io::Result<()> {
     // Small enough that person-small's W.out (3561 rows, the longest file by far) is 14
     // pieces for the two cores to share while the other files are laid out: with 2048 rows
     // it was two unequal halves and one core waited on the other.
     const CHUNK: usize = 256;
-    const BATCH: usize = 512 * CHUNK;
-    let mut batch_start = 0;
-    while batch_start < count {
-        let batch_end = (batch_start + BATCH).min(count);
-        let chunks: Vec<String> = (batch_start..batch_end)
-            .into_par_iter()
-            .step_by(CHUNK)
-            .map(|first| {
-                // Sized from the chunk's first row: growing by doubling copied each chunk
-                // several times and touched fresh pages each time.
-                let last = (first + CHUNK).min(batch_end);
-                let mut text = String::new();
-                row(first, &mut text);
-                text.reserve((text.len() + text.len() / 4 + 16) * (last - first));
-                for i in first + 1..last {
-                    row(i, &mut text);
+    const BATCH: usize = 64 * CHUNK;
+    let format = |start: usize, chunks: &mut Vec<String>| {
+        let end = (start + BATCH).min(count);
+        chunks.resize_with((end - start).div_ceil(CHUNK), String::new);
+        chunks.par_iter_mut().enumerate().for_each(|(k, text)| {
+            let first = start + k * CHUNK;
+            let last = (first + CHUNK).min(end);
+            text.clear();
+            row(first, text);
+            // Sized from the chunk's first row: growing by doubling copied each chunk
+            // several times and touched fresh pages each time.
+            text.reserve((text.len() + text.len() / 4 + 16) * (last - first - 1));
+            for i in first + 1..last {
+                row(i, text);
+            }
+        });
+    };
+    let mut ready = Vec::new();
+    let mut spare = Vec::new();
+    format(0, &mut ready);
+    let mut start = 0;
+    while start < count {
+        let next = start + BATCH;
+        let (written, ()) = rayon::join(
+            || -> std::io::Result<()> {
+                for chunk in &ready {
+                    file.write_all(chunk.as_bytes())?;
                 }
-                text
-            })
-            .collect();
-        for chunk in chunks {
-            file.write_all(chunk.as_bytes())?;
-        }
-        batch_start = batch_end;
+                Ok(())
+            },
+            || {
+                if next < count {
+                    format(next, &mut spare);
+                }
+            },
+        );
+        written?;
+        std::mem::swap(&mut ready, &mut spare);
+        start = next;
     }
     Ok(())
 }
@@ -263,17 +280,17 @@ fn bone_row(sets: &BoneSets, i: usize, out: &mut String) {
 }
 
 /// `h.out` row: `i h_i` (`inf` for a vertex on a bone).
-fn heat_row(rig: &Rig, i: usize, out: &mut String) {
+fn heat_row(heat: &[f64], i: usize, out: &mut String) {
     push_index(out, i + 1);
     out.push(' ');
-    push_f64(out, rig.heat[i]);
+    push_f64(out, heat[i]);
     out.push('\n');
 }
 
 /// `L.out` row: `i (k,v) (k,v) …`, the nonzeros of row i, columns from 1, ascending.
-fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
+fn laplacian_row(laplacian: &Laplacian, i: usize, out: &mut String) {
     push_index(out, i + 1);
-    for (k, v) in rig.laplacian.row(i) {
+    for (k, v) in laplacian.row(i) {
         out.push_str(" (");
         push_index(out, k as usize + 1);
         out.push(',');
@@ -286,10 +303,7 @@ fn laplacian_row(rig: &Rig, i: usize, out: &mut String) {
 /// `W.out` row: `i w_i1 … w_iB`.
 fn weight_row(rig: &Rig, i: usize, out: &mut String) {
     push_index(out, i + 1);
-    for j in 0..rig.bone_count {
-        out.push(' ');
-        push_f64(out, rig.weight(i, j));
-    }
+    push_spaced_f64s(out, (0..rig.bone_count).map(|j| rig.weight(i, j)));
     out.push('\n');
 }
 
@@ -302,9 +316,11 @@ pub fn write_outputs(
     bvh: &Bvh,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    let (mesh_file, motion_file) =
-        rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh));
-    finish_files(dir, mesh_file, motion_file, rig)
+    let ((mesh_file, motion_file), rig_files) = rayon::join(
+        || rayon::join(|| fill_mesh_file(dir, mesh), || fill_motion_file(dir, bvh)),
+        || fill_rig_files(dir, &rig.before_weights()),
+    );
+    finish_files(dir, mesh_file, motion_file, rig_files, rig)
 }
 
 /// `meshout.obj` in its temporary file, waiting for [`commit_in_order`]. It depends on the
@@ -323,42 +339,42 @@ pub fn fill_motion_file(dir: &Path, bvh: &Bvh) -> Result<Pending, Error> {
     })
 }
 
-/// The five files of the rig (S, C, h, L, W) filled, and all seven renamed over their
-/// targets in order; returns their paths. The files are laid out at once on all cores, so
-/// that one file's system calls overlap the others' formatting, and the six before W.out are
-/// renamed while W.out, by far the longest, is still being laid out: on ext4 a rename over
-/// an existing file writes the new one back and frees the old one, 8–12 ms for the seven
-/// here. The order of [`commit_in_order`] holds: W.out is renamed only after the six before
-/// it, and not at all if one of them failed.
+/// `S.out`, `C.out`, `h.out` and `L.out` in their temporary files, laid out at once on all
+/// cores. They need the rig without its weights, so `--write` fills them beside the
+/// factorisation ([`crate::rig::rig_beside`]).
+pub fn fill_rig_files(dir: &Path, rig: &BeforeWeights<'_>) -> Vec<Result<Pending, Error>> {
+    let v = rig.vertex_count;
+    let rows: [RowWriter; 4] = [
+        &|i, out| bone_row(rig.closest, i, out),
+        &|i, out| bone_row(rig.visible, i, out),
+        &|i, out| heat_row(rig.heat, i, out),
+        &|i, out| laplacian_row(rig.laplacian, i, out),
+    ];
+    rows.par_iter()
+        .enumerate()
+        .map(|(k, row)| Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row)))
+        .collect()
+}
+
+/// W.out filled, and all seven files renamed over their targets in order; returns their
+/// paths. The six before W.out are renamed while W.out, by far the longest, is still being
+/// laid out: on ext4 a rename over an existing file writes the new one back and frees the
+/// old one. The order of [`commit_in_order`] holds: W.out is renamed only after the six
+/// before it, and not at all if one of them failed.
 pub fn finish_files(
     dir: &Path,
     mesh_file: Result<Pending, Error>,
     motion_file: Result<Pending, Error>,
+    rig_files: Vec<Result<Pending, Error>>,
     rig: &Rig,
 ) -> Result<Vec<PathBuf>, Error> {
-    let v = rig.vertex_count;
-    let rows: [RowWriter; 4] = [
-        &|i, out| bone_row(&rig.closest, i, out),
-        &|i, out| bone_row(&rig.visible, i, out),
-        &|i, out| heat_row(rig, i, out),
-        &|i, out| laplacian_row(rig, i, out),
-    ];
     let (weights_file, earlier) = rayon::join(
         || {
             Pending::fill(&dir.join(OUTPUT_FILES[6]), |f| {
-                write_rows(f, v, &|i, out| weight_row(rig, i, out))
+                write_rows(f, rig.vertex_count, &|i, out| weight_row(rig, i, out))
             })
         },
-        || {
-            let files: Vec<Result<Pending, Error>> = rows
-                .par_iter()
-                .enumerate()
-                .map(|(k, row)| {
-                    Pending::fill(&dir.join(OUTPUT_FILES[2 + k]), |f| write_rows(f, v, *row))
-                })
-                .collect();
-            commit_in_order(mesh_file, motion_file, files)
-        },
+        || commit_in_order(mesh_file, motion_file, rig_files),
     );
     let mut paths = earlier?;
     let weights_file = weights_file?;
