@@ -21,6 +21,15 @@ const RADIUS: f64 = 25.0;
 /// The default figure's motion with the root's Xposition and Zposition carried once round a
 /// circle over the clip (so that it loops without a jump).
 fn circling_motion(dir: &Path) -> String {
+    moved_motion(dir, "circling.bvh", |t| {
+        let angle = std::f64::consts::TAU * t;
+        (RADIUS * angle.cos(), RADIUS * angle.sin())
+    })
+}
+
+/// The default figure's motion with `path(t)` (t from 0 to 1 over the clip) added to the
+/// root's Xposition and Zposition, written into `dir` as `name`.
+fn moved_motion(dir: &Path, name: &str, path: impl Fn(f64) -> (f64, f64)) -> String {
     let text = std::fs::read_to_string(FIGURE_MOTION).expect("the default motion is readable");
     let (head, rows) = text
         .split_once("Frame Time:")
@@ -34,15 +43,15 @@ fn circling_motion(dir: &Path) -> String {
             .split_whitespace()
             .map(|v| v.parse().expect("a number"))
             .collect();
-        let angle = std::f64::consts::TAU * f as f64 / n as f64;
+        let (dx, dz) = path(f as f64 / n as f64);
         // The root's channels come first: Xposition Yposition Zposition …
-        values[0] += RADIUS * angle.cos();
-        values[2] += RADIUS * angle.sin();
+        values[0] += dx;
+        values[2] += dz;
         let row: Vec<String> = values.iter().map(|v| v.to_string()).collect();
         out.push_str(&row.join(" "));
         out.push('\n');
     }
-    let path = dir.join("circling.bvh");
+    let path = dir.join(name);
     std::fs::write(&path, out).expect("write the test motion");
     path.to_str().expect("UTF-8 path").to_string()
 }
@@ -144,6 +153,15 @@ fn f_keeps_the_figure_in_the_middle_at_one_size_and_s_returns_to_the_fixed_camer
         fixed_right - fixed_left
     );
 
+    let middle = start.width as f64 * 0.5;
+    for &(frame, _, (_, centre)) in &stops {
+        assert!(
+            (centre - middle).abs() < 0.1 * start.width as f64,
+            "frame {frame}: following, the figure is drawn in the middle of the picture: its \
+             centre at x = {centre:.0}, the middle at {middle:.0}"
+        );
+    }
+
     // While following, the camera keys act as usual (→ moves the figure left); s returns to
     // the rest pose and the fixed initial camera.
     viewer.key("P", 1);
@@ -170,6 +188,45 @@ fn f_keeps_the_figure_in_the_middle_at_one_size_and_s_returns_to_the_fixed_camer
         viewer.title()
     );
 
+    let (status, stderr) = viewer.quit();
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages:\n{stderr}"
+    );
+    assert_eq!(
+        status.code(),
+        Some(0),
+        "q exits with status 0; stderr:\n{stderr}"
+    );
+}
+
+/// A figure walking diagonally away from the camera's side: the initial camera offsets its eye
+/// sideways to give the poses equal margins, so the middle of the motion is not drawn in the
+/// middle of the picture; following puts the figure there all the same.
+#[test]
+fn f_brings_a_figure_on_a_diagonal_path_into_the_middle_of_the_picture() {
+    let dir = scratch_dir("window-follow-diagonal");
+    let motion = moved_motion(&dir, "diagonal.bvh", |t| (60.0 * t, -30.0 * t));
+    let display = Display::start(600);
+    let viewer = Viewer::start(&display, &[FIGURE_MESH, &motion]);
+    let fixed = viewer.settled();
+    viewer.key("f", 1);
+    viewer.title_with("follow");
+    let followed = viewer.settled();
+    let middle = fixed.width as f64 * 0.5;
+    let (_, fixed_centre) = height_and_centre(&fixed, "fixed camera");
+    let (_, followed_centre) = height_and_centre(&followed, "following");
+    assert!(
+        (fixed_centre - middle).abs() > 0.2 * fixed.width as f64,
+        "the rest pose is at one end of the path, away from the middle with the fixed camera: \
+         centre at x = {fixed_centre:.0} of {}",
+        fixed.width
+    );
+    assert!(
+        (followed_centre - middle).abs() < 0.05 * fixed.width as f64,
+        "following, the figure is drawn in the middle of the picture: its centre at x = \
+         {followed_centre:.0}, the middle at {middle:.0}"
+    );
     let (status, stderr) = viewer.quit();
     assert!(
         !stderr.contains("validation"),

@@ -203,6 +203,14 @@ impl Camera {
         (size.x * aspect).max(size.y) * 0.5
     }
 
+    /// The point seen in the middle of the picture at the target's depth: the target moved by
+    /// the sideways offset that `framing` gives the eye for equal margins (the target itself
+    /// when there is none).
+    pub fn view_centre(&self) -> DVec3 {
+        let forward = self.orientation * DVec3::NEG_Z;
+        self.eye + forward * (self.target - self.eye).dot(forward)
+    }
+
     /// World → camera.
     pub fn view(&self) -> DMat4 {
         (DMat4::from_translation(self.eye) * DMat4::from_quat(self.orientation)).inverse()

@@ -1,7 +1,8 @@
 //! The camera that follows the figure (SPEC §6, last bullet; key `f`): the initial view's
 //! direction and distance, translated with the root's horizontal motion (horizontal: at right
 //! angles to the figure's up), so that a figure running across a long motion stays in the
-//! middle of the picture and keeps its size.
+//! middle of the picture (the root where the middle of the initial picture is seen,
+//! `Camera::view_centre`) and keeps its size.
 //!
 //! Smoothing: the root's horizontal position is averaged over a window of motion frames
 //! centred on the frame shown, [`WINDOW_SECONDS`] wide (shortened symmetrically near the ends
@@ -32,9 +33,9 @@ fn horizontal(p: DVec3, up: DVec3) -> DVec3 {
 }
 
 impl FollowPath {
-    /// The path that keeps the root of `bvh`'s first skeleton where the initial camera's
-    /// `target` (the middle of the whole motion) is seen, horizontally; `up` is the figure's
-    /// up (a unit vector).
+    /// The path that keeps the root of `bvh`'s first skeleton where `target` is seen,
+    /// horizontally (the viewer gives the point in the middle of the initial picture, at the
+    /// depth of the middle of the whole motion); `up` is the figure's up (a unit vector).
     pub fn new(bvh: &Bvh, up: DVec3, target: DVec3) -> FollowPath {
         let root = |values: Option<&[f64]>| -> DVec3 {
             world_transforms(bvh, values)
@@ -86,7 +87,65 @@ fn centred_average(values: &[DVec3], half: usize) -> Vec<DVec3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::app::camera::{Bounds, Camera};
     use std::path::Path;
+
+    /// A root walking diagonally, 1 along x and 0.5 along z a frame, for 40 frames.
+    fn diagonal_walk() -> Bvh {
+        let mut text = String::from(
+            "HIERARCHY\nROOT Hips\n{\nOFFSET 0 8 0\nCHANNELS 3 Xposition Yposition Zposition\n\
+             End Site\n{\nOFFSET 0 7 0\n}\n}\nMOTION\nFrames: 40\nFrame Time: 0.1\n",
+        );
+        for f in 0..40 {
+            text.push_str(&format!("{f} 0 {}\n", f as f64 * 0.5));
+        }
+        crate::io::bvh::parse_bvh(Path::new("diagonal.bvh"), &text).expect("a valid walk")
+    }
+
+    fn root_at(bvh: &Bvh, frame: usize) -> DVec3 {
+        world_transforms(bvh, Some(bvh.frame(frame)))[0]
+            .w_axis
+            .truncate()
+    }
+
+    /// Where `p` is drawn: x and y from -1 to 1 across the picture.
+    fn in_picture(camera: &Camera, p: DVec3) -> DVec3 {
+        let clip = camera.view_projection(800, 600).as_dmat4() * p.extend(1.0);
+        (clip / clip.w).truncate()
+    }
+
+    #[test]
+    fn the_followed_root_is_in_the_middle_of_the_picture_when_the_framing_offsets_the_eye() {
+        let bvh = diagonal_walk();
+        // The figure 3 wide and 15 tall round its root at every frame, framed as §6 frames it.
+        let poses: Vec<Bounds> = (0..40)
+            .map(|f| {
+                let root = root_at(&bvh, f);
+                Bounds {
+                    min: root + DVec3::new(-1.5, -8.0, -1.0),
+                    max: root + DVec3::new(1.5, 7.0, 1.0),
+                }
+            })
+            .collect();
+        let camera = Camera::framing(&poses, DVec3::Y, 800.0 / 600.0);
+        let target = in_picture(&camera, camera.target);
+        assert!(
+            target.x.abs() > 0.02,
+            "the diagonal path makes the framing offset the eye sideways (else this test shows \
+             nothing): the target is drawn at x = {}",
+            target.x
+        );
+        let path = FollowPath::new(&bvh, DVec3::Y, camera.view_centre());
+        for f in 0..40 {
+            let followed = camera.shifted(path.offset(Some(f)));
+            let root = in_picture(&followed, root_at(&bvh, f));
+            assert!(
+                root.x.abs() < 1e-4,
+                "frame {f}: following, the root is drawn in the middle of the picture, at x = {}",
+                root.x
+            );
+        }
+    }
 
     /// A root that moves 1 along x per frame while swaying ±0.5 along z every other frame,
     /// and bobbing along y (the up).

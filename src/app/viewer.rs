@@ -167,8 +167,9 @@ fn run(
         View::Weights { bone } => bone,
         View::Figure | View::Visibility => 0,
     };
-    // The initial camera's up is the figure's (§6).
-    let follow_path = FollowPath::new(&scene.bvh, camera.up, camera.target);
+    // The initial camera's up is the figure's (§6); the root is followed into the middle of
+    // the picture.
+    let follow_path = FollowPath::new(&scene.bvh, camera.up, camera.view_centre());
     let playback = if bench.is_some() {
         Playback::Playing {
             first: 0,
