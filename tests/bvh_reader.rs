@@ -191,15 +191,8 @@ fn figure_bones_are_numbered_as_the_spec_says() {
             bone.tail
         );
     }
-    let zero_offsets = links
-        .iter()
-        .filter(|&&(_, c)| nodes[c].offset == DVec3::ZERO)
-        .count();
-    let zero_length = skeleton.bones.iter().filter(|b| b.head == b.tail).count();
-    assert_eq!(
-        zero_length, zero_offsets,
-        "a zero-length bone for each OFFSET 0 0 0, each still a bone"
-    );
+    // The figure has no OFFSET 0 0 0: a zero-length bone is tested in degenerate_meshes.rs
+    // (a_zero_length_bone_is_a_point_and_rigs_to_finite_weights).
 }
 
 #[test]

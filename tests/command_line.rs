@@ -2,8 +2,12 @@
 //! mistake, options that do not apply refused, and a missing display said in the user's words
 //! before anything is rigged. Runs on the project's own default figure.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
+
+use common::one_line_failure;
 
 const BINARY: &str = env!("CARGO_BIN_EXE_personviewer");
 const MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
@@ -19,32 +23,6 @@ fn run(args: &[&str], env: &[(&str, Option<&str>)]) -> Output {
         };
     }
     command.output().expect("run personviewer")
-}
-
-/// Exit status 2, nothing on stdout, exactly one line on stderr; returns that line.
-fn one_line_failure(output: &Output, what: &str) -> String {
-    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
-    assert_eq!(
-        output.status.code(),
-        Some(2),
-        "{what}: exit status 2 expected, got {:?} (stderr: {stderr})",
-        output.status
-    );
-    assert!(
-        output.stdout.is_empty(),
-        "{what}: nothing on stdout expected, got {}",
-        String::from_utf8_lossy(&output.stdout)
-    );
-    assert_eq!(
-        stderr.lines().count(),
-        1,
-        "{what}: one line on stderr expected, got:\n{stderr}"
-    );
-    assert!(
-        stderr.starts_with("personviewer: "),
-        "{what}: the line starts with 'personviewer: ', got {stderr}"
-    );
-    stderr.trim_end().to_string()
 }
 
 #[test]

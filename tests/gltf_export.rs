@@ -633,52 +633,38 @@ fn run(args: &[&str], dir: &Path) -> std::process::Output {
 }
 
 fn one_error_line(output: &std::process::Output, what: &str, expected: &str) {
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(
-        output.status.code(),
-        Some(2),
-        "{what}: exit status 2, stderr: {stderr}"
-    );
-    assert_eq!(
-        stderr.lines().count(),
-        1,
-        "{what}: one line on stderr, got: {stderr}"
-    );
+    let line = common::one_line_failure(output, what);
     assert!(
-        stderr.starts_with("personviewer: ") && stderr.contains(expected),
-        "{what}: the line should say '{expected}', got: {stderr}"
+        line.contains(expected),
+        "{what}: the line should say '{expected}', got: {line}"
     );
-    assert!(output.stdout.is_empty(), "{what}: nothing on stdout");
 }
 
 #[test]
 fn written_paths_are_listed_and_quiet_lists_nothing() {
     let dir = TempDir::new("gltf-listing");
-    let out = run(&["--gltf", "fig.glb"], &dir.0);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let listed = |args: &[&str]| -> String {
+        let out = run(args, &dir.0);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
     assert_eq!(
-        String::from_utf8_lossy(&out.stdout),
+        listed(&["--gltf", "fig.glb"]),
         "fig.glb\n",
         "the GLB listed"
     );
-    let out = run(&["--gltf", "fig.gltf"], &dir.0);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(
-        String::from_utf8_lossy(&out.stdout),
+        listed(&["--gltf", "fig.gltf"]),
         "fig.bin\nfig.gltf\n",
         "both files listed"
     );
-    let out = run(&["--gltf", "quiet.glb", "--quiet"], &dir.0);
-    assert!(
-        out.status.success() && out.stdout.is_empty(),
+    assert_eq!(
+        listed(&["--gltf", "quiet.glb", "--quiet"]),
+        "",
         "--quiet prints nothing"
     );
     assert_eq!(
@@ -766,7 +752,9 @@ fn a_gltf_names_its_bin_by_an_escaped_relative_uri() {
     let played = play(&read_back(&file));
     assert_eq!(
         played.positions.len(),
-        figure().mesh.vertex_count(),
+        personviewer::io::obj::read_obj(Path::new(FIGURE_MESH))
+            .expect("the figure reads")
+            .vertex_count(),
         "the buffer reads back"
     );
 }

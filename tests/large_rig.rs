@@ -3,76 +3,19 @@
 //! and W satisfies (L + Δ(h)) W = Δ(h) C for every vertex off the bones, also when vertices
 //! lie on a bone (h = ∞: their rows are fixed and the pattern is redone without them).
 
-use glam::DVec3;
+mod limb;
+
+use limb::{cylinder, limb_bvh};
 use personviewer::io::bvh::parse_bvh;
 use personviewer::io::obj::parse_obj;
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::{rig, Rig};
 use std::path::Path;
 
-/// Two collinear bones along +y, from y = 0.5 to 2 and from 2 to 3.5.
-const LIMB_BVH: &str = "HIERARCHY
-ROOT Upper
-{
-  OFFSET 0 0.5 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT Lower
-  {
-    OFFSET 0 1.5 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 1.5 0
-    }
-  }
-}
-MOTION
-Frames: 1
-Frame Time: 0.1
-0 0 0 0 0 0 0 0 0
-";
-
-/// A cylinder of radius 0.5 along y from 0 to 4 around the bones, `rings` × `segments`
-/// vertices in quads, closed by a fan at each end; the vertices numbered in `on_bone` are
-/// moved onto the bones' axis (h = ∞ there).
-fn cylinder(rings: usize, segments: usize, on_bone: &[usize]) -> String {
-    let mut text = String::new();
-    for r in 0..rings {
-        let y = 4.0 * r as f64 / (rings - 1) as f64;
-        for s in 0..segments {
-            let angle = std::f64::consts::TAU * s as f64 / segments as f64;
-            let v = r * segments + s;
-            let p = if on_bone.contains(&v) {
-                DVec3::new(0.0, y.clamp(0.6, 3.4), 0.0)
-            } else {
-                DVec3::new(0.5 * angle.cos(), y, 0.5 * angle.sin())
-            };
-            text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
-        }
-    }
-    let (bottom, top) = (rings * segments + 1, rings * segments + 2);
-    text.push_str("v 0 0 0\nv 0 4 0\n");
-    let at = |r: usize, s: usize| r * segments + s % segments + 1;
-    for r in 0..rings - 1 {
-        for s in 0..segments {
-            let (a, b, c, d) = (at(r, s), at(r, s + 1), at(r + 1, s + 1), at(r + 1, s));
-            text.push_str(&format!("f {a} {d} {c} {b}\n"));
-        }
-    }
-    for s in 0..segments {
-        text.push_str(&format!("f {bottom} {} {}\n", at(0, s), at(0, s + 1)));
-        text.push_str(&format!(
-            "f {top} {} {}\n",
-            at(rings - 1, s + 1),
-            at(rings - 1, s)
-        ));
-    }
-    text
-}
-
 fn rig_of(text: &str) -> Rig {
     let mesh = parse_obj(Path::new("cylinder.obj"), text).expect("the cylinder reads");
-    let bvh = parse_bvh(Path::new("limb.bvh"), LIMB_BVH).expect("the limb reads");
+    let bvh = parse_bvh(Path::new("limb.bvh"), &limb_bvh(&["0 0 0 0 0 0 0 0 0"]))
+        .expect("the limb reads");
     rig(&mesh, &Skeleton::new(&bvh), &mut |_| {}).expect("the cylinder rigs")
 }
 

@@ -7,10 +7,13 @@
 //!   narrows the elbow;
 //! - weighted entirely to one bone, the mesh moves exactly with that bone under all three.
 
+mod limb;
+
 use std::path::Path;
 use std::sync::OnceLock;
 
 use glam::{DMat4, DVec3};
+use limb::{cylinder, limb_bvh, RADIUS};
 use personviewer::io::bvh::parse_bvh;
 use personviewer::io::obj::parse_obj;
 use personviewer::model::mesh::ObjMesh;
@@ -20,82 +23,23 @@ use personviewer::rig::rig;
 use personviewer::skinning::Vertex;
 use personviewer::skinning::{SkinMethod, Skinning};
 
-const RADIUS: f64 = 0.5;
-const LENGTH: f64 = 4.0;
-/// Rings along the cylinder (ring k at y = k · LENGTH / RINGS), and vertices per ring.
+/// Ring intervals along the cylinder (ring k at y = k · LENGTH / RINGS, k = 0..=RINGS), and
+/// vertices per ring.
 const RINGS: usize = 40;
 const SEGMENTS: usize = 32;
 
-/// Two collinear bones along +y inside the cylinder: bone 1 from y = 0.5 to the joint at
-/// y = 2 (moves with the root), bone 2 from the joint to y = 3.5 (moves with the joint).
-/// Frames: 0 rest, 1 the joint twisted 180° about y, 2 the joint bent 90° about z, 3 a general
-/// pose (root moved and turned, joint turned about all three axes).
-const LIMB_BVH: &str = "HIERARCHY
-ROOT Upper
-{
-  OFFSET 0 0.5 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT Lower
-  {
-    OFFSET 0 1.5 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 1.5 0
-    }
-  }
-}
-MOTION
-Frames: 4
-Frame Time: 0.1
-0 0 0 0 0 0 0 0 0
-0 0 0 0 0 0 0 0 180
-0 0 0 0 0 0 90 0 0
-1 -2 3 30 -40 50 20 -35 60
-";
+/// The limb's motion (tests/limb): 0 rest, 1 the joint twisted 180° about y, 2 the joint bent
+/// 90° about z, 3 a general pose (root moved and turned, joint turned about all three axes).
+const FRAMES: [&str; 4] = [
+    "0 0 0 0 0 0 0 0 0",
+    "0 0 0 0 0 0 0 0 180",
+    "0 0 0 0 0 0 90 0 0",
+    "1 -2 3 30 -40 50 20 -35 60",
+];
 
 const TWIST: usize = 1;
 const BEND: usize = 2;
 const GENERAL: usize = 3;
-
-/// The capped cylinder as OBJ text: ring vertices first (ring after ring), then the two cap
-/// centres; quads along the side, triangle fans on the caps, all facing outwards.
-fn cylinder_obj() -> String {
-    let mut text = String::new();
-    for k in 0..=RINGS {
-        let y = k as f64 * LENGTH / RINGS as f64;
-        for s in 0..SEGMENTS {
-            let angle = std::f64::consts::TAU * s as f64 / SEGMENTS as f64;
-            text += &format!(
-                "v {} {} {}\n",
-                RADIUS * angle.cos(),
-                y,
-                RADIUS * angle.sin()
-            );
-        }
-    }
-    let bottom = (RINGS + 1) * SEGMENTS + 1;
-    let top = bottom + 1;
-    text += &format!("v 0 0 0\nv 0 {LENGTH} 0\n");
-    let index = |k: usize, s: usize| k * SEGMENTS + s % SEGMENTS + 1;
-    for k in 0..RINGS {
-        for s in 0..SEGMENTS {
-            // Counter-clockwise seen from outside: angle grows from +x towards +z.
-            text += &format!(
-                "f {} {} {} {}\n",
-                index(k, s),
-                index(k + 1, s),
-                index(k + 1, s + 1),
-                index(k, s + 1)
-            );
-        }
-    }
-    for s in 0..SEGMENTS {
-        text += &format!("f {} {} {}\n", bottom, index(0, s), index(0, s + 1));
-        text += &format!("f {} {} {}\n", top, index(RINGS, s + 1), index(RINGS, s));
-    }
-    text
-}
 
 struct Limb {
     mesh: ObjMesh,
@@ -108,9 +52,13 @@ struct Limb {
 fn limb() -> &'static Limb {
     static LIMB: OnceLock<Limb> = OnceLock::new();
     LIMB.get_or_init(|| {
-        let mesh =
-            parse_obj(Path::new("cylinder.obj"), &cylinder_obj()).expect("the cylinder parses");
-        let bvh = parse_bvh(Path::new("limb.bvh"), LIMB_BVH).expect("the limb skeleton parses");
+        let mesh = parse_obj(
+            Path::new("cylinder.obj"),
+            &cylinder(RINGS + 1, SEGMENTS, &[]),
+        )
+        .expect("the cylinder parses");
+        let bvh =
+            parse_bvh(Path::new("limb.bvh"), &limb_bvh(&FRAMES)).expect("the limb skeleton parses");
         let skeleton = Skeleton::new(&bvh);
         assert_eq!(skeleton.bones.len(), 2, "the limb has two bones");
         let rig = rig(&mesh, &skeleton, &mut |_| {}).expect("the cylinder rigs");

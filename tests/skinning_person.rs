@@ -3,6 +3,7 @@
 //! the render path (f32) against the f64 path for all three methods, and the rest pose against
 //! the input mesh (the checks: tests/skinning_check; person-small: tests/course/skinning.rs).
 
+mod common;
 mod skinning_check;
 
 use std::path::Path;

@@ -161,6 +161,28 @@ fn weights_pictures_follow_the_motion_with_frames_skin_and_size() {
     let second = Picture::read(&dir.join("weights-60.png"));
     assert_eq!((first.width, first.height), (400, 300), "--size is kept");
     assert!(first != second, "frames 0 and 60 are different poses");
+    // --skin is applied: frame 60 under linear blend skinning is another picture.
+    let linear = dir.join("weights-linear-60.png");
+    picture::run_ok(&[
+        FIGURE_MESH,
+        FIGURE_MOTION,
+        "--render",
+        linear.to_str().expect("UTF-8 path"),
+        "--show",
+        "weights",
+        "--bone",
+        "LeftHand",
+        "--frame",
+        "60",
+        "--skin",
+        "linear",
+        "--size",
+        "400x300",
+    ]);
+    assert!(
+        Picture::read(&linear) != second,
+        "frame 60 with --skin dq differs from --skin linear"
+    );
     let bar = ColourBar::layout((400, 300)).expect("room for a bar");
     for picture in [&first, &second] {
         assert_eq!(

@@ -188,16 +188,7 @@ fn f_keeps_the_figure_in_the_middle_at_one_size_and_s_returns_to_the_fixed_camer
         viewer.title()
     );
 
-    let (status, stderr) = viewer.quit();
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
-    );
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "q exits with status 0; stderr:\n{stderr}"
-    );
+    viewer.quit_cleanly();
 }
 
 /// A figure walking diagonally away from the camera's side: the initial camera offsets its eye
@@ -227,14 +218,5 @@ fn f_brings_a_figure_on_a_diagonal_path_into_the_middle_of_the_picture() {
         "following, the figure is drawn in the middle of the picture: its centre at x = \
          {followed_centre:.0}, the middle at {middle:.0}"
     );
-    let (status, stderr) = viewer.quit();
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
-    );
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "q exits with status 0; stderr:\n{stderr}"
-    );
+    viewer.quit_cleanly();
 }

@@ -10,27 +10,9 @@ mod picture;
 mod xvfb;
 
 use std::path::Path;
-use std::time::Duration;
 
 use common::{TempDir, CORPUS};
 use xvfb::{Display, Viewer};
-
-/// Checks the viewer is still running, then quits it with q: status 0 (3 would be a
-/// validation error); returns its stderr.
-fn still_running_then_q(mut viewer: Viewer, what: &str) -> String {
-    std::thread::sleep(Duration::from_millis(500));
-    assert!(
-        viewer.is_running(),
-        "{what}: the viewer must keep running after g"
-    );
-    let (status, stderr) = viewer.quit();
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "{what}: q exits with status 0, without a validation error; stderr:\n{stderr}"
-    );
-    stderr
-}
 
 #[test]
 fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
@@ -48,7 +30,7 @@ fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
     viewer.key("g", 1);
     let written = format!("{out_dir}/ok.glb");
     viewer.wait_for_stdout(&written);
-    still_running_then_q(viewer, "after a written glTF");
+    viewer.keeps_running_then_quits("after a written glTF");
     assert_eq!(
         out.entries(),
         ["ok.glb"],
@@ -66,15 +48,11 @@ fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
     viewer.wait_for_stderr(
         "personviewer: missing/dir/ok.glb: cannot write: directory missing/dir does not exist",
     );
-    let stderr = still_running_then_q(viewer, "after a failed glTF");
-    let errors: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.contains("cannot write"))
-        .collect();
+    let stderr = viewer.keeps_running_then_quits("after a failed glTF");
     assert_eq!(
-        errors.len(),
-        1,
-        "one line for the failed write, found:\n{stderr}"
+        stderr,
+        "personviewer: missing/dir/ok.glb: cannot write: directory missing/dir does not exist",
+        "one line on stderr, for the failed write"
     );
     assert!(
         !corpus.join("missing").exists(),

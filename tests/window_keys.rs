@@ -300,14 +300,5 @@ fn the_window_obeys_the_keys_of_section_6() {
     );
 
     // q: exit status 0, and no validation error all along (teardown included).
-    let (status, stderr) = viewer.quit();
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
-    );
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "q exits with status 0; stderr:\n{stderr}"
-    );
+    viewer.quit_cleanly();
 }

@@ -4,12 +4,14 @@
 //! validation message. On the project's default figure with two boxes added (the visibility
 //! view then has vertices of both colours; see tests/weights_view.rs), no course data needed.
 
+mod common;
 mod picture;
 mod weights_checks;
 mod xvfb;
 
 use std::time::Duration;
 
+use common::one_line_failure;
 use personviewer::app::colouring::bone_label;
 use picture::{scratch_dir, Picture, FIGURE_MOTION};
 use weights_checks::{class_shown, figure_with_boxes, load, Class};
@@ -165,16 +167,7 @@ fn v_brackets_and_capital_v_change_the_picture_and_the_title_and_every_key_still
         viewer.title()
     );
 
-    let (status, stderr) = viewer.quit();
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
-    );
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "q exits with status 0; stderr:\n{stderr}"
-    );
+    viewer.quit_cleanly();
 }
 
 #[test]
@@ -197,36 +190,19 @@ fn the_viewer_can_start_in_a_view_and_refuses_a_bad_bone_before_the_rig() {
         coloured(&viewer.settled()) > 1000,
         "the weight view from the start"
     );
-    let (status, stderr) = viewer.quit();
-    assert_eq!(status.code(), Some(0), "q exits 0; stderr:\n{stderr}");
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
-    );
+    viewer.quit_cleanly();
 
+    // A mesh whose rig prints a line (its blind piece's fallback): a refusal after the rig
+    // would show it before the error.
+    let dir = scratch_dir("window-weights-bad-bone");
+    let mesh = figure_with_boxes(&dir);
     for bone in ["0", "26", "Elbow"] {
-        let output = display.run_to_end(&[
-            picture::FIGURE_MESH,
-            FIGURE_MOTION,
-            "--show",
-            "weights",
-            "--bone",
-            bone,
-        ]);
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(
-            output.status.code(),
-            Some(2),
-            "--bone {bone} in the viewer: exit status 2, stderr: {stderr}"
-        );
-        assert_eq!(
-            stderr.lines().count(),
-            1,
-            "--bone {bone}: one line, got {stderr}"
-        );
+        let output =
+            display.run_to_end(&[&mesh, FIGURE_MOTION, "--show", "weights", "--bone", bone]);
+        let line = one_line_failure(&output, &format!("--bone {bone} in the viewer"));
         assert!(
-            stderr.starts_with("personviewer: --bone"),
-            "--bone {bone}: the line names the option, got {stderr}"
+            line.starts_with("personviewer: --bone"),
+            "--bone {bone}: the line names the option, got {line}"
         );
     }
 }

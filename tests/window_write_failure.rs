@@ -4,15 +4,14 @@
 //! validation layer on. (As root a read-only directory does not stop writes, so the output
 //! directory is missing.)
 
+mod common;
 mod picture;
 mod xvfb;
 
 use std::path::Path;
-use std::time::Duration;
 
+use common::CORPUS;
 use xvfb::{Display, Viewer};
-
-const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
 
 #[test]
 fn w_into_a_missing_directory_names_the_file_and_the_viewer_keeps_running() {
@@ -26,31 +25,12 @@ fn w_into_a_missing_directory_names_the_file_and_the_viewer_keeps_running() {
     viewer.wait_for_stderr(
         "personviewer: missing/dir/meshout.obj: cannot write: directory missing/dir does not exist",
     );
-    std::thread::sleep(Duration::from_millis(500));
-    assert!(
-        viewer.is_running(),
-        "the viewer must keep running after a failed write"
-    );
-
-    // Still responsive: q ends it with status 0, and no validation error.
-    let (status, stderr) = viewer.quit();
+    // Still running, and still responsive: q ends it with status 0, no validation message.
+    let stderr = viewer.keeps_running_then_quits("after a failed write");
     assert_eq!(
-        status.code(),
-        Some(0),
-        "q exits with status 0; stderr:\n{stderr}"
-    );
-    let errors: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.contains("cannot write"))
-        .collect();
-    assert_eq!(
-        errors.len(),
-        1,
-        "one line for the failed write, found:\n{stderr}"
-    );
-    assert!(
-        !stderr.contains("validation"),
-        "validation messages:\n{stderr}"
+        stderr,
+        "personviewer: missing/dir/meshout.obj: cannot write: directory missing/dir does not exist",
+        "one line on stderr, for the failed write"
     );
     assert!(
         !Path::new(CORPUS).join("missing").exists(),

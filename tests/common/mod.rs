@@ -34,6 +34,33 @@ pub fn sorted_entries(dir: &Path) -> Vec<String> {
 }
 
 /// The bad-input corpus.
+/// A refusal as SPEC §8 wants it: exit status 2, nothing on stdout, exactly one line on
+/// stderr, starting `personviewer: `; returns that line.
+pub fn one_line_failure(output: &std::process::Output, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{what}: exit status 2 expected, got {:?} (stderr: {stderr})",
+        output.status
+    );
+    assert!(
+        output.stdout.is_empty(),
+        "{what}: nothing on stdout expected, got {}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    assert_eq!(
+        stderr.lines().count(),
+        1,
+        "{what}: one line on stderr expected, got:\n{stderr}"
+    );
+    assert!(
+        stderr.starts_with("personviewer: "),
+        "{what}: the line starts with 'personviewer: ', got {stderr}"
+    );
+    stderr.trim_end().to_string()
+}
+
 pub const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
 
 /// A fresh empty directory under the target directory, removed when dropped.
@@ -90,4 +117,17 @@ pub fn frames_line(path: &Path) -> usize {
         .find_map(|l| l.trim().strip_prefix("Frames:"))
         .and_then(|n| n.trim().parse().ok())
         .unwrap_or_else(|| panic!("{}: a Frames: line", path.display()))
+}
+
+/// The largest extent of the rest figure's bounding box (its height, for a standing person).
+pub fn figure_height(positions: &[glam::DVec3]) -> f64 {
+    let (mut min, mut max) = (
+        glam::DVec3::splat(f64::INFINITY),
+        glam::DVec3::splat(f64::NEG_INFINITY),
+    );
+    for &p in positions {
+        min = min.min(p);
+        max = max.max(p);
+    }
+    (max - min).max_element()
 }

@@ -36,7 +36,7 @@ fn check_course_mesh(name: &str) -> f64 {
             scene.mesh.vertex_count(),
             "§12: one glTF vertex per OBJ vertex"
         );
-        let own = difference_with_the_files_weights(&scene, &played, &[0, 100, 213, 350, 426]);
+        let own = difference_with_the_files_weights(&scene, &played, &frames);
         assert!(
             own <= 1e-5,
             "{}: the file should play as linear skinning with its own weights to f32 rounding \

@@ -125,27 +125,29 @@ fn person_small_blind_pieces_still_get_weights() {
         (2, 16),
         "person-small's blind pieces (components, vertices)"
     );
-    let mut blind_rows = 0;
-    for i in 0..scene.rig.vertex_count {
-        if scene.rig.visible.row(i).is_empty() {
-            blind_rows += 1;
-            assert_eq!(scene.rig.heat[i], 0.0);
-            assert!(
-                scene.rig.weight_row(i).iter().all(|w| w.is_finite()),
-                "vertex {} that sees no bone has a non-finite weight",
-                i + 1
-            );
-            let sum: f64 = scene.rig.weight_row(i).iter().sum();
-            assert!(
-                (sum - 1.0).abs() < 1e-9,
-                "fallback vertex {} weights sum to {sum}",
-                i + 1
-            );
-        }
-    }
-    assert!(
-        blind_rows >= scene.rig.fallback_vertices,
-        "every fallback vertex has a bare C row: found {blind_rows} bare rows for {} fallback vertices",
-        scene.rig.fallback_vertices
+    let rig = &scene.rig;
+    let fallback: Vec<usize> = (0..rig.vertex_count).filter(|&i| rig.fallback[i]).collect();
+    assert_eq!(
+        fallback.len(),
+        rig.fallback_vertices,
+        "the vertices marked for the fallback are the count the rig reports"
     );
+    for i in fallback {
+        // h.out and C.out keep the spec's values for them: a bare C row and h = 0.
+        assert!(
+            rig.visible.row(i).is_empty() && rig.heat[i] == 0.0,
+            "fallback vertex {} has a bare C row and h = 0, got C {:?}, h {}",
+            i + 1,
+            rig.visible.row(i),
+            rig.heat[i]
+        );
+        // The solve weights them all the same: a row of finite weights summing to 1.
+        let row = rig.weight_row(i);
+        let sum: f64 = row.iter().sum();
+        assert!(
+            row.iter().all(|w| w.is_finite()) && (sum - 1.0).abs() < 1e-9,
+            "fallback vertex {} gets weights that sum to 1, got sum {sum}",
+            i + 1
+        );
+    }
 }

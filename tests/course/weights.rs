@@ -7,6 +7,7 @@
 
 use std::process::Command;
 
+use crate::common::one_line_failure;
 use crate::data::{MESH_TINY, MOTION};
 use crate::picture::{scratch_dir, BINARY};
 use crate::weights_checks::{
@@ -90,22 +91,12 @@ fn person_tiny_bad_bones_are_one_line_and_exit_status_2_before_the_rig() {
             ])
             .output()
             .expect("run personviewer");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(
-            output.status.code(),
-            Some(2),
-            "--bone {bone}: exit status 2, stderr: {stderr}"
-        );
         // person-tiny's rig says on stderr that two pieces see no bone: one line only means
         // the bone was refused before the rig.
-        assert_eq!(
-            stderr.lines().count(),
-            1,
-            "--bone {bone}: one line, before the rig's, got: {stderr}"
-        );
+        let line = one_line_failure(&output, &format!("--bone {bone}"));
         assert!(
-            stderr.starts_with("personviewer: ") && stderr.contains(expected),
-            "--bone {bone}: expected '{expected}', got: {stderr}"
+            line.contains(expected),
+            "--bone {bone}: expected '{expected}', got: {line}"
         );
         assert!(!std::path::Path::new(file).exists(), "no picture written");
     }

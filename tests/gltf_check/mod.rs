@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::common::figure_height;
 use glam::{DMat4, DQuat, DVec3};
 use personviewer::app::scene::Scene;
 use personviewer::model::skeleton::world_transforms;
@@ -393,16 +394,6 @@ impl Played {
             })
             .collect()
     }
-}
-
-/// The largest extent of the rest figure's bounding box (its height, for a standing person).
-pub fn figure_height(positions: &[DVec3]) -> f64 {
-    let (mut min, mut max) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for &p in positions {
-        min = min.min(p);
-        max = max.max(p);
-    }
-    (max - min).max_element()
 }
 
 /// The file played at the key times of `frames` against the program's f64 linear blend

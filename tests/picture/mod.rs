@@ -166,7 +166,8 @@ pub fn scratch_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Runs the program with `args`, failing the test on a validation error.
+/// Runs the program with `args`, failing the test on any validation message (with
+/// `--validate`, every message of the layer is a `personviewer: validation …` line).
 pub fn run_program(args: &[&str]) -> Output {
     let output = Command::new(BINARY)
         .args(args)
@@ -174,8 +175,8 @@ pub fn run_program(args: &[&str]) -> Output {
         .expect("the personviewer binary runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        !stderr.contains("validation error"),
-        "the validation layer reported an error for {args:?}:\n{stderr}"
+        !stderr.contains("personviewer: validation"),
+        "the validation layer reported something for {args:?}:\n{stderr}"
     );
     output
 }

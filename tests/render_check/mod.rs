@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::common::one_line_failure;
 use crate::picture::{run_ok, run_program, scratch_dir, Picture};
 
 /// A pixel counts as different when a channel differs by more than this…
@@ -209,6 +210,8 @@ pub fn check_every_frame_is_framed(mesh: &str, motion: &str, frames: usize, step
         frames.div_ceil(step),
         "one picture per frame 0, {step}, … below {frames}:\n{listed}"
     );
+    // The union of the figure's boxes over the frames: the whole motion's extent.
+    let mut motion_box = (usize::MAX, usize::MAX, 0, 0);
     for frame in (0..frames).step_by(step) {
         let path = dir.join(format!("frame-{frame}.png"));
         let picture = Picture::read(&path);
@@ -230,7 +233,21 @@ pub fn check_every_frame_is_framed(mesh: &str, motion: &str, frames: usize, step
             "frame {frame}: the figure is too small, its box's larger side is {larger} px of {}",
             picture.height
         );
+        motion_box = (
+            motion_box.0.min(x0),
+            motion_box.1.min(y0),
+            motion_box.2.max(x1),
+            motion_box.3.max(y1),
+        );
     }
+    // As large as the whole motion allows: it fills the picture on one axis but for the margin.
+    let (x0, y0, x1, y1) = motion_box;
+    let fill = ((x1 - x0 + 1) as f64 / 800.0).max((y1 - y0 + 1) as f64 / 600.0);
+    assert!(
+        fill >= 0.7,
+        "the motion's figures together span only {fill:.2} of the picture on their longer \
+         axis, box ({x0},{y0})–({x1},{y1}): the camera is farther than the motion needs"
+    );
 }
 
 /// Frames that `motion` (of `frames` frames) does not have, an empty range, and a sequence
@@ -255,21 +272,10 @@ pub fn check_frames_beyond_the_motion_are_refused(mesh: &str, motion: &str, fram
     ] {
         let mut args = vec![mesh, motion, "--render", file];
         args.extend(&extra);
-        let output = run_program(&args);
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(
-            output.status.code(),
-            Some(2),
-            "{extra:?} exits 2:\n{stderr}"
-        );
-        assert_eq!(
-            stderr.lines().count(),
-            1,
-            "{extra:?}: one line on stderr:\n{stderr}"
-        );
+        let line = one_line_failure(&run_program(&args), &format!("{extra:?}"));
         assert!(
-            stderr.starts_with("personviewer: ") && stderr.contains(expected),
-            "{extra:?}: the message should say '{expected}', got: {stderr}"
+            line.contains(expected),
+            "{extra:?}: the message should say '{expected}', got: {line}"
         );
         assert!(
             !Path::new(file).exists(),

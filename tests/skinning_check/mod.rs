@@ -8,21 +8,13 @@
 use std::path::Path;
 use std::process::Command;
 
+use crate::common::figure_height;
+use crate::common::one_line_failure;
 use glam::{DMat4, DVec3};
 use personviewer::app::scene::{load_scene, Reporter, Scene};
 use personviewer::io::obj::read_obj;
 use personviewer::skinning::Vertex;
 use personviewer::skinning::{Kernels, SkinMethod, Skinning, WEIGHT_PRUNE_TOTAL};
-
-/// The largest extent of the rest figure's bounding box (its height, for a standing person).
-pub fn figure_height(positions: &[DVec3]) -> f64 {
-    let (mut min, mut max) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for &p in positions {
-        min = min.min(p);
-        max = max.max(p);
-    }
-    (max - min).max_element()
-}
 
 /// Linear blend skinning the obvious way: for every vertex, every bone, with the weights
 /// `weight(i, j)`; normals through the blended linear part, renormalised.
@@ -413,25 +405,12 @@ pub fn pose_out_refuses_a_frame_past_the_end_of_the_motion(
 ) {
     let file = dir.join("pose.obj");
     let output = pose_out(mesh, motion, &file, &frames.to_string(), "linear");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(
-        output.status.code(),
-        Some(2),
-        "a frame past the end should exit with status 2, stderr: {stderr}"
-    );
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
     // The frame is refused as soon as the motion is read, before the rig: so not even the
     // note about the mesh's blind pieces (printed after the rig) comes first.
+    let line = one_line_failure(&output, "a frame past the end, before any rig note");
     assert!(
-        lines.len() == 1,
-        "exactly one error line, before any rig note, got: {stderr}"
-    );
-    let last = lines.last().copied().unwrap_or("");
-    assert!(
-        last.starts_with("personviewer: ")
-            && last.contains(&frames.to_string())
-            && last.contains(&format!("0 to {}", frames - 1)),
-        "the error should name the frame and the frames there are, got: {stderr}"
+        line.contains(&frames.to_string()) && line.contains(&format!("0 to {}", frames - 1)),
+        "the error should name the frame and the frames there are, got: {line}"
     );
     assert!(!file.exists(), "nothing should be written for a bad frame");
     let leftovers: Vec<_> = std::fs::read_dir(dir).expect("dir").collect();

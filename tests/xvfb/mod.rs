@@ -255,6 +255,30 @@ impl<'a> Viewer<'a> {
         }
         (status, self.stderr_seen.join("\n"))
     }
+
+    /// After a key that wrote or failed to write: the viewer is still running half a second
+    /// later, and then [`quit_cleanly`](Self::quit_cleanly). Returns stderr.
+    pub fn keeps_running_then_quits(mut self, what: &str) -> String {
+        std::thread::sleep(Duration::from_millis(500));
+        assert!(self.is_running(), "{what}: the viewer must keep running");
+        self.quit_cleanly()
+    }
+
+    /// [`quit`](Self::quit), asserting what every window test expects of the end: exit status
+    /// 0 and not one validation message all along (teardown included). Returns stderr.
+    pub fn quit_cleanly(self) -> String {
+        let (status, stderr) = self.quit();
+        assert!(
+            !stderr.contains("validation"),
+            "validation messages:\n{stderr}"
+        );
+        assert_eq!(
+            status.code(),
+            Some(0),
+            "q exits with status 0; stderr:\n{stderr}"
+        );
+        stderr
+    }
 }
 
 impl Drop for Viewer<'_> {
