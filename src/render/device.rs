@@ -23,9 +23,6 @@ pub struct Base {
     pub queue: vk::Queue,
     pub command_pool: vk::CommandPool,
     pub depth_format: vk::Format,
-    /// Memory types that are LAZILY_ALLOCATED (tiled GPUs back transient attachments only
-    /// when a tile spills; none on lavapipe or desktop GPUs), as a bit mask over type indices.
-    pub lazy_memory_types: u32,
     /// Dropped by hand before the device is destroyed (STYLE guideline 2).
     pub allocator: ManuallyDrop<Allocator>,
 }
@@ -129,16 +126,6 @@ impl Base {
                 .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
         })
         .unwrap_or(vk::Format::D16_UNORM);
-        // SAFETY: plain Vulkan query.
-        let memory = unsafe { instance.get_physical_device_memory_properties(physical_device) };
-        let lazy_memory_types = memory.memory_types[..memory.memory_type_count as usize]
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| {
-                t.property_flags
-                    .contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)
-            })
-            .fold(0u32, |mask, (index, _)| mask | (1 << index));
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
             device: device.clone(),
@@ -166,7 +153,6 @@ impl Base {
             queue,
             command_pool,
             depth_format,
-            lazy_memory_types,
             allocator: ManuallyDrop::new(allocator),
         })
     }
@@ -240,9 +226,7 @@ impl Base {
     }
 
     /// Creates a 2D image of `samples` samples per pixel (one mip, one layer, optimal
-    /// tiling) and a view of it. A TRANSIENT_ATTACHMENT image (one that lives only inside a
-    /// render pass) gets lazily allocated memory of its own where the device offers it, so a
-    /// tiled GPU need not back it at all; otherwise memory from the allocator.
+    /// tiling) and a view of it, its memory from the allocator.
     pub fn create_image_multisampled(
         &mut self,
         name: &str,
@@ -272,7 +256,16 @@ impl Base {
             .map_err(vk_error("creating an image"))?;
         // SAFETY: plain Vulkan query.
         let requirements = unsafe { self.device.get_image_memory_requirements(image) };
-        let memory = self.allocate_image_memory(name, usage, requirements);
+        let memory = self
+            .allocator
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(allocation_error(name));
         let memory = match memory {
             Ok(memory) => memory,
             Err(e) => {
@@ -281,11 +274,11 @@ impl Base {
                 return Err(e);
             }
         };
-        let (device_memory, offset) = memory.binding();
-        // SAFETY: plain Vulkan calls.
+        // SAFETY: plain Vulkan calls; the memory handle is only bound to this image, which
+        // `GpuImage::destroy` destroys before the allocation is freed.
         let view = unsafe {
             self.device
-                .bind_image_memory(image, device_memory, offset)
+                .bind_image_memory(image, memory.memory(), memory.offset())
                 .map_err(vk_error("binding image memory"))
                 .and_then(|()| {
                     self.device
@@ -304,10 +297,8 @@ impl Base {
             Ok(view) => view,
             Err(e) => {
                 // SAFETY: the image is unused.
-                unsafe {
-                    self.device.destroy_image(image, None);
-                    memory.free(self);
-                }
+                unsafe { self.device.destroy_image(image, None) };
+                let _ = self.allocator.free(memory);
                 return Err(e);
             }
         };
@@ -316,37 +307,6 @@ impl Base {
             view,
             memory: Some(memory),
         })
-    }
-
-    /// Memory for an image: lazily allocated (a dedicated allocation, as such memory is not
-    /// worth suballocating) for a transient attachment where a lazy type fits, else from
-    /// the allocator.
-    fn allocate_image_memory(
-        &mut self,
-        name: &str,
-        usage: vk::ImageUsageFlags,
-        requirements: vk::MemoryRequirements,
-    ) -> Result<ImageMemory> {
-        let lazy = requirements.memory_type_bits & self.lazy_memory_types;
-        if usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT) && lazy != 0 {
-            let info = vk::MemoryAllocateInfo::default()
-                .allocation_size(requirements.size)
-                .memory_type_index(lazy.trailing_zeros());
-            // SAFETY: plain Vulkan call; the type index is one the image accepts.
-            return unsafe { self.device.allocate_memory(&info, None) }
-                .map(ImageMemory::Lazy)
-                .map_err(vk_error("allocating lazily allocated memory"));
-        }
-        self.allocator
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map(ImageMemory::Allocator)
-            .map_err(allocation_error(name))
     }
 }
 
@@ -413,45 +373,11 @@ impl GpuBuffer {
     }
 }
 
-/// Where an image's memory came from.
-pub enum ImageMemory {
-    /// A piece of one of the allocator's blocks.
-    Allocator(Allocation),
-    /// Lazily allocated memory of its own (a transient attachment).
-    Lazy(vk::DeviceMemory),
-}
-
-impl ImageMemory {
-    /// The memory object and offset to bind an image to.
-    fn binding(&self) -> (vk::DeviceMemory, u64) {
-        match self {
-            ImageMemory::Allocator(allocation) => {
-                // SAFETY: the handle is only bound to an image, which `GpuImage::destroy`
-                // destroys before the allocation is freed.
-                (unsafe { allocation.memory() }, allocation.offset())
-            }
-            ImageMemory::Lazy(memory) => (*memory, 0),
-        }
-    }
-
-    /// # Safety
-    /// No image bound to the memory may be in use.
-    unsafe fn free(self, base: &mut Base) {
-        match self {
-            ImageMemory::Allocator(allocation) => {
-                let _ = base.allocator.free(allocation);
-            }
-            // SAFETY: plain Vulkan call; the caller guarantees the memory is unused.
-            ImageMemory::Lazy(memory) => unsafe { base.device.free_memory(memory, None) },
-        }
-    }
-}
-
 /// An image, its view and its memory.
 pub struct GpuImage {
     pub image: vk::Image,
     pub view: vk::ImageView,
-    pub memory: Option<ImageMemory>,
+    pub memory: Option<Allocation>,
 }
 
 impl GpuImage {
@@ -472,8 +398,8 @@ impl GpuImage {
             unsafe {
                 base.device.destroy_image_view(self.view, None);
                 base.device.destroy_image(self.image, None);
-                memory.free(base);
             }
+            let _ = base.allocator.free(memory);
         }
     }
 }
