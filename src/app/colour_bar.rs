@@ -125,13 +125,20 @@ mod tests {
         let bar = ColourBar::layout(size).expect("room for a bar");
         assert_eq!(bar.unit, 2, "600 pixels high: two pixels a unit");
         let mut rgba = vec![0u8; 800 * 600 * 4];
-        let ramp = |t: f64| [(t * 255.0).round() as u8, 0, 0];
+        // A ramp that is never the picture's black, so that every row drawn shows.
+        let ramp = |t: f64| {
+            [
+                (t * 255.0).round() as u8,
+                255 - (t * 255.0).round() as u8,
+                7,
+            ]
+        };
         bar.draw(&mut rgba, size, ramp);
         let x = (bar.x0 + bar.x1) / 2;
-        assert_eq!(pixel(&rgba, 800, x, bar.y0), [255, 0, 0], "top row is 1");
+        assert_eq!(pixel(&rgba, 800, x, bar.y0), [255, 0, 7], "top row is 1");
         assert_eq!(
             pixel(&rgba, 800, x, bar.y1 - 1),
-            [0, 0, 0],
+            [0, 255, 7],
             "bottom row is 0"
         );
         let (left, top, right, bottom) = bar.extent;

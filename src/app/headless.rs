@@ -77,11 +77,15 @@ pub fn initial_camera(scene: &Scene, poser: &Poser, size: (u32, u32)) -> Camera 
 
 /// The view `--show` and `--bone` ask for (bone 1 when `--bone` is not given).
 pub fn first_view(config: &Config, scene: &Scene) -> Result<View> {
-    let bone = match &config.bone {
-        Some(choice) => resolve_bone(choice, &scene.bvh, &config.motion)?,
-        None => 0,
-    };
-    Ok(View::of(config.show, bone))
+    Ok(View::of(config.show, first_bone(config, scene)?))
+}
+
+/// The bone of the weight view `--bone` picks (0-based; the first when not given).
+pub fn first_bone(config: &Config, scene: &Scene) -> Result<usize> {
+    match &config.bone {
+        Some(choice) => resolve_bone(choice, &scene.bvh, &config.motion),
+        None => Ok(0),
+    }
 }
 
 /// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).

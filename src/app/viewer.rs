@@ -18,9 +18,9 @@ use winit::window::{Window, WindowId};
 
 use crate::app::camera::Camera;
 use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
-use crate::app::colouring::{bone_label, vertex_colours, View, VisibilityCounts};
+use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
-use crate::app::headless::{first_view, initial_camera, push_constants, VALIDATION_FAILED};
+use crate::app::headless::{first_bone, initial_camera, push_constants, VALIDATION_FAILED};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -87,9 +87,9 @@ struct Viewer<'a> {
     playback: Playback,
     skin: SkinMethod,
     mode: DrawMode,
-    /// §11: how the figure is coloured, and the bone `[`/`]` select (0-based), kept while the
-    /// weight view is off.
-    view: View,
+    /// §11: which view colours the figure, and the bone of the weight view (0-based; `[`/`]`
+    /// select it, and it is kept while the weight view is off).
+    shown: Show,
     bone: usize,
     visibility: VisibilityCounts,
     // The renderer is declared (and dropped) before the window it draws into.
@@ -162,11 +162,7 @@ fn run(
 ) -> Result<ExitCode> {
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
-    let view = first_view(config, scene)?;
-    let bone = match view {
-        View::Weights { bone } => bone,
-        View::Figure | View::Visibility => 0,
-    };
+    let bone = first_bone(config, scene)?;
     // The initial camera's up is the figure's (§6); the root is followed into the middle of
     // the picture.
     let follow_path = FollowPath::new(&scene.bvh, camera.up, camera.view_centre());
@@ -189,7 +185,7 @@ fn run(
         playback,
         skin: config.skin,
         mode: config.mode,
-        view,
+        shown: config.show,
         bone,
         visibility: VisibilityCounts::of(&scene.rig),
         renderer: None,
@@ -250,7 +246,7 @@ impl Viewer<'_> {
         self.size = window.inner_size();
         self.renderer = Some(renderer);
         self.window = Some(window);
-        if self.view != View::Figure {
+        if self.shown != Show::Figure {
             self.write_colours()?;
         }
         self.update_title(true);
@@ -260,20 +256,23 @@ impl Viewer<'_> {
     /// §11: the colours of the current view into the renderer's static colour buffer (once
     /// per change of view or bone; the renderer waits for the frames in flight first).
     fn write_colours(&mut self) -> Result<()> {
-        let colours = vertex_colours(&self.scene.rig, self.poser.skinning(), self.view);
+        let colours = vertex_colours(&self.scene.rig, self.poser.skinning(), self.view());
         match self.renderer.as_mut() {
             Some(renderer) => renderer.set_colours(&colours),
             None => Ok(()),
         }
     }
 
-    /// Shows `view`, rewriting the colours if it differs from the current one.
-    fn set_view(&mut self, event_loop: &ActiveEventLoop, view: View) {
-        if let View::Weights { bone } = view {
-            self.bone = bone;
-        }
-        if view != self.view {
-            self.view = view;
+    /// How the figure is coloured now.
+    fn view(&self) -> View {
+        View::of(self.shown, self.bone)
+    }
+
+    /// Shows `shown` with `bone`, rewriting the colours if the view changes.
+    fn set_view(&mut self, event_loop: &ActiveEventLoop, shown: Show, bone: usize) {
+        let before = self.view();
+        (self.shown, self.bone) = (shown, bone);
+        if self.view() != before {
             if let Err(e) = self.write_colours() {
                 self.fail(event_loop, e);
             }
@@ -320,7 +319,7 @@ impl Viewer<'_> {
             String::new()
         };
         let scene = self.scene;
-        let view = match self.view {
+        let view = match self.view() {
             View::Figure => String::new(),
             View::Weights { bone } => format!(
                 " — bone {}/{} {}",
@@ -343,6 +342,7 @@ impl Viewer<'_> {
         // The size from the last Resized (asking X for it every frame is a round trip).
         let (size, frame) = (self.size, self.shown_frame());
         let camera = self.drawn_camera(frame);
+        let highlight = self.view().highlight();
         let (Some(window), Some(renderer)) = (&self.window, self.renderer.as_mut()) else {
             return;
         };
@@ -352,7 +352,7 @@ impl Viewer<'_> {
         let drawn = renderer.draw(
             (size.width, size.height),
             mode,
-            self.view.highlight(),
+            highlight,
             pose,
             |out| poser.pose_into(skin, frame, out),
             |w, h| push_constants(&camera, (w, h), mode),
@@ -410,29 +410,30 @@ impl Viewer<'_> {
                     self.following = false;
                 }
                 "f" => self.following = !self.following,
-                "v" => {
-                    let view = match self.view {
-                        View::Weights { .. } => View::Figure,
-                        View::Figure | View::Visibility => View::Weights { bone: self.bone },
+                "v" | "V" => {
+                    let view = if text.as_str() == "v" {
+                        Show::Weights
+                    } else {
+                        Show::Visibility
                     };
-                    self.set_view(event_loop, view);
-                }
-                "V" => {
-                    let view = match self.view {
-                        View::Visibility => View::Figure,
-                        View::Figure | View::Weights { .. } => View::Visibility,
+                    let shown = if self.shown == view {
+                        Show::Figure
+                    } else {
+                        view
                     };
-                    self.set_view(event_loop, view);
+                    self.set_view(event_loop, shown, self.bone);
                 }
                 "[" | "]" => {
-                    // Wrapping over 1..B; either key also turns the weight view on.
+                    // Wrapping over 1..B; either key also turns the weight view on (showing
+                    // the kept bone first).
                     let count = self.scene.skeleton.bones.len();
                     let step = if text.as_str() == "]" { 1 } else { count - 1 };
-                    let bone = match self.view {
-                        View::Weights { bone } => (bone + step) % count,
-                        View::Figure | View::Visibility => self.bone,
+                    let bone = if self.shown == Show::Weights {
+                        (self.bone + step) % count
+                    } else {
+                        self.bone
                     };
-                    self.set_view(event_loop, View::Weights { bone });
+                    self.set_view(event_loop, Show::Weights, bone);
                 }
                 "q" => {
                     event_loop.exit();

@@ -39,10 +39,9 @@ pub const FRAME_COUNT: usize = 480;
 /// flattened hand, is 0.42 thick) it resolves every part with at least two cells across, and
 /// gives about 5 000 vertices.
 pub const GRID_STEP: f64 = 0.2;
-/// The generated mesh and motion.
+/// The generated mesh and motion: the figure without any of the variants' additions.
 pub fn generate() -> (ObjMesh, Bvh) {
-    let (bvh, surface) = generate_surface();
-    (surface.triangulated(), bvh)
+    variants::figure(variants::Variant::default())
 }
 
 /// The motion and the polygonised surface, before its quads are split.
