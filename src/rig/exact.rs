@@ -86,21 +86,11 @@ fn orient3d_big(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Ordering {
     let det = &az * (&bx * &cy - &cx * &by)
         + &bz * (&cx * &ay - &ax * &cy)
         + &cz * (&ax * &by - &bx * &ay);
-    det.sign_cmp()
-}
-
-/// The sign of a big integer as an ordering against 0.
-trait SignCmp {
-    fn sign_cmp(&self) -> Ordering;
-}
-
-impl SignCmp for BigInt {
-    fn sign_cmp(&self) -> Ordering {
-        match self.sign() {
-            num_bigint::Sign::Minus => Ordering::Less,
-            num_bigint::Sign::NoSign => Ordering::Equal,
-            num_bigint::Sign::Plus => Ordering::Greater,
-        }
+    // The sign of the determinant as an ordering against 0.
+    match det.sign() {
+        num_bigint::Sign::Minus => Ordering::Less,
+        num_bigint::Sign::NoSign => Ordering::Equal,
+        num_bigint::Sign::Plus => Ordering::Greater,
     }
 }
 

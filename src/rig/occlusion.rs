@@ -259,11 +259,7 @@ impl Occluders {
             top -= 1;
             let node = &self.nodes[stack[top] as usize];
             if node.count == 0 {
-                if top + 2 > stack.len() {
-                    // Deeper than the tree can be (see above); test by brute force rather
-                    // than lose a hit.
-                    return self.blocked_brute_force(vertex, query, tally);
-                }
+                debug_assert!(top + 2 <= stack.len(), "deeper than the tree can be");
                 let (left, right) = (node.first, node.first + 1);
                 match segment_enters_boxes::<FACES>(
                     query.from,
@@ -322,7 +318,9 @@ impl Occluders {
         self.vertices[t].map(|v| self.positions[v as usize])
     }
 
-    /// Every triangle tested, no boxes (plain queries only).
+    /// Every triangle tested, no boxes (plain queries only): what the tests compare the tree
+    /// with.
+    #[cfg(test)]
     fn blocked_brute_force<T: Tally>(&self, vertex: u32, query: &Query, tally: &mut T) -> bool {
         (0..self.triangles.len())
             .any(|t| !self.vertices[t].contains(&vertex) && self.hits(t, query, tally))
@@ -376,7 +374,11 @@ fn spread_bits(x: u64) -> u64 {
 /// and on the body meshes the sorted tree answers the queries for 14 % more (673 M) while it
 /// builds in 268 M (BENCHMARKS.md, "Speed against Blender"). The tree's shape never changes
 /// an answer, only how many boxes a query opens.
+/// No triangles: no nodes (a query returns before it looks at the tree).
 fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Node>) {
+    if centroids.is_empty() {
+        return (Vec::new(), Vec::new());
+    }
     let mut centres = Aabb::EMPTY;
     for &c in centroids {
         centres.grow(c);
@@ -581,9 +583,11 @@ fn segment_enters_boxes<const FACES: bool>(
 }
 
 /// The hit rule of §4 for the open segment `from`→`to` and the closed triangle `corners`,
-/// decided exactly: the filter, and the exact predicates where it cannot decide (what every
-/// query does for each triangle it tests).
-pub fn segment_hits_triangle(from: DVec3, to: DVec3, corners: &[DVec3; 3]) -> bool {
+/// decided exactly: the filter, and the exact predicates where it cannot decide. The queries
+/// do the same inside the tree (`Occluders::hits`); the tests check this one triangle at a
+/// time.
+#[cfg(test)]
+fn segment_hits_triangle(from: DVec3, to: DVec3, corners: &[DVec3; 3]) -> bool {
     if !(is_plain_point(from) && is_plain_point(to)) {
         return exact::segment_hits_triangle(from, to, corners);
     }
@@ -1094,9 +1098,31 @@ mod tests {
     }
 
     #[test]
-    fn a_large_tree_agrees_with_brute_force() {
-        // 2·90·90 = 16 200 triangles, sorted and boxed on all cores.
-        tree_agrees_with_brute_force_on_a_sheet(91);
+    fn ranges_of_equal_codes_are_halved_and_still_agree_with_brute_force() {
+        // Every triangle of the sheet six times over: runs of six equal Morton codes, more
+        // than a leaf holds, which only halving the range can split.
+        let (positions, triangles) = sheet(21, 1.0);
+        let repeated: Vec<[u32; 3]> = triangles.iter().flat_map(|&t| [t; 6]).collect();
+        tree_agrees_with_brute_force(&positions, &repeated);
+        // One triangle 5 000 times: every code equal.
+        let corners = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let occluders = Occluders::new(&corners, &vec![[0, 1, 2]; 5000]);
+        let (from, to) = (DVec3::new(0.2, 0.2, 1.0), DVec3::new(0.2, 0.2, -1.0));
+        assert!(
+            occluders.blocked(7, from, to),
+            "the stacked triangle blocks"
+        );
+        assert!(
+            !occluders.blocked(0, from, to),
+            "its own triangles do not block a segment from vertex 0"
+        );
+    }
+
+    #[test]
+    fn no_triangles_block_nothing() {
+        let occluders = Occluders::new(&[DVec3::ZERO, DVec3::X], &[]);
+        assert!(!occluders.blocked(0, DVec3::ZERO, DVec3::X));
+        assert!(!occluders.blocked(u32::MAX, DVec3::splat(-1.0), DVec3::splat(1.0)));
     }
 
     /// A wavy n×n sheet over [0, 2]², scaled by `scale`.
@@ -1155,9 +1181,14 @@ mod tests {
     /// The tree against brute force (every triangle, no boxes) on an n×n sheet.
     fn tree_agrees_with_brute_force_on_a_sheet(n: usize) {
         let (positions, triangles) = sheet(n, 1.0);
-        let occluders = Occluders::new(&positions, &triangles);
+        tree_agrees_with_brute_force(&positions, &triangles);
+    }
+
+    /// The tree against brute force on triangles over [0, 2]² (the sheet's queries).
+    fn tree_agrees_with_brute_force(positions: &[DVec3], triangles: &[[u32; 3]]) {
+        let occluders = Occluders::new(positions, triangles);
         let mut hits_seen = 0;
-        for (vertex, from, to) in sheet_queries(&positions, 2000, 1.0) {
+        for (vertex, from, to) in sheet_queries(positions, 2000, 1.0) {
             let fast = occluders.blocked(vertex, from, to);
             let slow = occluders.blocked_brute_force(vertex, &Query::new(from, to), &mut ());
             assert_eq!(
