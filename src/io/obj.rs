@@ -47,7 +47,7 @@ pub fn parse_obj(path: &Path, text: &str) -> Result<ObjMesh> {
     // piece of each on its own core would leave one core waiting.
     let pieces = (4 * rayon::current_num_threads()).min(text.len() / PIECE_MIN_BYTES);
     if let Some(reader) = parse_in_pieces(path, text, pieces) {
-        return reader.finish(path, text);
+        return reader.finish(path);
     }
     parse_line_by_line(path, text)
 }
@@ -58,7 +58,7 @@ fn parse_line_by_line(path: &Path, text: &str) -> Result<ObjMesh> {
     for (line_no, line) in lines(text) {
         reader.statement(Place::new(path, line_no), line)?;
     }
-    reader.finish(path, text)
+    reader.finish(path)
 }
 
 /// Below this many bytes a file is parsed in one piece (person-small is 466 KB).
@@ -73,46 +73,54 @@ fn parse_in_pieces(path: &Path, text: &str, pieces: usize) -> Option<ObjReader> 
     if pieces < 2 {
         return None;
     }
-    // Piece k starts after the first line end at or after k/pieces of the way, with the
-    // number of its first line.
+    // Piece k starts after the first line end at or after k/pieces of the way.
     let bytes = text.as_bytes();
-    let mut starts = vec![(0usize, 1usize)];
+    let mut starts = vec![0usize];
     for k in 1..pieces {
-        let (previous, line) = *starts.last().expect("the first piece");
-        let Some(end) = bytes[(k * text.len() / pieces).max(previous)..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map(|at| (k * text.len() / pieces).max(previous) + at + 1)
-        else {
+        let from = (k * text.len() / pieces).max(*starts.last().expect("the first piece"));
+        let Some(at) = bytes[from..].iter().position(|&b| b == b'\n') else {
             break;
         };
-        let newlines = bytes[previous..end].iter().filter(|&&b| b == b'\n').count();
-        starts.push((end, line + newlines));
+        starts.push(from + at + 1);
     }
-    let readers: Vec<Option<ObjReader>> = (0..starts.len())
+    // Each piece numbers its own lines from 1 and says how many line ends it holds; the
+    // line numbers are moved past the pieces before it when they are joined.
+    let readers: Vec<Option<(ObjReader, usize)>> = (0..starts.len())
         .into_par_iter()
         .map(|k| {
-            let (start, first_line) = starts[k];
-            let end = starts.get(k + 1).map_or(text.len(), |s| s.0);
+            let end = starts.get(k + 1).copied().unwrap_or(text.len());
             let mut reader = ObjReader {
                 relative_indices: k == 0,
                 ..Default::default()
             };
-            for (line_no, line) in lines(&text[start..end]) {
-                reader
-                    .statement(Place::new(path, first_line + line_no - 1), line)
-                    .ok()?;
+            let mut lines_read = 0;
+            for (line_no, line) in lines(&text[starts[k]..end]) {
+                reader.statement(Place::new(path, line_no), line).ok()?;
+                lines_read = line_no;
             }
-            Some(reader)
+            // `lines` gives one line more than there are line ends.
+            Some((reader, lines_read - 1))
         })
         .collect();
-    let readers: Vec<ObjReader> = readers.into_iter().collect::<Option<_>>()?;
+    let mut before = 0;
+    let readers: Vec<ObjReader> = readers
+        .into_iter()
+        .collect::<Option<Vec<_>>>()?
+        .into_iter()
+        .map(|(mut reader, line_ends)| {
+            reader.face_lines.iter_mut().for_each(|l| *l += before);
+            if reader.last_line > 0 {
+                reader.last_line += before;
+            }
+            before += line_ends;
+            reader
+        })
+        .collect();
     let mut all = ObjReader::with_capacity_for(&readers);
     for piece in readers {
         all.append(piece);
     }
     // The counts each piece checked were its own.
-    let most = u32::MAX as usize / 2;
     let mesh = &all.mesh;
     if [
         mesh.positions.len(),
@@ -121,7 +129,7 @@ fn parse_in_pieces(path: &Path, text: &str, pieces: usize) -> Option<ObjReader> 
         mesh.corners.len(),
     ]
     .iter()
-    .any(|&count| count > most)
+    .any(|&count| count > MAX_COUNT)
     {
         return None;
     }
@@ -301,7 +309,7 @@ impl ObjReader {
 
     /// The checks that need the whole file: every face index names an entry (forward
     /// references), and there is a mesh at all.
-    fn finish(self, path: &Path, text: &str) -> Result<ObjMesh> {
+    fn finish(self, path: &Path) -> Result<ObjMesh> {
         let mesh = self.mesh;
         for (f, &line_no) in self.face_lines.iter().enumerate() {
             let at = Place::new(path, line_no);
@@ -321,7 +329,8 @@ impl ObjReader {
             }
         }
         let end = Place::new(path, self.last_line.max(1));
-        if text.trim().is_empty() {
+        if self.last_line == 0 {
+            // Not one statement: nothing but blank lines.
             return Err(end.at(1).error("expected an OBJ mesh, found an empty file"));
         }
         if mesh.positions.is_empty() {
@@ -348,10 +357,13 @@ fn unknown_statement(at: Place, keyword: &str) -> Error {
     ))
 }
 
-/// Indices are stored as u32 (GPU index buffers are u32 as well).
+/// The most entries of each kind a mesh may have: indices are stored as u32 (GPU index
+/// buffers are u32 as well), and relative ones are resolved with room to spare.
+const MAX_COUNT: usize = u32::MAX as usize / 2;
+
 fn check_count(at: Place, count: usize, what: &str) -> Result<()> {
-    if count > u32::MAX as usize / 2 {
-        Err(at.error(format!("too many {what} (at most {})", u32::MAX / 2)))
+    if count > MAX_COUNT {
+        Err(at.error(format!("too many {what} (at most {MAX_COUNT})")))
     } else {
         Ok(())
     }
@@ -612,7 +624,7 @@ mod tests {
     fn parse_in(pieces: usize, text: &str) -> Result<ObjMesh> {
         let path = Path::new("pieces.obj");
         match parse_in_pieces(path, text, pieces) {
-            Some(reader) => reader.finish(path, text),
+            Some(reader) => reader.finish(path),
             None => parse_line_by_line(path, text),
         }
     }
@@ -650,6 +662,13 @@ mod tests {
         ] {
             let changed = with(insert);
             let expected = parse_line_by_line(Path::new("pieces.obj"), &changed);
+            // Only the index past the end waits for the whole file: the other pieces fail,
+            // or take a relative index, and the file is read line by line.
+            assert_eq!(
+                parse_in_pieces(Path::new("pieces.obj"), &changed, 2).is_some(),
+                insert == "f 1 2 99999999\n",
+                "'{insert}': read in pieces or not"
+            );
             let got = parse_in(2, &changed);
             match (&expected, &got) {
                 (Ok(a), Ok(b)) => assert!(a == b, "'{insert}': expected the same mesh"),

@@ -60,7 +60,8 @@ pub fn read_text_file(path: &Path) -> Result<String> {
             return Err(too_big(bytes.len() as u64));
         }
     }
-    text_from_bytes(path, bytes)
+    // Every chunk was searched for a NUL as it came in.
+    utf8_text(path, bytes)
 }
 
 /// Checks that `bytes` are text and makes a String of them.
@@ -73,6 +74,11 @@ pub fn text_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<String> {
             "expected text, found binary data (a NUL byte)",
         ));
     }
+    utf8_text(path, bytes)
+}
+
+/// `bytes`, which hold no NUL, as a String, or the line of the first byte that is not UTF-8.
+fn utf8_text(path: &Path, bytes: Vec<u8>) -> Result<String> {
     String::from_utf8(bytes).map_err(|e| {
         let bad = e.utf8_error().valid_up_to();
         let line = 1 + e.as_bytes()[..bad].iter().filter(|&&b| b == b'\n').count();
