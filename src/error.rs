@@ -1,22 +1,43 @@
-//! One error type for the library parts: every failure a user can cause names the file and,
-//! for parse errors, the line (SPEC §8). `main` prints it as `personviewer: {error}`.
+//! One error type for the library parts. Each variant is a kind of failure a caller can tell
+//! apart (and a test can match on); every one is printed as the single line of spec §8 by
+//! `main`, as `personviewer: {error}`.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use ash::vk;
+
 /// What went wrong, with where it went wrong.
 #[derive(Debug)]
 pub enum Error {
-    /// A file's contents are malformed: `FILE:LINE: message`.
+    /// An input file's contents are malformed: `FILE:LINE: message`.
     Parse {
         file: PathBuf,
         line: usize,
         message: String,
     },
-    /// A file could not be opened, read or written: `FILE: message`.
-    Io { file: PathBuf, message: String },
-    /// Anything else the user can fix (bad option, no Vulkan device, …).
+    /// An input file could not be opened or read, or is unusable as a whole (an empty mesh, a
+    /// skeleton that cannot be fitted into the mesh): `FILE: message`.
+    Input { file: PathBuf, message: String },
+    /// An output file could not be written (or would break a limit of its format):
+    /// `FILE: message`. Nothing half-written is left behind.
+    Output { file: PathBuf, message: String },
+    /// The command line asks for something the program does not do.
     Usage(String),
+    /// There is no Vulkan device (or loader, or layer) to draw with; the message names the
+    /// package that provides one.
+    NoDevice(String),
+    /// A Vulkan call failed: what was being done, and Vulkan's result.
+    Vulkan {
+        action: &'static str,
+        result: vk::Result,
+    },
+    /// GPU memory could not be had for what was being made.
+    Allocation { what: String, message: String },
+    /// The window system failed (no window, no handle, the event loop).
+    Window(String),
+    /// The weights of spec §4 cannot be solved for this mesh and skeleton.
+    Rig(String),
 }
 
 impl Error {
@@ -28,17 +49,47 @@ impl Error {
         }
     }
 
+    /// An input file that cannot be opened or read.
     pub fn io(file: &Path, err: &std::io::Error) -> Self {
-        Error::Io {
+        Error::Input {
             file: file.to_path_buf(),
             message: describe_io(err),
         }
     }
 
-    pub fn io_msg(file: &Path, message: impl Into<String>) -> Self {
-        Error::Io {
+    /// An input file that is unusable as a whole.
+    pub fn input(file: &Path, message: impl Into<String>) -> Self {
+        Error::Input {
             file: file.to_path_buf(),
             message: message.into(),
+        }
+    }
+
+    /// An output file that cannot be written.
+    pub fn output(file: &Path, message: impl Into<String>) -> Self {
+        Error::Output {
+            file: file.to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    /// An output file whose writing failed with an I/O error.
+    pub fn output_io(file: &Path, err: &std::io::Error) -> Self {
+        Error::output(file, describe_io(err))
+    }
+
+    /// Which Vulkan call failed, for `map_err`: `.map_err(Error::vulkan("creating the device"))`.
+    pub fn vulkan(action: &'static str) -> impl FnOnce(vk::Result) -> Error {
+        move |result| Error::Vulkan { action, result }
+    }
+}
+
+/// A Vulkan result without the action is still better than a panic; `Error::vulkan` names it.
+impl From<vk::Result> for Error {
+    fn from(result: vk::Result) -> Self {
+        Error::Vulkan {
+            action: "a Vulkan call",
+            result,
         }
     }
 }
@@ -60,8 +111,17 @@ impl fmt::Display for Error {
                 line,
                 message,
             } => write!(f, "{}:{}: {}", file.display(), line, message),
-            Error::Io { file, message } => write!(f, "{}: {}", file.display(), message),
-            Error::Usage(message) => f.write_str(message),
+            Error::Input { file, message } | Error::Output { file, message } => {
+                write!(f, "{}: {}", file.display(), message)
+            }
+            Error::Usage(message)
+            | Error::NoDevice(message)
+            | Error::Window(message)
+            | Error::Rig(message) => f.write_str(message),
+            Error::Vulkan { action, result } => write!(f, "Vulkan: {action} failed: {result}"),
+            Error::Allocation { what, message } => {
+                write!(f, "Vulkan: allocating {what} failed: {message}")
+            }
         }
     }
 }

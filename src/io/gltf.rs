@@ -902,7 +902,7 @@ pub fn write_gltf(
     motion_path: &Path,
 ) -> Result<Vec<PathBuf>> {
     let form = GltfForm::of(file)
-        .ok_or_else(|| Error::io_msg(file, "a glTF file name ends in .glb or .gltf"))?;
+        .ok_or_else(|| Error::output(file, "a glTF file name ends in .glb or .gltf"))?;
     let mut asset = build_gltf(figure, &stem(mesh_path), &stem(motion_path))?;
     match form {
         GltfForm::Binary => {

@@ -54,7 +54,7 @@ pub fn write_atomically_together(files: &[(&Path, &[u8])]) -> Result<(), Error> 
     }
     for file in &mut pending {
         if let Some(e) = file.failure.take() {
-            return Err(Error::io_msg(
+            return Err(Error::output(
                 &file.path,
                 format!("cannot write: {}", describe_io(&e)),
             ));
@@ -73,7 +73,7 @@ pub fn write_atomically_together(files: &[(&Path, &[u8])]) -> Result<(), Error> 
                         Replaced::Renamed => std::fs::rename(&earlier.path, &earlier.temporary),
                     };
                 }
-                return Err(Error::io_msg(
+                return Err(Error::output(
                     &file.path,
                     format!("cannot write: {}", describe_io(&e)),
                 ));
@@ -136,7 +136,7 @@ impl Pending {
             } else {
                 format!("cannot write: directory {} does not exist", dir.display())
             };
-            return Err(Error::io_msg(path, why));
+            return Err(Error::output(path, why));
         }
         let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
         let mut pending = Pending {
@@ -158,7 +158,7 @@ impl Pending {
             Some(e) => Err(e),
             None => replace(&self.temporary, &self.path),
         };
-        result.map_err(|e| Error::io_msg(&self.path, format!("cannot write: {}", describe_io(&e))))
+        result.map_err(|e| Error::output(&self.path, format!("cannot write: {}", describe_io(&e))))
         // Drop removes the temporary when the rename did not happen.
     }
 }

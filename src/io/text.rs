@@ -18,13 +18,13 @@ const READ_CHUNK_BYTES: usize = 1 << 20;
 pub fn read_text_file(path: &Path) -> Result<String> {
     use std::io::Read as _;
     let cannot_read =
-        |e: std::io::Error| Error::io_msg(path, format!("cannot read: {}", describe_io(&e)));
+        |e: std::io::Error| Error::input(path, format!("cannot read: {}", describe_io(&e)));
     let metadata = std::fs::metadata(path).map_err(cannot_read)?;
     if metadata.is_dir() {
-        return Err(Error::io_msg(path, "is a directory, expected a file"));
+        return Err(Error::input(path, "is a directory, expected a file"));
     }
     let too_big = |size: u64| {
-        Error::io_msg(
+        Error::input(
             path,
             format!("file is {size} bytes, more than the limit of {MAX_FILE_BYTES} bytes"),
         )

@@ -35,7 +35,7 @@ impl Core {
     pub fn new(validate: bool, surface_extensions: &[*const c_char]) -> Result<Core> {
         // SAFETY: loading the system's Vulkan loader runs its initialisation code; that is the
         // documented way to start Vulkan and there is no other library state to race with.
-        let entry = unsafe { ash::Entry::load() }.map_err(|_| Error::Usage(NO_DEVICE.into()))?;
+        let entry = unsafe { ash::Entry::load() }.map_err(|_| Error::NoDevice(NO_DEVICE.into()))?;
         let mut extensions: Vec<*const c_char> = surface_extensions.to_vec();
         let mut layers: Vec<*const c_char> = Vec::new();
         if validate {
@@ -46,7 +46,7 @@ impl Core {
                 .iter()
                 .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
             if !found {
-                return Err(Error::Usage(
+                return Err(Error::NoDevice(
                     "--validate needs the Khronos validation layer VK_LAYER_KHRONOS_validation \
                      (Debian: vulkan-validationlayers)"
                         .into(),
@@ -73,7 +73,7 @@ impl Core {
         // SAFETY: every pointer in instance_info refers to locals that outlive the call.
         let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| {
             if e == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
-                Error::Usage(NO_DEVICE.into())
+                Error::NoDevice(NO_DEVICE.into())
             } else {
                 vk_error("creating the Vulkan instance")(e)
             }

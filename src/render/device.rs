@@ -80,7 +80,7 @@ impl Base {
         let (_, physical_device, queue_family, device_name) = candidates
             .into_iter()
             .next()
-            .ok_or_else(|| Error::Usage(NO_DEVICE.into()))?;
+            .ok_or_else(|| Error::NoDevice(NO_DEVICE.into()))?;
 
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()

@@ -49,13 +49,16 @@ pub const NO_DEVICE: &str =
     "no Vulkan device found; install a Vulkan driver (Debian: mesa-vulkan-drivers provides lavapipe)";
 
 /// A failed Vulkan call as the crate's error: what was being done and Vulkan's result code.
-pub fn vk_error(what: &str) -> impl FnOnce(vk::Result) -> Error + '_ {
-    move |result| Error::Usage(format!("Vulkan: {what} failed: {result}"))
+pub fn vk_error(what: &'static str) -> impl FnOnce(vk::Result) -> Error {
+    Error::vulkan(what)
 }
 
 /// A failed gpu-allocator request as the crate's error.
 pub fn allocation_error(what: &str) -> impl FnOnce(gpu_allocator::AllocationError) -> Error + '_ {
-    move |err| Error::Usage(format!("Vulkan: allocating {what} failed: {err}"))
+    move |err| Error::Allocation {
+        what: what.to_string(),
+        message: err.to_string(),
+    }
 }
 
 /// Loads a SPIR-V module compiled by `build.rs`; `read_spv` copies it into `u32` words, so
