@@ -87,6 +87,8 @@ pub struct Config {
     pub samples: Option<u32>,
     pub fps: f64,
     pub quiet: bool,
+    /// `--influences N`: joints a vertex of the glTF export and of what is played (§12).
+    pub influences: Option<u8>,
 }
 
 /// §11: `--render` draws with four samples where the device offers them.
@@ -160,6 +162,10 @@ struct Args {
     /// [default: 4 for --render, 1 in the window, where the key m turns it on and off]
     #[arg(long, value_name = "1|2|4|8", help_heading = PICTURES, value_parser = parse_samples)]
     samples: Option<u32>,
+    /// Joints a vertex (1 to 8) of the glTF export, and played by --pose-out, --render and the
+    /// viewer as the export writes them [default: 4 for --gltf, the full weights otherwise]
+    #[arg(long, value_name = "N", value_parser = parse_influences)]
+    influences: Option<u8>,
     /// Colour the figure by the weights of one bone (--bone) or by which vertices see no bone;
     /// in the window, the first view (keys v and V)
     #[arg(
@@ -265,6 +271,7 @@ fn help_config(text: String) -> Config {
         samples: None,
         fps: 120.0,
         quiet: false,
+        influences: None,
     }
 }
 
@@ -334,13 +341,19 @@ fn validate(args: Args) -> Result<Config, Error> {
         samples: args.samples,
         fps: args.fps.unwrap_or(120.0),
         quiet: args.quiet,
+        influences: args.influences,
     })
 }
 
 /// §9: an option given for an action it does not apply to is an error, not silently ignored.
 fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
     use Kind::*;
-    let given: [(&str, bool, &[Kind]); 11] = [
+    let given: [(&str, bool, &[Kind]); 12] = [
+        (
+            "--influences",
+            args.influences.is_some(),
+            &[View, Render, PoseOut, Gltf],
+        ),
         ("--out-dir", args.out_dir.is_some(), &[View, Write]),
         ("--frame", args.frame.is_some(), &[Render, PoseOut]),
         ("--frames", args.frames.is_some(), &[Render]),
@@ -498,6 +511,13 @@ fn parse_samples(text: &str) -> Result<u32, String> {
     match text.parse::<u32>() {
         Ok(n) if SAMPLE_COUNTS.contains(&n) => Ok(n),
         _ => Err(format!("--samples is 1, 2, 4 or 8, found '{text}'")),
+    }
+}
+
+fn parse_influences(text: &str) -> Result<u8, String> {
+    match text.parse::<u8>() {
+        Ok(n) if (1..=8).contains(&n) => Ok(n),
+        _ => Err(format!("--influences is 1 to 8, found '{text}'")),
     }
 }
 
