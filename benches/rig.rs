@@ -18,9 +18,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
+use personviewer::app::influences::{joint_weights, write_figure};
 use personviewer::app::scene::{load_scene, write_scene_files, Reporter, Scene};
 use personviewer::io::bvh::read_bvh;
-use personviewer::io::gltf::{build_gltf, write_gltf};
+use personviewer::io::gltf::build_gltf;
 use personviewer::io::obj::read_obj;
 use personviewer::io::outputs::write_outputs;
 use personviewer::model::mesh::{Corner, ObjMesh};
@@ -253,8 +254,9 @@ fn rig_digest(r: &Rig) -> u64 {
 }
 
 /// The glTF export (SPEC §12) of `scene`, `runs` times: the whole `--gltf FILE.glb` write
-/// (document and buffer built, GLB laid out, written atomically), its split, and the `.gltf`
-/// + `.bin` pair; `rig_ms` (the rig's own median, timed beside it) for the ratio.
+/// (the weights reduced to 4 joints a vertex and their largest difference found, document and
+/// buffer built, GLB laid out, written atomically), its split, and the `.gltf` + `.bin` pair;
+/// `rig_ms` (the rig's own median, timed beside it) for the ratio.
 fn gltf_rows(scene: &Scene, label: &str, motion_name: &str, runs: usize, rig_ms: Option<f64>) {
     let base =
         std::env::var_os("PERSONVIEWER_BENCH_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
@@ -263,14 +265,21 @@ fn gltf_rows(scene: &Scene, label: &str, motion_name: &str, runs: usize, rig_ms:
     let (glb, gltf) = (dir.join("figure.glb"), dir.join("figure.gltf"));
     let motion_file = format!("{motion_name}.bvh");
     let (mesh_path, motion_path) = (Path::new("figure.obj"), Path::new(&motion_file));
-    let mut samples: [Vec<Duration>; 4] = Default::default();
+    let mut samples: [Vec<Duration>; 5] = Default::default();
     let mut bytes = 0;
+    let write = |file: &Path| {
+        write_figure(file, scene, 4, mesh_path, motion_path).expect("write the glTF");
+    };
     for _ in 0..runs {
         let t0 = Instant::now();
-        write_gltf(&glb, &scene.figure(), mesh_path, motion_path).expect("write the GLB");
+        write(&glb);
         samples[0].push(t0.elapsed());
         let t0 = Instant::now();
-        let asset = build_gltf(&scene.figure(), "figure", motion_name).expect("build");
+        let reduced = scene.reduce_influences(4);
+        samples[4].push(t0.elapsed());
+        let weights = joint_weights(&reduced).expect("joint weights");
+        let t0 = Instant::now();
+        let asset = build_gltf(&scene.figure(&weights), "figure", motion_name).expect("build");
         let t1 = Instant::now();
         let laid_out = asset.to_glb();
         samples[1].push(t1 - t0);
@@ -278,15 +287,15 @@ fn gltf_rows(scene: &Scene, label: &str, motion_name: &str, runs: usize, rig_ms:
         bytes = laid_out.len();
         drop((asset, laid_out));
         let t0 = Instant::now();
-        write_gltf(&gltf, &scene.figure(), mesh_path, motion_path).expect("write the .gltf");
+        write(&gltf);
         samples[3].push(t0.elapsed());
     }
-    let [total, build, layout, pair] = samples.map(|v| ms(median(v)));
+    let [total, build, layout, pair, reduction] = samples.map(|v| ms(median(v)));
     let ratio = rig_ms.map_or(String::new(), |r| {
         format!("{:.1} % of the rig's {r:.1}", 100.0 * total / r)
     });
     println!(
-        "| glTF {label} ({} vertices) | {runs} | {total:.1} | {build:.1} | {layout:.1} | {pair:.1} | {:.1} | {ratio} |",
+        "| glTF {label} ({} vertices) | {runs} | {total:.1} | {reduction:.1} | {build:.1} | {layout:.1} | {pair:.1} | {:.1} | {ratio} |",
         scene.mesh.vertex_count(),
         bytes as f64 / (1 << 20) as f64,
     );
@@ -306,8 +315,8 @@ fn gltf_bench(quick: bool) {
             t0.elapsed()
         })
         .collect();
-    println!("| what | runs | median ms --gltf FILE.glb | build ms | GLB layout ms | .gltf + .bin ms | GLB MiB | beside the rig |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| what | runs | median ms --gltf FILE.glb | 4 joints a vertex ms | build ms | GLB layout ms | .gltf + .bin ms | GLB MiB | beside the rig |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     gltf_rows(
         &scene,
         input.name,
@@ -329,6 +338,7 @@ fn gltf_bench(quick: bool) {
         bvh: scene.bvh.clone(),
         skeleton: scene.skeleton.clone(),
         rig: rigged,
+        played_influences: None,
     };
     let label = format!("{} ×{}", input.name, n * n);
     gltf_rows(&large_scene, &label, input.motion_name, 5, None);

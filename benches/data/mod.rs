@@ -36,7 +36,7 @@ fn course(name: &'static str) -> Input {
     }
 }
 
-fn figure() -> Input {
+pub fn figure() -> Input {
     Input {
         mesh: Path::new(ASSETS).join("figure.obj"),
         motion: Path::new(ASSETS).join("figure.bvh"),

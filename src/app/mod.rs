@@ -12,6 +12,7 @@ pub mod colour_bar;
 pub mod colouring;
 pub mod follow;
 pub mod headless;
+pub mod influences;
 pub mod pose;
 pub mod pose_out;
 pub mod scene;
@@ -20,6 +21,7 @@ pub mod viewer;
 use std::process::ExitCode;
 
 use crate::error::Result;
+use crate::skinning::influences::DEFAULT_INFLUENCES;
 use cli::{parse_args, Action, Config};
 use scene::{load_scene_checked, write_scene_files, Reporter};
 
@@ -55,7 +57,14 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             _ => Ok(()),
         }
     };
-    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
+    let mut scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
+    // §12: what is played is what the export writes (`--gltf` reduces for itself).
+    if let (Some(n), false) = (
+        config.influences,
+        matches!(config.action, Action::Gltf { .. }),
+    ) {
+        scene.play_influences(usize::from(n));
+    }
     match &config.action {
         Action::Render { file } => headless::render_pictures(&config, &scene, file),
         Action::View => {
@@ -70,11 +79,12 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Action::Gltf { file } => {
-            let written =
-                crate::io::gltf::write_gltf(file, &scene.figure(), &config.mesh, &config.motion)?;
+            let per_vertex = config.influences.map_or(DEFAULT_INFLUENCES, usize::from);
+            let lines =
+                influences::write_figure(file, &scene, per_vertex, &config.mesh, &config.motion)?;
             if !config.quiet {
-                for path in written {
-                    println!("{}", path.display());
+                for line in lines {
+                    println!("{line}");
                 }
             }
             Ok(ExitCode::SUCCESS)

@@ -7,13 +7,14 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::io::bvh::read_bvh;
-use crate::io::gltf::RiggedFigure;
+use crate::io::gltf::{JointWeights, RiggedFigure};
 use crate::io::obj::read_obj;
 use crate::io::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
 use crate::rig::{rig_beside, rig_with_topology, Rig};
+use crate::skinning::influences::{reduce, Reduced, Reduction};
 use crate::skinning::Skinning;
 
 /// A rigged figure.
@@ -28,11 +29,14 @@ pub struct Scene {
     pub triangles: Vec<[u32; 3]>,
     /// Every mesh edge once.
     pub edges: Vec<[u32; 2]>,
+    /// `--influences N` (§12): the rig's weights reduced to N joints a vertex, as the glTF
+    /// export writes them, played in place of the full W; `None` plays the full W.
+    pub played_influences: Option<Reduced>,
 }
 
 impl Scene {
-    /// The figure as the glTF export reads it.
-    pub fn figure(&self) -> RiggedFigure<'_> {
+    /// The figure as the glTF export reads it, with the joints and weights it writes.
+    pub fn figure<'a>(&'a self, joint_weights: &'a JointWeights) -> RiggedFigure<'a> {
         RiggedFigure {
             mesh: &self.mesh,
             bvh: &self.bvh,
@@ -40,12 +44,37 @@ impl Scene {
             rig: &self.rig,
             rest_normals: &self.rest_normals,
             triangles: &self.triangles,
+            joint_weights,
         }
     }
 
-    /// The skinning of this figure: its rest positions and normals bound by the rig's W.
+    /// The skinning of this figure: its rest positions and normals bound by the rig's W, or by
+    /// the reduced weights of `--influences`.
     pub fn skinning(&self) -> Skinning {
-        Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig)
+        match &self.played_influences {
+            None => Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig),
+            Some(reduced) => {
+                let bones = self.rig.bone_count;
+                let weights = reduced.bone_weights(&self.rig.weights, bones);
+                Skinning::from_weights(&self.mesh.positions, &self.rest_normals, &weights, bones)
+            }
+        }
+    }
+
+    /// The rig's weights reduced to `per_vertex` joints a vertex over this motion (§12).
+    pub fn reduce_influences(&self, per_vertex: usize) -> Reduced {
+        reduce(
+            &self.rig,
+            &self.skeleton,
+            &self.bvh,
+            &self.mesh.positions,
+            Reduction::new(per_vertex),
+        )
+    }
+
+    /// `--influences N`: from here on the scene plays the weights reduced to N joints a vertex.
+    pub fn play_influences(&mut self, per_vertex: usize) {
+        self.played_influences = Some(self.reduce_influences(per_vertex));
     }
 }
 
@@ -96,6 +125,7 @@ pub fn load_scene_checked(
         rest_normals,
         triangles,
         edges,
+        played_influences: None,
     })
 }
 

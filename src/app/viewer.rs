@@ -21,6 +21,7 @@ use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
 use crate::app::headless::{first_bone, initial_camera, push_constants, VALIDATION_FAILED};
+use crate::app::influences::write_figure;
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -28,6 +29,7 @@ use crate::io::outputs::write_outputs;
 use crate::render::core::validation_error_reported;
 use crate::render::window::{DrawOutcome, FrameTimings, WindowRenderer};
 use crate::render::DrawMode;
+use crate::skinning::influences::DEFAULT_INFLUENCES;
 use crate::skinning::SkinMethod;
 
 /// §6: camera translation per arrow or i/I press, in scene units.
@@ -330,8 +332,13 @@ impl Viewer<'_> {
             View::Visibility => format!(" — {}", self.visibility.describe()),
         };
         let follow = if self.following { " — follow" } else { "" };
+        // §12: reduced weights are said, so that the picture is not taken for the full rig's.
+        let influences = scene
+            .played_influences
+            .as_ref()
+            .map_or(String::new(), |r| format!(" — {} influences", r.per_vertex));
         window.set_title(&format!(
-            "personviewer — {frame} — {state} — {} — {}{antialiasing}{view}{follow} — {time}",
+            "personviewer — {frame} — {state} — {}{influences} — {}{antialiasing}{view}{follow} — {time}",
             self.skin.name(),
             self.mode.name()
         ));
@@ -483,10 +490,14 @@ impl Viewer<'_> {
     fn write_gltf(&self) {
         let (config, scene) = (self.config, self.scene);
         let file = crate::io::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
-        match crate::io::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion) {
-            Ok(paths) => {
-                for path in paths {
-                    println!("{}", path.display());
+        let per_vertex = scene
+            .played_influences
+            .as_ref()
+            .map_or(DEFAULT_INFLUENCES, |r| r.per_vertex);
+        match write_figure(&file, scene, per_vertex, &config.mesh, &config.motion) {
+            Ok(lines) => {
+                for line in lines {
+                    println!("{line}");
                 }
             }
             Err(e) => eprintln!("personviewer: {e}"),

@@ -12,8 +12,8 @@
 //! - Skin: the joints are the nodes at the parent end of a bone; bone b (p → c) moves rigidly
 //!   with p (§3), so its weight goes to joint p and the weights of bones sharing a parent add up.
 //!   glTF's joint matrix `G_p(t) · IBM_p` with `IBM_p = G_p(rest)⁻¹` is then exactly §3's
-//!   `M_b(t)`, and glTF's skinning is §7's linear blend. Each vertex keeps at most
-//!   [`MAX_JOINTS_PER_VERTEX`] joints (see [`joint_weights`]).
+//!   `M_b(t)`, and glTF's skinning is §7's linear blend. Each vertex keeps the joints and
+//!   weights of [`RiggedFigure::joint_weights`], in sets of four.
 //! - Animation: one, a `rotation` channel per node with rotation channels (the quaternions of
 //!   the channels multiplied in listed order, §3, kept on one side of the sphere from frame to
 //!   frame so LINEAR's slerp takes the short way) and a `translation` channel (OFFSET + position
@@ -50,19 +50,10 @@ pub struct RiggedFigure<'a> {
     pub rest_normals: &'a [DVec3],
     /// Fan-triangulated faces (0-based vertex indices).
     pub triangles: &'a [[u32; 3]],
+    /// The joints and weights each vertex keeps (§12: chosen to reproduce the full weights'
+    /// skinning, by `skinning::influences`).
+    pub joint_weights: &'a JointWeights,
 }
-
-/// A vertex keeps at most this many joints (SPEC §12): sets of four, `JOINTS_0`/`WEIGHTS_0`,
-/// then `JOINTS_1`/`WEIGHTS_1` when any vertex needs more than four. Blender reads every set
-/// (scripts/blender_gltf_check.py; with 12 it reads `JOINTS_2` as well); some engines read only
-/// the first (three.js's loader, for one). On person-tiny eight is not enough for §12's 1e-3
-/// of the height (docs/gltf.md): twelve would be.
-pub const MAX_JOINTS_PER_VERTEX: usize = 8;
-
-/// A vertex drops its smallest joint weights as long as together they sum to at most this,
-/// then is renormalised (SPEC §12). Heat-diffusion weights never reach zero, and a joint that
-/// carries 1e-5 of a vertex only costs a slot.
-pub const JOINT_WEIGHT_PRUNE_TOTAL: f64 = 1e-4;
 
 /// glTF's GLB header magic, `glTF` in ASCII, little-endian.
 const GLB_MAGIC: u32 = 0x4654_6C67;
@@ -102,9 +93,9 @@ impl GltfForm {
     }
 }
 
-/// A vertex's joints and weights as the file stores them: `slots` per vertex (4 or 8), the
-/// heaviest first, unused slots joint 0 with weight 0; each vertex's f32 weights sum to 1 to
-/// within f32 rounding of the heaviest.
+/// A vertex's joints and weights as the file stores them: `slots` per vertex (4: one set of
+/// `JOINTS_n`/`WEIGHTS_n`, or 8: two), the heaviest first, unused slots joint 0 with weight 0;
+/// each vertex's f32 weights sum to 1 to within f32 rounding of the heaviest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointWeights {
     pub slots: usize,
@@ -145,121 +136,6 @@ impl Joints {
             .collect();
         Ok(Joints { nodes, of_bone })
     }
-}
-
-/// Each vertex's weights per joint (W summed over the bones of each joint), cut as §12 says:
-/// heaviest first, the smallest dropped while together they stay within
-/// [`JOINT_WEIGHT_PRUNE_TOTAL`], at most [`MAX_JOINTS_PER_VERTEX`] kept, renormalised to sum 1.
-/// Weights ≤ 0 are dropped first (glTF has no negative weights; the rig's are ≥ 0 but for
-/// rounding). The sum is made 1 in f32 as stored: the heaviest weight is 1 minus the others'
-/// f32 values. A vertex with no positive weight (not possible from the rig, whose rows sum to
-/// 1) goes with the parent joint of its closest bone.
-pub fn joint_weights(figure: &RiggedFigure, joints: &Joints) -> JointWeights {
-    const K: usize = MAX_JOINTS_PER_VERTEX;
-    // Vertices per task: W's columns are read a chunk at a time, and person-small's 3561
-    // vertices are four tasks for the two cores.
-    const CHUNK: usize = 1024;
-    let rig = &figure.rig;
-    let (v, b) = (rig.vertex_count, rig.bone_count);
-    let joint_count = joints.nodes.len();
-    let mut kept_joints = vec![[0u16; K]; v];
-    let mut kept_weights = vec![[0f32; K]; v];
-    let most = kept_joints
-        .par_chunks_mut(CHUNK)
-        .zip(kept_weights.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(|(chunk, (out_joints, out_weights))| {
-            let (first, len) = (chunk * CHUNK, out_joints.len());
-            // The chunk's joint sums, joint after joint: each bone's column of W (column-major)
-            // is added to its joint's row in one contiguous pass.
-            let mut sums = vec![0f64; joint_count * len];
-            for j in 0..b {
-                let column = &rig.weights[j * v + first..j * v + first + len];
-                let joint = usize::from(joints.of_bone[j]);
-                for (sum, &w) in sums[joint * len..(joint + 1) * len].iter_mut().zip(column) {
-                    *sum += w;
-                }
-            }
-            let mut row: Vec<(u16, f64)> = Vec::with_capacity(joint_count);
-            let mut most = 0;
-            for (k, (slot_joints, slot_weights)) in out_joints
-                .iter_mut()
-                .zip(out_weights.iter_mut())
-                .enumerate()
-            {
-                row.clear();
-                row.extend((0..joint_count).filter_map(|joint| {
-                    let w = sums[joint * len + k];
-                    (w > 0.0).then_some((joint as u16, w))
-                }));
-                let kept = cut_row(&mut row);
-                if kept == 0 {
-                    let closest = rig
-                        .closest
-                        .row(first + k)
-                        .first()
-                        .map_or(0, |&b| b as usize);
-                    row.clear();
-                    row.push((joints.of_bone.get(closest).copied().unwrap_or(0), 1.0));
-                }
-                let row = &row[..kept.max(1)];
-                let total: f64 = row.iter().map(|&(_, w)| w).sum();
-                let mut rest = 0.0;
-                for (slot, &(joint, w)) in row.iter().enumerate().skip(1) {
-                    let w = (w / total) as f32;
-                    slot_joints[slot] = joint;
-                    slot_weights[slot] = w;
-                    rest += f64::from(w);
-                }
-                slot_joints[0] = row[0].0;
-                slot_weights[0] = (1.0 - rest) as f32;
-                most = most.max(row.len());
-            }
-            most
-        })
-        .max()
-        .unwrap_or(0);
-    // Whole sets of four: 4 when no vertex needs more, else 8.
-    let slots = most.div_ceil(4).max(1) * 4;
-    let (mut joints_out, mut weights_out) =
-        (Vec::with_capacity(v * slots), Vec::with_capacity(v * slots));
-    for (j, w) in kept_joints.iter().zip(&kept_weights) {
-        joints_out.extend_from_slice(&j[..slots]);
-        weights_out.extend_from_slice(&w[..slots]);
-    }
-    JointWeights {
-        slots,
-        joints: joints_out,
-        weights: weights_out,
-    }
-}
-
-/// Orders the first entries of `row` (joint, weight > 0) heaviest first (ties by joint) and
-/// returns how many of them are kept: the smallest dropped while together they stay within
-/// [`JOINT_WEIGHT_PRUNE_TOTAL`] (never the last one), then at most [`MAX_JOINTS_PER_VERTEX`].
-/// Only the heaviest eight need an order: when the rest sum to more than the allowance, the
-/// dropping stops among them and the cut keeps the eight; otherwise all of them go and the
-/// dropping goes on among the eight.
-fn cut_row(row: &mut [(u16, f64)]) -> usize {
-    const K: usize = MAX_JOINTS_PER_VERTEX;
-    let heavier = |a: &(u16, f64), b: &(u16, f64)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
-    let mut dropped = 0.0;
-    if row.len() > K {
-        row.select_nth_unstable_by(K - 1, heavier);
-        dropped = row[K..].iter().map(|&(_, w)| w).sum();
-        if dropped > JOINT_WEIGHT_PRUNE_TOTAL {
-            row[..K].sort_unstable_by(heavier);
-            return K;
-        }
-    }
-    let top = row.len().min(K);
-    row[..top].sort_unstable_by(heavier);
-    let mut kept = top;
-    while kept > 1 && dropped + row[kept - 1].1 <= JOINT_WEIGHT_PRUNE_TOTAL {
-        dropped += row[kept - 1].1;
-        kept -= 1;
-    }
-    kept
 }
 
 /// The rotation of a node's rotation channels for one motion row: the axis rotations
@@ -708,7 +584,7 @@ fn mesh_primitive(figure: &RiggedFigure, joints: &Joints, buffer: &mut BufferBui
             buffer.push(&texcoords, 2, Some(ARRAY_BUFFER), false),
         );
     }
-    let weights = joint_weights(figure, joints);
+    let weights = figure.joint_weights;
     let slots = weights.slots;
     for set in 0..slots / 4 {
         let columns = |v: usize| set * 4 + v * slots..set * 4 + v * slots + 4;

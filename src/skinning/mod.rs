@@ -26,6 +26,7 @@
 
 mod dual_quaternion;
 mod file_normals;
+pub mod influences;
 mod linear;
 mod runs;
 #[cfg(target_arch = "x86_64")]

@@ -1,0 +1,240 @@
+//! The joints' motion over the frames, and the sums over the frames that give every vertex's
+//! Gram matrix `G_jk = Σ_t (M_j(t) v)·(M_k(t) v)` without visiting the frames again.
+//!
+//! With `h = (v, 1)` and M_j(t) the 3×4 affine transform, `(M_j h)·(M_k h) = hᵀ M_jᵀ M_k h`,
+//! so `G_jk = hᵀ S_jk h` with `S_jk` the symmetric part of `Σ_t M_jᵀ M_k`: 10 numbers a pair
+//! of joints, made once; a vertex then pays 10 multiply-adds a pair of its joints. The
+//! reduction only ever uses G on differences of weights (`d = a − w`, `Σ d = 0`), where a
+//! translation common to all joints at a frame cancels: the matrices used for G are taken about
+//! the figure's centre c and have the centre's own path (where joint 0 carries c) taken off, so
+//! that the numbers summed are the size of the figure, not of the ground it travels over.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::Joints;
+use crate::model::motion::Bvh;
+use crate::model::skeleton::Skeleton;
+
+/// Joint counts up to this get the table of pair sums (32 896 pairs); a larger skeleton's
+/// vertices sum their Gram matrices over the frames themselves.
+const MAX_TABLE_JOINTS: usize = 256;
+
+/// A 3×4 affine transform: the columns x, y, z and the translation.
+pub(super) type Affine = [DVec3; 4];
+
+fn apply(m: &Affine, v: DVec3) -> DVec3 {
+    m[0] * v.x + m[1] * v.y + m[2] * v.z + m[3]
+}
+
+/// Every joint's transform at every frame.
+pub(super) struct JointMotion {
+    joint_count: usize,
+    frame_count: usize,
+    /// `M_j(t)` at `t * J + j`: the program's own (its first bone's `M_b`, spec §3).
+    matrices: Vec<Affine>,
+    /// The same about the centre, the centre's path taken off (module docs).
+    centred: Vec<Affine>,
+    centre: DVec3,
+}
+
+impl JointMotion {
+    pub(super) fn new(
+        skeleton: &Skeleton,
+        bvh: &Bvh,
+        joints: &Joints,
+        positions: &[DVec3],
+    ) -> JointMotion {
+        let (min, max) = positions.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(min, max), &p| (min.min(p), max.max(p)),
+        );
+        let centre = if positions.is_empty() {
+            DVec3::ZERO
+        } else {
+            (min + max) / 2.0
+        };
+        let frames: Vec<(Vec<Affine>, Vec<Affine>)> = (0..bvh.frame_count)
+            .into_par_iter()
+            .map(|f| {
+                let bones = skeleton.bone_transforms_at(bvh, Some(f));
+                let matrices: Vec<Affine> = joints
+                    .first_bone
+                    .iter()
+                    .map(|&b| {
+                        let m = bones[b];
+                        [
+                            m.x_axis.truncate(),
+                            m.y_axis.truncate(),
+                            m.z_axis.truncate(),
+                            m.w_axis.truncate(),
+                        ]
+                    })
+                    .collect();
+                let path = matrices.first().map_or(centre, |m| apply(m, centre));
+                let centred = matrices
+                    .iter()
+                    .map(|m| [m[0], m[1], m[2], apply(m, centre) - path])
+                    .collect();
+                (matrices, centred)
+            })
+            .collect();
+        let (matrices, centred): (Vec<_>, Vec<_>) = frames.into_iter().unzip();
+        JointMotion {
+            joint_count: joints.count(),
+            frame_count: bvh.frame_count,
+            matrices: matrices.concat(),
+            centred: centred.concat(),
+            centre,
+        }
+    }
+
+    pub(super) fn frame_count(&self) -> usize {
+        self.frame_count
+    }
+
+    /// Joint `j`'s transform at frame `t` applied to `v`: what the skinning does.
+    pub(super) fn carry(&self, t: usize, j: u32, v: DVec3) -> DVec3 {
+        apply(&self.matrices[t * self.joint_count + j as usize], v)
+    }
+
+    /// `v` about the centre, as the centred matrices take it.
+    pub(super) fn centred(&self, v: DVec3) -> DVec3 {
+        v - self.centre
+    }
+
+    fn centred_at(&self, t: usize, j: u32) -> &Affine {
+        &self.centred[t * self.joint_count + j as usize]
+    }
+}
+
+/// The pair sums `S_jk` (j ≤ k), 10 numbers each: `S00 S11 S22 S33 S01 S02 S03 S12 S13 S23`.
+pub(super) struct Moments {
+    joint_count: usize,
+    /// Pair (j, k), j ≤ k, at `j(2J + 1 − j)/2 + (k − j)` (row j of the upper triangle
+    /// starts after the J + (J − 1) + … entries of the rows above it); empty when there are more than
+    /// [`MAX_TABLE_JOINTS`] joints.
+    pairs: Vec<[f64; 10]>,
+}
+
+impl Moments {
+    pub(super) fn new(motion: &JointMotion) -> Moments {
+        let n = motion.joint_count;
+        if n > MAX_TABLE_JOINTS {
+            return Moments {
+                joint_count: n,
+                pairs: Vec::new(),
+            };
+        }
+        let pairs: Vec<(u32, u32)> = (0..n as u32)
+            .flat_map(|j| (j..n as u32).map(move |k| (j, k)))
+            .collect();
+        let pairs = pairs
+            .par_iter()
+            .with_min_len(8)
+            .map(|&(j, k)| pair_sums(motion, j, k))
+            .collect();
+        Moments {
+            joint_count: n,
+            pairs,
+        }
+    }
+
+    fn pair(&self, j: u32, k: u32) -> &[f64; 10] {
+        let (j, k) = if j <= k { (j, k) } else { (k, j) };
+        let (j, k, n) = (j as usize, k as usize, self.joint_count);
+        &self.pairs[j * (2 * n + 1 - j) / 2 + (k - j)]
+    }
+
+    /// Fills `gram` (row-major `n × n`, n = `joints.len()`) with `G_jk` of the vertex at
+    /// `centred` (its rest position about the centre).
+    pub(super) fn gram(
+        &self,
+        motion: &JointMotion,
+        centred: DVec3,
+        joints: &[u32],
+        gram: &mut [f64],
+    ) {
+        let n = joints.len();
+        if self.pairs.is_empty() {
+            return gram_over_frames(motion, centred, joints, gram);
+        }
+        let DVec3 { x, y, z } = centred;
+        let monomials = [
+            x * x,
+            y * y,
+            z * z,
+            1.0,
+            2.0 * x * y,
+            2.0 * x * z,
+            2.0 * x,
+            2.0 * y * z,
+            2.0 * y,
+            2.0 * z,
+        ];
+        for p in 0..n {
+            for q in p..n {
+                let s = self.pair(joints[p], joints[q]);
+                let g: f64 = s.iter().zip(&monomials).map(|(s, m)| s * m).sum();
+                gram[p * n + q] = g;
+                gram[q * n + p] = g;
+            }
+        }
+    }
+}
+
+/// `S_jk` for one pair: the symmetric part of `Σ_t M_jᵀ M_k` over the centred matrices.
+fn pair_sums(motion: &JointMotion, j: u32, k: u32) -> [f64; 10] {
+    const ENTRIES: [(usize, usize); 10] = [
+        (0, 0),
+        (1, 1),
+        (2, 2),
+        (3, 3),
+        (0, 1),
+        (0, 2),
+        (0, 3),
+        (1, 2),
+        (1, 3),
+        (2, 3),
+    ];
+    let mut sums = [0.0; 10];
+    for t in 0..motion.frame_count {
+        let (a, b) = (motion.centred_at(t, j), motion.centred_at(t, k));
+        for (sum, &(r, c)) in sums.iter_mut().zip(&ENTRIES) {
+            *sum += if r == c {
+                a[r].dot(b[r])
+            } else {
+                0.5 * (a[r].dot(b[c]) + a[c].dot(b[r]))
+            };
+        }
+    }
+    sums
+}
+
+/// `G_jk` summed over the frames directly (skeletons too large for the pair table, and the
+/// check of the table in the tests).
+pub(super) fn gram_over_frames(
+    motion: &JointMotion,
+    centred: DVec3,
+    joints: &[u32],
+    gram: &mut [f64],
+) {
+    let n = joints.len();
+    gram[..n * n].fill(0.0);
+    let mut carried = vec![DVec3::ZERO; n];
+    for t in 0..motion.frame_count {
+        for (y, &j) in carried.iter_mut().zip(joints) {
+            *y = apply(motion.centred_at(t, j), centred);
+        }
+        for p in 0..n {
+            for q in p..n {
+                gram[p * n + q] += carried[p].dot(carried[q]);
+            }
+        }
+    }
+    for p in 0..n {
+        for q in 0..p {
+            gram[p * n + q] = gram[q * n + p];
+        }
+    }
+}
