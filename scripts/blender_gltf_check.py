@@ -1,10 +1,14 @@
 #!/usr/bin/env python3
-"""Checks personviewer's glTF export (SPEC §12) in Blender: imports the .glb with Blender's own
-glTF importer (the `bpy` module, Blender as a Python package), sets frame k, reads the mesh as
-Blender evaluates it (armature deformation applied, through the depsgraph), and compares it with
-`personviewer --pose-out --frame k --skin linear` of the same frame. Prints, per frame, the
-largest distance between the two divided by the figure's height; exits 1 when a frame is over
---tolerance (default 1e-3, §12). With --render it also renders one frame with Cycles on the CPU.
+"""Checks personviewer's glTF export (spec §12) in Blender: exports the figure with `--gltf`
+(the default 4 joints a vertex, or `--influences N`), imports the .glb with Blender's own glTF
+importer (the `bpy` module, Blender as a Python package; it reads every JOINTS_n/WEIGHTS_n
+set), sets frame k, reads the mesh as Blender evaluates it (armature deformation applied,
+through the depsgraph), and compares it with `personviewer --pose-out --frame k --skin linear
+--influences N` of the same frame (N as exported: what the program plays is what Blender
+shows, within --tolerance, default 1e-4 of the height) and with the full weights (`--pose-out`
+without `--influences`: reported). Besides the frames asked for it checks the frame that
+`--gltf` names as the reduction's largest difference. Exits 1 when a frame is over the
+tolerance. With --render it also renders one frame with Cycles on the CPU.
 
 Blender's importer turns glTF's +Y up into Blender's +Z up: a glTF point (x, y, z) becomes
 (x, -z, y); the comparison turns it back. Keys are compared where Blender put them: the frame
@@ -13,15 +17,16 @@ they fall on whole frames, but the read-back makes that not matter).
 
 Not part of `make test` (bpy is ~400 MB). Set-up and use, from the repository root:
 
-    python3 -m venv /work/venv-bpy && /work/venv-bpy/bin/pip install bpy==5.0.1
+    python3 -m venv /work/bpy-venv && /work/bpy-venv/bin/pip install bpy
     cargo build --release
-    /work/venv-bpy/bin/python scripts/blender_gltf_check.py assets/figure.obj assets/figure.bvh \\
-        --frames 0,50,100 [--render-frame 50 --render /tmp/blender.png]
+    /work/bpy-venv/bin/python scripts/blender_gltf_check.py assets/figure.obj assets/figure.bvh \\
+        --frames 0,50,100 [--influences 8] [--render-frame 50 --render /tmp/blender.png]
 """
 
 import argparse
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -53,10 +58,26 @@ def figure_height(positions):
     return max(max(p[c] for p in positions) - min(p[c] for p in positions) for c in range(3))
 
 
-def run(program, *args):
-    result = subprocess.run([program, *args, "--quiet"], capture_output=True, text=True)
+def run(program, *args, quiet=True):
+    result = subprocess.run([program, *args, *(["--quiet"] if quiet else [])],
+                            capture_output=True, text=True)
     if result.returncode != 0:
         raise SystemExit(f"{program} {' '.join(args)} failed: {result.stderr.strip()}")
+    return result.stdout
+
+
+def largest_difference(ours, theirs):
+    """(distance, 0-based vertex) of the largest distance between two position lists."""
+    return max((math.dist(a, b), i) for i, (a, b) in enumerate(zip(ours, theirs)))
+
+
+def posed(program, mesh, motion, work, frame, influences):
+    """`--pose-out --frame FRAME --skin linear [--influences N]`'s positions."""
+    tag = f"n{influences}" if influences else "full"
+    pose = os.path.join(work, f"pose-{frame}-{tag}.obj")
+    more = ["--influences", str(influences)] if influences else []
+    run(program, mesh, motion, "--pose-out", pose, "--frame", str(frame), "--skin", "linear", *more)
+    return read_obj_positions(pose)
 
 
 def import_glb(path, frame_time):
@@ -159,8 +180,11 @@ def main():
     parser.add_argument("mesh")
     parser.add_argument("motion")
     parser.add_argument("--frames", default="0", help="comma-separated 0-based motion frames")
+    parser.add_argument("--influences", type=int, default=4,
+                        help="joints a vertex to export and to compare with (1 to 8; default 4, "
+                             "the export's own default)")
     parser.add_argument("--program", default="./target/release/personviewer")
-    parser.add_argument("--tolerance", type=float, default=1e-3, help="of the figure's height")
+    parser.add_argument("--tolerance", type=float, default=1e-4, help="of the figure's height")
     parser.add_argument("--render", help="PNG of the imported figure at --render-frame")
     parser.add_argument("--render-frame", type=int, default=0)
     parser.add_argument("--size", default="400x300")
@@ -174,7 +198,14 @@ def main():
     os.makedirs(work, exist_ok=True)
     stem = os.path.splitext(os.path.basename(args.mesh))[0]
     glb = os.path.join(work, f"{stem}.glb")
-    run(args.program, args.mesh, args.motion, "--gltf", glb)
+    printed = run(args.program, args.mesh, args.motion, "--gltf", glb,
+                  "--influences", str(args.influences), quiet=False)
+    said = printed.strip().splitlines()[-1]
+    print(f"personviewer --gltf: {said}")
+    frames = [int(f) for f in args.frames.split(",")]
+    worst_frame = re.search(r"frame (\d+)", said)
+    if worst_frame and int(worst_frame.group(1)) not in frames:
+        frames.append(int(worst_frame.group(1)))
     frame_time = frame_time_of(args.motion)
     height = figure_height(read_obj_positions(args.mesh))
     scene, mesh_object, armature = import_glb(glb, frame_time)
@@ -183,22 +214,27 @@ def main():
           f"{scene.render.fps_base:.6f}; keys at frames {keys[0]:g}, {keys[1] if len(keys) > 1 else keys[0]:g}, …")
 
     failed = False
-    for frame in [int(f) for f in args.frames.split(",")]:
-        pose = os.path.join(work, f"pose-{frame}.obj")
-        run(args.program, args.mesh, args.motion, "--pose-out", pose, "--frame", str(frame),
-            "--skin", "linear")
-        ours = read_obj_positions(pose)
+    largest_same = largest_full = 0.0
+    for frame in frames:
+        same = posed(args.program, args.mesh, args.motion, work, frame, args.influences)
+        full = posed(args.program, args.mesh, args.motion, work, frame, None)
         blender = evaluated_positions(scene, mesh_object, keys[frame])
-        if len(blender) != len(ours):
-            print(f"frame {frame}: Blender's mesh has {len(blender)} vertices, the OBJ {len(ours)}")
+        if len(blender) != len(same):
+            print(f"frame {frame}: Blender's mesh has {len(blender)} vertices, the OBJ {len(same)}")
             failed = True
             continue
-        worst, at = max((math.dist(a, b), i) for i, (a, b) in enumerate(zip(ours, blender)))
+        worst, at = largest_difference(same, blender)
+        worst_full, at_full = largest_difference(full, blender)
+        largest_same = max(largest_same, worst / height)
+        largest_full = max(largest_full, worst_full / height)
         ok = worst <= args.tolerance * height
         failed |= not ok
-        print(f"frame {frame} (Blender frame {keys[frame]:g}): max difference {worst:.4g} = "
-              f"{worst / height:.3e} of the height {height:.4g} (vertex {at + 1})"
-              f"{'' if ok else f'  OVER {args.tolerance:g}'}")
+        print(f"frame {frame} (Blender frame {keys[frame]:g}): against --influences "
+              f"{args.influences} {worst / height:.3e} of the height {height:.4g} (vertex {at + 1})"
+              f"{'' if ok else f'  OVER {args.tolerance:g}'}; against the full weights "
+              f"{worst_full / height:.3e} (vertex {at_full + 1})")
+    print(f"largest over the frames: against --influences {args.influences} {largest_same:.3e}, "
+          f"against the full weights {largest_full:.3e} of the height")
     if args.render:
         w, h = (int(x) for x in args.size.lower().split("x"))
         render(scene, mesh_object, keys[args.render_frame], os.path.abspath(args.render), (w, h), args.view_degrees)

@@ -35,16 +35,19 @@ if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then
     curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal >&2
 fi
 
-# The glTF export's tests run the Khronos glTF Validator (npm package gltf-validator, pinned in
-# scripts/package.json) with Node: Debian's nodejs and npm when there is no node or npm, and the
-# package into scripts/node_modules (ignored by git) when it is not there yet.
+# The glTF export's tests run the Khronos glTF Validator (npm package gltf-validator) and
+# three.js (npm package three, whose GLTFLoader plays the export in scripts/three_pose.mjs),
+# both pinned in scripts/package.json and package-lock.json, with Node: Debian's nodejs and npm
+# when there is no node or npm, and the packages into scripts/node_modules (ignored by git) when
+# one of them is not there yet.
 if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
     echo "setup: installing Debian packages: nodejs npm" >&2
     $sudo apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends nodejs npm >&2
 fi
 scripts_dir=$(cd "$(dirname "$0")" && pwd)
-if [ ! -f "$scripts_dir/node_modules/gltf-validator/package.json" ]; then
-    echo "setup: installing the glTF validator (npm gltf-validator) into scripts/node_modules" >&2
+if [ ! -f "$scripts_dir/node_modules/gltf-validator/package.json" ] ||
+    [ ! -f "$scripts_dir/node_modules/three/package.json" ]; then
+    echo "setup: installing the glTF validator and three.js (npm gltf-validator, three) into scripts/node_modules" >&2
     (cd "$scripts_dir" && npm ci --no-audit --no-fund --loglevel=error >&2)
 fi

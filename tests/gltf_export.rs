@@ -13,11 +13,13 @@ use std::process::Command;
 
 use common::TempDir;
 use gltf_check::{
-    assert_valid, difference_from_linear_skinning, difference_with_the_files_weights, export, play,
-    read_back, PROGRAM,
+    assert_valid, difference_from_linear_skinning, difference_with_the_files_weights, export,
+    export_with, play, read_back, PROGRAM,
 };
+use personviewer::app::influences::joint_weights;
 use personviewer::app::scene::{load_scene, Reporter, Scene};
-use personviewer::io::gltf::{build_gltf, joint_weights, Joints};
+use personviewer::figure::variants::{TextStyle, Variant};
+use personviewer::io::gltf::build_gltf;
 use personviewer::model::motion::NodeKind;
 
 const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
@@ -31,15 +33,16 @@ fn figure() -> Scene {
     load(Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION))
 }
 
-/// Validates and plays both forms of the export of `mesh` + `motion`; returns the largest
-/// difference from linear skinning with the full W over every frame (fraction of the height).
-fn check_both_forms(mesh: &Path, motion: &Path, dir: &Path) -> f64 {
+/// Validates and plays both forms of the export of `mesh` + `motion` (`more`: further
+/// arguments, `--influences N`); returns the largest difference from linear skinning with the
+/// full W over every frame (fraction of the height).
+fn check_both_forms(mesh: &Path, motion: &Path, dir: &Path, more: &[&str]) -> f64 {
     let scene = load(mesh, motion);
     let frames: Vec<usize> = (0..scene.bvh.frame_count).collect();
     let mut worst: f64 = 0.0;
     for name in ["export.glb", "export.gltf"] {
         let file = dir.join(name);
-        export(mesh, motion, &file);
+        export_with(mesh, motion, &file, more);
         assert_valid(&file);
         let played = play(&read_back(&file));
         let own = difference_with_the_files_weights(&scene, &played, &frames);
@@ -49,21 +52,168 @@ fn check_both_forms(mesh: &Path, motion: &Path, dir: &Path) -> f64 {
              rounding (1e-5 of the height), got {own:.3e}"
         );
         let full = difference_from_linear_skinning(&scene, &played, &frames);
-        println!("{name}: over all frames {full:.3e} of the height from the full W, {own:.3e} from its own weights");
+        println!("{name} {more:?}: over all frames {full:.3e} of the height from the full W, {own:.3e} from its own weights");
         worst = worst.max(full);
     }
     worst
 }
 
 #[test]
-fn default_figure_glb_and_gltf_are_valid_and_play_like_linear_skinning_within_1e_3() {
+fn default_figure_glb_and_gltf_are_valid_and_4_joints_stay_within_3e_3_of_the_full_weights() {
     let dir = TempDir::new("gltf-figure");
-    let worst = check_both_forms(Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION), &dir.0);
-    assert!(
-        worst <= 1e-3,
-        "§12: the default figure's glTF should match linear skinning within 1e-3 of the \
-         height at every frame, got {worst:.3e}"
+    let worst = check_both_forms(
+        Path::new(FIGURE_MESH),
+        Path::new(FIGURE_MOTION),
+        &dir.0,
+        &[],
     );
+    assert!(
+        worst <= 3e-3,
+        "§12: the default figure's glTF (4 joints a vertex) should match linear skinning with \
+         the full weights within 3e-3 of the height at every frame, got {worst:.3e}"
+    );
+}
+
+#[test]
+fn with_influences_8_both_forms_are_valid_hold_two_sets_and_stay_closer() {
+    let dir = TempDir::new("gltf-figure-8");
+    let (mesh, motion) = (Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION));
+    let worst = check_both_forms(mesh, motion, &dir.0, &["--influences", "8"]);
+    let four = load(mesh, motion)
+        .reduce_influences(4)
+        .difference
+        .of_height();
+    assert!(
+        worst <= four,
+        "8 joints a vertex ({worst:.3e} of the height) should be no further from the full \
+         weights than 4 ({four:.3e})"
+    );
+    let read = read_back(&dir.0.join("export.glb"));
+    let primitive = read
+        .gltf
+        .meshes()
+        .next()
+        .expect("mesh")
+        .primitives()
+        .next()
+        .expect("primitive");
+    for semantic in [gltf::Semantic::Joints(1), gltf::Semantic::Weights(1)] {
+        assert!(
+            primitive.get(&semantic).is_some(),
+            "§12: --influences 8 writes a second set ({semantic:?})"
+        );
+    }
+}
+
+/// three.js (GLTFLoader, which reads JOINTS_0/WEIGHTS_0 only) plays the default export of
+/// `mesh` + `motion` as the program does with `--influences 4` (within 1e-4 of the height at
+/// every frame) and within 3e-3 of the full weights.
+fn check_three_js(mesh: &Path, motion: &Path, dir: &Path) {
+    let file = dir.join("three.glb");
+    export(mesh, motion, &file);
+    let mut scene = load(mesh, motion);
+    let (same, full) = gltf_check::three_js_against_the_program(&mut scene, &file, dir);
+    assert!(
+        same <= 1e-4,
+        "§12: three.js should play {} as --pose-out --influences 4 within 1e-4 of the height, \
+         got {same:.3e}",
+        mesh.display()
+    );
+    assert!(
+        full <= 3e-3,
+        "§12: three.js should play {} within 3e-3 of the height of the full weights, got \
+         {full:.3e}",
+        mesh.display()
+    );
+}
+
+#[test]
+fn three_js_plays_the_default_figure_as_the_program_with_4_joints_and_near_the_full_weights() {
+    let dir = TempDir::new("gltf-three-figure");
+    check_three_js(Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION), &dir.0);
+}
+
+#[test]
+fn three_js_plays_a_variant_with_a_blind_piece_a_vertex_on_a_bone_quads_and_uvs_alike() {
+    let dir = TempDir::new("gltf-three-variant");
+    let variant = Variant {
+        blind_piece: true,
+        vertex_on_bone: true,
+        polygons: true,
+        texcoords: true,
+        groups: false,
+    };
+    let (mesh, motion) = common::write_figure(&dir.0, "variant", variant, TextStyle::default());
+    check_three_js(&mesh, &motion, &dir.0);
+}
+
+/// The `v` lines of an OBJ file, in order.
+fn obj_positions(path: &Path) -> Vec<glam::DVec3> {
+    let text = std::fs::read_to_string(path).expect("read the posed OBJ");
+    text.lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|rest| {
+            let xyz: Vec<f64> = rest
+                .split_whitespace()
+                .map(|x| x.parse().expect("a number"))
+                .collect();
+            glam::DVec3::new(xyz[0], xyz[1], xyz[2])
+        })
+        .collect()
+}
+
+/// `--pose-out --frame k --skin linear --influences N` writes what the file exported with
+/// `--influences N` plays at key k (read back by our own glTF reader), for N = 4 and 8.
+#[test]
+fn pose_out_with_influences_n_is_what_the_export_with_n_plays() {
+    let dir = TempDir::new("gltf-pose-influences");
+    let scene = figure();
+    let height = common::figure_height(&scene.mesh.positions);
+    let frame = 300;
+    for n in ["4", "8"] {
+        let file = dir.0.join(format!("n{n}.glb"));
+        export_with(
+            Path::new(FIGURE_MESH),
+            Path::new(FIGURE_MOTION),
+            &file,
+            &["--influences", n],
+        );
+        let played = play(&read_back(&file));
+        let theirs = played.skin_at(played.times[frame]);
+        let pose = dir.0.join(format!("pose{n}.obj"));
+        let frame_text = frame.to_string();
+        let out = run(
+            &[
+                "--pose-out",
+                pose.to_str().expect("UTF-8"),
+                "--frame",
+                &frame_text,
+                "--skin",
+                "linear",
+                "--influences",
+                n,
+            ],
+            &dir.0,
+        );
+        assert!(
+            out.status.success(),
+            "--pose-out --influences {n}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ours = obj_positions(&pose);
+        assert_eq!(ours.len(), theirs.len(), "one pose vertex per glTF vertex");
+        let worst = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| a.distance(*b) / height)
+            .fold(0.0, f64::max);
+        println!("--influences {n}, frame {frame}: --pose-out against the file {worst:.3e} of the height");
+        assert!(
+            worst <= 1e-4,
+            "§12: --pose-out --influences {n} should be what the file plays, within 1e-4 of \
+             the height, got {worst:.3e}"
+        );
+    }
 }
 
 /// GLB chunks: (type, contents).
@@ -166,7 +316,9 @@ fn glb_is_one_json_and_one_bin_chunk_aligned_and_the_gltf_holds_the_same() {
 #[test]
 fn nodes_mesh_skin_and_animation_follow_the_scene() {
     let scene = figure();
-    let asset = build_gltf(&scene.figure(), "figure", "figure").expect("the figure exports");
+    let weights = joint_weights(&scene.reduce_influences(4)).expect("joint weights");
+    let asset =
+        build_gltf(&scene.figure(&weights), "figure", "figure").expect("the figure exports");
     let dir = TempDir::new("gltf-structure");
     let file = dir.0.join("figure.glb");
     std::fs::write(&file, asset.to_glb()).expect("write the GLB");
@@ -327,107 +479,6 @@ fn nodes_mesh_skin_and_animation_follow_the_scene() {
 }
 
 #[test]
-fn joint_weights_sum_bones_of_a_parent_keep_8_largest_and_drop_up_to_1e_4() {
-    let mut scene = figure();
-    let v = scene.rig.vertex_count;
-    let joints = Joints::new(&scene.figure()).expect("joints");
-    let bones = &scene.skeleton.bones;
-    // A joint with three bones (the hips: both legs and the spine), and eleven others.
-    let hips = bones
-        .iter()
-        .map(|b| b.parent)
-        .find(|&p| bones.iter().filter(|b| b.parent == p).count() == 3)
-        .expect("a node with three bones");
-    let mut by_parent: Vec<usize> = Vec::new();
-    for (b, bone) in bones.iter().enumerate() {
-        if bone.parent != hips && !by_parent.iter().any(|&o| bones[o].parent == bone.parent) {
-            by_parent.push(b);
-        }
-    }
-    let shares = [
-        0.2, 0.15, 0.1, 0.08, 0.06, 0.05, 0.03, 0.02, 0.009_95, 0.000_05,
-    ];
-    assert!(
-        by_parent.len() >= shares.len(),
-        "enough joints for the test"
-    );
-    for j in 0..scene.rig.bone_count {
-        scene.rig.weights[j * v] = 0.0;
-        scene.rig.weights[j * v + 1] = 0.0;
-    }
-    for (b, bone) in bones.iter().enumerate() {
-        if bone.parent == hips {
-            scene.rig.weights[b * v] = 0.1; // three bones: 0.3 on the hips joint
-        }
-    }
-    for (&b, &w) in by_parent.iter().zip(&shares) {
-        scene.rig.weights[b * v] = w;
-    }
-    // Vertex 2: one heavy bone, one under the 1e-4 cut, one slightly negative.
-    scene.rig.weights[by_parent[0] * v + 1] = 0.999_95 + 1e-12;
-    scene.rig.weights[by_parent[1] * v + 1] = 0.000_05;
-    scene.rig.weights[by_parent[2] * v + 1] = -1e-12;
-
-    let weights = joint_weights(&scene.figure(), &joints);
-    assert_eq!(
-        weights.slots, 8,
-        "a vertex with more than 4 joints makes two sets"
-    );
-    let joint_of = |b: usize| joints.of_bone[b];
-    let row = &weights.weights[..8];
-    let row_joints = &weights.joints[..8];
-    // Dropped: 0.00005 (within 1e-4), then the 9th and 10th largest (0.02, 0.00995) by the cut.
-    let kept_total = 0.3 + 0.2 + 0.15 + 0.1 + 0.08 + 0.06 + 0.05 + 0.03;
-    let expected: Vec<(u16, f64)> = std::iter::once((
-        joints.of_bone[bones
-            .iter()
-            .position(|b| b.parent == hips)
-            .expect("a hips bone")],
-        0.3,
-    ))
-    .chain(
-        by_parent
-            .iter()
-            .zip(&shares)
-            .take(7)
-            .map(|(&b, &w)| (joint_of(b), w)),
-    )
-    .collect();
-    for (slot, &(joint, w)) in expected.iter().enumerate() {
-        assert_eq!(
-            row_joints[slot], joint,
-            "slot {slot}'s joint, heaviest first"
-        );
-        assert!(
-            (f64::from(row[slot]) - w / kept_total).abs() < 1e-7,
-            "slot {slot}: weight {w} renormalised over the 8 kept ({kept_total}) should be {}, is {}",
-            w / kept_total,
-            row[slot]
-        );
-    }
-    let sum: f64 = row.iter().map(|&w| f64::from(w)).sum();
-    assert!(
-        (sum - 1.0).abs() <= 6e-8,
-        "the f32 weights as stored sum to 1, got {sum}"
-    );
-    let second = &weights.weights[8..16];
-    assert_eq!(
-        weights.joints[8],
-        joint_of(by_parent[0]),
-        "vertex 2 keeps its heavy joint"
-    );
-    assert_eq!(
-        second,
-        &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        "vertex 2: weight 1, the rest empty"
-    );
-    assert!(
-        weights.joints[9..16].iter().all(|&j| j == 0),
-        "unused slots are joint 0"
-    );
-}
-
-#[test]
 fn a_figure_whose_vertices_need_at_most_4_joints_has_one_set() {
     let mut scene = figure();
     let (v, b) = (scene.rig.vertex_count, scene.rig.bone_count);
@@ -436,7 +487,8 @@ fn a_figure_whose_vertices_need_at_most_4_joints_has_one_set() {
             scene.rig.weights[j * v + i] = if j == i % b { 1.0 } else { 0.0 };
         }
     }
-    let asset = build_gltf(&scene.figure(), "figure", "figure").expect("exports");
+    let weights = joint_weights(&scene.reduce_influences(8)).expect("joint weights");
+    let asset = build_gltf(&scene.figure(&weights), "figure", "figure").expect("exports");
     let gltf = gltf::Gltf::from_slice(&asset.to_glb()).expect("reads back");
     let primitive = gltf
         .meshes()
@@ -553,7 +605,7 @@ fn write_two_box_figure(dir: &Path, conflict: bool) -> (PathBuf, PathBuf) {
 fn two_roots_hang_under_one_common_root_and_quads_with_uvs_keep_their_coordinates() {
     let dir = TempDir::new("gltf-two-roots");
     let (mesh, motion) = write_two_box_figure(&dir.0, false);
-    let worst = check_both_forms(&mesh, &motion, &dir.0);
+    let worst = check_both_forms(&mesh, &motion, &dir.0, &[]);
     assert!(
         worst <= 1e-3,
         "the two-root figure should play like linear skinning, got {worst:.3e}"
@@ -652,15 +704,27 @@ fn written_paths_are_listed_and_quiet_lists_nothing() {
         );
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
+    // §12: after the files, the largest difference from the full weights and its vertex.
+    let scene = figure();
+    let difference = |n: usize| {
+        let d = scene.reduce_influences(n).difference;
+        format!(
+            "{n} joints a vertex: largest difference from the full weights over the motion \
+             {:.2e} of the figure's height (vertex {}, frame {})\n",
+            d.of_height(),
+            d.vertex + 1,
+            d.frame.expect("the motion has frames")
+        )
+    };
     assert_eq!(
         listed(&["--gltf", "fig.glb"]),
-        "fig.glb\n",
-        "the GLB listed"
+        format!("fig.glb\n{}", difference(4)),
+        "the GLB listed, then the difference of the default 4 joints a vertex"
     );
     assert_eq!(
-        listed(&["--gltf", "fig.gltf"]),
-        "fig.bin\nfig.gltf\n",
-        "both files listed"
+        listed(&["--gltf", "fig.gltf", "--influences", "8"]),
+        format!("fig.bin\nfig.gltf\n{}", difference(8)),
+        "both files listed, then the difference of 8 joints a vertex"
     );
     assert_eq!(
         listed(&["--gltf", "quiet.glb", "--quiet"]),

@@ -59,3 +59,55 @@ fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
         "a failed write must create nothing"
     );
 }
+
+/// §12: with `--influences N` the viewer plays the weights reduced to N joints a vertex, says
+/// so in its title, and `g` writes those weights (and prints how far they are from the full
+/// ones), so that what the window shows is what an engine will show of the file.
+#[test]
+fn with_influences_the_title_says_so_and_g_writes_the_weights_played() {
+    let display = Display::start(800);
+    let corpus = Path::new(CORPUS);
+    let out = TempDir::new("window-gltf-influences");
+    let out_dir = out.0.to_string_lossy().into_owned();
+    let viewer = Viewer::start_in(
+        &display,
+        corpus,
+        &[
+            "ok.obj",
+            "ok.bvh",
+            "--out-dir",
+            &out_dir,
+            "--influences",
+            "2",
+        ],
+    );
+    let title = viewer.title_with("2 influences");
+    println!("title: {title}");
+    viewer.key("g", 1);
+    let written = format!("{out_dir}/ok.glb");
+    viewer.wait_for_stdout(&written);
+    let scene = personviewer::app::scene::load_scene(
+        &corpus.join("ok.obj"),
+        &corpus.join("ok.bvh"),
+        &personviewer::app::scene::Reporter { quiet: true },
+    )
+    .expect("ok.obj rigs");
+    let reduced = scene.reduce_influences(2);
+    viewer.wait_for_stdout(&personviewer::app::influences::difference_line(&reduced));
+    viewer.keeps_running_then_quits("after g with --influences");
+    let played = gltf_check::play(&gltf_check::read_back(Path::new(&written)));
+    for (i, row) in played.influences.iter().enumerate() {
+        let theirs: Vec<(usize, f32)> = row
+            .iter()
+            .filter(|&&(_, w)| w > 0.0)
+            .map(|&(j, w)| (j, w as f32))
+            .collect();
+        let ours: Vec<(usize, f32)> = reduced.row(i).map(|(j, w)| (j as usize, w)).collect();
+        assert_eq!(
+            theirs,
+            ours,
+            "vertex {}: the file holds the 2 joints a vertex the viewer played",
+            i + 1
+        );
+    }
+}

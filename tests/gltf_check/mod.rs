@@ -112,12 +112,18 @@ pub fn assert_valid(file: &Path) {
 
 /// Runs `personviewer MESH MOTION --gltf FILE --quiet` and checks it succeeded.
 pub fn export(mesh: &Path, motion: &Path, file: &Path) {
+    export_with(mesh, motion, file, &[]);
+}
+
+/// [`export`] with more arguments (`--influences N`).
+pub fn export_with(mesh: &Path, motion: &Path, file: &Path, more: &[&str]) {
     let output = Command::new(PROGRAM)
         .arg(mesh)
         .arg(motion)
         .arg("--gltf")
         .arg(file)
         .arg("--quiet")
+        .args(more)
         .output()
         .expect("run personviewer");
     assert!(
@@ -470,4 +476,118 @@ fn largest_distance(a: &[DVec3], b: &[DVec3]) -> (usize, f64) {
             (0, 0.0f64),
             |best, (i, d)| if d > best.1 { (i, d) } else { best },
         )
+}
+
+/// The file's skinned positions as three.js plays them (`scripts/three_pose.mjs`: GLTFLoader,
+/// AnimationMixer, `SkinnedMesh.getVertexPosition`, headless in Node) at every key, one list
+/// per motion frame; the positions come back as f32. `scratch` holds the positions file.
+pub fn three_js_positions(file: &Path, scratch: &Path) -> Vec<Vec<DVec3>> {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/three_pose.mjs");
+    let three = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/node_modules/three/package.json"
+    );
+    assert!(
+        Path::new(three).exists(),
+        "three.js is not installed: run `sh scripts/setup.sh` (or `make test`)"
+    );
+    let out = scratch.join("three-positions.bin");
+    let output = Command::new("node")
+        .arg(script)
+        .arg(file)
+        .arg(&out)
+        .arg("all")
+        .output()
+        .expect("node runs (scripts/setup.sh installs Debian's nodejs)");
+    assert!(
+        output.status.success(),
+        "three.js should load and play {}: {}",
+        file.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&output.stdout).expect("three_pose.mjs prints one JSON line");
+    let vertices = report["vertices"].as_u64().expect("a vertex count") as usize;
+    let bytes = std::fs::read(&out).expect("read three.js's positions");
+    let _ = std::fs::remove_file(&out);
+    let values: Vec<f64> = bytes
+        .chunks_exact(4)
+        .map(|b| f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+        .collect();
+    assert_eq!(
+        values.len() % (3 * vertices.max(1)),
+        0,
+        "whole frames of x y z"
+    );
+    values
+        .chunks_exact(3 * vertices.max(1))
+        .map(|frame| {
+            frame
+                .chunks_exact(3)
+                .map(|p| DVec3::new(p[0], p[1], p[2]))
+                .collect()
+        })
+        .collect()
+}
+
+/// The largest distance over the frames between `ours` (a skinning's positions at each
+/// frame) and `theirs`, as a fraction of `height`, with its vertex (0-based) and frame.
+pub fn largest_over_frames(
+    ours: impl Iterator<Item = Vec<DVec3>>,
+    theirs: &[Vec<DVec3>],
+    height: f64,
+) -> (f64, usize, usize) {
+    let mut worst = (0.0, 0, 0);
+    for (frame, (a, b)) in ours.zip(theirs).enumerate() {
+        assert_eq!(a.len(), b.len(), "one position per vertex");
+        let (at, d) = largest_distance(&a, b);
+        if d / height > worst.0 {
+            worst = (d / height, at, frame);
+        }
+    }
+    worst
+}
+
+/// Each frame of `scene`'s motion skinned linearly in f64, with the weights the scene plays
+/// (the full W, or those of `--influences` when it was given).
+pub fn linear_skinning_frames(scene: &Scene) -> impl Iterator<Item = Vec<DVec3>> + '_ {
+    let skinning = scene.skinning();
+    (0..scene.bvh.frame_count).map(move |frame| {
+        let bones = scene.skeleton.bone_transforms_at(&scene.bvh, Some(frame));
+        skinning.skin_positions_f64(SkinMethod::Linear, &bones)
+    })
+}
+
+/// What three.js shows of the export `file` of `scene` (the full weights; the default, 4
+/// joints a vertex, exported), against the program with the same 4 joints (what
+/// `--pose-out --influences 4` writes) and with the full weights, over every frame: the two
+/// largest differences as fractions of the height. Prints both with their vertex and frame.
+pub fn three_js_against_the_program(scene: &mut Scene, file: &Path, scratch: &Path) -> (f64, f64) {
+    let height = figure_height(&scene.mesh.positions);
+    let theirs = three_js_positions(file, scratch);
+    assert_eq!(
+        theirs.len(),
+        scene.bvh.frame_count,
+        "{}: one key a motion frame",
+        file.display()
+    );
+    assert!(
+        scene.played_influences.is_none(),
+        "the scene plays the full weights"
+    );
+    let (full, full_at, full_frame) =
+        largest_over_frames(linear_skinning_frames(scene), &theirs, height);
+    scene.play_influences(4);
+    let (same, same_at, same_frame) =
+        largest_over_frames(linear_skinning_frames(scene), &theirs, height);
+    scene.played_influences = None;
+    println!(
+        "{}: three.js against the program with 4 joints a vertex {same:.3e} of the height \
+         (vertex {}, frame {same_frame}); against the full weights {full:.3e} (vertex {}, \
+         frame {full_frame})",
+        file.display(),
+        same_at + 1,
+        full_at + 1
+    );
+    (same, full)
 }
