@@ -80,23 +80,32 @@ pub(super) struct Played<'a> {
 }
 
 impl Played<'_> {
-    /// Vertex i's largest distance over the frames, and its frame.
-    fn largest_of(&self, i: usize) -> (f64, Option<usize>) {
-        let full = row_of(self.rig, self.joints, i);
+    /// Vertex i's weights as the skinning plays them: the stored f32 weights (those > 0)
+    /// renormalised in f64.
+    pub(super) fn played_row(&self, i: usize) -> Vec<(u32, f64)> {
         let slots = i * self.per_vertex..(i + 1) * self.per_vertex;
-        let stored: Vec<(u32, f64)> = self.slot_joints[slots.clone()]
+        let mut stored: Vec<(u32, f64)> = self.slot_joints[slots.clone()]
             .iter()
             .zip(&self.slot_weights[slots])
             .filter(|&(_, &w)| w > 0.0)
             .map(|(&j, &w)| (j, f64::from(w)))
             .collect();
-        // The stored weights renormalised as the skinning does, less the full ones.
         let total: f64 = stored.iter().map(|&(_, w)| w).sum();
+        for entry in &mut stored {
+            entry.1 /= total;
+        }
+        stored
+    }
+
+    /// Vertex i's largest distance over the frames, and its frame.
+    fn largest_of(&self, i: usize) -> (f64, Option<usize>) {
+        let full = row_of(self.rig, self.joints, i);
+        // The stored weights renormalised as the skinning does, less the full ones.
         let mut d: Vec<(u32, f64)> = full.iter().map(|&(j, w)| (j, -w)).collect();
-        for &(joint, w) in &stored {
+        for (joint, w) in self.played_row(i) {
             match d.iter_mut().find(|(j, _)| *j == joint) {
-                Some(entry) => entry.1 += w / total,
-                None => d.push((joint, w / total)),
+                Some(entry) => entry.1 += w,
+                None => d.push((joint, w)),
             }
         }
         let v = self.positions[i];
@@ -104,7 +113,7 @@ impl Played<'_> {
         let rest_weight = if full.is_empty() { -1.0 } else { 0.0 };
         let mut largest = (0.0, None);
         for t in 0..self.motion.frame_count() {
-            let moved: DVec3 = d.iter().map(|&(j, x)| self.motion.carry(t, j, v) * x).sum();
+            let moved = self.motion.carry_blend(t, &d, v);
             let distance = (moved + v * rest_weight).length();
             if distance > largest.0 || largest.1.is_none() {
                 largest = (distance, Some(t));
@@ -114,58 +123,153 @@ impl Played<'_> {
     }
 }
 
-/// The exact largest difference, given each vertex's bound.
-pub(super) fn largest(played: &Played, bounds: &[f64], height: f64) -> Difference {
-    let mut best = Difference {
-        distance: 0.0,
-        height,
-        vertex: 0,
-        frame: None,
-    };
-    if played.motion.frame_count() == 0 {
-        return best;
+/// The search of the module docs, kept so that it can go on after some vertices change:
+/// vertices are played from the largest bound down until the next bound is under the largest
+/// distance found; [`Sweep::replay`] plays changed vertices again and goes on as far as the
+/// new largest needs.
+pub(super) struct Sweep {
+    /// Vertices to play, the largest bound first; `order[next..]` not played yet.
+    order: Vec<u32>,
+    next: usize,
+    /// The vertices left out of `order` (bound at most `held_below`), unsorted.
+    held: Vec<u32>,
+    held_below: f64,
+    /// Each vertex's largest distance and frame once played.
+    maxima: Vec<Option<(f64, usize)>>,
+    best: Difference,
+}
+
+impl Sweep {
+    /// Plays the vertices that can decide the largest difference.
+    pub(super) fn new(played: &Played, bounds: &[f64], height: f64) -> Sweep {
+        let mut sweep = Sweep {
+            order: Vec::new(),
+            next: 0,
+            held: Vec::new(),
+            held_below: 0.0,
+            maxima: vec![None; bounds.len()],
+            best: Difference {
+                distance: 0.0,
+                height,
+                vertex: 0,
+                frame: None,
+            },
+        };
+        if played.motion.frame_count() == 0 {
+            return sweep;
+        }
+        // The largest bound first: its distance leaves most of the others out at once.
+        let first = (0..bounds.len() as u32)
+            .filter(|&i| bounds[i as usize] > 0.0)
+            .max_by(|&x, &y| {
+                bounds[x as usize]
+                    .total_cmp(&bounds[y as usize])
+                    .then(y.cmp(&x))
+            });
+        if let Some(first) = first {
+            sweep.play(played, &[first]);
+        }
+        let below = sweep.best.distance * sweep.best.distance;
+        let (order, held): (Vec<u32>, Vec<u32>) = (0..bounds.len() as u32)
+            .into_par_iter()
+            .filter(|&i| bounds[i as usize] > 0.0 && sweep.maxima[i as usize].is_none())
+            .partition(|&i| bounds[i as usize] > below);
+        (sweep.order, sweep.held, sweep.held_below) = (order, held, below);
+        sort_by_bound(&mut sweep.order, bounds);
+        sweep.run(played, bounds);
+        sweep
     }
-    let mut order: Vec<u32> = (0..bounds.len() as u32)
-        .filter(|&i| bounds[i as usize] > 0.0)
-        .collect();
-    let visit = |batch: &[u32], best: &mut Difference| {
-        let found = batch
-            .par_iter()
-            .map(|&i| (played.largest_of(i as usize), i as usize))
-            .max_by(|x, y| x.0 .0.total_cmp(&y.0 .0).then(y.1.cmp(&x.1)));
-        if let Some(((distance, frame), vertex)) = found {
-            if distance > best.distance || best.frame.is_none() {
-                *best = Difference {
-                    distance,
-                    height,
-                    vertex,
-                    frame,
-                };
+
+    /// The largest difference.
+    pub(super) fn largest(&self) -> Difference {
+        let mut best = self.best;
+        if best.frame.is_none() {
+            best.frame = Some(0);
+        }
+        best
+    }
+
+    /// The played vertices whose largest distance is over `floor`, with it.
+    pub(super) fn above(&self, floor: f64) -> Vec<(usize, f64)> {
+        self.maxima
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| m.filter(|&(d, _)| d > floor).map(|(d, _)| (i, d)))
+            .collect()
+    }
+
+    /// After `changed` got new weights (and `bounds` new values): plays them again, finds the
+    /// largest among everything played, and goes on playing as far as that needs.
+    pub(super) fn replay(&mut self, played: &Played, bounds: &[f64], changed: &[u32]) {
+        self.play(played, changed);
+        self.best.distance = 0.0;
+        self.best.frame = None;
+        for (i, m) in self.maxima.iter().enumerate() {
+            if let Some((distance, frame)) = *m {
+                if distance > self.best.distance || self.best.frame.is_none() {
+                    (self.best.distance, self.best.vertex) = (distance, i);
+                    self.best.frame = Some(frame);
+                }
             }
         }
-    };
-    // The largest bound first: its distance prunes most of the others at once.
-    if let Some(&first) = order.iter().max_by(|&&x, &&y| {
-        bounds[x as usize]
-            .total_cmp(&bounds[y as usize])
-            .then(y.cmp(&x))
-    }) {
-        visit(&[first], &mut best);
+        // A changed vertex's new bound may be under the distances it had: those not played
+        // again are played in order with the others.
+        self.run(played, bounds);
     }
-    order.retain(|&i| bounds[i as usize] > best.distance * best.distance);
-    order.par_sort_unstable_by(|&x, &y| {
+
+    /// Plays `vertices` (in parallel) and records their largest distances.
+    fn play(&mut self, played: &Played, vertices: &[u32]) {
+        let found: Vec<(u32, (f64, Option<usize>))> = vertices
+            .par_iter()
+            .map(|&i| (i, played.largest_of(i as usize)))
+            .collect();
+        for (i, (distance, frame)) in found {
+            self.maxima[i as usize] = Some((distance, frame.unwrap_or(0)));
+            if distance > self.best.distance || self.best.frame.is_none() {
+                self.best.distance = distance;
+                self.best.vertex = i as usize;
+                self.best.frame = frame;
+            }
+        }
+    }
+
+    /// Plays the vertices in bound order while a bound is over the largest distance squared,
+    /// bringing back the held ones when the largest falls under what they were held for.
+    fn run(&mut self, played: &Played, bounds: &[f64]) {
+        loop {
+            let below = self.best.distance * self.best.distance;
+            while self.next < self.order.len() && bounds[self.order[self.next] as usize] > below {
+                let end = (self.next + BATCH).min(self.order.len());
+                let batch: Vec<u32> = self.order[self.next..end]
+                    .iter()
+                    .copied()
+                    .filter(|&i| self.maxima[i as usize].is_none())
+                    .collect();
+                self.play(played, &batch);
+                self.next = end;
+            }
+            if below >= self.held_below || self.held.is_empty() {
+                return;
+            }
+            // The largest fell under what the held vertices were held for.
+            let (back, held): (Vec<u32>, Vec<u32>) = self
+                .held
+                .par_iter()
+                .partition(|&&i| bounds[i as usize] > below);
+            (self.held, self.held_below) = (held, below);
+            let mut rest: Vec<u32> = self.order[self.next..].to_vec();
+            rest.extend(back);
+            sort_by_bound(&mut rest, bounds);
+            (self.order, self.next) = (rest, 0);
+        }
+    }
+}
+
+/// Sorts vertices by their bounds, the largest first (ties by vertex).
+fn sort_by_bound(vertices: &mut [u32], bounds: &[f64]) {
+    vertices.par_sort_unstable_by(|&x, &y| {
         bounds[y as usize]
             .total_cmp(&bounds[x as usize])
             .then(x.cmp(&y))
     });
-    for batch in order.chunks(BATCH) {
-        if bounds[batch[0] as usize] <= best.distance * best.distance {
-            break;
-        }
-        visit(batch, &mut best);
-    }
-    if best.frame.is_none() {
-        best.frame = Some(0);
-    }
-    best
 }

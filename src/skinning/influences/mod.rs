@@ -38,6 +38,7 @@
 
 mod difference;
 mod moments;
+mod refit;
 mod rows;
 mod search;
 
@@ -255,7 +256,6 @@ pub fn reduce(
     );
     let n = reduction.per_vertex;
     assert!((1..=MAX_INFLUENCES).contains(&n), "1 to 8 joints a vertex");
-    let t0 = std::time::Instant::now();
     let joints = Joints::new(skeleton);
     let height = figure_height(positions);
     let motion = moments::JointMotion::new(skeleton, bvh, &joints, positions);
@@ -273,7 +273,6 @@ pub fn reduce(
             good_enough_total: frames * (reduction.good_enough * height).powi(2),
         },
     };
-    let t1 = std::time::Instant::now();
     let v = positions.len();
     let mut slot_joints = vec![0u32; v * n];
     let mut slot_weights = vec![0f32; v * n];
@@ -300,32 +299,111 @@ pub fn reduce(
                 );
             }
         });
-    let t2 = std::time::Instant::now();
-    let played = difference::Played {
-        rig,
-        joints: &joints,
-        motion: &motion,
-        positions,
+    let mut reduced = Reduced {
         per_vertex: n,
-        slot_joints: &slot_joints,
-        slot_weights: &slot_weights,
-    };
-    let difference = difference::largest(&played, &bounds, height);
-    if std::env::var_os("PV_TIMING").is_some() {
-        eprintln!(
-            "moments {:?} vertices {:?} difference {:?}",
-            t1 - t0,
-            t2 - t1,
-            t2.elapsed()
-        );
-    }
-    Reduced {
-        per_vertex: n,
-        joints,
+        joints: joints.clone(),
         slot_joints,
         slot_weights,
-        difference,
+        difference: Difference {
+            distance: 0.0,
+            height,
+            vertex: 0,
+            frame: None,
+        },
+    };
+    reduced.difference = refit_worst(&setting, positions, &mut reduced, &mut bounds);
+    reduced
+}
+
+fn played<'a>(
+    setting: &Setting<'a>,
+    positions: &'a [DVec3],
+    reduced: &'a Reduced,
+) -> difference::Played<'a> {
+    difference::Played {
+        rig: setting.rig,
+        joints: setting.joints,
+        motion: setting.motion,
+        positions,
+        per_vertex: reduced.per_vertex,
+        slot_joints: &reduced.slot_joints,
+        slot_weights: &reduced.slot_weights,
     }
+}
+
+/// The reduction's largest difference, after refitting (see `refit`) the vertices within
+/// [`refit::REFIT_SHARE`] of it, again while the largest is then a vertex not refitted yet (at
+/// most [`REFIT_ROUNDS`] times).
+fn refit_worst(
+    setting: &Setting,
+    positions: &[DVec3],
+    reduced: &mut Reduced,
+    bounds: &mut [f64],
+) -> Difference {
+    let n = reduced.per_vertex;
+    let height = reduced.difference.height;
+    let refit = refit::Refit {
+        rig: setting.rig,
+        joints: setting.joints,
+        motion: setting.motion,
+        positions,
+        lambda: setting.search.lambda,
+    };
+    let mut sweep = difference::Sweep::new(&played(setting, positions, reduced), bounds, height);
+    let mut refitted = vec![false; bounds.len()];
+    for _ in 0..REFIT_ROUNDS {
+        let view = played(setting, positions, reduced);
+        let floor = refit::REFIT_SHARE * sweep.largest().distance;
+        let chosen: Vec<(usize, Vec<(u32, f64)>)> = sweep
+            .above(floor)
+            .par_iter()
+            .filter(|&&(i, _)| !refitted[i])
+            .filter_map(|&(i, distance)| Some((i, refit.vertex(i, &view.played_row(i), distance)?)))
+            .collect();
+        let mut scratch = search::Scratch::default();
+        for (i, weights) in &chosen {
+            let slots = i * n..(i + 1) * n;
+            reduced.slot_joints[slots.clone()].fill(0);
+            reduced.slot_weights[slots.clone()].fill(0.0);
+            let played = round_to_f32(
+                weights,
+                &mut reduced.slot_joints[slots.clone()],
+                &mut reduced.slot_weights[slots],
+            );
+            bounds[*i] = vertex_bound(setting, positions[*i], *i, &played, &mut scratch);
+            refitted[*i] = true;
+        }
+        let changed: Vec<u32> = chosen.iter().map(|&(i, _)| i as u32).collect();
+        sweep.replay(&played(setting, positions, reduced), bounds, &changed);
+        if changed.is_empty() || refitted[sweep.largest().vertex] {
+            break;
+        }
+    }
+    sweep.largest()
+}
+
+/// Refit rounds at most (see [`refit_worst`]).
+const REFIT_ROUNDS: usize = 4;
+
+/// The bound of [`difference`] for vertex `i` playing `played`.
+fn vertex_bound(
+    setting: &Setting,
+    position: DVec3,
+    i: usize,
+    played: &[(u32, f64)],
+    scratch: &mut search::Scratch,
+) -> f64 {
+    let row = rows::row_of(setting.rig, setting.joints, i);
+    scratch.joints.clear();
+    scratch.joints.extend(row.iter().map(|&(j, _)| j));
+    scratch.gram.resize(row.len() * row.len(), 0.0);
+    setting.moments.gram(
+        setting.motion,
+        setting.motion.centred(position),
+        &scratch.joints,
+        &mut scratch.gram,
+    );
+    difference::bound(&row, played, &scratch.gram, setting.motion.frame_count())
 }
 
 /// One vertex: writes its slots and returns the bound of [`difference`] (its reduced
@@ -351,11 +429,12 @@ fn reduce_vertex(
     }
     let n = row.len();
     scratch.gram.resize(n * n, 0.0);
-    let joints: Vec<u32> = row.iter().map(|&(j, _)| j).collect();
+    scratch.joints.clear();
+    scratch.joints.extend(row.iter().map(|&(j, _)| j));
     setting.moments.gram(
         setting.motion,
         setting.motion.centred(position),
-        &joints,
+        &scratch.joints,
         &mut scratch.gram,
     );
     let chosen = search::choose(&setting.search, row, scratch);

@@ -93,9 +93,23 @@ impl JointMotion {
         self.frame_count
     }
 
-    /// Joint `j`'s transform at frame `t` applied to `v`: what the skinning does.
-    pub(super) fn carry(&self, t: usize, j: u32, v: DVec3) -> DVec3 {
-        apply(&self.matrices[t * self.joint_count + j as usize], v)
+    /// `Σ_j x_j M_j(t) v` for the (joint, x) of `blend`.
+    pub(super) fn carry_blend(&self, t: usize, blend: &[(u32, f64)], v: DVec3) -> DVec3 {
+        let frame = &self.matrices[t * self.joint_count..(t + 1) * self.joint_count];
+        let mut m = [DVec3::ZERO; 4];
+        for &(j, x) in blend {
+            let joint = &frame[j as usize];
+            for (column, &c) in m.iter_mut().zip(joint) {
+                *column += c * x;
+            }
+        }
+        apply(&m, v)
+    }
+
+    /// Joint `j`'s centred transform at frame `t` applied to `centred` (a rest position about
+    /// the centre, [`Self::centred`]): where the joint carries it, less the centre's path.
+    pub(super) fn centred_carry(&self, t: usize, j: u32, centred: DVec3) -> DVec3 {
+        apply(self.centred_at(t, j), centred)
     }
 
     /// `v` about the centre, as the centred matrices take it.

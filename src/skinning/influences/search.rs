@@ -61,8 +61,11 @@ impl Choice {
 pub(super) struct Scratch {
     /// G over the row's joints, row-major.
     pub(super) gram: Vec<f64>,
+    /// The row's joints.
+    pub(super) joints: Vec<u32>,
     hessian: Vec<f64>,
     linear: Vec<f64>,
+    difference: Vec<f64>,
 }
 
 /// The quadratic of one vertex: `H` (`n × n`, row-major) and `c`.
@@ -132,10 +135,15 @@ impl Problem<'_> {
         a[..m].copy_from_slice(&start[..m]);
         let mut free = [true; MAX_INFLUENCES];
         let tolerance = 1e-12 * (0..m).map(|p| self.h(idx[p], idx[p])).fold(0.0, f64::max);
+        let (mut positions, mut sub) = ([0usize; MAX_INFLUENCES], [0usize; MAX_INFLUENCES]);
         for _ in 0..4 * m + 4 {
-            let positions: Vec<usize> = (0..m).filter(|&p| free[p]).collect();
-            let sub: Vec<usize> = positions.iter().map(|&p| idx[p]).collect();
-            let Some((_, z)) = self.sum_constrained(&sub) else {
+            let mut len = 0;
+            for p in (0..m).filter(|&p| free[p]) {
+                (positions[len], sub[len]) = (p, idx[p]);
+                len += 1;
+            }
+            let (positions, sub) = (&positions[..len], &sub[..len]);
+            let Some((_, z)) = self.sum_constrained(sub) else {
                 break;
             };
             if z[..sub.len()].iter().all(|&x| x >= 0.0) {
@@ -248,18 +256,22 @@ fn start_on(row: &[(u32, f64)], idx: &[usize]) -> [f64; MAX_INFLUENCES] {
 }
 
 /// `dᵀ G d` for `d` = the weights `a` on `idx` less the row's weights.
-fn motion_error(gram: &[f64], row: &[(u32, f64)], idx: &[usize], a: &[f64]) -> f64 {
+fn motion_error(
+    gram: &[f64],
+    row: &[(u32, f64)],
+    idx: &[usize],
+    a: &[f64],
+    d: &mut Vec<f64>,
+) -> f64 {
     let n = row.len();
+    d.clear();
+    d.extend(row.iter().map(|&(_, w)| -w));
+    for (&p, &x) in idx.iter().zip(a) {
+        d[p] += x;
+    }
     let mut total = 0.0;
-    let d = |p: usize| -> f64 {
-        let own = idx.iter().position(|&q| q == p).map_or(0.0, |k| a[k]);
-        own - row[p].1
-    };
     for p in 0..n {
-        let dp = d(p);
-        if dp != 0.0 {
-            total += dp * (0..n).map(|q| gram[p * n + q] * d(q)).sum::<f64>();
-        }
+        total += d[p] * (0..n).map(|q| gram[p * n + q] * d[q]).sum::<f64>();
     }
     total
 }
@@ -326,7 +338,13 @@ pub(super) fn choose(search: &Search, row: &[(u32, f64)], scratch: &mut Scratch)
     let (mut best_value, mut best_a) = problem.nonnegative(top, &start_on(row, top));
     let mut best_mask: u32 = (1 << size) - 1;
     if candidates == size
-        || motion_error(&scratch.gram, row, top, &best_a[..size]) <= search.good_enough_total
+        || motion_error(
+            &scratch.gram,
+            row,
+            top,
+            &best_a[..size],
+            &mut scratch.difference,
+        ) <= search.good_enough_total
     {
         return Choice::of(row, top, &best_a[..size]);
     }
