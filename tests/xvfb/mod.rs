@@ -48,25 +48,56 @@ pub struct Display {
 }
 
 impl Display {
-    /// `first` picks the range of display numbers (tests running at once use different ones).
+    /// Starts an X server on the first free display number from `first + (this process's id
+    /// mod 100)`: the window tests of one test binary run at once in threads, each with its own
+    /// `first`, and other test processes may be running beside them. A number is taken only
+    /// when the lock file Xvfb writes, `/tmp/.XN-lock`, holds this server's process id: a server
+    /// that lost the number to another one exits, and the next number is tried.
     pub fn start(first: u32) -> Display {
         require_tool("Xvfb");
         let mut number = first + std::process::id() % 100;
-        while Path::new(&format!("/tmp/.X{number}-lock")).exists()
-            || Path::new(&format!("/tmp/.X11-unix/X{number}")).exists()
-        {
+        loop {
+            if let Some(display) = Display::try_start(number) {
+                return display;
+            }
             number += 1;
+            assert!(
+                number < first + 1000,
+                "no free X display number from {first} on"
+            );
+        }
+    }
+
+    /// An Xvfb server on display `number`, or `None` when another server holds it.
+    fn try_start(number: u32) -> Option<Display> {
+        let lock = PathBuf::from(format!("/tmp/.X{number}-lock"));
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        if lock.exists() || socket.exists() {
+            return None;
         }
         let name = format!(":{number}");
-        let server = Command::new("Xvfb")
+        let mut server = Command::new("Xvfb")
             .args([&name, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb starts");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
-        wait_for("Xvfb's socket", || socket.exists().then_some(()));
-        Display { server, name }
+        let pid = server.id().to_string();
+        let ours = wait_for(
+            &format!("Xvfb on {name} to take the display or give up"),
+            || {
+                if server.try_wait().expect("poll Xvfb").is_some() {
+                    return Some(false);
+                }
+                let owner = std::fs::read_to_string(&lock).unwrap_or_default();
+                (owner.trim() == pid && socket.exists()).then_some(true)
+            },
+        );
+        if !ours {
+            let _ = server.wait();
+            return None;
+        }
+        Some(Display { server, name })
     }
 
     pub fn tool(&self, program: &str, args: &[&str]) -> std::process::Output {
@@ -160,12 +191,18 @@ impl<'a> Viewer<'a> {
             .expect("the viewer starts");
         let stdout = lines_of(process.stdout.take().expect("piped stdout"));
         let stderr = lines_of(process.stderr.take().expect("piped stderr"));
-        let output = display.tool("xdotool", &["search", "--sync", "--name", "personviewer"]);
-        let window = String::from_utf8_lossy(&output.stdout)
-            .lines()
-            .next()
-            .unwrap_or_else(|| panic!("the viewer's window appears (xdotool: {output:?})"))
-            .to_string();
+        // Polled here rather than by `xdotool search --sync`, which looks twice a second.
+        let window = wait_for("the viewer's window to appear", || {
+            if let Some(status) = process.try_wait().expect("poll the viewer") {
+                let said: Vec<String> = stderr.try_iter().collect();
+                panic!("the viewer ended ({status}) before its window appeared: {said:?}");
+            }
+            let output = display.tool("xdotool", &["search", "--name", "personviewer"]);
+            String::from_utf8_lossy(&output.stdout)
+                .lines()
+                .next()
+                .map(str::to_string)
+        });
         // XTEST key presses go to the focused window; with no window manager, focus it.
         display.tool("xdotool", &["windowfocus", "--sync", &window]);
         Viewer {
