@@ -1,8 +1,12 @@
-//! Writing never leaves a half-written file (SPEC §5, §8; issue 5): a write that fails halfway
-//! keeps the old file intact and leaves no temporary file; a write into a missing directory,
-//! or into a "directory" that is a regular file, says which file and why. (Tests run as root
-//! here, where a read-only directory does not stop writes, so those two stand in for it; the
-//! read-only case is checked too where the permissions hold.)
+//! Writing never leaves a half-written file (spec §5, §8): a write that fails halfway keeps the
+//! old file intact and leaves no temporary file; a write into a missing directory, into a
+//! "directory" that is a regular file, into a full file system or into a read-only directory
+//! says which file and why, exits with status 2 and leaves what was there as it was.
+//!
+//! The README has the tests run as root, where directory permissions do not stop writes: the
+//! read-only directory is then written to by the program run as an unprivileged user
+//! (`setpriv`), and the full file system is a small tmpfs mounted for the test (or, where
+//! mounting is not allowed, `/dev/full` standing in for the files being written).
 
 use std::io::Write as _;
 use std::path::Path;
@@ -187,26 +191,202 @@ fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
         .expect("motionout.bvh is complete");
 }
 
-#[test]
-fn writing_into_a_read_only_directory_fails_where_permissions_hold() {
-    use std::os::unix::fs::PermissionsExt as _;
-    let dir = TempDir::new("atomic_writes-readonly");
-    let locked = dir.0.join("locked");
-    std::fs::create_dir(&locked).expect("make the directory");
-    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).expect("chmod 555");
-    let probe = locked.join("probe");
-    if std::fs::write(&probe, b"").is_ok() {
-        // Root ignores directory permissions; the two tests above cover the message.
-        eprintln!("running as root: a read-only directory does not stop writes; not checked");
-        let _ = std::fs::remove_file(&probe);
-        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).expect("chmod");
-        return;
+/// A tmpfs of `kib` KiB mounted on a fresh directory, unmounted (and the directory removed)
+/// when dropped. Mounting fails, with mount's message, where it is not allowed (not root, or
+/// no CAP_SYS_ADMIN).
+struct Tmpfs(TempDir);
+
+impl Tmpfs {
+    fn mount(name: &str, kib: u32) -> Result<Tmpfs, String> {
+        let dir = TempDir::new(name);
+        let output = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(&dir.0)
+            .output()
+            .map_err(|e| format!("mount does not run: {e}"))?;
+        if output.status.success() {
+            Ok(Tmpfs(dir))
+        } else {
+            Err(String::from_utf8_lossy(&output.stderr).trim().to_string())
+        }
     }
-    let path = locked.join("W.out");
-    let err = write_atomically(&path, b"1 1\n").expect_err("the directory is read-only");
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0 .0).status();
+    }
+}
+
+/// Fills the file system of `dir` to the last byte with one file, `dir/filler`.
+fn fill_up(dir: &Path) {
+    let mut filler = std::fs::File::create(dir.join("filler")).expect("create the filler");
+    let block = vec![0x55u8; 4096];
+    loop {
+        if let Err(e) = filler.write_all(&block) {
+            assert_eq!(
+                e.raw_os_error(),
+                Some(libc::ENOSPC),
+                "filling the file system should end in ENOSPC, found {e}"
+            );
+            return;
+        }
+    }
+}
+
+/// The seven §5 files in `dir`, name and contents.
+fn section5_contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    common::SECTION5_FILES
+        .iter()
+        .map(|name| {
+            let bytes = std::fs::read(dir.join(name))
+                .unwrap_or_else(|e| panic!("{name} in {}: {e}", dir.display()));
+            (name.to_string(), bytes)
+        })
+        .collect()
+}
+
+#[test]
+fn writing_into_a_full_file_system_exits_2_and_leaves_the_earlier_files_whole() {
+    let dir = TempDir::new("atomic_writes-full");
+    for name in ["ok.obj", "ok.bvh"] {
+        std::fs::copy(Path::new(CORPUS).join(name), dir.0.join(name)).expect("copy corpus file");
+    }
+    let disk = match Tmpfs::mount("atomic_writes-full-tmpfs", 256) {
+        Ok(disk) => disk,
+        Err(why) => {
+            eprintln!(
+                "cannot mount a tmpfs ({why}): writing into /dev/full stands in for a full disk"
+            );
+            return writing_into_dev_full_fails_and_leaves_the_earlier_files_whole(&dir);
+        }
+    };
+    let out = disk.0 .0.to_str().expect("a UTF-8 path");
+    // The files of a first --write, then the disk filled: the second --write finds no room.
+    let first = run_write(&dir.0, out);
+    assert!(
+        first.status.success(),
+        "--write into the empty tmpfs: {}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let earlier = section5_contents(&disk.0 .0);
+    fill_up(&disk.0 .0);
+    let output = run_write(&dir.0, out);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "a write into a full file system exits with status 2; stderr: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&output.stderr),
+        format!("personviewer: {out}/meshout.obj: cannot write: No space left on device\n"),
+        "one line naming the first file and why"
+    );
+    assert!(output.stdout.is_empty(), "nothing is listed as written");
+    let mut expected = common::section5_files_sorted();
+    expected.push("filler".to_string());
+    expected.sort();
+    assert_eq!(
+        disk.0.entries(),
+        expected,
+        "the earlier files and the filler, no temporary"
+    );
+    assert!(
+        section5_contents(&disk.0 .0) == earlier,
+        "every file of the first --write is as it was"
+    );
+}
+
+/// Where no tmpfs can be mounted: each file's temporary is made a link to /dev/full (the
+/// program names its temporaries `.NAME.PID.tmp`, and here it runs in this process), so that
+/// every write fails as on a full disk.
+fn writing_into_dev_full_fails_and_leaves_the_earlier_files_whole(dir: &TempDir) {
+    use personviewer::app::scene::{load_scene, Reporter};
+    use personviewer::io::outputs::write_outputs;
+    let scene = load_scene(
+        &dir.0.join("ok.obj"),
+        &dir.0.join("ok.bvh"),
+        &Reporter { quiet: true },
+    )
+    .expect("the corpus pair rigs");
+    let out = dir.0.join("out");
+    std::fs::create_dir(&out).expect("make the output directory");
+    write_outputs(&out, &scene.mesh, &scene.bvh, &scene.rig).expect("a first write");
+    let earlier = section5_contents(&out);
+    for name in OUTPUT_FILES {
+        let temporary = out.join(format!(".{name}.{}.tmp", std::process::id()));
+        std::os::unix::fs::symlink("/dev/full", temporary).expect("link to /dev/full");
+    }
+    let err = write_outputs(&out, &scene.mesh, &scene.bvh, &scene.rig)
+        .expect_err("writes into /dev/full fail");
     assert_eq!(
         err.to_string(),
-        format!("{}: cannot write: Permission denied", path.display())
+        format!(
+            "{}: cannot write: No space left on device",
+            out.join("meshout.obj").display()
+        ),
+        "the error names the first file and why"
+    );
+    assert_eq!(
+        sorted_entries(&out),
+        section5_files_sorted(),
+        "the earlier files, no temporary"
+    );
+    assert!(
+        section5_contents(&out) == earlier,
+        "every file of the first write is as it was"
+    );
+}
+
+#[test]
+fn writing_into_a_read_only_directory_exits_2_naming_the_file() {
+    use std::os::unix::fs::PermissionsExt as _;
+    // In the system's temporary directory, which every user can reach, with a copy of the
+    // program: run as `nobody` (below), it must be able to get at both.
+    let dir = std::env::temp_dir().join(format!("personviewer-readonly-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir(&dir).expect("make a temporary directory");
+    let _cleanup = TempDir(dir.clone());
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).expect("chmod 755");
+    let program = dir.join("personviewer");
+    std::fs::copy(env!("CARGO_BIN_EXE_personviewer"), &program).expect("copy the program");
+    for name in ["ok.obj", "ok.bvh"] {
+        std::fs::copy(Path::new(CORPUS).join(name), dir.join(name)).expect("copy corpus file");
+        std::fs::set_permissions(dir.join(name), std::fs::Permissions::from_mode(0o644))
+            .expect("chmod 644");
+    }
+    let locked = dir.join("locked");
+    std::fs::create_dir(&locked).expect("make the directory");
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).expect("chmod 555");
+    // SAFETY: geteuid has no preconditions and only reads the process's credentials.
+    let mut command = if unsafe { libc::geteuid() } == 0 {
+        // Root writes into any directory: the program runs as the unprivileged user `nobody`.
+        let mut as_nobody = Command::new("setpriv");
+        as_nobody.args(["--reuid=65534", "--regid=65534", "--clear-groups"]);
+        as_nobody.arg(&program);
+        as_nobody
+    } else {
+        Command::new(&program)
+    };
+    let output = command
+        .args(["ok.obj", "ok.bvh", "--write", "--out-dir", "locked"])
+        .current_dir(&dir)
+        .output()
+        .expect("run personviewer");
+    assert!(
+        sorted_entries(&locked).is_empty(),
+        "nothing may be created in the read-only directory"
     );
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "a write into a read-only directory exits with status 2; stderr: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&output.stderr),
+        "personviewer: locked/meshout.obj: cannot write: Permission denied\n"
+    );
 }
