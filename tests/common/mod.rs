@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// The seven files of SPEC §5, in the order they are written and listed: the tests' own copy
+/// The seven files of spec §5, in the order they are written and listed: the tests' own copy
 /// of the spec's table, not the program's constant, so that it checks that too.
 pub const SECTION5_FILES: [&str; 7] = [
     "meshout.obj",
@@ -33,8 +33,7 @@ pub fn sorted_entries(dir: &Path) -> Vec<String> {
     names
 }
 
-/// The bad-input corpus.
-/// A refusal as SPEC §8 wants it: exit status 2, nothing on stdout, exactly one line on
+/// A refusal as spec §8 wants it: exit status 2, nothing on stdout, exactly one line on
 /// stderr, starting `personviewer: `; returns that line.
 pub fn one_line_failure(output: &std::process::Output, what: &str) -> String {
     let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
@@ -61,6 +60,7 @@ pub fn one_line_failure(output: &std::process::Output, what: &str) -> String {
     stderr.trim_end().to_string()
 }
 
+/// The bad-input corpus.
 pub const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/corpus");
 
 /// A fresh empty directory under the target directory, removed when dropped.
