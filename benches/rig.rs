@@ -19,10 +19,10 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use personviewer::app::scene::{load_scene, write_scene_files, Reporter, Scene};
+use personviewer::export::gltf::{build_gltf, write_gltf};
+use personviewer::export::outputs::write_outputs;
 use personviewer::io::bvh::read_bvh;
-use personviewer::io::gltf::{build_gltf, write_gltf};
 use personviewer::io::obj::read_obj;
-use personviewer::io::outputs::write_outputs;
 use personviewer::model::mesh::{Corner, ObjMesh};
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::occlusion::{Occluders, TestCounts};

@@ -6,19 +6,23 @@
 //!
 //! | stage | in | out |
 //! | --- | --- | --- |
-//! | [`io`] | OBJ and BVH text | the model; and, at the end, the §5 files |
+//! | [`io`] | OBJ and BVH text | the model (and its text form, for the writers) |
 //! | [`model`] | what the readers found | mesh, motion, skeleton (rest pose, bones, transforms) |
 //! | [`rig`] | mesh and skeleton | S, C, h, L and W of §4 |
 //! | [`skinning`] | rest pose, W, one frame's bone transforms | that frame's vertices |
 //! | [`render`] | vertices, triangles, edges, camera matrices | pictures (window or offscreen) |
+//! | [`export`] | model and rig | the §5 files, the glTF of §12 |
 //!
-//! [`app`] puts the stages together for the command line: loading a scene, the viewer window,
-//! `--render`, `--pose-out`. [`figure`] makes the default figure the README runs. Nothing
-//! before [`render`] knows Vulkan; [`render`] knows nothing of OBJ or BVH.
+//! Each stage imports only the stages above it in the table ([`export`] only those up to
+//! [`rig`]). [`app`] puts the stages together for the command line: loading a scene, the viewer
+//! window, `--render`, `--pose-out`, `--write`, `--gltf`. [`figure`] makes the default figure
+//! the README runs. Nothing before [`render`] knows Vulkan; [`render`] knows nothing of OBJ or
+//! BVH.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod app;
 pub mod error;
+pub mod export;
 pub mod figure;
 pub mod io;
 pub mod model;

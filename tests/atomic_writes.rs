@@ -8,7 +8,7 @@ use std::io::Write as _;
 use std::path::Path;
 use std::process::Command;
 
-use personviewer::io::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
+use personviewer::export::outputs::{write_atomically, write_atomically_with, OUTPUT_FILES};
 
 mod common;
 use common::{section5_files_sorted, sorted_entries, TempDir, CORPUS};

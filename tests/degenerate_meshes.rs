@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
+use personviewer::export::outputs::write_outputs;
 use personviewer::io::bvh::parse_bvh;
 use personviewer::io::obj::parse_obj;
-use personviewer::io::outputs::write_outputs;
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::{rig, Rig};
 

@@ -17,7 +17,7 @@ use gltf_check::{
     read_back, PROGRAM,
 };
 use personviewer::app::scene::{load_scene, Reporter, Scene};
-use personviewer::io::gltf::{build_gltf, joint_weights, Joints};
+use personviewer::export::gltf::{build_gltf, joint_weights, Joints};
 use personviewer::model::motion::NodeKind;
 
 const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");

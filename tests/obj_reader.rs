@@ -329,3 +329,56 @@ fn figure_file_keeps_the_file_order_and_counts() {
         }
     }
 }
+
+/// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
+fn edges_by_sorting(mesh: &ObjMesh) -> Vec<[u32; 2]> {
+    let mut edges: Vec<[u32; 2]> = mesh
+        .faces()
+        .flat_map(|face| {
+            (0..face.len()).filter_map(move |k| {
+                let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
+                (a != b).then(|| [a.min(b), a.max(b)])
+            })
+        })
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges
+}
+
+#[test]
+fn edges_are_every_polygon_side_once_sorted() {
+    // Quads, a pentagon, a triangle with a repeated corner (no edge from a vertex to
+    // itself), sides shared in both directions, and a vertex in no face.
+    let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 3 3 3\nv 5 5 5\n\
+                f 1 2 3 4\nf 2 5 6 3\nf 6 5 2 1 4\nf 3 3 6\nf 4 1 2\n";
+    let mesh = parse_obj(Path::new("edges.obj"), text).expect("valid OBJ");
+    let edges = mesh.edges();
+    assert_eq!(
+        edges,
+        edges_by_sorting(&mesh),
+        "edges differ from sorting all sides"
+    );
+    assert!(
+        edges.contains(&[0, 3]) && edges.contains(&[2, 5]) && !edges.contains(&[2, 2]),
+        "expected the sides 1-4 and 3-6 and no 3-3 loop, got {edges:?}"
+    );
+}
+
+#[test]
+fn edges_of_the_figure_are_every_side_once_sorted() {
+    // The default figure's triangles, and its quads kept as quads (whose diagonals are
+    // no edges). person-small's: the course suite (tests/course/readers.rs).
+    for polygons in [false, true] {
+        let (mesh, _) = figure(Variant {
+            polygons,
+            ..Variant::default()
+        });
+        let edges = mesh.edges();
+        assert_eq!(
+            edges,
+            edges_by_sorting(&mesh),
+            "edges of the figure (quads: {polygons}) differ from sorting all sides"
+        );
+    }
+}

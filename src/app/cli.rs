@@ -11,7 +11,7 @@ use clap::{Parser, ValueEnum};
 
 use crate::app::colouring::{BoneChoice, Show};
 use crate::error::Error;
-use crate::io::gltf::GltfForm;
+use crate::export::gltf::GltfForm;
 use crate::render::{DrawMode, SAMPLE_COUNTS};
 use crate::skinning::SkinMethod;
 

@@ -12,7 +12,7 @@ use crate::app::colouring::{resolve_bone, vertex_colours, viridis, View};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
-use crate::io::outputs::write_atomically;
+use crate::export::outputs::write_atomically;
 use crate::model::motion::Bvh;
 use crate::render::core::validation_error_reported;
 use crate::render::offscreen::HeadlessRenderer;

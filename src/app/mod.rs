@@ -70,8 +70,12 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Action::Gltf { file } => {
-            let written =
-                crate::io::gltf::write_gltf(file, &scene.figure(), &config.mesh, &config.motion)?;
+            let written = crate::export::gltf::write_gltf(
+                file,
+                &scene.figure(),
+                &config.mesh,
+                &config.motion,
+            )?;
             if !config.quiet {
                 for path in written {
                     println!("{}", path.display());

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use crate::app::scene::Scene;
 use crate::error::Result;
+use crate::export::outputs::write_atomically;
 use crate::io::obj::write_obj_text_with;
-use crate::io::outputs::write_atomically;
 use crate::skinning::SkinMethod;
 #[cfg(doc)]
 use crate::skinning::Skinning;

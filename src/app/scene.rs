@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::export::gltf::RiggedFigure;
+use crate::export::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::io::bvh::read_bvh;
-use crate::io::gltf::RiggedFigure;
 use crate::io::obj::read_obj;
-use crate::io::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;

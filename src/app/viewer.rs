@@ -24,7 +24,7 @@ use crate::app::headless::{first_bone, initial_camera, push_constants, VALIDATIO
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
-use crate::io::outputs::write_outputs;
+use crate::export::outputs::write_outputs;
 use crate::render::core::validation_error_reported;
 use crate::render::window::{DrawOutcome, FrameTimings, WindowRenderer};
 use crate::render::DrawMode;
@@ -482,8 +482,9 @@ impl Viewer<'_> {
     /// stderr and the viewer keeps running.
     fn write_gltf(&self) {
         let (config, scene) = (self.config, self.scene);
-        let file = crate::io::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
-        match crate::io::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion) {
+        let file = crate::export::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
+        match crate::export::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion)
+        {
             Ok(paths) => {
                 for path in paths {
                     println!("{}", path.display());

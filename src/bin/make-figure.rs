@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use personviewer::error::Error;
+use personviewer::export::outputs::write_atomically;
 use personviewer::figure::generate;
 use personviewer::io::bvh::write_bvh_text;
 use personviewer::io::obj::write_obj_text;
-use personviewer::io::outputs::write_atomically;
 
 const USAGE: &str = "usage: make-figure [DIR]: writes the default figure, DIR/figure.obj and \
     DIR/figure.bvh (DIR defaults to 'assets')";

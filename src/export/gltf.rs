@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::io::outputs::{write_atomically, write_atomically_together};
+use crate::export::outputs::{write_atomically, write_atomically_together};
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::{Bvh, Channel, NodeKind};
 use crate::model::skeleton::Skeleton;
