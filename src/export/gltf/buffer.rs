@@ -1,0 +1,113 @@
+//! The binary buffer and the accessors over it: each array of numbers goes in as one
+//! bufferView and one accessor, little-endian as glTF stores them.
+
+use super::json::{Accessor, BufferView};
+
+/// accessor component types.
+const UNSIGNED_BYTE: u32 = 5121;
+const UNSIGNED_SHORT: u32 = 5123;
+const UNSIGNED_INT: u32 = 5125;
+const FLOAT: u32 = 5126;
+
+/// The binary buffer and the accessors over it, one bufferView each, every view starting on
+/// a 4-byte boundary (which serves every component size here: f32, u32, u16, u8, and the
+/// 4-byte alignment glTF asks of vertex attributes and matrices).
+#[derive(Default)]
+pub struct BufferBuilder {
+    pub bin: Vec<u8>,
+    pub accessors: Vec<Accessor>,
+    pub views: Vec<BufferView>,
+}
+
+/// A number that can go into the buffer, little-endian as glTF stores it.
+pub trait Component: Copy {
+    const TYPE: u32;
+    fn put(self, out: &mut Vec<u8>);
+}
+
+impl Component for f32 {
+    const TYPE: u32 = FLOAT;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+impl Component for u32 {
+    const TYPE: u32 = UNSIGNED_INT;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+impl Component for u16 {
+    const TYPE: u32 = UNSIGNED_SHORT;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+impl Component for u8 {
+    const TYPE: u32 = UNSIGNED_BYTE;
+    fn put(self, out: &mut Vec<u8>) {
+        out.push(self);
+    }
+}
+
+/// The accessor type for `n` components per element.
+fn element_type(n: usize) -> &'static str {
+    match n {
+        1 => "SCALAR",
+        2 => "VEC2",
+        3 => "VEC3",
+        4 => "VEC4",
+        _ => "MAT4",
+    }
+}
+
+impl BufferBuilder {
+    /// Appends `values` (`width` components per element) as a new bufferView and accessor;
+    /// returns the accessor's index. `bounds`: write min/max (required for POSITION and for
+    /// animation inputs), taken from the values as stored.
+    pub fn push<T: Component + Into<f64>>(
+        &mut self,
+        values: &[T],
+        width: usize,
+        target: Option<u32>,
+        bounds: bool,
+    ) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let start = self.bin.len();
+        self.bin.reserve(std::mem::size_of_val(values));
+        for &x in values {
+            x.put(&mut self.bin);
+        }
+        let (min, max) = if bounds {
+            let mut min = vec![f64::INFINITY; width];
+            let mut max = vec![f64::NEG_INFINITY; width];
+            for element in values.chunks_exact(width) {
+                for (c, &x) in element.iter().enumerate() {
+                    let x: f64 = x.into();
+                    min[c] = min[c].min(x);
+                    max[c] = max[c].max(x);
+                }
+            }
+            (Some(min), Some(max))
+        } else {
+            (None, None)
+        };
+        self.views.push(BufferView {
+            buffer: 0,
+            byte_offset: start,
+            byte_length: self.bin.len() - start,
+            target,
+        });
+        self.accessors.push(Accessor {
+            buffer_view: self.views.len() - 1,
+            component_type: T::TYPE,
+            count: values.len() / width,
+            kind: element_type(width),
+            min,
+            max,
+        });
+        self.accessors.len() - 1
+    }
+}

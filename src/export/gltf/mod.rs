@@ -1,0 +1,54 @@
+//! The rigged, animated figure as glTF 2.0 (spec §12): `--gltf FILE.glb|FILE.gltf` and the
+//! viewer's key `g`. What comes in is a [`RiggedFigure`] (mesh, skeleton, motion, W); what
+//! goes out is one GLB file (JSON chunk + one BIN chunk) or a `.gltf` JSON file with its
+//! `.bin` beside it.
+//!
+//! - Nodes (`document.rs`): glTF node n is BVH node n of §2 (End Sites too, named `NAME_end`),
+//!   its OFFSET as `translation`; the mesh node comes after them, a root of its own. Several
+//!   BVH ROOTs hang under one more node without a transform.
+//! - Mesh (`mesh.rs`): one primitive, the triangles of §4, positions and rest normals in f32,
+//!   `TEXCOORD_0` only when every vertex has exactly one texture coordinate.
+//! - Skin (`skin.rs`): the joints are the nodes at the parent end of a bone, the weights of a
+//!   joint's bones added up; each vertex keeps at most [`MAX_JOINTS_PER_VERTEX`] joints
+//!   ([`joint_weights`]).
+//! - Animation (`animation.rs`): one, keys at `k × Frame Time` from §3's local transforms.
+//!
+//! Below them: the JSON objects (`json.rs`), the binary buffer and its accessors (`buffer.rs`),
+//! the GLB and `.gltf` containers (`container.rs`) and the files written (`file.rs`).
+
+use glam::DVec3;
+
+use crate::model::mesh::ObjMesh;
+use crate::model::motion::Bvh;
+use crate::model::skeleton::Skeleton;
+use crate::rig::Rig;
+
+mod animation;
+mod buffer;
+mod container;
+mod document;
+mod file;
+mod json;
+mod mesh;
+mod skin;
+
+pub use container::GltfAsset;
+pub use document::{build_gltf, node_names};
+pub use file::{viewer_gltf_path, write_gltf, GltfForm};
+pub use skin::{
+    joint_weights, JointWeights, Joints, JOINT_WEIGHT_PRUNE_TOTAL, MAX_JOINTS_PER_VERTEX,
+};
+
+/// What the export reads: the model as read, its rig, and what was derived from them once for
+/// drawing (the rest normals, the fan triangles of §4).
+#[derive(Clone, Copy)]
+pub struct RiggedFigure<'a> {
+    pub mesh: &'a ObjMesh,
+    pub bvh: &'a Bvh,
+    pub skeleton: &'a Skeleton,
+    pub rig: &'a Rig,
+    /// One unit normal per vertex in the rest pose.
+    pub rest_normals: &'a [DVec3],
+    /// Fan-triangulated faces (0-based vertex indices).
+    pub triangles: &'a [[u32; 3]],
+}
