@@ -84,6 +84,13 @@ pub struct Node {
     pub line: usize,
 }
 
+impl Node {
+    /// This node's own channel values in the motion row `row`, in the order of `channels`.
+    pub fn values<'a>(&self, row: &'a [f64]) -> &'a [f64] {
+        &row[self.first_channel..][..self.channels.len()]
+    }
+}
+
 /// A skeleton and its motion as read from a BVH file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {

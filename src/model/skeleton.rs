@@ -1,9 +1,11 @@
 //! The skeleton as the rig and the skinning see it: bones numbered as SPEC §2, rest pose and
 //! forward kinematics as §3.
 
-use glam::{DMat4, DVec3};
+use std::ops::Mul;
 
-use crate::model::motion::{Bvh, Channel};
+use glam::{DMat4, DQuat, DVec3};
+
+use crate::model::motion::{Bvh, Channel, Node};
 
 /// Bone b (0-based here, b + 1 in files): the segment from its parent node's rest position to
 /// its child node's rest position. It moves rigidly with the parent node (§3).
@@ -82,23 +84,17 @@ impl Skeleton {
 }
 
 /// World transform of every node for one row of channel values (`None`: rest pose, all zero).
-/// Local = `T(OFFSET) · T(position channels) · R(c1) · R(c2) · R(c3)` in listed order, column
-/// vectors, degrees; world = parent world · local (§3).
+/// Local = `T(`[`local_translation`]`) · `[`local_rotation`] (§3); world = parent world · local.
 pub fn world_transforms(bvh: &Bvh, values: Option<&[f64]>) -> Vec<DMat4> {
     let mut world: Vec<DMat4> = Vec::with_capacity(bvh.nodes.len());
     for node in &bvh.nodes {
-        let mut translation = node.offset;
-        let mut rotation = DMat4::IDENTITY;
-        if let Some(values) = values {
-            for (k, &channel) in node.channels.iter().enumerate() {
-                let value = values[node.first_channel + k];
-                if channel.is_rotation() {
-                    rotation *= axis_rotation(channel, value);
-                } else {
-                    translation[channel.axis()] += value;
-                }
+        let (translation, rotation) = match values {
+            Some(row) => {
+                let own = node.values(row);
+                (local_translation(node, own), local_rotation(node, own))
             }
-        }
+            None => (node.offset, DMat4::IDENTITY),
+        };
         let local = DMat4::from_translation(translation) * rotation;
         // Nodes come in depth-first order, so the parent is already done.
         let g = match node.parent {
@@ -110,11 +106,57 @@ pub fn world_transforms(bvh: &Bvh, values: Option<&[f64]>) -> Vec<DMat4> {
     world
 }
 
-fn axis_rotation(channel: Channel, degrees: f64) -> DMat4 {
-    let radians = degrees.to_radians();
-    match channel {
-        Channel::Xrotation => DMat4::from_rotation_x(radians),
-        Channel::Yrotation => DMat4::from_rotation_y(radians),
-        _ => DMat4::from_rotation_z(radians),
+/// A form §3's local rotation can be built in: a matrix for the world transforms, a
+/// quaternion for glTF's keys. Both multiply the same axis rotations in the same order.
+pub trait AxisRotation: Copy + Mul<Output = Self> {
+    const IDENTITY: Self;
+    /// The rotation by `radians` about the axis of the rotation channel `channel`.
+    fn about(channel: Channel, radians: f64) -> Self;
+}
+
+impl AxisRotation for DMat4 {
+    const IDENTITY: Self = DMat4::IDENTITY;
+    fn about(channel: Channel, radians: f64) -> Self {
+        match channel {
+            Channel::Xrotation => DMat4::from_rotation_x(radians),
+            Channel::Yrotation => DMat4::from_rotation_y(radians),
+            _ => DMat4::from_rotation_z(radians),
+        }
     }
+}
+
+impl AxisRotation for DQuat {
+    const IDENTITY: Self = DQuat::IDENTITY;
+    fn about(channel: Channel, radians: f64) -> Self {
+        match channel {
+            Channel::Xrotation => DQuat::from_rotation_x(radians),
+            Channel::Yrotation => DQuat::from_rotation_y(radians),
+            _ => DQuat::from_rotation_z(radians),
+        }
+    }
+}
+
+/// The translation of `node`'s local transform (§3) for its own channel values `own`
+/// ([`Node::values`]): OFFSET plus its position channels.
+pub fn local_translation(node: &Node, own: &[f64]) -> DVec3 {
+    let mut translation = node.offset;
+    for (&channel, &value) in node.channels.iter().zip(own) {
+        if !channel.is_rotation() {
+            translation[channel.axis()] += value;
+        }
+    }
+    translation
+}
+
+/// The rotation of `node`'s local transform (§3) for its own channel values `own`
+/// ([`Node::values`]): the rotations of its rotation channels, in degrees, multiplied in the
+/// order the channels are listed (column vectors); the identity for a node without them.
+pub fn local_rotation<R: AxisRotation>(node: &Node, own: &[f64]) -> R {
+    let mut rotation = R::IDENTITY;
+    for (&channel, &degrees) in node.channels.iter().zip(own) {
+        if channel.is_rotation() {
+            rotation = rotation * R::about(channel, degrees.to_radians());
+        }
+    }
+    rotation
 }

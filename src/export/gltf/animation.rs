@@ -1,56 +1,27 @@
 //! The motion as one glTF animation: a `rotation` channel per node with rotation channels
-//! (the quaternions of the channels multiplied in listed order, §3, kept on one side of the
+//! (the model's local rotation of §3 as a quaternion, kept on one side of the
 //! sphere from frame to frame so LINEAR's slerp takes the short way) and a `translation`
 //! channel (OFFSET + position channels) per node with position channels, keys at
 //! `k × Frame Time`.
 
-use glam::{DQuat, DVec3};
+use glam::DQuat;
 use rayon::prelude::*;
 
 use super::buffer::BufferBuilder;
 use super::json::{AnimationChannel, AnimationJson, Sampler, Target};
 use crate::error::{Error, Result};
-use crate::model::motion::{Bvh, Channel, Node};
-
-/// The rotation of a node's rotation channels for one motion row: the axis rotations
-/// multiplied in listed order (§3); `None` for a node without rotation channels.
-fn node_rotation(channels: &[Channel], values: &[f64]) -> Option<DQuat> {
-    let mut rotation = None;
-    for (&channel, &degrees) in channels.iter().zip(values) {
-        let radians = degrees.to_radians();
-        let q = match channel {
-            Channel::Xrotation => DQuat::from_rotation_x(radians),
-            Channel::Yrotation => DQuat::from_rotation_y(radians),
-            Channel::Zrotation => DQuat::from_rotation_z(radians),
-            _ => continue,
-        };
-        rotation = Some(rotation.unwrap_or(DQuat::IDENTITY) * q);
-    }
-    rotation
-}
-
-/// The node's translation for one motion row: OFFSET plus its position channels (§3).
-fn node_translation(offset: DVec3, channels: &[Channel], values: &[f64]) -> DVec3 {
-    let mut translation = offset;
-    for (&channel, &value) in channels.iter().zip(values) {
-        if !channel.is_rotation() {
-            translation[channel.axis()] += value;
-        }
-    }
-    translation
-}
+use crate::model::motion::{Bvh, Node};
+use crate::model::skeleton::{local_rotation, local_translation};
 
 /// One node's keys, f32 as stored: its rotations (four per frame) when it has rotation
 /// channels, its translations (three per frame) when it has position channels.
 fn node_keys(bvh: &Bvh, node: &Node) -> (Option<Vec<f32>>, Option<Vec<f32>>) {
-    let values = |f: usize| &bvh.frame(f)[node.first_channel..][..node.channels.len()];
+    let values = |f: usize| node.values(bvh.frame(f));
     let rotations = node.channels.iter().any(|c| c.is_rotation()).then(|| {
         let mut rotations = Vec::with_capacity(4 * bvh.frame_count);
         let mut previous = DQuat::IDENTITY;
         for f in 0..bvh.frame_count {
-            let mut q = node_rotation(&node.channels, values(f))
-                .unwrap_or(DQuat::IDENTITY)
-                .normalize();
+            let mut q = local_rotation::<DQuat>(node, values(f)).normalize();
             // q and −q are the same rotation; the one nearer the last key keeps slerp between
             // keys on the short arc.
             if q.dot(previous) < 0.0 {
@@ -64,7 +35,7 @@ fn node_keys(bvh: &Bvh, node: &Node) -> (Option<Vec<f32>>, Option<Vec<f32>>) {
     let translations = node.channels.iter().any(|c| !c.is_rotation()).then(|| {
         let mut translations = Vec::with_capacity(3 * bvh.frame_count);
         for f in 0..bvh.frame_count {
-            let t = node_translation(node.offset, &node.channels, values(f));
+            let t = local_translation(node, values(f));
             translations.extend(t.to_array().map(|x| x as f32));
         }
         translations
