@@ -1,13 +1,15 @@
 //! Degenerate but valid meshes rig without NaN or infinity in W (issue 5, SPEC §4): zero-area
 //! triangles, duplicate vertices, vertices used by no face, a vertex exactly on a bone (h = ∞,
 //! W row = C row), a vertex on a joint (a tie of two bones), a zero-length bone, and a piece
-//! of the mesh from which no bone is visible (the §4 fallback).
+//! of the mesh from which no bone is visible (the §4 fallback). A skeleton without bones is
+//! the rig's own error.
 //!
 //! Every figure is a closed box around a two-bone skeleton along +y (bone 1 from (0,0,0) to
 //! (0,1,0), bone 2 from (0,1,0) to (0,2,0)), plus the degenerate parts under test.
 
 use std::path::Path;
 
+use personviewer::error::Error;
 use personviewer::export::outputs::write_outputs;
 use personviewer::io::bvh::parse_bvh;
 use personviewer::io::obj::parse_obj;
@@ -263,5 +265,22 @@ fn a_piece_that_sees_no_bone_takes_the_fallback_and_rigs_to_finite_weights() {
             i + 1,
             rig.weight_row(i)
         );
+    }
+}
+
+#[test]
+fn a_skeleton_without_bones_is_a_rig_error_the_caller_can_tell_apart() {
+    // `load_scene` refuses such a motion at its ROOT's line; a library caller that rigs one
+    // gets the rig's own error, not a command-line one.
+    let single = "HIERARCHY\nROOT hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n";
+    let mesh = parse_obj(Path::new("test.obj"), BOX).expect("the box is valid OBJ");
+    let motion = parse_bvh(Path::new("test.bvh"), single).expect("one ROOT is valid BVH");
+    match rig(&mesh, &Skeleton::new(&motion), &mut |_| {}) {
+        Err(Error::Rig(message)) => assert!(
+            message.contains("no bones"),
+            "the error should say the skeleton has no bones, got: {message}"
+        ),
+        Err(other) => panic!("expected Error::Rig, got {other:?}"),
+        Ok(_) => panic!("a skeleton without bones cannot be rigged"),
     }
 }

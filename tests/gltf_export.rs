@@ -17,7 +17,8 @@ use gltf_check::{
     read_back, PROGRAM,
 };
 use personviewer::app::scene::{load_scene, Reporter, Scene};
-use personviewer::export::gltf::{build_gltf, joint_weights, Joints};
+use personviewer::error::Error;
+use personviewer::export::gltf::{build_gltf, joint_weights, write_gltf, Joints};
 use personviewer::model::motion::NodeKind;
 
 const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
@@ -735,6 +736,51 @@ fn bad_targets_fail_with_one_line_and_leave_nothing() {
         ["pair.bin", "pair.gltf"],
         "no temporary file left"
     );
+}
+
+#[test]
+fn key_times_that_f32_cannot_tell_apart_are_an_error_of_the_file_written() {
+    let dir = TempDir::new("gltf-frame-time");
+    let mut scene = figure();
+    scene.bvh.frame_time = 1e-50;
+    let frames = scene.bvh.frame_count;
+    let expected = format!(
+        "a Frame Time of 1e-50 s over {frames} frames gives key times that glTF's f32 cannot tell apart"
+    );
+    let target = dir.0.join("instant.glb");
+    let (mesh, motion) = (Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION));
+    match write_gltf(&target, &scene.figure(), mesh, motion) {
+        Err(Error::Output { file, message }) => {
+            assert_eq!(file, target, "the error names the file being written");
+            assert_eq!(message, expected, "the error says which limit");
+        }
+        other => panic!(
+            "expected an output error for {}, got {other:?}",
+            target.display()
+        ),
+    }
+
+    // The command line: the same as one line, and nothing written.
+    let text = std::fs::read_to_string(FIGURE_MOTION).expect("read the figure's motion");
+    let instant: String = text
+        .lines()
+        .map(|line| {
+            if line.starts_with("Frame Time:") {
+                "Frame Time: 1e-50\n".to_string()
+            } else {
+                format!("{line}\n")
+            }
+        })
+        .collect();
+    std::fs::write(dir.0.join("instant.bvh"), instant).expect("write the motion");
+    let output = Command::new(PROGRAM)
+        .args([FIGURE_MESH, "instant.bvh", "--gltf", "instant.gltf"])
+        .current_dir(&dir.0)
+        .output()
+        .expect("run personviewer");
+    let line = common::one_line_failure(&output, "a Frame Time of 1e-50 s");
+    assert_eq!(line, format!("personviewer: instant.gltf: {expected}"));
+    assert_eq!(dir.entries(), ["instant.bvh"], "nothing written");
 }
 
 #[test]

@@ -88,8 +88,9 @@ pub fn first_bone(config: &Config, scene: &Scene) -> Result<usize> {
     }
 }
 
-/// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).
-pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
+/// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing)
+/// for the picture file `file`, which a failure names.
+pub fn encode_png(rgba: &[u8], size: (u32, u32), file: &Path) -> Result<Vec<u8>> {
     let rgb: Vec<u8> = rgba
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
@@ -103,7 +104,7 @@ pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
         writer.write_image_data(&rgb)?;
         writer.finish()
     })();
-    encoded.map_err(|e| Error::Usage(format!("encoding a PNG failed: {e}")))?;
+    encoded.map_err(|e| Error::output(file, format!("encoding the PNG failed: {e}")))?;
     Ok(bytes)
 }
 
@@ -146,7 +147,7 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
                 bar.draw(&mut rgba, config.size, viridis);
             }
             let path = picture_path(pattern, frame);
-            write_atomically(&path, &encode_png(&rgba, config.size)?)?;
+            write_atomically(&path, &encode_png(&rgba, config.size, &path)?)?;
             if !config.quiet {
                 println!("{}", path.display());
             }

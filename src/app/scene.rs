@@ -85,7 +85,8 @@ pub fn load_scene_checked(
     let edges = mesh.edges();
     let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
         reporter.say(line)
-    })?;
+    })
+    .map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     let rest_normals = mesh.vertex_normals();
     Ok(Scene {
@@ -130,7 +131,7 @@ pub fn write_scene_files(
         },
         || fill_mesh_file(dir, &mesh),
     );
-    let (rig, rig_files) = rigged?;
+    let (rig, rig_files) = rigged.map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
 }
@@ -155,6 +156,15 @@ fn checked_skeleton(
         reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
     }
     Ok(skeleton)
+}
+
+/// A rig that cannot be solved, said of the mesh file it was solved for (spec §8's one line
+/// names the file); other errors as they are.
+fn naming_mesh(mesh_path: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |error| match error {
+        Error::Rig(message) => Error::Rig(format!("{}: {message}", mesh_path.display())),
+        other => other,
+    }
 }
 
 /// The stderr line of §4 for pieces of the mesh that see no bone.

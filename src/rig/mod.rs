@@ -188,7 +188,9 @@ fn rig_from_parts<R: Send>(
     let vertex_count = mesh.vertex_count();
     let bone_count = skeleton.bones.len();
     if bone_count == 0 {
-        return Err(Error::Usage("the skeleton has no bones".into()));
+        return Err(Error::Rig(
+            "the skeleton has no bones: the weights of spec §4 need at least one".into(),
+        ));
     }
     let large = vertex_count >= PROGRESS_VERTICES;
     if large {

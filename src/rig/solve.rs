@@ -224,7 +224,7 @@ pub(super) fn solve_weights(
 }
 
 fn cannot_factorise(e: &dyn std::fmt::Debug) -> Error {
-    Error::Usage(format!(
+    Error::Rig(format!(
         "the weight system could not be factorised ({e:?}); the mesh may have non-finite or coincident data"
     ))
 }

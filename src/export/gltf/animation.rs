@@ -9,7 +9,8 @@ use rayon::prelude::*;
 
 use super::buffer::BufferBuilder;
 use super::json::{AnimationChannel, AnimationJson, Sampler, Target};
-use crate::error::{Error, Result};
+use super::Limit;
+use crate::io::numfmt::push_f64;
 use crate::model::motion::{Bvh, Node};
 use crate::model::skeleton::{local_rotation, local_translation};
 
@@ -45,7 +46,11 @@ fn node_keys(bvh: &Bvh, node: &Node) -> (Option<Vec<f32>>, Option<Vec<f32>>) {
 
 /// The motion as one animation (none for a motion without frames or a skeleton without
 /// channels).
-pub fn animation(bvh: &Bvh, name: &str, buffer: &mut BufferBuilder) -> Result<Vec<AnimationJson>> {
+pub fn animation(
+    bvh: &Bvh,
+    name: &str,
+    buffer: &mut BufferBuilder,
+) -> Result<Vec<AnimationJson>, Limit> {
     let animated = bvh.nodes.iter().any(|n| !n.channels.is_empty());
     if bvh.frame_count == 0 || !animated {
         return Ok(Vec::new());
@@ -54,9 +59,11 @@ pub fn animation(bvh: &Bvh, name: &str, buffer: &mut BufferBuilder) -> Result<Ve
         .map(|k| (k as f64 * bvh.frame_time) as f32)
         .collect();
     if times.windows(2).any(|t| t[1] <= t[0]) {
-        return Err(Error::Usage(format!(
-            "glTF: a Frame Time of {} s over {} frames gives key times that f32 cannot tell apart",
-            bvh.frame_time, bvh.frame_count
+        let mut frame_time = String::new();
+        push_f64(&mut frame_time, bvh.frame_time);
+        return Err(Limit(format!(
+            "a Frame Time of {frame_time} s over {} frames gives key times that glTF's f32 cannot tell apart",
+            bvh.frame_count
         )));
     }
     let input = buffer.push(&times, 1, None, true);

@@ -8,8 +8,20 @@ use super::json::{Asset, Buffer, Document, MeshJson, NodeJson, SceneJson, SkinJs
 use super::mesh::mesh_primitive;
 use super::skin::{push_inverse_bind_matrices, Joints};
 use super::RiggedFigure;
-use crate::error::{Error, Result};
 use crate::model::motion::{Bvh, NodeKind};
+
+/// A figure that glTF cannot hold, by a limit of the format; [`super::write_gltf`] reports it
+/// as an error of the file it was to write.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Limit(pub String);
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Limit {}
 
 /// The glTF names of the BVH nodes: joints as in the file, an End Site `NAME_end` after its
 /// parent (§12).
@@ -88,7 +100,7 @@ pub fn build_gltf(
     figure: &RiggedFigure,
     mesh_name: &str,
     animation_name: &str,
-) -> Result<GltfAsset> {
+) -> Result<GltfAsset, Limit> {
     let joints = Joints::new(figure)?;
     let mut buffer = BufferBuilder::default();
     let nodes = scene_nodes(figure.bvh, mesh_name);
@@ -96,8 +108,8 @@ pub fn build_gltf(
     let inverse_bind_matrices = push_inverse_bind_matrices(figure, &joints, &mut buffer);
     let animations = animation(figure.bvh, animation_name, &mut buffer)?;
     if buffer.bin.len() > u32::MAX as usize - (1 << 24) {
-        return Err(Error::Usage(format!(
-            "glTF: the mesh needs {} bytes of buffer; a GLB holds at most 4 GiB",
+        return Err(Limit(format!(
+            "the mesh needs {} bytes of buffer; a GLB holds at most 4 GiB",
             buffer.bin.len()
         )));
     }

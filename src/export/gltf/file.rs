@@ -64,7 +64,8 @@ pub fn write_gltf(
 ) -> Result<Vec<PathBuf>> {
     let form = GltfForm::of(file)
         .ok_or_else(|| Error::output(file, "a glTF file name ends in .glb or .gltf"))?;
-    let mut asset = build_gltf(figure, &stem(mesh_path), &stem(motion_path))?;
+    let mut asset = build_gltf(figure, &stem(mesh_path), &stem(motion_path))
+        .map_err(|limit| Error::output(file, limit.0))?;
     match form {
         GltfForm::Binary => {
             write_atomically(file, &asset.to_glb())?;

@@ -33,6 +33,7 @@ mod mesh;
 mod skin;
 
 pub use container::GltfAsset;
+pub use document::Limit;
 pub use document::{build_gltf, node_names};
 pub use file::{viewer_gltf_path, write_gltf, GltfForm};
 pub use skin::{

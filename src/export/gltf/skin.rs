@@ -13,8 +13,7 @@ use rayon::prelude::*;
 
 use super::buffer::BufferBuilder;
 use super::json::ARRAY_BUFFER;
-use super::RiggedFigure;
-use crate::error::{Error, Result};
+use super::{Limit, RiggedFigure};
 
 /// A vertex keeps at most this many joints (SPEC §12): sets of four, `JOINTS_0`/`WEIGHTS_0`,
 /// then `JOINTS_1`/`WEIGHTS_1` when any vertex needs more than four. Blender reads every set
@@ -48,7 +47,7 @@ pub struct Joints {
 }
 
 impl Joints {
-    pub fn new(figure: &RiggedFigure) -> Result<Joints> {
+    pub fn new(figure: &RiggedFigure) -> Result<Joints, Limit> {
         let bones = &figure.skeleton.bones;
         let mut is_joint = vec![false; figure.bvh.nodes.len()];
         for bone in bones {
@@ -56,8 +55,8 @@ impl Joints {
         }
         let nodes: Vec<usize> = (0..is_joint.len()).filter(|&n| is_joint[n]).collect();
         if nodes.len() > usize::from(u16::MAX) + 1 {
-            return Err(Error::Usage(format!(
-                "glTF: the skeleton has {} joints; a glTF skin holds at most 65536",
+            return Err(Limit(format!(
+                "the skeleton has {} joints; a glTF skin holds at most 65536",
                 nodes.len()
             )));
         }
