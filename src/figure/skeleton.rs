@@ -73,6 +73,43 @@ pub(super) fn skeleton() -> (Bvh, Joints) {
         channel_count: 0,
     };
     let hips = b.add(None, "Hips", [0.0, 9.0, 0.0]);
+    let [up_leg, leg, foot, toe, toe_end] = add_legs(&mut b, hips);
+    let spine = b.add(Some(hips), "Spine", [0.0, 1.2, 0.0]);
+    let chest = b.add(Some(spine), "Chest", [0.0, 1.4, 0.0]);
+    let neck = b.add(Some(chest), "Neck", [0.0, 1.8, 0.0]);
+    let head = b.add(Some(neck), "Head", [0.0, 0.9, 0.0]);
+    b.add(Some(head), "", [0.0, 2.2, 0.0]);
+    let [collar, arm, fore_arm, hand, hand_end] = add_arms(&mut b, chest);
+    let bvh = Bvh {
+        nodes: b.nodes,
+        channel_count: b.channel_count,
+        frame_time: FRAME_TIME,
+        motion: Vec::new(),
+        frame_count: 0,
+    };
+    let joints = Joints {
+        hips,
+        up_leg,
+        leg,
+        foot,
+        toe,
+        toe_end,
+        spine,
+        chest,
+        neck,
+        head,
+        collar,
+        arm,
+        fore_arm,
+        hand,
+        hand_end,
+    };
+    (bvh, joints)
+}
+
+/// Both legs under the hips, left then right, each from the hip to the tip of the toes:
+/// `[up_leg, leg, foot, toe, toe_end]`, each `[left, right]`.
+fn add_legs(b: &mut SkeletonBuilder, hips: usize) -> [[usize; 2]; 5] {
     let mut up_leg = [0; 2];
     let mut leg = [0; 2];
     let mut foot = [0; 2];
@@ -95,11 +132,12 @@ pub(super) fn skeleton() -> (Bvh, Joints) {
         );
         toe_end[side] = b.add(Some(toe[side]), "", [0.0, 0.0, 0.6]);
     }
-    let spine = b.add(Some(hips), "Spine", [0.0, 1.2, 0.0]);
-    let chest = b.add(Some(spine), "Chest", [0.0, 1.4, 0.0]);
-    let neck = b.add(Some(chest), "Neck", [0.0, 1.8, 0.0]);
-    let head = b.add(Some(neck), "Head", [0.0, 0.9, 0.0]);
-    b.add(Some(head), "", [0.0, 2.2, 0.0]);
+    [up_leg, leg, foot, toe, toe_end]
+}
+
+/// Both arms under the chest, left then right, each from the shoulder to the tip of the hand:
+/// `[collar, arm, fore_arm, hand, hand_end]`, each `[left, right]`.
+fn add_arms(b: &mut SkeletonBuilder, chest: usize) -> [[usize; 2]; 5] {
     let mut collar = [0; 2];
     let mut arm = [0; 2];
     let mut fore_arm = [0; 2];
@@ -129,31 +167,7 @@ pub(super) fn skeleton() -> (Bvh, Joints) {
         );
         hand_end[side] = b.add(Some(hand[side]), "", [1.0 * s, 0.0, 0.0]);
     }
-    let bvh = Bvh {
-        nodes: b.nodes,
-        channel_count: b.channel_count,
-        frame_time: FRAME_TIME,
-        motion: Vec::new(),
-        frame_count: 0,
-    };
-    let joints = Joints {
-        hips,
-        up_leg,
-        leg,
-        foot,
-        toe,
-        toe_end,
-        spine,
-        chest,
-        neck,
-        head,
-        collar,
-        arm,
-        fore_arm,
-        hand,
-        hand_end,
-    };
-    (bvh, joints)
+    [collar, arm, fore_arm, hand, hand_end]
 }
 
 /// Rounds to `decimals` places, so the text is short and the same on every machine.

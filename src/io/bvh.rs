@@ -232,6 +232,13 @@ fn read_hierarchy(tokens: &mut Tokens) -> Result<Hierarchy> {
     Ok(hierarchy)
 }
 
+/// Which of a node's once-only statements its body has had so far.
+#[derive(Default)]
+struct Seen {
+    offset: bool,
+    channels: bool,
+}
+
 impl Hierarchy {
     /// A ROOT, JOINT or End Site after its keyword (on `line`): name, `{`, OFFSET, CHANNELS,
     /// children, `}`.
@@ -259,66 +266,9 @@ impl Hierarchy {
             first_channel: self.channel_count,
             line,
         });
-        let mut seen_offset = false;
-        let mut seen_channels = false;
-        loop {
-            let token = tokens.next("'}'")?;
-            let here = tokens.at(token.line);
-            match token.text {
-                "OFFSET" => {
-                    if seen_offset {
-                        return Err(here.error("expected one OFFSET per node, found a second"));
-                    }
-                    seen_offset = true;
-                    self.nodes[index].offset = offset(tokens)?;
-                }
-                "CHANNELS" => {
-                    if seen_channels {
-                        return Err(here.error("expected one CHANNELS per node, found a second"));
-                    }
-                    seen_channels = true;
-                    let channels = channels(tokens)?;
-                    self.channel_count += channels.len();
-                    self.nodes[index].channels = channels;
-                }
-                "JOINT" if kind != NodeKind::EndSite => {
-                    self.node(tokens, NodeKind::Joint, token.line, Some(index), depth + 1)?;
-                }
-                "End" if kind != NodeKind::EndSite => {
-                    let site = tokens.next("'Site'")?;
-                    if site.text != "Site" {
-                        return Err(tokens.at(site.line).error(format!(
-                            "expected 'End Site', found 'End {}'",
-                            printable(site.text)
-                        )));
-                    }
-                    self.node(
-                        tokens,
-                        NodeKind::EndSite,
-                        token.line,
-                        Some(index),
-                        depth + 1,
-                    )?;
-                }
-                "}" => break,
-                "MOTION" => {
-                    return Err(here.error(
-                        "expected '}' to close the hierarchy, found 'MOTION' (unbalanced braces)",
-                    ))
-                }
-                other => {
-                    let expected = if kind == NodeKind::EndSite {
-                        "OFFSET or '}'"
-                    } else {
-                        "OFFSET, CHANNELS, JOINT, End Site or '}'"
-                    };
-                    return Err(
-                        here.error(format!("expected {expected}, found '{}'", printable(other)))
-                    );
-                }
-            }
-        }
-        if !seen_offset {
+        let mut seen = Seen::default();
+        while self.body_item(tokens, index, depth, &mut seen)? {}
+        if !seen.offset {
             let node = &self.nodes[index];
             let what = match node.kind {
                 NodeKind::Root => format!("ROOT '{}'", printable(&node.name)),
@@ -330,6 +280,74 @@ impl Hierarchy {
             )));
         }
         Ok(())
+    }
+
+    /// One statement of the body of node `index` (at `depth`): OFFSET, CHANNELS, a child
+    /// node, or the closing `}`, for which it returns false.
+    fn body_item(
+        &mut self,
+        tokens: &mut Tokens,
+        index: usize,
+        depth: usize,
+        seen: &mut Seen,
+    ) -> Result<bool> {
+        let kind = self.nodes[index].kind;
+        let token = tokens.next("'}'")?;
+        let here = tokens.at(token.line);
+        match token.text {
+            "OFFSET" => {
+                if seen.offset {
+                    return Err(here.error("expected one OFFSET per node, found a second"));
+                }
+                seen.offset = true;
+                self.nodes[index].offset = offset(tokens)?;
+            }
+            "CHANNELS" => {
+                if seen.channels {
+                    return Err(here.error("expected one CHANNELS per node, found a second"));
+                }
+                seen.channels = true;
+                let channels = channels(tokens)?;
+                self.channel_count += channels.len();
+                self.nodes[index].channels = channels;
+            }
+            "JOINT" if kind != NodeKind::EndSite => {
+                self.node(tokens, NodeKind::Joint, token.line, Some(index), depth + 1)?;
+            }
+            "End" if kind != NodeKind::EndSite => {
+                let site = tokens.next("'Site'")?;
+                if site.text != "Site" {
+                    return Err(tokens.at(site.line).error(format!(
+                        "expected 'End Site', found 'End {}'",
+                        printable(site.text)
+                    )));
+                }
+                self.node(
+                    tokens,
+                    NodeKind::EndSite,
+                    token.line,
+                    Some(index),
+                    depth + 1,
+                )?;
+            }
+            "}" => return Ok(false),
+            "MOTION" => {
+                return Err(here.error(
+                    "expected '}' to close the hierarchy, found 'MOTION' (unbalanced braces)",
+                ))
+            }
+            other => {
+                let expected = if kind == NodeKind::EndSite {
+                    "OFFSET or '}'"
+                } else {
+                    "OFFSET, CHANNELS, JOINT, End Site or '}'"
+                };
+                return Err(
+                    here.error(format!("expected {expected}, found '{}'", printable(other)))
+                );
+            }
+        }
+        Ok(true)
     }
 }
 

@@ -175,6 +175,31 @@ impl MeshGraph {
     }
 }
 
+/// The visibility (both cores) and everything that depends only on the mesh graph — L, its
+/// pieces, and faer's fill-reducing ordering and symbolic Cholesky factorisation of the
+/// system's pattern (single-threaded) — at once: the symbolic part fills the second core
+/// while the first one's share of the queries would otherwise wait on it later. Also the
+/// time the two took together.
+fn attach_and_order(
+    mesh: &ObjMesh,
+    triangles: Option<&[[u32; 3]]>,
+    edges: Option<&[[u32; 2]]>,
+    skeleton: &Skeleton,
+) -> (Attachments, MeshGraph, Duration) {
+    let started = Instant::now();
+    let (attachments, graph) = rayon::join(
+        || {
+            let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
+            attach_all(mesh, &triangles, skeleton)
+        },
+        || {
+            let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
+            MeshGraph::new(mesh.vertex_count(), &edges)
+        },
+    );
+    (attachments, graph, started.elapsed())
+}
+
 /// [`rig`], with the triangles and edges made here (each on the side of the rig that needs
 /// it, so the edges are sorted beside the visibility) unless they are given.
 fn rig_from_parts<R: Send>(
@@ -198,24 +223,8 @@ fn rig_from_parts<R: Send>(
             "rigging {vertex_count} vertices to {bone_count} bones: visibility and ordering…"
         ));
     }
-    // The visibility (both cores) and everything that depends only on the mesh graph — L, its
-    // pieces, and faer's fill-reducing ordering and symbolic Cholesky factorisation of the
-    // system's pattern (single-threaded) — at once: the symbolic part fills the second core
-    // while the first one's share of the queries would otherwise wait on it later.
-    let started = Instant::now();
-    let (attachments, graph): (Attachments, MeshGraph) = rayon::join(
-        || {
-            let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
-            attach_all(mesh, &triangles, skeleton)
-        },
-        || {
-            let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
-            MeshGraph::new(vertex_count, &edges)
-        },
-    );
-    let visibility = started.elapsed();
+    let (attachments, graph, visibility) = attach_and_order(mesh, triangles, edges, skeleton);
     let heat = attachments.heat();
-
     let started = Instant::now();
     if large {
         progress("rigging: factorising the system…");
@@ -248,9 +257,9 @@ fn rig_from_parts<R: Send>(
     let solved = solved?;
     let beside_result = beside_result.expect("the scope waited for `beside`");
     let SolveInput {
-        blind: fallback,
-        blind_pieces: fallback_components,
-        blind_vertices: fallback_vertices,
+        blind,
+        blind_pieces,
+        blind_vertices,
         ..
     } = input;
     let rig = Rig {
@@ -261,9 +270,9 @@ fn rig_from_parts<R: Send>(
         heat,
         laplacian: graph.laplacian,
         weights: solved.weights,
-        fallback_components,
-        fallback_vertices,
-        fallback,
+        fallback_components: blind_pieces,
+        fallback_vertices: blind_vertices,
+        fallback: blind,
         timings: RigTimings {
             visibility,
             graph: graph.time,

@@ -379,6 +379,15 @@ fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Nod
     if centroids.is_empty() {
         return (Vec::new(), Vec::new());
     }
+    let (order, codes) = morton_order(centroids);
+    let mut nodes = split_ranges(&codes);
+    fit_boxes(&mut nodes, &order, corners);
+    (order, nodes)
+}
+
+/// The triangles sorted by the Morton code of their centroid (ties by number), and the codes
+/// in that order.
+fn morton_order(centroids: &[DVec3]) -> (Vec<u32>, Vec<u64>) {
     let mut centres = Aabb::EMPTY;
     for &c in centroids {
         centres.grow(c);
@@ -398,11 +407,14 @@ fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Nod
         })
         .collect();
     keyed.par_sort_unstable();
-    let order: Vec<u32> = keyed.iter().map(|&(_, t)| t).collect();
-    let codes: Vec<u64> = keyed.iter().map(|&(code, _)| code).collect();
-    drop(keyed);
-    // The nodes, top down: a node's children come after it.
-    let n = order.len();
+    keyed.into_iter().map(|(code, t)| (t, code)).unzip()
+}
+
+/// The nodes over the sorted `codes`, top down (a node's children come after it, adjacent),
+/// their boxes still empty: a range of more than [`LEAF_SIZE`] split where its highest
+/// differing bit turns to 1, or at its middle when all its codes are equal.
+fn split_ranges(codes: &[u64]) -> Vec<Node> {
+    let n = codes.len();
     let mut nodes = Vec::with_capacity(2 * n / LEAF_SIZE + 1);
     nodes.push(Node {
         bounds: Aabb::EMPTY,
@@ -436,7 +448,12 @@ fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Nod
         stack.push(child);
         stack.push(child + 1);
     }
-    // Boxes: the leaves' from their triangles (on all cores), then bottom up.
+    nodes
+}
+
+/// Every node's box: a leaf's from its triangles' corners (on all cores), an inner node's the
+/// union of its children's, bottom up.
+fn fit_boxes(nodes: &mut [Node], order: &[u32], corners: &[[DVec3; 3]]) {
     let leaf_boxes: Vec<Aabb> = nodes
         .par_iter()
         .map(|node| {
@@ -461,7 +478,6 @@ fn build_tree(centroids: &[DVec3], corners: &[[DVec3; 3]]) -> (Vec<u32>, Vec<Nod
             b
         };
     }
-    (order, nodes)
 }
 
 /// The slab test's comparison `enter ≤ leave` is made as `enter ≤ fl(leave · WIDEN)`,
@@ -891,6 +907,28 @@ mod tests {
         assert!(segment_hits_triangle(from, to, &corners));
     }
 
+    /// A random box with integer corners, one of its corners, a vector `w` that leaves the box
+    /// there (outward in every axis), and an odd m in 3..=13.
+    fn box_corner_and_way_out(state: &mut u64) -> (Aabb, DVec3, DVec3, f64) {
+        let mut int = |n: u64| (xorshift(state) % n) as f64;
+        let lo = DVec3::new(int(4), int(4), int(4)) - 2.0;
+        let hi = lo + DVec3::new(1.0 + int(3), 1.0 + int(3), 1.0 + int(3));
+        let pick = [int(2), int(2), int(2)];
+        let corner = DVec3::new(
+            if pick[0] == 0.0 { lo.x } else { hi.x },
+            if pick[1] == 0.0 { lo.y } else { hi.y },
+            if pick[2] == 0.0 { lo.z } else { hi.z },
+        );
+        let outward = DVec3::new(
+            if pick[0] == 0.0 { -1.0 } else { 1.0 },
+            if pick[1] == 0.0 { -1.0 } else { 1.0 },
+            if pick[2] == 0.0 { -1.0 } else { 1.0 },
+        );
+        let w = outward * DVec3::new(1.0 + int(7), 1.0 + int(7), 1.0 + int(7));
+        let m = [3.0, 5.0, 7.0, 9.0, 11.0, 13.0][int(6) as usize];
+        (Aabb { min: lo, max: hi }, corner, w, m)
+    }
+
     #[test]
     fn box_test_never_culls_a_box_the_segment_touches() {
         // Segments through a corner of a box at λ = 1/m, m odd: every slab parameter is an
@@ -900,24 +938,7 @@ mod tests {
         let mut state = 0x0F0F_1234_9876_ABCDu64;
         let mut unwidened_misses = 0;
         for _ in 0..100_000 {
-            let mut int = |n: u64| (xorshift(&mut state) % n) as f64;
-            let lo = DVec3::new(int(4), int(4), int(4)) - 2.0;
-            let hi = lo + DVec3::new(1.0 + int(3), 1.0 + int(3), 1.0 + int(3));
-            let b = Aabb { min: lo, max: hi };
-            // A corner, and a direction that leaves the box there (outward in every axis).
-            let pick = [int(2), int(2), int(2)];
-            let corner = DVec3::new(
-                if pick[0] == 0.0 { lo.x } else { hi.x },
-                if pick[1] == 0.0 { lo.y } else { hi.y },
-                if pick[2] == 0.0 { lo.z } else { hi.z },
-            );
-            let outward = DVec3::new(
-                if pick[0] == 0.0 { -1.0 } else { 1.0 },
-                if pick[1] == 0.0 { -1.0 } else { 1.0 },
-                if pick[2] == 0.0 { -1.0 } else { 1.0 },
-            );
-            let w = outward * DVec3::new(1.0 + int(7), 1.0 + int(7), 1.0 + int(7));
-            let m = [3.0, 5.0, 7.0, 9.0, 11.0, 13.0][int(6) as usize];
+            let (b, corner, w, m) = box_corner_and_way_out(&mut state);
             // from + (1/m)·(to − from) = corner exactly; from is inside, to outside.
             let (from, to) = (corner - w, corner + w * (m - 1.0));
             let inv_dir = (to - from).recip();
@@ -957,6 +978,10 @@ mod tests {
             "an unwidened slab test culled only {unwidened_misses} touching boxes: the cases \
              do not exercise the rounding"
         );
+    }
+
+    #[test]
+    fn box_test_keeps_a_segment_in_a_face_and_culls_one_beside_it() {
         // Segments in a face of a box (no motion along that axis): inside the closed slab,
         // never culled; flat boxes (a triangle in a plane x = const) are all face.
         for (lo, hi) in [(0.0, 1.0), (1.0, 1.0)] {
@@ -992,7 +1017,11 @@ mod tests {
                 }
             }
         }
-        // And the widening is tiny: a segment that misses by a millionth is culled.
+    }
+
+    #[test]
+    fn box_test_widening_is_tiny() {
+        // A segment that misses the box by a millionth is culled.
         let b = Aabb {
             min: DVec3::ZERO,
             max: DVec3::ONE,
