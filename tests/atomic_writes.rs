@@ -303,7 +303,7 @@ fn writing_into_a_full_file_system_exits_2_and_leaves_the_earlier_files_whole() 
 /// every write fails as on a full disk.
 fn writing_into_dev_full_fails_and_leaves_the_earlier_files_whole(dir: &TempDir) {
     use personviewer::app::scene::{load_scene, Reporter};
-    use personviewer::io::outputs::write_outputs;
+    use personviewer::export::outputs::write_outputs;
     let scene = load_scene(
         &dir.0.join("ok.obj"),
         &dir.0.join("ok.bvh"),
