@@ -1,7 +1,7 @@
 #version 450
-// Lines are the material colour unlit (white on black, SPEC §6), times the vertex's static
+// Lines are the material colour unlit (white on black, spec §6), times the vertex's static
 // colour (white, or the weight and visibility colours of §11: flat in the wire frame).
-// Input must match the output of line.vert.
+// Input must match the output of line.vert; push constants src/render/shader_interface.rs.
 
 layout(push_constant) uniform Push {
     mat4 mvp;

@@ -1,9 +1,8 @@
 #version 450
-// Wire frame and bones (SPEC §6), and the selected bone of the weight view drawn over the
-// figure (§11). Reads the position of src/skinning/vertex.rs `Vertex` (binding 0) and the
-// static colour of src/render/frames.rs `VertexColour` (binding 1, location 2); the vertex
-// input must match src/render/pipelines.rs `create_pipeline`, and the push constants
-// src/render/pipelines.rs `PushConstants`.
+// Wire frame and bones (spec §6), and the selected bone of the weight view drawn over the
+// figure (§11). Reads the position of the skinned vertex stream (binding 0, location 0) and
+// the static colour stream (binding 1, location 2). Inputs and push constants must match
+// src/render/shader_interface.rs (`LINE_PROGRAM`, `PushConstants`).
 
 layout(location = 0) in vec3 position;
 layout(location = 2) in vec4 colour;

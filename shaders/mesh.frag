@@ -1,9 +1,10 @@
 #version 450
-// Smooth shading (SPEC §6): ambient + a point light at the camera, Lambert, with the
+// Smooth shading (spec §6): ambient + a point light at the camera, Lambert, with the
 // interpolated skinned normal, times the vertex's static colour (§11: the weight and
 // visibility views lit as usual; white leaves the grey figure as it was). Two-sided, because
 // the light is at the eye: a face seen from behind (inside of an open mesh) is lit as it is
-// seen instead of going black. Inputs must match the outputs of mesh.vert.
+// seen instead of going black. Inputs must match the outputs of mesh.vert; push constants
+// src/render/shader_interface.rs.
 
 layout(push_constant) uniform Push {
     mat4 mvp;

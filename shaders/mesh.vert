@@ -1,9 +1,8 @@
 #version 450
-// Solid figure (SPEC §6): skinned positions and normals in world space, and the static
-// per-vertex colour of §11 (white unless a weight or visibility view colours the figure).
-// Vertex input must match src/skinning/vertex.rs `Vertex` (binding 0, locations 0 and 1),
-// src/render/frames.rs `VertexColour` (binding 1, location 2) and src/render/pipelines.rs
-// `create_pipeline`; push constants must match src/render/pipelines.rs `PushConstants`.
+// Solid figure (spec §6): skinned positions and normals in world space (binding 0, locations
+// 0 and 1), and the static per-vertex colour of §11 (binding 1, location 2: white unless a
+// weight or visibility view colours the figure). Inputs and push constants must match
+// src/render/shader_interface.rs (`MESH_PROGRAM`, `PushConstants`).
 
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;

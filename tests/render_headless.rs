@@ -13,6 +13,7 @@ mod picture;
 mod render_check;
 
 use personviewer::figure::variants::{TextStyle, Variant};
+use personviewer::render::figure::Geometry;
 use personviewer::render::offscreen::HeadlessRenderer;
 use picture::{scratch_dir, Picture, FIGURE_MESH, FIGURE_MOTION};
 use render_check::{
@@ -161,9 +162,14 @@ fn the_sample_count_is_the_most_the_device_offers_up_to_the_request() {
     let mut device = String::new();
     let mut chosen = Vec::new();
     for requested in [1, 2, 4, 8] {
-        let renderer =
-            HeadlessRenderer::new(true, (32, 32), requested, 3, 0, &[[0, 1, 2]], &[[0, 1]])
-                .unwrap_or_else(|e| panic!("a renderer asking {requested} samples: {e}"));
+        let triangle = Geometry {
+            vertex_count: 3,
+            bone_count: 0,
+            triangles: &[[0, 1, 2]],
+            edges: &[[0, 1]],
+        };
+        let renderer = HeadlessRenderer::new(true, (32, 32), requested, &triangle)
+            .unwrap_or_else(|e| panic!("a renderer asking {requested} samples: {e}"));
         device = renderer.device_name().to_string();
         chosen.push((requested, renderer.samples()));
     }

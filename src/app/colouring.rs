@@ -18,7 +18,8 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
-use crate::render::frames::{Highlight, VertexColour, WHITE};
+use crate::render::pass::Highlight;
+use crate::render::shader_interface::{VertexColour, WHITE};
 use crate::rig::Rig;
 use crate::skinning::Skinning;
 

@@ -1,4 +1,4 @@
-//! `--render FILE.png` (SPEC §9): the figure drawn offscreen with the initial camera of §6,
+//! `--render FILE.png` (spec §9): the figure drawn offscreen with the initial camera of §6,
 //! for the rest pose, one frame or a range of frames, each written as a PNG atomically; with
 //! `--show` coloured by a bone's weights (and a colour bar) or by visibility (§11).
 
@@ -15,8 +15,10 @@ use crate::error::{Error, Result};
 use crate::io::outputs::write_atomically;
 use crate::model::motion::Bvh;
 use crate::render::core::validation_error_reported;
+use crate::render::figure::Geometry;
 use crate::render::offscreen::HeadlessRenderer;
-use crate::render::pipelines::PushConstants;
+use crate::render::pass::DrawParams;
+use crate::render::shader_interface::PushConstants;
 use crate::render::DrawMode;
 
 /// Exit status when `--validate` saw a validation error (§9).
@@ -60,6 +62,16 @@ pub fn push_constants(camera: &Camera, size: (u32, u32), mode: DrawMode) -> Push
             DrawMode::Solid => grey(0.88),
             DrawMode::Wire => grey(1.0),
         },
+    }
+}
+
+/// What the renderer draws of `scene`: its mesh vertices and bones, its triangles and edges.
+pub fn geometry(scene: &Scene) -> Geometry<'_> {
+    Geometry {
+        vertex_count: scene.mesh.positions.len(),
+        bone_count: scene.skeleton.bones.len(),
+        triangles: &scene.triangles,
+        edges: &scene.edges,
     }
 }
 
@@ -121,27 +133,25 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
     let view = first_view(config, scene)?;
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
-    let push = push_constants(&camera, config.size, config.mode);
+    let params = DrawParams {
+        mode: config.mode,
+        push: push_constants(&camera, config.size, config.mode),
+        highlight: view.highlight(),
+    };
     let colour_bar = match view {
         View::Weights { .. } => ColourBar::layout(config.size),
         View::Figure | View::Visibility => None,
     };
     {
-        let mut renderer = HeadlessRenderer::new(
-            config.validate,
-            config.size,
-            config.samples.unwrap_or(RENDER_SAMPLES),
-            scene.mesh.positions.len(),
-            scene.skeleton.bones.len(),
-            &scene.triangles,
-            &scene.edges,
-        )?;
+        let samples = config.samples.unwrap_or(RENDER_SAMPLES);
+        let mut renderer =
+            HeadlessRenderer::new(config.validate, config.size, samples, &geometry(scene))?;
         if view != View::Figure {
-            renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view));
+            renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view))?;
         }
         for frame in frames {
-            poser.pose_into(config.skin, frame, renderer.vertices_mut());
-            let mut rgba = renderer.render(config.mode, &push, view.highlight())?;
+            let mut rgba =
+                renderer.render(&params, |out| poser.pose_into(config.skin, frame, out))?;
             if let Some(bar) = colour_bar {
                 bar.draw(&mut rgba, config.size, viridis);
             }

@@ -20,13 +20,17 @@ use crate::app::camera::Camera;
 use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
-use crate::app::headless::{first_bone, initial_camera, push_constants, VALIDATION_FAILED};
+use crate::app::headless::{
+    first_bone, geometry, initial_camera, push_constants, VALIDATION_FAILED,
+};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
 use crate::io::outputs::write_outputs;
 use crate::render::core::validation_error_reported;
-use crate::render::window::{DrawOutcome, FrameTimings, WindowRenderer};
+use crate::render::pass::DrawParams;
+use crate::render::renderer::FrameTimings;
+use crate::render::window::{DrawOutcome, WindowRenderer};
 use crate::render::DrawMode;
 use crate::skinning::SkinMethod;
 
@@ -237,10 +241,7 @@ impl Viewer<'_> {
                 self.config.samples.unwrap_or(VIEWER_SAMPLES),
                 display,
                 raw_window,
-                self.scene.mesh.positions.len(),
-                self.scene.skeleton.bones.len(),
-                &self.scene.triangles,
-                &self.scene.edges,
+                &geometry(self.scene),
             )
         }?;
         self.size = window.inner_size();
@@ -351,11 +352,13 @@ impl Viewer<'_> {
         let pose = frame.map_or(0, |f| f as u64 + 1) * 4 + skin as u64;
         let drawn = renderer.draw(
             (size.width, size.height),
-            mode,
-            highlight,
             pose,
             |out| poser.pose_into(skin, frame, out),
-            |w, h| push_constants(&camera, (w, h), mode),
+            |w, h| DrawParams {
+                mode,
+                push: push_constants(&camera, (w, h), mode),
+                highlight,
+            },
         );
         match drawn {
             Ok(DrawOutcome::Drawn(timings)) => {

@@ -1,38 +1,36 @@
-//! The figure's draw attachments and anti-aliasing (SPEC §11): how many samples a pixel gets
+//! The figure's draw attachments and anti-aliasing (spec §11): how many samples a pixel gets
 //! (the most the device offers for the colour and depth formats, up to what was asked), the
 //! depth image, and, when multisampling, the multisampled colour image that the render pass
 //! resolves into the target at its end (the swapchain image or the offscreen colour image).
-//! Both live only inside the render pass, so they are TRANSIENT_ATTACHMENT images with lazily
-//! allocated memory where the device has it. Owned by the swapchain state or the offscreen
-//! target, and rebuilt with it on resize.
+//! Both live only inside the render pass, so they are TRANSIENT_ATTACHMENT images. Owned by
+//! the swapchain or the offscreen target, and rebuilt with it on resize.
+
+use std::sync::Arc;
 
 use ash::vk;
 
-use super::core::Core;
-use super::device::{Base, GpuImage};
-use super::{vk_error, SAMPLE_COUNTS};
+use super::device::Device;
+use super::owned::Owned;
+use super::resources::{GpuImage, ImageDesc};
+use super::SAMPLE_COUNTS;
 use crate::error::Result;
 
 /// The sample count to draw with: the largest power of two up to `requested` that the
 /// device's framebuffer limits and both formats (as attachments of this renderer's usage)
 /// offer. One sample is always offered, so this never fails.
 pub fn supported_samples(
-    core: &Core,
-    base: &Base,
+    device: &Device,
     requested: u32,
     colour_format: vk::Format,
 ) -> vk::SampleCountFlags {
+    let instance = device.core.instance();
     // SAFETY: plain Vulkan query.
-    let limits = unsafe {
-        core.instance
-            .get_physical_device_properties(base.physical_device)
-    }
-    .limits;
+    let limits = unsafe { instance.get_physical_device_properties(device.physical_device) }.limits;
     let format_counts = |format: vk::Format, usage: vk::ImageUsageFlags| {
         // SAFETY: plain Vulkan query.
         unsafe {
-            core.instance.get_physical_device_image_format_properties(
-                base.physical_device,
+            instance.get_physical_device_image_format_properties(
+                device.physical_device,
                 format,
                 vk::ImageType::TYPE_2D,
                 vk::ImageTiling::OPTIMAL,
@@ -46,7 +44,7 @@ pub fn supported_samples(
         & limits.framebuffer_depth_sample_counts
         & format_counts(colour_format, vk::ImageUsageFlags::COLOR_ATTACHMENT)
         & format_counts(
-            base.depth_format,
+            device.depth_format,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
         );
     SAMPLE_COUNTS
@@ -59,112 +57,87 @@ pub fn supported_samples(
 }
 
 /// The depth image and, above one sample, the multisampled colour image; in the attachment
-/// order of [`super::pipelines::create_render_pass`] with the target's own colour image.
+/// order of the figure pass ([`super::pass`]) with the target's own colour image.
 pub struct DrawAttachments {
-    pub samples: vk::SampleCountFlags,
-    /// Resolved into the target at the end of the pass; null at one sample, where the pass
+    /// Resolved into the target at the end of the pass; none at one sample, where the pass
     /// draws into the target directly.
-    multisampled_colour: GpuImage,
+    multisampled_colour: Option<GpuImage>,
     depth: GpuImage,
+    pub samples: vk::SampleCountFlags,
 }
 
 impl DrawAttachments {
-    /// No images, one sample (destroying it is a no-op); a placeholder while the owner is
-    /// being built.
-    pub fn null() -> DrawAttachments {
-        DrawAttachments {
-            samples: vk::SampleCountFlags::TYPE_1,
-            multisampled_colour: GpuImage::null(),
-            depth: GpuImage::null(),
-        }
-    }
-
     /// Attachments of `extent` for a target of `colour_format`; `owner` names the
     /// allocations ("window", "offscreen").
     pub fn new(
-        base: &mut Base,
+        device: &Arc<Device>,
         owner: &str,
         extent: vk::Extent2D,
         colour_format: vk::Format,
         samples: vk::SampleCountFlags,
     ) -> Result<DrawAttachments> {
-        let mut attachments = DrawAttachments {
-            samples,
-            multisampled_colour: GpuImage::null(),
-            depth: GpuImage::null(),
-        };
         // The depth is cleared at the start of the pass and never stored: transient too.
-        let depth = base.create_image_multisampled(
-            &format!("{owner} depth"),
-            extent,
-            base.depth_format,
-            samples,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-            vk::ImageAspectFlags::DEPTH,
-        )?;
-        attachments.depth = depth;
-        if samples != vk::SampleCountFlags::TYPE_1 {
-            let colour = base.create_image_multisampled(
-                &format!("{owner} multisampled colour"),
+        let depth = GpuImage::new(
+            device,
+            &ImageDesc {
+                name: &format!("{owner} depth"),
                 extent,
-                colour_format,
+                format: device.depth_format,
                 samples,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                vk::ImageAspectFlags::COLOR,
-            );
-            match colour {
-                Ok(colour) => attachments.multisampled_colour = colour,
-                Err(e) => {
-                    // SAFETY: nothing has used the depth image.
-                    unsafe { attachments.destroy(base) };
-                    return Err(e);
-                }
-            }
-        }
-        Ok(attachments)
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                aspect: vk::ImageAspectFlags::DEPTH,
+            },
+        )?;
+        let multisampled_colour = if samples == vk::SampleCountFlags::TYPE_1 {
+            None
+        } else {
+            Some(GpuImage::new(
+                device,
+                &ImageDesc {
+                    name: &format!("{owner} multisampled colour"),
+                    extent,
+                    format: colour_format,
+                    samples,
+                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                },
+            )?)
+        };
+        Ok(DrawAttachments {
+            multisampled_colour,
+            depth,
+            samples,
+        })
     }
 
     /// A framebuffer of `render_pass` that draws into `target` (a view of the swapchain
     /// image or of the offscreen colour image) of `extent`.
     pub fn create_framebuffer(
         &self,
-        device: &ash::Device,
+        device: &Arc<Device>,
         render_pass: vk::RenderPass,
         target: vk::ImageView,
         extent: vk::Extent2D,
-    ) -> Result<vk::Framebuffer> {
-        // Must match create_render_pass: [colour, depth] at one sample, [multisampled
-        // colour, depth, resolve target] above.
-        let one = [target, self.depth.view];
-        let many = [self.multisampled_colour.view, self.depth.view, target];
-        let views: &[vk::ImageView] = if self.samples == vk::SampleCountFlags::TYPE_1 {
-            &one
-        } else {
-            &many
+    ) -> Result<Owned<vk::Framebuffer>> {
+        // The figure pass's order: [colour, depth] at one sample, [multisampled colour,
+        // depth, resolve target] above.
+        let views: Vec<vk::ImageView> = match &self.multisampled_colour {
+            None => vec![target, self.depth.view()],
+            Some(colour) => vec![colour.view(), self.depth.view(), target],
         };
-        // SAFETY: plain Vulkan call.
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass)
+            .attachments(&views)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        // SAFETY: plain Vulkan call, made from `device`.
         unsafe {
-            device.create_framebuffer(
-                &vk::FramebufferCreateInfo::default()
-                    .render_pass(render_pass)
-                    .attachments(views)
-                    .width(extent.width)
-                    .height(extent.height)
-                    .layers(1),
-                None,
-            )
-        }
-        .map_err(vk_error("creating a framebuffer"))
-    }
-
-    /// # Safety
-    /// The device must no longer use the images (nor framebuffers over them).
-    pub unsafe fn destroy(&mut self, base: &mut Base) {
-        // SAFETY: the caller guarantees the images are unused; null images are skipped.
-        unsafe {
-            self.multisampled_colour.destroy(base);
-            self.depth.destroy(base);
+            Owned::create(device, "creating a framebuffer", |raw| {
+                raw.create_framebuffer(&info, None)
+            })
         }
     }
 }

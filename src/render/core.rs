@@ -1,5 +1,5 @@
 //! The first layer: the Vulkan loader, the instance and, with `--validate`, the Khronos
-//! validation layer with a debug messenger (SPEC §9). Every validation message goes to stderr
+//! validation layer with a debug messenger (spec §9). Every validation message goes to stderr
 //! with its id; an ERROR is remembered so the program can exit with status 3.
 
 use std::borrow::Cow;
@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use ash::vk;
 
-use super::{vk_error, NO_DEVICE};
+use super::NO_DEVICE;
 use crate::error::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -22,11 +22,37 @@ pub fn validation_error_reported() -> bool {
     VALIDATION_ERROR.load(Ordering::SeqCst)
 }
 
-/// Entry, instance and the optional messenger. Dropped last of all Vulkan objects.
+/// Entry, instance and the optional messenger, dropped in that reverse order: the messenger,
+/// then the instance, then the loader. Shared (`Arc`) by the device and the window surface,
+/// so it goes after every object made from the instance.
 pub struct Core {
+    _messenger: Option<Messenger>,
+    instance: Instance,
     pub entry: ash::Entry,
-    pub instance: ash::Instance,
-    messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+}
+
+/// The instance, destroyed when it drops.
+struct Instance(ash::Instance);
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: every object made from the instance is gone: they are held by owners that
+        // hold the `Core` (through an `Arc`), and the messenger is declared before it.
+        unsafe { self.0.destroy_instance(None) }
+    }
+}
+
+/// The debug messenger of `--validate`, destroyed when it drops.
+struct Messenger {
+    loader: ash::ext::debug_utils::Instance,
+    handle: vk::DebugUtilsMessengerEXT,
+}
+
+impl Drop for Messenger {
+    fn drop(&mut self) {
+        // SAFETY: plain Vulkan call; the instance is dropped after the messenger.
+        unsafe { self.loader.destroy_debug_utils_messenger(self.handle, None) }
+    }
 }
 
 impl Core {
@@ -39,79 +65,82 @@ impl Core {
         let mut extensions: Vec<*const c_char> = surface_extensions.to_vec();
         let mut layers: Vec<*const c_char> = Vec::new();
         if validate {
-            // SAFETY: plain Vulkan query.
-            let available = unsafe { entry.enumerate_instance_layer_properties() }
-                .map_err(vk_error("listing instance layers"))?;
-            let found = available
-                .iter()
-                .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
-            if !found {
-                return Err(Error::NoDevice(
-                    "--validate needs the Khronos validation layer VK_LAYER_KHRONOS_validation \
-                     (Debian: vulkan-validationlayers)"
-                        .into(),
-                ));
-            }
+            check_validation_layer(&entry)?;
             layers.push(VALIDATION_LAYER.as_ptr());
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
         }
-        let app_info = vk::ApplicationInfo::default()
-            .application_name(c"personviewer")
-            .application_version(1)
-            .engine_name(c"personviewer")
-            .api_version(vk::API_VERSION_1_1);
-        let mut messenger_info = messenger_create_info();
-        let mut instance_info = vk::InstanceCreateInfo::default()
-            .application_info(&app_info)
-            .enabled_layer_names(&layers)
-            .enabled_extension_names(&extensions);
-        if validate {
-            // Chained into instance creation so that vkCreateInstance/vkDestroyInstance
-            // themselves are validated too, before and after the messenger exists.
-            instance_info = instance_info.push_next(&mut messenger_info);
-        }
-        // SAFETY: every pointer in instance_info refers to locals that outlive the call.
-        let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| {
-            if e == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
-                Error::NoDevice(NO_DEVICE.into())
-            } else {
-                vk_error("creating the Vulkan instance")(e)
-            }
-        })?;
+        let instance = Instance(create_instance(&entry, &layers, &extensions, validate)?);
         let messenger = if validate {
-            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            let info = messenger_create_info();
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance.0);
             // SAFETY: plain Vulkan call; the callback is a 'static function.
-            match unsafe { loader.create_debug_utils_messenger(&info, None) } {
-                Ok(m) => Some((loader, m)),
-                Err(e) => {
-                    // SAFETY: nothing else was created from this instance yet.
-                    unsafe { instance.destroy_instance(None) };
-                    return Err(vk_error("creating the debug messenger")(e));
-                }
-            }
+            let handle =
+                unsafe { loader.create_debug_utils_messenger(&messenger_create_info(), None) }
+                    .map_err(Error::vulkan("creating the debug messenger"))?;
+            Some(Messenger { loader, handle })
         } else {
             None
         };
         Ok(Core {
-            entry,
+            _messenger: messenger,
             instance,
-            messenger,
+            entry,
         })
+    }
+
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance.0
     }
 }
 
-impl Drop for Core {
-    fn drop(&mut self) {
-        // SAFETY: the owners of every object made from this instance (Base and below) are
-        // dropped before Core, as the struct order of every holder guarantees.
-        unsafe {
-            if let Some((loader, messenger)) = self.messenger.take() {
-                loader.destroy_debug_utils_messenger(messenger, None);
-            }
-            self.instance.destroy_instance(None);
-        }
+/// `--validate` without the validation layer installed is a missing part of the Vulkan
+/// setup, said in the package's words.
+fn check_validation_layer(entry: &ash::Entry) -> Result<()> {
+    // SAFETY: plain Vulkan query.
+    let available = unsafe { entry.enumerate_instance_layer_properties() }
+        .map_err(Error::vulkan("listing instance layers"))?;
+    let found = available
+        .iter()
+        .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+    if found {
+        Ok(())
+    } else {
+        Err(Error::NoDevice(
+            "--validate needs the Khronos validation layer VK_LAYER_KHRONOS_validation \
+             (Debian: vulkan-validationlayers)"
+                .into(),
+        ))
     }
+}
+
+fn create_instance(
+    entry: &ash::Entry,
+    layers: &[*const c_char],
+    extensions: &[*const c_char],
+    validate: bool,
+) -> Result<ash::Instance> {
+    let app_info = vk::ApplicationInfo::default()
+        .application_name(c"personviewer")
+        .application_version(1)
+        .engine_name(c"personviewer")
+        .api_version(vk::API_VERSION_1_1);
+    let mut messenger_info = messenger_create_info();
+    let mut instance_info = vk::InstanceCreateInfo::default()
+        .application_info(&app_info)
+        .enabled_layer_names(layers)
+        .enabled_extension_names(extensions);
+    if validate {
+        // Chained into instance creation so that vkCreateInstance/vkDestroyInstance
+        // themselves are validated too, before and after the messenger exists.
+        instance_info = instance_info.push_next(&mut messenger_info);
+    }
+    // SAFETY: every pointer in instance_info refers to locals that outlive the call.
+    unsafe { entry.create_instance(&instance_info, None) }.map_err(|e| {
+        if e == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
+            Error::NoDevice(NO_DEVICE.into())
+        } else {
+            Error::vulkan("creating the Vulkan instance")(e)
+        }
+    })
 }
 
 fn messenger_create_info() -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {

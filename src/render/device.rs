@@ -1,30 +1,150 @@
 //! The second layer: the physical device (a real GPU when there is one, lavapipe otherwise),
-//! the logical device with one graphics queue, a command pool and the gpu-allocator
-//! `Allocator`; plus the buffer and image wrappers every later layer allocates through.
+//! the logical device with one graphics queue, the depth format, and the gpu-allocator
+//! `Allocator` every buffer and image of [`super::resources`] takes its memory from.
 
-use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
-use gpu_allocator::vulkan::{
-    Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
-};
-use gpu_allocator::MemoryLocation;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, Allocator, AllocatorCreateDesc};
 
 use super::core::Core;
-use super::{allocation_error, vk_error, NO_DEVICE};
+use super::NO_DEVICE;
 use crate::error::{Error, Result};
 
-/// Device, queue and allocator. Owned after [`Core`] by every holder, so it drops first.
-pub struct Base {
+/// Device, queue and allocator; shared (`Arc`) by every [`super::owned::Owned`] made from it,
+/// so it drops after all of them. Its fields drop in order: the allocator (its memory blocks)
+/// while the device exists, then the device, then this device's hold on the [`Core`].
+pub struct Device {
+    allocator: Mutex<Allocator>,
+    /// VK_KHR_swapchain's functions, on a device made for a window.
+    swapchain: Option<ash::khr::swapchain::Device>,
+    pub raw: LogicalDevice,
     pub physical_device: vk::PhysicalDevice,
-    pub device_name: String,
-    pub device: ash::Device,
+    pub name: String,
     pub queue_family: u32,
     pub queue: vk::Queue,
-    pub command_pool: vk::CommandPool,
     pub depth_format: vk::Format,
-    /// Dropped by hand before the device is destroyed (STYLE guideline 2).
-    pub allocator: ManuallyDrop<Allocator>,
+    pub core: Arc<Core>,
+}
+
+/// The logical device, destroyed when it drops; read as the `ash::Device` it holds.
+pub struct LogicalDevice(ash::Device);
+
+impl std::ops::Deref for LogicalDevice {
+    type Target = ash::Device;
+
+    fn deref(&self) -> &ash::Device {
+        &self.0
+    }
+}
+
+impl Drop for LogicalDevice {
+    fn drop(&mut self) {
+        // SAFETY: every object made from the device is gone (its owners hold the `Device`
+        // this is a field of) and the allocator, declared before, has freed its memory.
+        unsafe { self.0.destroy_device(None) }
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: plain Vulkan call; the fields (allocator, then device) drop after it.
+        let _ = unsafe { self.raw.device_wait_idle() };
+    }
+}
+
+/// A device with a graphics queue family that can do what was asked.
+struct Candidate {
+    physical_device: vk::PhysicalDevice,
+    queue_family: u32,
+    name: String,
+    preference: u32,
+}
+
+/// Whether a queue family of a physical device can present to the window's surface.
+pub type CanPresent<'a> = &'a dyn Fn(vk::PhysicalDevice, u32) -> bool;
+
+impl Device {
+    /// Picks a device with a graphics queue and creates it. For a window, `can_present` says
+    /// which queue families can present to its surface, and the device gets VK_KHR_swapchain;
+    /// `None` makes a device for offscreen pictures.
+    pub fn new(core: Arc<Core>, can_present: Option<CanPresent<'_>>) -> Result<Arc<Device>> {
+        let chosen = choose_physical_device(&core, can_present)?;
+        let raw = LogicalDevice(create_logical_device(
+            &core,
+            &chosen,
+            can_present.is_some(),
+        )?);
+        // SAFETY: the family and index were requested when the device was made.
+        let queue = unsafe { raw.get_device_queue(chosen.queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: core.instance().clone(),
+            device: raw.0.clone(),
+            physical_device: chosen.physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| allocation_failed("the allocator", &e))?;
+        let swapchain = can_present
+            .is_some()
+            .then(|| ash::khr::swapchain::Device::new(core.instance(), &raw));
+        Ok(Arc::new(Device {
+            allocator: Mutex::new(allocator),
+            swapchain,
+            depth_format: depth_format(&core, chosen.physical_device),
+            raw,
+            physical_device: chosen.physical_device,
+            name: chosen.name,
+            queue_family: chosen.queue_family,
+            queue,
+            core,
+        }))
+    }
+
+    /// VK_KHR_swapchain's functions.
+    ///
+    /// # Panics
+    /// On a device made without a surface: only a window target makes swapchains.
+    pub fn swapchain_functions(&self) -> &ash::khr::swapchain::Device {
+        self.swapchain
+            .as_ref()
+            .expect("swapchains are made only by a device made for a window")
+    }
+
+    /// Waits until the device has finished all submitted work.
+    pub fn wait_idle(&self) -> Result<()> {
+        // SAFETY: plain Vulkan call.
+        unsafe { self.raw.device_wait_idle() }.map_err(Error::vulkan("waiting for the device"))
+    }
+
+    fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        // A panic while the lock was held left the allocator itself consistent: every
+        // allocator call completes or fails as a whole.
+        self.allocator
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Memory for `desc` from the allocator, named for its error.
+    pub fn allocate(&self, desc: &AllocationCreateDesc<'_>) -> Result<Allocation> {
+        self.allocator()
+            .allocate(desc)
+            .map_err(|e| allocation_failed(desc.name, &e))
+    }
+
+    /// Gives memory back to the allocator (its buffer or image destroyed before).
+    pub fn free(&self, allocation: Allocation) {
+        // Freeing fails only for memory of another allocator, which the owners never hold.
+        let _ = self.allocator().free(allocation);
+    }
+}
+
+fn allocation_failed(what: &str, err: &gpu_allocator::AllocationError) -> Error {
+    Error::Allocation {
+        what: what.to_string(),
+        message: err.to_string(),
+    }
 }
 
 /// How much a device type is preferred: a real GPU first, the CPU (lavapipe) last.
@@ -38,368 +158,81 @@ fn preference(kind: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
-impl Base {
-    /// Picks a device with a graphics queue (that can also present, when `can_present` says
-    /// so for a window surface) and creates it; `swapchain` enables VK_KHR_swapchain.
-    pub fn new(
-        core: &Core,
-        swapchain: bool,
-        can_present: &dyn Fn(vk::PhysicalDevice, u32) -> bool,
-    ) -> Result<Base> {
-        let instance = &core.instance;
-        // SAFETY: plain Vulkan query.
-        let devices = unsafe { instance.enumerate_physical_devices() }
-            .map_err(vk_error("listing Vulkan devices"))?;
-        let mut candidates: Vec<(u32, vk::PhysicalDevice, u32, String)> = Vec::new();
-        for physical in devices {
-            // SAFETY: plain Vulkan queries on a handle the instance returned.
-            let (properties, families) = unsafe {
-                (
-                    instance.get_physical_device_properties(physical),
-                    instance.get_physical_device_queue_family_properties(physical),
-                )
-            };
-            let family = families.iter().enumerate().position(|(index, f)| {
-                f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
-                    && can_present(physical, index as u32)
-            });
-            if let Some(family) = family {
-                let name = properties
+/// The most preferred device with a graphics queue family (that can present, for a window).
+fn choose_physical_device(core: &Core, can_present: Option<CanPresent<'_>>) -> Result<Candidate> {
+    let instance = core.instance();
+    // SAFETY: plain Vulkan query.
+    let devices = unsafe { instance.enumerate_physical_devices() }
+        .map_err(Error::vulkan("listing Vulkan devices"))?;
+    let mut candidates: Vec<Candidate> = Vec::new();
+    for physical_device in devices {
+        // SAFETY: plain Vulkan queries on a handle the instance returned.
+        let (properties, families) = unsafe {
+            (
+                instance.get_physical_device_properties(physical_device),
+                instance.get_physical_device_queue_family_properties(physical_device),
+            )
+        };
+        let family = families.iter().enumerate().position(|(index, f)| {
+            f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+                && can_present.is_none_or(|can| can(physical_device, index as u32))
+        });
+        if let Some(family) = family {
+            candidates.push(Candidate {
+                physical_device,
+                queue_family: family as u32,
+                name: properties
                     .device_name_as_c_str()
                     .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                candidates.push((
-                    preference(properties.device_type),
-                    physical,
-                    family as u32,
-                    name,
-                ));
-            }
+                    .unwrap_or_default(),
+                preference: preference(properties.device_type),
+            });
         }
-        candidates.sort_by_key(|c| c.0);
-        let (_, physical_device, queue_family, device_name) = candidates
-            .into_iter()
-            .next()
-            .ok_or_else(|| Error::NoDevice(NO_DEVICE.into()))?;
-
-        let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
-        let extensions = if swapchain {
-            vec![ash::khr::swapchain::NAME.as_ptr()]
-        } else {
-            Vec::new()
-        };
-        let device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_info)
-            .enabled_extension_names(&extensions);
-        // SAFETY: plain Vulkan call; the infos outlive it.
-        let device = unsafe { instance.create_device(physical_device, &device_info, None) }
-            .map_err(vk_error("creating the Vulkan device"))?;
-        // SAFETY: the family and index were requested in device_info.
-        let queue = unsafe { device.get_device_queue(queue_family, 0) };
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: plain Vulkan call.
-        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
-            Ok(pool) => pool,
-            Err(e) => {
-                // SAFETY: nothing else was made from the device.
-                unsafe { device.destroy_device(None) };
-                return Err(vk_error("creating a command pool")(e));
-            }
-        };
-        let depth_format = [
-            vk::Format::D32_SFLOAT,
-            vk::Format::X8_D24_UNORM_PACK32,
-            vk::Format::D16_UNORM,
-        ]
+    }
+    candidates
         .into_iter()
-        .find(|&format| {
-            // SAFETY: plain Vulkan query.
-            let props =
-                unsafe { instance.get_physical_device_format_properties(physical_device, format) };
-            props
-                .optimal_tiling_features
-                .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
-        })
-        .unwrap_or(vk::Format::D16_UNORM);
-        let allocator = Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
-            physical_device,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        });
-        let allocator = match allocator {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: only the pool was made from the device.
-                unsafe {
-                    device.destroy_command_pool(command_pool, None);
-                    device.destroy_device(None);
-                }
-                return Err(allocation_error("the allocator")(e));
-            }
-        };
-        Ok(Base {
-            physical_device,
-            device_name,
-            device,
-            queue_family,
-            queue,
-            command_pool,
-            depth_format,
-            allocator: ManuallyDrop::new(allocator),
-        })
-    }
+        .min_by_key(|c| c.preference)
+        .ok_or_else(|| Error::NoDevice(NO_DEVICE.into()))
+}
 
-    /// Creates a buffer with its own named allocation.
-    pub fn create_buffer(
-        &mut self,
-        name: &str,
-        size: u64,
-        usage: vk::BufferUsageFlags,
-        location: MemoryLocation,
-    ) -> Result<GpuBuffer> {
-        let info = vk::BufferCreateInfo::default()
-            .size(size.max(4))
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: plain Vulkan call.
-        let buffer = unsafe { self.device.create_buffer(&info, None) }
-            .map_err(vk_error("creating a buffer"))?;
-        // SAFETY: plain Vulkan query on the buffer just made.
-        let requirements = unsafe { self.device.get_buffer_memory_requirements(buffer) };
-        let allocation = self
-            .allocator
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| {
-                // SAFETY: the buffer is unused.
-                unsafe { self.device.destroy_buffer(buffer, None) };
-                allocation_error(name)(e)
-            })?;
-        // SAFETY: plain Vulkan call; the allocation satisfies the buffer's requirements.
-        let bound = unsafe {
-            self.device
-                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
-        };
-        if let Err(e) = bound {
-            // SAFETY: the buffer is unused.
-            unsafe { self.device.destroy_buffer(buffer, None) };
-            let _ = self.allocator.free(allocation);
-            return Err(vk_error("binding buffer memory")(e));
-        }
-        Ok(GpuBuffer {
-            buffer,
-            size,
-            allocation: Some(allocation),
-        })
+fn create_logical_device(core: &Core, chosen: &Candidate, swapchain: bool) -> Result<ash::Device> {
+    let priorities = [1.0f32];
+    let queue_info = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(chosen.queue_family)
+        .queue_priorities(&priorities)];
+    let extensions = if swapchain {
+        vec![ash::khr::swapchain::NAME.as_ptr()]
+    } else {
+        Vec::new()
+    };
+    let device_info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queue_info)
+        .enabled_extension_names(&extensions);
+    // SAFETY: plain Vulkan call; the infos outlive it.
+    unsafe {
+        core.instance()
+            .create_device(chosen.physical_device, &device_info, None)
     }
+    .map_err(Error::vulkan("creating the Vulkan device"))
+}
 
-    /// Creates a 2D image (one mip, one layer, optimal tiling, one sample) and a view of it.
-    pub fn create_image(
-        &mut self,
-        name: &str,
-        extent: vk::Extent2D,
-        format: vk::Format,
-        usage: vk::ImageUsageFlags,
-        aspect: vk::ImageAspectFlags,
-    ) -> Result<GpuImage> {
-        self.create_image_multisampled(
-            name,
-            extent,
-            format,
-            vk::SampleCountFlags::TYPE_1,
-            usage,
-            aspect,
-        )
-    }
-
-    /// Creates a 2D image of `samples` samples per pixel (one mip, one layer, optimal
-    /// tiling) and a view of it, its memory from the allocator.
-    pub fn create_image_multisampled(
-        &mut self,
-        name: &str,
-        extent: vk::Extent2D,
-        format: vk::Format,
-        samples: vk::SampleCountFlags,
-        usage: vk::ImageUsageFlags,
-        aspect: vk::ImageAspectFlags,
-    ) -> Result<GpuImage> {
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(format)
-            .extent(vk::Extent3D {
-                width: extent.width,
-                height: extent.height,
-                depth: 1,
-            })
-            .mip_levels(1)
-            .array_layers(1)
-            .samples(samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: plain Vulkan call.
-        let image = unsafe { self.device.create_image(&info, None) }
-            .map_err(vk_error("creating an image"))?;
+/// The first depth format the device can attach, most precise first.
+fn depth_format(core: &Core, physical_device: vk::PhysicalDevice) -> vk::Format {
+    [
+        vk::Format::D32_SFLOAT,
+        vk::Format::X8_D24_UNORM_PACK32,
+        vk::Format::D16_UNORM,
+    ]
+    .into_iter()
+    .find(|&format| {
         // SAFETY: plain Vulkan query.
-        let requirements = unsafe { self.device.get_image_memory_requirements(image) };
-        let memory = self
-            .allocator
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(allocation_error(name));
-        let memory = match memory {
-            Ok(memory) => memory,
-            Err(e) => {
-                // SAFETY: the image is unused.
-                unsafe { self.device.destroy_image(image, None) };
-                return Err(e);
-            }
+        let props = unsafe {
+            core.instance()
+                .get_physical_device_format_properties(physical_device, format)
         };
-        // SAFETY: plain Vulkan calls; the memory handle is only bound to this image, which
-        // `GpuImage::destroy` destroys before the allocation is freed.
-        let view = unsafe {
-            self.device
-                .bind_image_memory(image, memory.memory(), memory.offset())
-                .map_err(vk_error("binding image memory"))
-                .and_then(|()| {
-                    self.device
-                        .create_image_view(
-                            &vk::ImageViewCreateInfo::default()
-                                .image(image)
-                                .view_type(vk::ImageViewType::TYPE_2D)
-                                .format(format)
-                                .subresource_range(subresource_range(aspect)),
-                            None,
-                        )
-                        .map_err(vk_error("creating an image view"))
-                })
-        };
-        let view = match view {
-            Ok(view) => view,
-            Err(e) => {
-                // SAFETY: the image is unused.
-                unsafe { self.device.destroy_image(image, None) };
-                let _ = self.allocator.free(memory);
-                return Err(e);
-            }
-        };
-        Ok(GpuImage {
-            image,
-            view,
-            memory: Some(memory),
-        })
-    }
-}
-
-impl Drop for Base {
-    fn drop(&mut self) {
-        // SAFETY: every holder destroys the objects made from this device before dropping
-        // Base, after waiting for the device to be idle; the allocator goes before the device.
-        unsafe {
-            let _ = self.device.device_wait_idle();
-            ManuallyDrop::drop(&mut self.allocator);
-            self.device.destroy_command_pool(self.command_pool, None);
-            self.device.destroy_device(None);
-        }
-    }
-}
-
-/// The whole of one mip level and layer of an image.
-pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange {
-        aspect_mask: aspect,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
-    }
-}
-
-/// A buffer and its memory.
-pub struct GpuBuffer {
-    pub buffer: vk::Buffer,
-    pub size: u64,
-    pub allocation: Option<Allocation>,
-}
-
-impl GpuBuffer {
-    /// No buffer (destroying it is a no-op).
-    pub fn null() -> GpuBuffer {
-        GpuBuffer {
-            buffer: vk::Buffer::null(),
-            size: 0,
-            allocation: None,
-        }
-    }
-
-    /// The persistently mapped bytes (host-visible buffers only). gpu-allocator gives
-    /// `CpuToGpu` and `GpuToCpu` memory that is HOST_COHERENT, so writes need no flush and
-    /// reads after a fence wait need no invalidate.
-    pub fn mapped_mut(&mut self) -> Option<&mut [u8]> {
-        let size = self.size as usize;
-        self.allocation
-            .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
-            .map(|s| &mut s[..size])
-    }
-
-    /// # Safety
-    /// The device must no longer use the buffer.
-    pub unsafe fn destroy(&mut self, base: &mut Base) {
-        if let Some(allocation) = self.allocation.take() {
-            // SAFETY: plain Vulkan call; the caller guarantees the buffer is unused.
-            unsafe { base.device.destroy_buffer(self.buffer, None) };
-            let _ = base.allocator.free(allocation);
-        }
-    }
-}
-
-/// An image, its view and its memory.
-pub struct GpuImage {
-    pub image: vk::Image,
-    pub view: vk::ImageView,
-    pub memory: Option<Allocation>,
-}
-
-impl GpuImage {
-    /// No image (destroying it is a no-op).
-    pub fn null() -> GpuImage {
-        GpuImage {
-            image: vk::Image::null(),
-            view: vk::ImageView::null(),
-            memory: None,
-        }
-    }
-
-    /// # Safety
-    /// The device must no longer use the image.
-    pub unsafe fn destroy(&mut self, base: &mut Base) {
-        if let Some(memory) = self.memory.take() {
-            // SAFETY: plain Vulkan calls; the caller guarantees the image is unused.
-            unsafe {
-                base.device.destroy_image_view(self.view, None);
-                base.device.destroy_image(self.image, None);
-            }
-            let _ = base.allocator.free(memory);
-        }
-    }
+        props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+    })
+    .unwrap_or(vk::Format::D16_UNORM)
 }

@@ -4,10 +4,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// One mesh vertex as the shaders see it.
-/// Must match the vertex input of `shaders/mesh.vert` and `shaders/line.vert` (binding 0;
-/// location 0: position, location 1: normal; stride 24 bytes) and `create_pipeline` in
-/// `src/render/pipelines.rs`. (Location 2, the static colour, is binding 1.)
+/// One mesh vertex as the shaders see it: the vertex stream of binding 0 (location 0: position,
+/// location 1: normal; stride 24 bytes), which `src/render/shader_interface.rs` describes to
+/// Vulkan and `shaders/mesh.vert` and `shaders/line.vert` read.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Vertex {
