@@ -1,4 +1,4 @@
-//! Frame time of the viewer on its real per-frame path (SPEC §10, issue 3): person-small +
+//! Frame time of the viewer on its real per-frame path (spec §10): person-small +
 //! rundive (without `../shared/data`, the default figure: benches/data) playing in a real
 //! window under its own Xvfb server, at 800×600 and 1280×720, wire and solid, each with one
 //! sample per pixel and with four (§11 multisampling, `--samples`), with the split of each

@@ -1,4 +1,4 @@
-//! The viewer window (SPEC §6, §11): winit 0.30's `ApplicationHandler` over the
+//! The viewer window (spec §6, §11): winit 0.30's `ApplicationHandler` over the
 //! [`WindowRenderer`], with the keys of §6, a wall-clock playback clock, mouse orbit and zoom,
 //! the weight and visibility views (`v`, `[`, `]`, `V`), the camera that follows the figure
 //! (`f`), and a title that shows frame, playback speed, skin mode, draw mode, view and frame
@@ -141,7 +141,7 @@ fn no_display(winit_message: &str) -> Error {
             wayland.to_string_lossy()
         ),
     };
-    Error::Usage(format!(
+    Error::Window(format!(
         "{reason}; --write, --render and --pose-out need no display"
     ))
 }
@@ -210,7 +210,7 @@ fn run(
     if let Some(failure) = viewer.failure {
         return Err(failure);
     }
-    ran.map_err(|e| Error::Usage(format!("the window's event loop failed: {e}")))?;
+    ran.map_err(|e| Error::Window(format!("the window's event loop failed: {e}")))?;
     if config.validate && validation_error_reported() {
         return Ok(ExitCode::from(VALIDATION_FAILED));
     }
@@ -229,8 +229,8 @@ impl Viewer<'_> {
             .with_inner_size(PhysicalSize::new(self.config.size.0, self.config.size.1));
         let window = event_loop
             .create_window(attributes)
-            .map_err(|e| Error::Usage(format!("cannot open a window: {e}")))?;
-        let handle_error = |e| Error::Usage(format!("the window has no usable handle: {e}"));
+            .map_err(|e| Error::Window(format!("cannot open a window: {e}")))?;
+        let handle_error = |e| Error::Window(format!("the window has no usable handle: {e}"));
         let display = window.display_handle().map_err(handle_error)?.as_raw();
         let raw_window = window.window_handle().map_err(handle_error)?.as_raw();
         // SAFETY: the handles come from `window`, which `self` keeps until after the renderer
@@ -386,86 +386,129 @@ impl Viewer<'_> {
         }
     }
 
+    /// §6's keys (and §11's). Whatever changes what is shown updates the title and asks
+    /// for a frame.
     fn key(&mut self, event_loop: &ActiveEventLoop, key: &Key) {
-        let now = Instant::now();
-        match key {
-            Key::Named(NamedKey::ArrowLeft) => self.camera.translate(DVec3::X * -STEP),
-            Key::Named(NamedKey::ArrowRight) => self.camera.translate(DVec3::X * STEP),
-            Key::Named(NamedKey::ArrowDown) => self.camera.translate(DVec3::Y * -STEP),
-            Key::Named(NamedKey::ArrowUp) => self.camera.translate(DVec3::Y * STEP),
-            Key::Character(text) => match text.as_str() {
-                "p" => {
-                    let first = match self.playback {
-                        Playback::Rest => 0,
-                        Playback::Paused(f) => f,
-                        Playback::Playing { .. } => return,
-                    };
-                    self.playback = Playback::Playing { first, since: now };
-                }
-                "P" => {
-                    if let Some(f) = self.shown_frame() {
-                        self.playback = Playback::Paused(f);
-                    }
-                }
-                "s" => {
-                    self.playback = Playback::Rest;
-                    self.camera = self.initial_camera;
-                    self.following = false;
-                }
-                "f" => self.following = !self.following,
-                "v" | "V" => {
-                    let view = if text.as_str() == "v" {
-                        Show::Weights
-                    } else {
-                        Show::Visibility
-                    };
-                    let shown = if self.shown == view {
-                        Show::Figure
-                    } else {
-                        view
-                    };
-                    self.set_view(event_loop, shown, self.bone);
-                }
-                "[" | "]" => {
-                    // Wrapping over 1..B; either key also turns the weight view on (showing
-                    // the kept bone first).
-                    let count = self.scene.skeleton.bones.len();
-                    let step = if text.as_str() == "]" { 1 } else { count - 1 };
-                    let bone = if self.shown == Show::Weights {
-                        (self.bone + step) % count
-                    } else {
-                        self.bone
-                    };
-                    self.set_view(event_loop, Show::Weights, bone);
-                }
-                "q" => {
-                    event_loop.exit();
-                    return;
-                }
-                "b" => self.skin = SkinMethod::Linear,
-                "B" => self.skin = SkinMethod::Spherical,
-                "D" => self.skin = SkinMethod::DualQuaternion,
-                "L" => self.mode = DrawMode::Solid,
-                "l" => self.mode = DrawMode::Wire,
-                "w" => self.write_files(),
-                "m" => self.toggle_multisampling(),
-                "g" => self.write_gltf(),
-                "i" => self.camera.translate(DVec3::Z * -STEP),
-                "I" => self.camera.translate(DVec3::Z * STEP),
-                "t" => self.camera.rotate(DVec3::X, -TURN_DEGREES),
-                "T" => self.camera.rotate(DVec3::X, TURN_DEGREES),
-                "a" => self.camera.rotate(DVec3::Y, -TURN_DEGREES),
-                "A" => self.camera.rotate(DVec3::Y, TURN_DEGREES),
-                "c" => self.camera.rotate(DVec3::Z, -TURN_DEGREES),
-                "C" => self.camera.rotate(DVec3::Z, TURN_DEGREES),
-                _ => return,
-            },
-            _ => return,
+        let changed = match key {
+            Key::Named(named) => self.arrow_key(*named),
+            Key::Character(text) => self.character_key(event_loop, text.as_str()),
+            _ => false,
+        };
+        if changed {
+            self.update_title(true);
+            if let Some(window) = &self.window {
+                window.request_redraw();
+            }
         }
-        self.update_title(true);
-        if let Some(window) = &self.window {
-            window.request_redraw();
+    }
+
+    /// §6: the arrows move the camera across its view. False for any other key.
+    fn arrow_key(&mut self, key: NamedKey) -> bool {
+        let step = match key {
+            NamedKey::ArrowLeft => DVec3::X * -STEP,
+            NamedKey::ArrowRight => DVec3::X * STEP,
+            NamedKey::ArrowDown => DVec3::Y * -STEP,
+            NamedKey::ArrowUp => DVec3::Y * STEP,
+            _ => return false,
+        };
+        self.camera.translate(step);
+        true
+    }
+
+    /// A typed key; false when it changes nothing shown (an unknown key, `q`).
+    fn character_key(&mut self, event_loop: &ActiveEventLoop, text: &str) -> bool {
+        match text {
+            "p" | "P" | "s" => return self.playback_key(text),
+            "f" => self.following = !self.following,
+            "v" | "V" | "[" | "]" => self.view_key(event_loop, text),
+            "q" => {
+                event_loop.exit();
+                return false;
+            }
+            "b" => self.skin = SkinMethod::Linear,
+            "B" => self.skin = SkinMethod::Spherical,
+            "D" => self.skin = SkinMethod::DualQuaternion,
+            "L" => self.mode = DrawMode::Solid,
+            "l" => self.mode = DrawMode::Wire,
+            "w" => self.write_files(),
+            "m" => self.toggle_multisampling(),
+            "g" => self.write_gltf(),
+            _ => return self.camera_key(text),
         }
+        true
+    }
+
+    /// §6 `p` (play from the shown frame), `P` (pause), `s` (stop: the rest pose and the
+    /// initial camera). False when nothing changes (`p` while playing).
+    fn playback_key(&mut self, text: &str) -> bool {
+        match text {
+            "p" => {
+                let first = match self.playback {
+                    Playback::Rest => 0,
+                    Playback::Paused(f) => f,
+                    Playback::Playing { .. } => return false,
+                };
+                self.playback = Playback::Playing {
+                    first,
+                    since: Instant::now(),
+                };
+            }
+            "P" => {
+                if let Some(f) = self.shown_frame() {
+                    self.playback = Playback::Paused(f);
+                }
+            }
+            _ => {
+                self.playback = Playback::Rest;
+                self.camera = self.initial_camera;
+                self.following = false;
+            }
+        }
+        true
+    }
+
+    /// §11 `v` (weights) and `V` (visibility) on and off; `[` and `]` the previous and next
+    /// bone, wrapping over 1..B (either also turns the weight view on, showing the kept bone
+    /// first).
+    fn view_key(&mut self, event_loop: &ActiveEventLoop, text: &str) {
+        if let "v" | "V" = text {
+            let view = if text == "v" {
+                Show::Weights
+            } else {
+                Show::Visibility
+            };
+            let shown = if self.shown == view {
+                Show::Figure
+            } else {
+                view
+            };
+            return self.set_view(event_loop, shown, self.bone);
+        }
+        let count = self.scene.skeleton.bones.len();
+        let step = if text == "]" { 1 } else { count - 1 };
+        let bone = if self.shown == Show::Weights {
+            (self.bone + step) % count
+        } else {
+            self.bone
+        };
+        self.set_view(event_loop, Show::Weights, bone);
+    }
+
+    /// §6: `i`/`I` move the camera along its view axis; `t`/`T`, `a`/`A`, `c`/`C` turn it
+    /// about x, y and z. False for any other key.
+    fn camera_key(&mut self, text: &str) -> bool {
+        match text {
+            "i" => self.camera.translate(DVec3::Z * -STEP),
+            "I" => self.camera.translate(DVec3::Z * STEP),
+            "t" => self.camera.rotate(DVec3::X, -TURN_DEGREES),
+            "T" => self.camera.rotate(DVec3::X, TURN_DEGREES),
+            "a" => self.camera.rotate(DVec3::Y, -TURN_DEGREES),
+            "A" => self.camera.rotate(DVec3::Y, TURN_DEGREES),
+            "c" => self.camera.rotate(DVec3::Z, -TURN_DEGREES),
+            "C" => self.camera.rotate(DVec3::Z, TURN_DEGREES),
+            _ => return false,
+        }
+        true
     }
 
     /// §11 via `m`: multisampling on (the `--samples` count, or [`RENDER_SAMPLES`]) or off.
