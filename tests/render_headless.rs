@@ -197,6 +197,37 @@ fn the_sample_count_is_the_most_the_device_offers_up_to_the_request() {
     );
 }
 
+/// §8: a renderer that cannot be made (here: a figure whose vertex buffer no device has the
+/// memory for, 24 bytes times 2^36 vertices) is an error, not a panic, and what its
+/// constructor made before the failing step (instance, device, render pass, pipelines, the
+/// picture's images and buffers) is destroyed again: the validation layer reports any object
+/// still alive when the device is destroyed.
+#[test]
+fn a_renderer_that_cannot_be_made_leaves_no_vulkan_object_behind() {
+    let too_large = Geometry {
+        vertex_count: 1 << 36,
+        bone_count: 0,
+        triangles: &[[0, 1, 2]],
+        edges: &[[0, 1]],
+    };
+    let made = HeadlessRenderer::new(true, (32, 32), 4, &too_large);
+    let error = made
+        .err()
+        .expect("a vertex buffer of 1.5 TiB cannot be allocated");
+    assert!(
+        matches!(
+            error,
+            personviewer::error::Error::Allocation { .. }
+                | personviewer::error::Error::Vulkan { .. }
+        ),
+        "an allocation or Vulkan error, not {error:?}"
+    );
+    assert!(
+        !personviewer::render::core::validation_error_reported(),
+        "the validation layer reported an error, such as an object left alive (stderr has it)"
+    );
+}
+
 /// §6: the initial camera keeps the whole figure in view in every frame of the motion, as
 /// large as that allows: the default figure over its 480 frames, every 20th.
 #[test]
