@@ -18,12 +18,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use personviewer::app::influences::{joint_weights, write_figure};
+use personviewer::app::influences::write_figure;
 use personviewer::app::scene::{load_scene, write_scene_files, Reporter, Scene};
+use personviewer::export::gltf::build_gltf;
+use personviewer::export::outputs::write_outputs;
 use personviewer::io::bvh::read_bvh;
-use personviewer::io::gltf::build_gltf;
 use personviewer::io::obj::read_obj;
-use personviewer::io::outputs::write_outputs;
 use personviewer::model::mesh::{Corner, ObjMesh};
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::occlusion::{Occluders, TestCounts};
@@ -277,9 +277,8 @@ fn gltf_rows(scene: &Scene, label: &str, motion_name: &str, runs: usize, rig_ms:
         let t0 = Instant::now();
         let reduced = scene.reduce_influences(4);
         samples[4].push(t0.elapsed());
-        let weights = joint_weights(&reduced).expect("joint weights");
         let t0 = Instant::now();
-        let asset = build_gltf(&scene.figure(&weights), "figure", motion_name).expect("build");
+        let asset = build_gltf(&scene.figure(&reduced), "figure", motion_name).expect("build");
         let t1 = Instant::now();
         let laid_out = asset.to_glb();
         samples[1].push(t1 - t0);

@@ -16,10 +16,10 @@ use gltf_check::{
     assert_valid, difference_from_linear_skinning, difference_with_the_files_weights, export,
     export_with, play, read_back, PROGRAM,
 };
-use personviewer::app::influences::joint_weights;
 use personviewer::app::scene::{load_scene, Reporter, Scene};
+use personviewer::error::Error;
+use personviewer::export::gltf::{build_gltf, write_gltf};
 use personviewer::figure::variants::{TextStyle, Variant};
-use personviewer::io::gltf::build_gltf;
 use personviewer::model::motion::NodeKind;
 
 const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
@@ -316,9 +316,9 @@ fn glb_is_one_json_and_one_bin_chunk_aligned_and_the_gltf_holds_the_same() {
 #[test]
 fn nodes_mesh_skin_and_animation_follow_the_scene() {
     let scene = figure();
-    let weights = joint_weights(&scene.reduce_influences(4)).expect("joint weights");
+    let reduced = scene.reduce_influences(4);
     let asset =
-        build_gltf(&scene.figure(&weights), "figure", "figure").expect("the figure exports");
+        build_gltf(&scene.figure(&reduced), "figure", "figure").expect("the figure exports");
     let dir = TempDir::new("gltf-structure");
     let file = dir.0.join("figure.glb");
     std::fs::write(&file, asset.to_glb()).expect("write the GLB");
@@ -487,8 +487,8 @@ fn a_figure_whose_vertices_need_at_most_4_joints_has_one_set() {
             scene.rig.weights[j * v + i] = if j == i % b { 1.0 } else { 0.0 };
         }
     }
-    let weights = joint_weights(&scene.reduce_influences(8)).expect("joint weights");
-    let asset = build_gltf(&scene.figure(&weights), "figure", "figure").expect("exports");
+    let reduced = scene.reduce_influences(8);
+    let asset = build_gltf(&scene.figure(&reduced), "figure", "figure").expect("exports");
     let gltf = gltf::Gltf::from_slice(&asset.to_glb()).expect("reads back");
     let primitive = gltf
         .meshes()
@@ -799,6 +799,52 @@ fn bad_targets_fail_with_one_line_and_leave_nothing() {
         ["pair.bin", "pair.gltf"],
         "no temporary file left"
     );
+}
+
+#[test]
+fn key_times_that_f32_cannot_tell_apart_are_an_error_of_the_file_written() {
+    let dir = TempDir::new("gltf-frame-time");
+    let mut scene = figure();
+    scene.bvh.frame_time = 1e-50;
+    let frames = scene.bvh.frame_count;
+    let expected = format!(
+        "a Frame Time of 1e-50 s over {frames} frames gives key times that glTF's f32 cannot tell apart"
+    );
+    let target = dir.0.join("instant.glb");
+    let (mesh, motion) = (Path::new(FIGURE_MESH), Path::new(FIGURE_MOTION));
+    let reduced = scene.reduce_influences(4);
+    match write_gltf(&target, &scene.figure(&reduced), mesh, motion) {
+        Err(Error::Output { file, message }) => {
+            assert_eq!(file, target, "the error names the file being written");
+            assert_eq!(message, expected, "the error says which limit");
+        }
+        other => panic!(
+            "expected an output error for {}, got {other:?}",
+            target.display()
+        ),
+    }
+
+    // The command line: the same as one line, and nothing written.
+    let text = std::fs::read_to_string(FIGURE_MOTION).expect("read the figure's motion");
+    let instant: String = text
+        .lines()
+        .map(|line| {
+            if line.starts_with("Frame Time:") {
+                "Frame Time: 1e-50\n".to_string()
+            } else {
+                format!("{line}\n")
+            }
+        })
+        .collect();
+    std::fs::write(dir.0.join("instant.bvh"), instant).expect("write the motion");
+    let output = Command::new(PROGRAM)
+        .args([FIGURE_MESH, "instant.bvh", "--gltf", "instant.gltf"])
+        .current_dir(&dir.0)
+        .output()
+        .expect("run personviewer");
+    let line = common::one_line_failure(&output, "a Frame Time of 1e-50 s");
+    assert_eq!(line, format!("personviewer: instant.gltf: {expected}"));
+    assert_eq!(dir.entries(), ["instant.bvh"], "nothing written");
 }
 
 #[test]
