@@ -19,10 +19,10 @@ use personviewer::app::scene::{load_scene, Reporter};
 
 use crate::data::DATA;
 
-/// person-tiny's largest differences from the full weights, 4 and 8 joints a vertex, as
-/// measured (docs/gltf.md) with a margin.
-const PERSON_TINY_4: f64 = 1e-2;
-const PERSON_TINY_8: f64 = 1e-2;
+/// person-tiny's largest differences from the full weights, 4 and 8 joints a vertex: measured
+/// 5.8e-3 and 8.3e-4 (docs/gltf.md), held here with a margin.
+const PERSON_TINY_4: f64 = 7e-3;
+const PERSON_TINY_8: f64 = 1.2e-3;
 
 /// Checks both forms of `name`'s export (`more`: `--influences N`) and returns the largest
 /// difference from linear skinning with the full W, over every frame of the motion, as a
