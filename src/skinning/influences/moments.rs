@@ -140,13 +140,35 @@ impl Moments {
                 pairs: Vec::new(),
             };
         }
-        let pairs: Vec<(u32, u32)> = (0..n as u32)
-            .flat_map(|j| (j..n as u32).map(move |k| (j, k)))
-            .collect();
-        let pairs = pairs
-            .par_iter()
-            .with_min_len(8)
-            .map(|&(j, k)| pair_sums(motion, j, k))
+        // All the sums at once as one product: X's column 4j + r holds column r of joint j's
+        // centred matrix at every frame (x, y, z after one another), so (XᵀX) at (4j + r,
+        // 4k + c) is Σ_t M_j[r]·M_k[c].
+        let frames = motion.frame_count;
+        let x = faer::Mat::<f64>::from_fn(3 * frames, 4 * n, |row, column| {
+            let (t, axis, j, r) = (row / 3, row % 3, column / 4, column % 4);
+            motion.centred_at(t, j as u32)[r][axis]
+        });
+        let mut product = faer::Mat::<f64>::zeros(4 * n, 4 * n);
+        faer::linalg::matmul::matmul(
+            product.as_mut(),
+            faer::Accum::Replace,
+            x.transpose(),
+            x.as_ref(),
+            1.0,
+            faer::Par::rayon(0),
+        );
+        let pairs = (0..n)
+            .flat_map(|j| (j..n).map(move |k| (j, k)))
+            .map(|(j, k)| {
+                ENTRIES.map(|(r, c)| {
+                    let p = |r: usize, c: usize| product[(4 * j + r, 4 * k + c)];
+                    if r == c {
+                        p(r, r)
+                    } else {
+                        0.5 * (p(r, c) + p(c, r))
+                    }
+                })
+            })
             .collect();
         Moments {
             joint_count: n,
@@ -197,33 +219,19 @@ impl Moments {
     }
 }
 
-/// `S_jk` for one pair: the symmetric part of `Σ_t M_jᵀ M_k` over the centred matrices.
-fn pair_sums(motion: &JointMotion, j: u32, k: u32) -> [f64; 10] {
-    const ENTRIES: [(usize, usize); 10] = [
-        (0, 0),
-        (1, 1),
-        (2, 2),
-        (3, 3),
-        (0, 1),
-        (0, 2),
-        (0, 3),
-        (1, 2),
-        (1, 3),
-        (2, 3),
-    ];
-    let mut sums = [0.0; 10];
-    for t in 0..motion.frame_count {
-        let (a, b) = (motion.centred_at(t, j), motion.centred_at(t, k));
-        for (sum, &(r, c)) in sums.iter_mut().zip(&ENTRIES) {
-            *sum += if r == c {
-                a[r].dot(b[r])
-            } else {
-                0.5 * (a[r].dot(b[c]) + a[c].dot(b[r]))
-            };
-        }
-    }
-    sums
-}
+/// The entries (r, c) of a pair's symmetric 4×4 sum, in the order of [`Moments::pairs`].
+const ENTRIES: [(usize, usize); 10] = [
+    (0, 0),
+    (1, 1),
+    (2, 2),
+    (3, 3),
+    (0, 1),
+    (0, 2),
+    (0, 3),
+    (1, 2),
+    (1, 3),
+    (2, 3),
+];
 
 /// `G_jk` summed over the frames directly (skeletons too large for the pair table, and the
 /// check of the table in the tests).
