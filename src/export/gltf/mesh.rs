@@ -48,6 +48,10 @@ pub fn mesh_primitive(
             buffer.push(&texcoords, 2, Some(ARRAY_BUFFER), false),
         );
     }
+    debug_assert_eq!(
+        figure.influences.joints.nodes, joints.nodes,
+        "the reduction numbers the joints as the skin does"
+    );
     let weights = joint_weights(figure.influences);
     push_joint_sets(
         &weights,
