@@ -24,17 +24,19 @@
 //! `G_jk = Σ_t (M_j(t) v)·(M_k(t) v)` is, for the homogeneous `h = (v, 1)`,
 //! `hᵀ (Σ_t M_jᵀ M_k) h`: the 4×4 sums over the frames are made once per pair of joints
 //! ([`moments`]), and each vertex's G then costs 10 multiply-adds a pair of its joints,
-//! whatever the number of frames. The candidates are the vertex's heaviest joints (as many as
-//! keep the subsets to try at most [`MAX_SUBSETS`]); every subset of N of them is bounded
-//! below by its least-squares optimum with the sum constraint alone, and only the subsets
-//! whose bound beats the best found are solved with `a ≥ 0` as well ([`search`]). Everything
-//! is per vertex and runs on all cores.
+//! whatever the number of frames. The search ([`search`]) starts from the N heaviest joints
+//! and swaps one chosen joint for one of the [`Reduction::candidates`] heaviest as long as a
+//! swap lowers the objective; a subset is bounded below by its optimum with the sum constraint
+//! alone, and solved with `a ≥ 0` as well only when that bound beats the best found.
+//! Everything is per vertex and runs on all cores.
 //!
 //! The weights are then rounded to f32 as the file stores them (the heaviest is 1 minus the
 //! others, so each vertex sums to 1 in f32), and the largest difference over the motion
 //! between linear blend skinning with those weights and with the full ones is found exactly
 //! ([`difference`]): `dᵀ G d` bounds every frame's squared distance from above, so only the
 //! vertices whose bound exceeds the largest distance met so far are played frame by frame.
+//! The vertices near that largest are refitted for their worst frame ([`refit`]) and the
+//! search goes on from there.
 
 mod difference;
 mod moments;
