@@ -21,7 +21,7 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use personviewer::app::cli::parse_args;
+use personviewer::app::cli::{parse_args, Invocation};
 use personviewer::app::scene::{load_scene, Reporter};
 use personviewer::app::viewer::{run_viewer_benchmark, BenchPlan};
 use personviewer::render::DrawMode;
@@ -95,7 +95,9 @@ fn child(spec: &str) {
     if view == View::Weights.name() {
         args.extend(["--show", "weights", "--bone", "1"].map(String::from));
     }
-    let config = parse_args(args).expect("benchmark arguments are valid");
+    let Ok(Invocation::Run(config)) = parse_args(args) else {
+        panic!("the benchmark's arguments are not a valid invocation");
+    };
     let scene = load_scene(&config.mesh, &config.motion, &Reporter { quiet: true })
         .expect("the mesh and motion load");
     // CPU time of this process (all its threads: skinning, lavapipe's rasteriser, the WSI)

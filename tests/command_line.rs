@@ -95,6 +95,14 @@ fn options_that_do_not_apply_are_one_line_errors() {
             vec![MESH, MOTION, "--write", "--mode", "wire"],
             "--mode does not apply to --write",
         ),
+        (
+            vec![MESH, MOTION, "--camera", "pose"],
+            "--camera does not apply to the viewer: it goes with --render",
+        ),
+        (
+            vec![MESH, MOTION, "--write", "--influences", "4"],
+            "--influences does not apply to --write",
+        ),
         (vec![MESH, MOTION, "--bogus"], "unknown option '--bogus'"),
         (vec![MESH], "expected two files"),
         (
@@ -128,6 +136,9 @@ fn help_and_version_print_and_exit_0() {
         "--samples",
         "--validate",
         "--fps",
+        "--fit",
+        "--influences",
+        "--camera",
         "--quiet",
         "Keys in the window",
     ] {

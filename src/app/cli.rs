@@ -1,13 +1,18 @@
-//! The command line (SPEC §1, §9). clap (derive) reads the arguments into [`Args`]; then
-//! [`parse_args`] turns them into one validated [`Config`] in one place: the action, and the
-//! options that apply to it. An option that does not apply to the chosen action is an error
-//! (§9), and every error is one line ending in "(try --help)", exit status 2 (§8), never
-//! clap's multi-line report.
+//! The command line (spec §1, §9). clap (derive) reads the arguments into [`Args`] and checks
+//! everything it can be told: the actions are one group (at most one is given), `--frame` and
+//! `--frames` exclude each other, `--pose-out` requires `--frame`, values are parsed, and the
+//! defaults that do not depend on the action are declared on their options (so `--help` shows
+//! them). [`APPLIES`] is the one table of which option applies to which action: an option given
+//! for an action it does not apply to is refused (§9), and `--help` names, beside each option,
+//! the actions it goes with. Every error is one line ending in "(try --help)", exit status 2
+//! (§8), never clap's multi-line report.
 
+use std::fmt::Display;
 use std::path::PathBuf;
 
 use clap::error::{ContextKind, ContextValue, ErrorKind};
-use clap::{Parser, ValueEnum};
+use clap::parser::ValueSource;
+use clap::{Arg, ArgGroup, ArgMatches, Command, CommandFactory, FromArgMatches, Parser, ValueEnum};
 
 use crate::app::colouring::{BoneChoice, Show};
 use crate::error::Error;
@@ -28,22 +33,26 @@ pub enum Action {
     PoseOut { file: PathBuf, frame: usize },
     /// `--gltf FILE.glb|FILE.gltf`: the rigged, animated figure as glTF 2.0 (§12), no window.
     Gltf { file: PathBuf },
-    /// `--help` and `--version`: `text` is what to print.
-    Help { text: String },
 }
 
 impl Action {
-    /// How a message names the action.
-    fn describe(&self) -> &'static str {
+    fn kind(&self) -> Kind {
         match self {
-            Action::View => "the viewer",
-            Action::Write => "--write",
-            Action::Render { .. } => "--render",
-            Action::PoseOut { .. } => "--pose-out",
-            Action::Gltf { .. } => "--gltf",
-            Action::Help { .. } => "--help",
+            Action::View => Kind::View,
+            Action::Write => Kind::Write,
+            Action::Render { .. } => Kind::Render,
+            Action::PoseOut { .. } => Kind::PoseOut,
+            Action::Gltf { .. } => Kind::Gltf,
         }
     }
+}
+
+/// What the command line asks for: an action to run, or a text to print (`--help`,
+/// `--version`) without reading anything.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Invocation {
+    Run(Config),
+    Print(String),
 }
 
 /// Which motion frames `--render` draws.
@@ -87,6 +96,25 @@ pub struct Config {
     pub samples: Option<u32>,
     pub fps: f64,
     pub quiet: bool,
+    /// `--fit`: place the BVH's skeleton inside the mesh first (§13), with every action.
+    pub fit: bool,
+    /// `--influences N`: joints a vertex (1 to 8) of the glTF export and of what is played
+    /// (§12); `None`: every weight in the viewer, `--render` and `--pose-out`,
+    /// [`GLTF_INFLUENCES`] for `--gltf`.
+    pub influences: Option<u8>,
+    /// `--camera`: the camera of `--render`'s pictures (§14).
+    pub camera: CameraChoice,
+}
+
+/// `--camera motion|pose` (§14).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum CameraChoice {
+    /// The initial camera of §6, framed on the rest pose and the whole motion.
+    #[default]
+    Motion,
+    /// Framed on the poses drawn only: the frame of `--frame`, the rest pose without it, or
+    /// every frame of `--frames` (one camera for all, so that a sequence does not jump).
+    Pose,
 }
 
 /// §11: `--render` draws with four samples where the device offers them.
@@ -94,6 +122,15 @@ pub const RENDER_SAMPLES: u32 = 4;
 /// The viewer starts with one (no multisampling): four cost lavapipe the 120 frames per second
 /// of §10 (docs/antialiasing.md has the numbers); `m` turns [`RENDER_SAMPLES`] on.
 pub const VIEWER_SAMPLES: u32 = 1;
+/// §12: joints a vertex of `--gltf` (and the key `g`) without `--influences`: the one set of
+/// four every glTF reader supports.
+pub const GLTF_INFLUENCES: u8 = 4;
+/// `--influences`' range (§12): one or two sets of four.
+const MAX_INFLUENCES: u8 = 8;
+/// `--size`'s default: the pictures' size and the window's first size.
+const DEFAULT_SIZE: &str = "800x600";
+/// `--fps`'s default (§6).
+const DEFAULT_FPS: f64 = 120.0;
 
 /// The keys of the viewer, after the options in `--help`.
 const KEYS: &str = "\
@@ -107,8 +144,8 @@ const ACTIONS: &str = "Actions without a window (each runs alone; with none, the
 const PICTURES: &str = "Pictures and poses";
 const WINDOW: &str = "The viewer";
 
-/// The arguments as the user typed them. Defaults are not clap's: they depend on the action,
-/// and an option that was not given must be told from one given with its default value.
+/// The arguments as the user typed them. The defaults that depend on the action (`--mode`,
+/// `--samples`) are filled in by [`Kind`]; the others are clap's.
 #[derive(Parser, Debug)]
 #[command(
     name = "personviewer",
@@ -128,37 +165,52 @@ struct Args {
     /// Write meshout.obj motionout.bvh S.out C.out h.out L.out W.out, then exit
     #[arg(long, help_heading = ACTIONS)]
     write: bool,
-    /// Render offscreen with the initial camera, then exit
+    /// Render offscreen (the camera: --camera), then exit
     #[arg(long, value_name = "FILE.png", help_heading = ACTIONS)]
     render: Option<PathBuf>,
     /// Write the mesh skinned at --frame as an OBJ, then exit
-    #[arg(long, value_name = "FILE.obj", help_heading = ACTIONS)]
+    #[arg(long, value_name = "FILE.obj", help_heading = ACTIONS, requires = "frame")]
     pose_out: Option<PathBuf>,
     /// Write the rigged, animated figure as glTF 2.0 (FILE.gltf: JSON with FILE.bin beside
     /// it), then exit
     #[arg(long, value_name = "FILE.glb", help_heading = ACTIONS, value_parser = parse_gltf)]
     gltf: Option<PathBuf>,
-    /// Where --write and the key w put their files [default: .]
-    #[arg(long, value_name = "DIR")]
-    out_dir: Option<PathBuf>,
-    /// 0-based motion frame (--render: default the rest pose; --pose-out: required)
-    #[arg(long, value_name = "N", help_heading = PICTURES, value_parser = parse_frame)]
+    /// Where --write and the keys w and g put their files
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    out_dir: PathBuf,
+    /// 0-based motion frame (--render without it: the rest pose)
+    #[arg(
+        long,
+        value_name = "N",
+        help_heading = PICTURES,
+        value_parser = parse_frame,
+        conflicts_with = "frames"
+    )]
     frame: Option<usize>,
     /// One picture per frame START, START+STEP, … below END; {} in FILE is the frame number
     #[arg(long, value_name = "START:END:STEP", help_heading = PICTURES, value_parser = parse_range)]
     frames: Option<FrameSelection>,
-    /// Wire frame or solid [default: solid for --render, wire in the window]
-    #[arg(long, value_enum, help_heading = PICTURES)]
+    #[arg(long, value_enum, help_heading = PICTURES, help = mode_help())]
     mode: Option<ModeArg>,
-    /// Skinning [default: linear]
-    #[arg(long, value_enum, help_heading = PICTURES)]
-    skin: Option<SkinArg>,
-    /// Picture size, and the window's initial size [default: 800x600]
-    #[arg(long, value_name = "WxH", help_heading = PICTURES, value_parser = parse_size)]
-    size: Option<(u32, u32)>,
-    /// Anti-aliasing: samples per pixel, 1 for none; fewer where the device has fewer
-    /// [default: 4 for --render, 1 in the window, where the key m turns it on and off]
-    #[arg(long, value_name = "1|2|4|8", help_heading = PICTURES, value_parser = parse_samples)]
+    /// Skinning
+    #[arg(long, value_enum, default_value_t = SkinArg::Linear, help_heading = PICTURES)]
+    skin: SkinArg,
+    /// Picture size, and the window's initial size
+    #[arg(
+        long,
+        value_name = "WxH",
+        default_value = DEFAULT_SIZE,
+        help_heading = PICTURES,
+        value_parser = parse_size
+    )]
+    size: (u32, u32),
+    #[arg(
+        long,
+        value_name = "N",
+        help_heading = PICTURES,
+        value_parser = parse_samples,
+        help = samples_help()
+    )]
     samples: Option<u32>,
     /// Colour the figure by the weights of one bone (--bone) or by which vertices see no bone;
     /// in the window, the first view (keys v and V)
@@ -174,9 +226,31 @@ struct Args {
     /// name of the node it ends at (LeftHand: the left forearm) [default: 1]
     #[arg(long, value_name = "N|NAME", help_heading = PICTURES, value_parser = parse_bone)]
     bone: Option<BoneChoice>,
-    /// Playback speed in motion frames per second [default: 120]
-    #[arg(long, value_name = "N", help_heading = WINDOW, value_parser = parse_fps)]
-    fps: Option<f64>,
+    /// Playback speed in motion frames per second
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = DEFAULT_FPS,
+        help_heading = WINDOW,
+        value_parser = parse_fps
+    )]
+    fps: f64,
+    /// The camera of the pictures: the initial camera, framed on the whole motion, or one
+    /// framed on the pose drawn (with --frames, on all the poses drawn)
+    #[arg(
+        long,
+        value_enum,
+        value_name = "motion|pose",
+        hide_possible_values = true,
+        default_value_t = CameraChoice::Motion,
+        help_heading = PICTURES
+    )]
+    camera: CameraChoice,
+    #[arg(long, value_name = "N", value_parser = parse_influences, help = influences_help())]
+    influences: Option<u8>,
+    /// Place the BVH's skeleton inside the mesh first (spec §13)
+    #[arg(long)]
+    fit: bool,
     /// Khronos validation layer on; exit status 3 if it reported an error
     #[arg(long)]
     validate: bool,
@@ -192,11 +266,29 @@ enum ModeArg {
     Solid,
 }
 
+impl From<ModeArg> for DrawMode {
+    fn from(mode: ModeArg) -> DrawMode {
+        match mode {
+            ModeArg::Wire => DrawMode::Wire,
+            ModeArg::Solid => DrawMode::Solid,
+        }
+    }
+}
+
 /// `--show`, as the command line spells it.
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
 enum ShowArg {
     Weights,
     Visibility,
+}
+
+impl From<ShowArg> for Show {
+    fn from(show: ShowArg) -> Show {
+        match show {
+            ShowArg::Weights => Show::Weights,
+            ShowArg::Visibility => Show::Visibility,
+        }
+    }
 }
 
 /// `--skin`, as the command line spells it.
@@ -207,9 +299,18 @@ enum SkinArg {
     Dq,
 }
 
-/// The options that apply to only some actions, and the actions each applies to. `--quiet`
-/// applies to every action and is not listed.
-#[derive(Clone, Copy, PartialEq)]
+impl From<SkinArg> for SkinMethod {
+    fn from(skin: SkinArg) -> SkinMethod {
+        match skin {
+            SkinArg::Linear => SkinMethod::Linear,
+            SkinArg::Spherical => SkinMethod::Spherical,
+            SkinArg::Dq => SkinMethod::DualQuaternion,
+        }
+    }
+}
+
+/// The actions, as the table of options names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
     View,
     Write,
@@ -218,159 +319,197 @@ enum Kind {
     Gltf,
 }
 
-fn kind(action: &Action) -> Option<Kind> {
-    match action {
-        Action::View => Some(Kind::View),
-        Action::Write => Some(Kind::Write),
-        Action::Render { .. } => Some(Kind::Render),
-        Action::PoseOut { .. } => Some(Kind::PoseOut),
-        Action::Gltf { .. } => Some(Kind::Gltf),
-        Action::Help { .. } => None,
+use Kind::{Gltf, PoseOut, Render, View, Write};
+
+const EVERY_ACTION: &[Kind] = &[View, Write, Render, PoseOut, Gltf];
+
+impl Kind {
+    /// The option that chooses the action (none for the viewer).
+    fn option(self) -> Option<&'static str> {
+        match self {
+            View => None,
+            Write => Some("write"),
+            Render => Some("render"),
+            PoseOut => Some("pose_out"),
+            Gltf => Some("gltf"),
+        }
+    }
+
+    /// How a message names the action.
+    fn name(self) -> &'static str {
+        match self {
+            View => "the viewer",
+            Write => "--write",
+            Render => "--render",
+            PoseOut => "--pose-out",
+            Gltf => "--gltf",
+        }
+    }
+
+    /// `--mode`'s default: the wire frame in the viewer (§6), solid pictures.
+    fn mode(self) -> DrawMode {
+        match self {
+            View => DrawMode::Wire,
+            _ => DrawMode::Solid,
+        }
     }
 }
 
+/// §9: which option applies to which action, for every option but the actions themselves.
+/// An option given for an action it does not apply to is an error, not silently ignored.
+/// `--bone` comes before `--show` so that a refused `--show weights --bone N` names `--bone`.
+const APPLIES: [(&str, &[Kind]); 15] = [
+    ("out_dir", &[View, Write]),
+    ("frame", &[Render, PoseOut]),
+    ("frames", &[Render]),
+    ("mode", &[View, Render]),
+    ("skin", &[View, Render, PoseOut]),
+    ("size", &[View, Render]),
+    ("samples", &[View, Render]),
+    ("bone", &[View, Render]),
+    ("show", &[View, Render]),
+    ("fps", &[View]),
+    ("camera", &[Render]),
+    ("influences", &[View, Render, PoseOut, Gltf]),
+    ("fit", EVERY_ACTION),
+    ("validate", &[View, Render]),
+    ("quiet", EVERY_ACTION),
+];
+
+fn applies_to(id: &str) -> Option<&'static [Kind]> {
+    APPLIES
+        .iter()
+        .find(|(option, _)| *option == id)
+        .map(|(_, kinds)| *kinds)
+}
+
+fn mode_help() -> String {
+    format!(
+        "Wire frame or solid [default: {} for --render, {} in the window]",
+        Render.mode().name(),
+        View.mode().name()
+    )
+}
+
+fn influences_help() -> String {
+    format!(
+        "Joints per vertex (1 to {MAX_INFLUENCES}) of the glTF export and of what is played with \
+         it (spec §12) [default: {GLTF_INFLUENCES} for --gltf, every weight for the others]"
+    )
+}
+
+fn samples_help() -> String {
+    format!(
+        "Anti-aliasing: samples per pixel ({}), 1 for none; fewer where the device has fewer \
+         [default: {RENDER_SAMPLES} for --render, {VIEWER_SAMPLES} in the window, where the key \
+         m turns it on and off]",
+        join_or(&SAMPLE_COUNTS)
+    )
+}
+
+/// The command clap parses: [`Args`], the actions made one group, and each option's help
+/// ending with the actions [`APPLIES`] says it goes with.
+fn command() -> Command {
+    let actions = ArgGroup::new("action").args(EVERY_ACTION.iter().filter_map(|k| k.option()));
+    Args::command().group(actions).mut_args(|arg| {
+        let Some(kinds) = applies_to(arg.get_id().as_str()) else {
+            return arg;
+        };
+        if kinds == EVERY_ACTION {
+            return arg;
+        }
+        let mut help = arg.get_help().map(ToString::to_string).unwrap_or_default();
+        let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+        // Before a default the help states itself, as clap puts its own after.
+        let at = help.find(" [default:").unwrap_or(help.len());
+        help.insert_str(at, &format!(" [with {}]", join_or(&names)));
+        arg.help(help)
+    })
+}
+
 /// Parses the arguments after the program name.
-pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Config, Error> {
+pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Invocation, Error> {
     let program = std::iter::once("personviewer".to_string());
-    let args = match Args::try_parse_from(program.chain(args)) {
-        Ok(args) => args,
+    let command = command();
+    let matches = match command.clone().try_get_matches_from(program.chain(args)) {
+        Ok(matches) => matches,
         Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
-            return Ok(help_config(e.render().to_string()));
+            return Ok(Invocation::Print(
+                e.render().to_string().trim_end().to_string(),
+            ));
         }
         Err(e) => return Err(usage_error(one_line(&e))),
     };
-    validate(args)
+    let args = Args::from_arg_matches(&matches).map_err(|e| usage_error(one_line(&e)))?;
+    let action = args.action();
+    check_options_apply(&command, &matches, action.kind())?;
+    if args.bone.is_some() && args.show != Some(ShowArg::Weights) {
+        return Err(usage_error("--bone goes with --show weights"));
+    }
+    Ok(Invocation::Run(args.config(action)))
 }
 
 fn usage_error(message: impl Into<String>) -> Error {
     Error::Usage(format!("{} (try --help)", message.into()))
 }
 
-/// The configuration of `--help` and `--version`: nothing is read.
-fn help_config(text: String) -> Config {
-    Config {
-        action: Action::Help {
-            text: text.trim_end().to_string(),
-        },
-        mesh: PathBuf::new(),
-        motion: PathBuf::new(),
-        out_dir: PathBuf::from("."),
-        frames: FrameSelection::Rest,
-        mode: DrawMode::Solid,
-        skin: SkinMethod::Linear,
-        size: (800, 600),
-        show: Show::Figure,
-        bone: None,
-        validate: false,
-        samples: None,
-        fps: 120.0,
-        quiet: false,
+impl Args {
+    /// The action chosen: clap has let through at most one, and `--pose-out` only with
+    /// `--frame`.
+    fn action(&self) -> Action {
+        if self.write {
+            Action::Write
+        } else if let Some(file) = self.render.clone() {
+            Action::Render { file }
+        } else if let Some(file) = self.pose_out.clone() {
+            let frame = self.frame.expect("clap requires --frame with --pose-out");
+            Action::PoseOut { file, frame }
+        } else if let Some(file) = self.gltf.clone() {
+            Action::Gltf { file }
+        } else {
+            Action::View
+        }
+    }
+
+    fn config(self, action: Action) -> Config {
+        let kind = action.kind();
+        Config {
+            frames: match (self.frame, self.frames) {
+                (Some(f), _) => FrameSelection::One(f),
+                (None, Some(range)) => range,
+                (None, None) => FrameSelection::Rest,
+            },
+            mode: self.mode.map_or(kind.mode(), DrawMode::from),
+            action,
+            mesh: self.mesh,
+            motion: self.motion,
+            out_dir: self.out_dir,
+            skin: self.skin.into(),
+            size: self.size,
+            show: self.show.map_or(Show::Figure, Show::from),
+            bone: self.bone,
+            validate: self.validate,
+            samples: self.samples,
+            fps: self.fps,
+            quiet: self.quiet,
+            fit: self.fit,
+            influences: self.influences,
+            camera: self.camera,
+        }
     }
 }
 
-/// The action the arguments ask for, and the options checked against it.
-fn validate(args: Args) -> Result<Config, Error> {
-    let chosen = [
-        args.write,
-        args.render.is_some(),
-        args.pose_out.is_some(),
-        args.gltf.is_some(),
-    ];
-    if chosen.iter().filter(|&&x| x).count() > 1 {
-        return Err(usage_error(
-            "--write, --render, --pose-out and --gltf each run alone; give one",
-        ));
-    }
-    if args.frame.is_some() && args.frames.is_some() {
-        return Err(usage_error("give --frame or --frames, not both"));
-    }
-    let action = if args.write {
-        Action::Write
-    } else if let Some(file) = args.render.clone() {
-        Action::Render { file }
-    } else if let Some(file) = args.pose_out.clone() {
-        let Some(frame) = args.frame else {
-            return Err(usage_error("--pose-out needs --frame N"));
-        };
-        Action::PoseOut { file, frame }
-    } else if let Some(file) = args.gltf.clone() {
-        Action::Gltf { file }
-    } else {
-        Action::View
-    };
-    check_options_apply(&args, &action)?;
-    if args.bone.is_some() && !matches!(args.show, Some(ShowArg::Weights)) {
-        return Err(usage_error("--bone goes with --show weights"));
-    }
-    let frames = match (args.frame, args.frames) {
-        (Some(f), _) => FrameSelection::One(f),
-        (None, Some(range)) => range,
-        (None, None) => FrameSelection::Rest,
-    };
-    let mode = match (args.mode, &action) {
-        (Some(ModeArg::Wire), _) | (None, Action::View) => DrawMode::Wire,
-        (Some(ModeArg::Solid), _) | (None, _) => DrawMode::Solid,
-    };
-    Ok(Config {
-        action,
-        mesh: args.mesh,
-        motion: args.motion,
-        out_dir: args.out_dir.unwrap_or_else(|| PathBuf::from(".")),
-        frames,
-        mode,
-        skin: match args.skin {
-            Some(SkinArg::Linear) | None => SkinMethod::Linear,
-            Some(SkinArg::Spherical) => SkinMethod::Spherical,
-            Some(SkinArg::Dq) => SkinMethod::DualQuaternion,
-        },
-        size: args.size.unwrap_or((800, 600)),
-        show: match args.show {
-            None => Show::Figure,
-            Some(ShowArg::Weights) => Show::Weights,
-            Some(ShowArg::Visibility) => Show::Visibility,
-        },
-        bone: args.bone,
-        validate: args.validate,
-        samples: args.samples,
-        fps: args.fps.unwrap_or(120.0),
-        quiet: args.quiet,
-    })
-}
-
-/// §9: an option given for an action it does not apply to is an error, not silently ignored.
-fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
-    use Kind::*;
-    let given: [(&str, bool, &[Kind]); 11] = [
-        ("--out-dir", args.out_dir.is_some(), &[View, Write]),
-        ("--frame", args.frame.is_some(), &[Render, PoseOut]),
-        ("--frames", args.frames.is_some(), &[Render]),
-        ("--mode", args.mode.is_some(), &[View, Render]),
-        ("--skin", args.skin.is_some(), &[View, Render, PoseOut]),
-        ("--size", args.size.is_some(), &[View, Render]),
-        ("--samples", args.samples.is_some(), &[View, Render]),
-        ("--show", args.show.is_some(), &[View, Render]),
-        ("--bone", args.bone.is_some(), &[View, Render]),
-        ("--fps", args.fps.is_some(), &[View]),
-        ("--validate", args.validate, &[View, Render]),
-    ];
-    let Some(kind) = kind(action) else {
-        return Ok(());
-    };
-    for (option, present, applies_to) in given {
-        if present && !applies_to.contains(&kind) {
-            let names: Vec<&str> = applies_to
-                .iter()
-                .map(|k| match k {
-                    View => "the viewer",
-                    Write => "--write",
-                    Render => "--render",
-                    PoseOut => "--pose-out",
-                    Gltf => "--gltf",
-                })
-                .collect();
+/// §9: the first option given on the command line that [`APPLIES`] says does not go with
+/// `kind`, as one line naming the option, the action, and the actions it goes with.
+fn check_options_apply(command: &Command, matches: &ArgMatches, kind: Kind) -> Result<(), Error> {
+    for (id, kinds) in APPLIES {
+        let given = matches.value_source(id) == Some(ValueSource::CommandLine);
+        if given && !kinds.contains(&kind) {
+            let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
             return Err(usage_error(format!(
-                "{option} does not apply to {}: it goes with {}",
-                action.describe(),
+                "{} does not apply to {}: it goes with {}",
+                option_name(command, id),
+                kind.name(),
                 join_or(&names)
             )));
         }
@@ -378,11 +517,21 @@ fn check_options_apply(args: &Args, action: &Action) -> Result<(), Error> {
     Ok(())
 }
 
+/// `--out-dir` for `out_dir`: the option as the user types it.
+fn option_name(command: &Command, id: &str) -> String {
+    let long = command
+        .get_arguments()
+        .find(|arg| arg.get_id() == id)
+        .and_then(Arg::get_long);
+    format!("--{}", long.unwrap_or(id))
+}
+
 /// "a", "a or b", "a, b or c".
-fn join_or(names: &[&str]) -> String {
-    match names {
+fn join_or<T: Display>(items: &[T]) -> String {
+    let names: Vec<String> = items.iter().map(ToString::to_string).collect();
+    match names.as_slice() {
         [] => String::new(),
-        [one] => one.to_string(),
+        [one] => one.clone(),
         [init @ .., last] => format!("{} or {last}", init.join(", ")),
     }
 }
@@ -390,60 +539,84 @@ fn join_or(names: &[&str]) -> String {
 /// clap's error as one line in the program's words: what was expected, what was found.
 fn one_line(e: &clap::Error) -> String {
     let context = |kind: ContextKind| match e.get(kind) {
-        Some(ContextValue::String(s)) => Some(s.clone()),
-        Some(ContextValue::Strings(v)) => Some(v.join(", ")),
-        _ => None,
+        Some(ContextValue::String(s)) => vec![s.clone()],
+        Some(ContextValue::Strings(v)) => v.clone(),
+        _ => Vec::new(),
     };
-    // The option named without its value placeholder: `--mode <MODE>` → `--mode`.
-    let option = || {
-        context(ContextKind::InvalidArg)
-            .map(|a| a.split_whitespace().next().unwrap_or_default().to_string())
-            .unwrap_or_default()
+    // An argument as clap shows it, `--mode <MODE>`, named as the user types it: `--mode`.
+    let named = |kind: ContextKind| -> Vec<String> {
+        let names = context(kind).into_iter();
+        names
+            .map(|a| a.split(' ').next().unwrap_or_default().to_string())
+            .collect()
     };
+    let first = |kind: ContextKind| named(kind).into_iter().next().unwrap_or_default();
     match e.kind() {
         ErrorKind::UnknownArgument => {
-            let arg = context(ContextKind::InvalidArg).unwrap_or_default();
-            if arg.starts_with('-') {
-                let tip = context(ContextKind::SuggestedArg)
-                    .map(|s| format!("; did you mean {s}?"))
-                    .unwrap_or_default();
-                format!("unknown option '{arg}'{tip}")
-            } else {
-                format!("expected two files, MESH.obj and MOTION.bvh, found more ('{arg}')")
+            let arg = context(ContextKind::InvalidArg).join(" ");
+            if !arg.starts_with('-') {
+                return format!(
+                    "expected two files, MESH.obj and MOTION.bvh, found more ('{arg}')"
+                );
             }
+            let tip = context(ContextKind::SuggestedArg);
+            let tip = tip.first().map(|s| format!("; did you mean {s}?"));
+            format!("unknown option '{arg}'{}", tip.unwrap_or_default())
         }
         ErrorKind::MissingRequiredArgument => {
-            let missing = match e.get(ContextKind::InvalidArg) {
-                Some(ContextValue::Strings(v)) => v.len(),
-                _ => 1,
-            };
-            format!(
-                "expected two files, MESH.obj and MOTION.bvh, found {}",
-                2usize.saturating_sub(missing)
-            )
+            let missing = context(ContextKind::InvalidArg);
+            let files = missing.iter().filter(|a| !a.starts_with('-')).count();
+            if files > 0 {
+                return format!(
+                    "expected two files, MESH.obj and MOTION.bvh, found {}",
+                    2usize.saturating_sub(files)
+                );
+            }
+            format!("missing {}; {}", join_or(&missing), usage(e))
         }
         ErrorKind::InvalidValue => {
-            let value = context(ContextKind::InvalidValue).unwrap_or_default();
+            let value = context(ContextKind::InvalidValue).join(" ");
+            let option = first(ContextKind::InvalidArg);
             if value.is_empty() {
-                format!("{} needs a value", option())
-            } else {
-                let valid = context(ContextKind::ValidValue)
-                    .map(|v| v.replace(", ", " or "))
-                    .unwrap_or_default();
-                format!("{} is {valid}, found '{value}'", option())
+                return format!("{option} needs a value");
             }
+            let valid = join_or(&context(ContextKind::ValidValue));
+            format!("{option} is {valid}, found '{value}'")
         }
-        ErrorKind::ValueValidation => {
-            // Our own value parsers' messages say it all.
-            use std::error::Error as _;
-            e.source()
-                .map(|s| s.to_string())
-                .unwrap_or_else(|| first_line(e))
-        }
+        // The program's own value parsers' messages say it all.
+        ErrorKind::ValueValidation => std::error::Error::source(e)
+            .map(|s| s.to_string())
+            .unwrap_or_else(|| first_line(e)),
         ErrorKind::ArgumentConflict => {
-            format!("{} is given twice", option())
+            let (option, others) = (first(ContextKind::InvalidArg), named(ContextKind::PriorArg));
+            if others == [option.clone()] {
+                return format!("{option} is given twice");
+            }
+            let actions: Vec<&str> = EVERY_ACTION.iter().map(|k| k.name()).collect();
+            let all_actions = others
+                .iter()
+                .chain([&option])
+                .all(|a| actions.contains(&a.as_str()));
+            let why = if all_actions {
+                ": the actions each run alone"
+            } else {
+                ""
+            };
+            format!("give {option} or {}, not both{why}", join_or(&others))
         }
         _ => first_line(e),
+    }
+}
+
+/// The usage line clap made for the arguments given, on one line.
+fn usage(e: &clap::Error) -> String {
+    match e.get(ContextKind::Usage) {
+        Some(ContextValue::StyledStr(usage)) => {
+            let text = usage.to_string();
+            let words: Vec<&str> = text.split_whitespace().collect();
+            words.join(" ").replacen("Usage:", "usage:", 1)
+        }
+        _ => String::new(),
     }
 }
 
@@ -497,7 +670,10 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 fn parse_samples(text: &str) -> Result<u32, String> {
     match text.parse::<u32>() {
         Ok(n) if SAMPLE_COUNTS.contains(&n) => Ok(n),
-        _ => Err(format!("--samples is 1, 2, 4 or 8, found '{text}'")),
+        _ => Err(format!(
+            "--samples is {}, found '{text}'",
+            join_or(&SAMPLE_COUNTS)
+        )),
     }
 }
 
@@ -510,6 +686,15 @@ fn parse_bone(text: &str) -> Result<BoneChoice, String> {
             Err("--bone needs a bone number or a joint's name".to_string())
         }
         choice => Ok(choice),
+    }
+}
+
+fn parse_influences(text: &str) -> Result<u8, String> {
+    match text.parse::<u8>() {
+        Ok(n) if (1..=MAX_INFLUENCES).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "--influences is a number of joints, 1 to {MAX_INFLUENCES}, found '{text}'"
+        )),
     }
 }
 
@@ -527,23 +712,47 @@ mod tests {
     use super::*;
 
     fn parse(args: &[&str]) -> Result<Config, Error> {
-        parse_args(args.iter().map(|s| s.to_string()))
+        match parse_args(args.iter().map(|s| s.to_string()))? {
+            Invocation::Run(config) => Ok(config),
+            Invocation::Print(text) => panic!("{args:?} should run an action, prints:\n{text}"),
+        }
+    }
+
+    fn refusal(args: &[&str]) -> String {
+        let err = parse(args).expect_err(&format!("{args:?} should be refused"));
+        let message = err.to_string();
+        assert!(
+            message.ends_with("(try --help)") && !message.contains('\n'),
+            "the message for {args:?} should be one line pointing to --help, got:\n{message}"
+        );
+        message
     }
 
     #[test]
-    fn two_files_open_the_viewer() {
+    fn two_files_open_the_viewer_with_the_defaults() {
         let config = parse(&["a.obj", "b.bvh"]).expect("two files are a valid invocation");
         assert_eq!(config.action, Action::View);
         assert_eq!(config.mesh, PathBuf::from("a.obj"));
         assert_eq!(config.motion, PathBuf::from("b.bvh"));
         assert_eq!(config.fps, 120.0);
+        assert_eq!(config.size, (800, 600));
         assert_eq!(config.out_dir, PathBuf::from("."));
+        assert_eq!(config.skin, SkinMethod::Linear);
         assert_eq!(
             config.mode,
             DrawMode::Wire,
             "§6: the window starts in the wire frame"
         );
         assert_eq!(config.show, Show::Figure);
+        assert_eq!(
+            (config.fit, config.influences, config.camera),
+            (false, None, CameraChoice::Motion),
+            "no fitting, every weight, the camera of §6"
+        );
+        assert_eq!(
+            config.samples, None,
+            "no --samples: each action's own default"
+        );
         let render = parse(&["a.obj", "b.bvh", "--render", "x.png"]).expect("valid --render");
         assert_eq!(
             render.mode,
@@ -556,68 +765,37 @@ mod tests {
     /// viewer's first view; `--bone` only with `--show weights`.
     #[test]
     fn show_and_bone_are_read_and_checked() {
-        let config = parse(&[
-            "a.obj",
-            "b.bvh",
-            "--render",
-            "x.png",
-            "--show",
-            "weights",
-            "--bone",
-            "LeftForeArm",
-        ])
-        .expect("valid weights picture");
+        let render = ["a.obj", "b.bvh", "--render", "x.png"];
+        let config =
+            parse(&[&render[..], &["--show", "weights", "--bone", "LeftForeArm"]].concat())
+                .expect("valid weights picture");
         assert_eq!(config.show, Show::Weights);
         assert_eq!(config.bone, Some(BoneChoice::Name("LeftForeArm".into())));
         let config = parse(&["a.obj", "b.bvh", "--show", "weights", "--bone", "12"])
             .expect("the viewer may start in the weight view");
         assert_eq!(config.bone, Some(BoneChoice::Number(12)));
-        let config = parse(&[
-            "a.obj",
-            "b.bvh",
-            "--render",
-            "x.png",
-            "--show",
-            "visibility",
-        ])
-        .expect("valid visibility picture");
+        let config = parse(&[&render[..], &["--show", "visibility"]].concat())
+            .expect("valid visibility picture");
         assert_eq!((config.show, config.bone), (Show::Visibility, None));
-        for (args, reason) in [
+        for (extra, reason) in [
+            (&["--bone", "3"][..], "--bone goes with --show weights"),
             (
-                vec!["a.obj", "b.bvh", "--render", "x.png", "--bone", "3"],
+                &["--show", "visibility", "--bone", "3"],
                 "--bone goes with --show weights",
             ),
             (
-                vec![
-                    "a.obj",
-                    "b.bvh",
-                    "--render",
-                    "x.png",
-                    "--show",
-                    "visibility",
-                    "--bone",
-                    "3",
-                ],
-                "--bone goes with --show weights",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--show", "weights", "--bone", "0"],
+                &["--show", "weights", "--bone", "0"],
                 "--bone 0: bones are numbered from 1",
             ),
             (
-                vec!["a.obj", "b.bvh", "--show", "heat"],
+                &["--show", "heat"],
                 "--show is weights or visibility, found 'heat'",
             ),
-            (
-                vec!["a.obj", "b.bvh", "--write", "--show", "weights"],
-                "--show does not apply to --write",
-            ),
         ] {
-            let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
-            let message = err.to_string();
+            let message = refusal(&[&render[..], extra].concat());
             assert!(
-                message.contains(reason) && !message.contains('\n'),
-                "message for {args:?} should be one line saying '{reason}', got: {message}"
+                message.contains(reason),
+                "message for {extra:?} should say '{reason}', got: {message}"
             );
         }
     }
@@ -659,11 +837,54 @@ mod tests {
         assert_eq!(config.skin, SkinMethod::DualQuaternion);
         assert_eq!(config.size, (320, 200));
         assert_eq!(config.samples, Some(8));
-        assert_eq!(
-            parse(&["a.obj", "b.bvh"]).ok().map(|c| c.samples),
-            Some(None),
-            "no --samples: each action's own default"
-        );
+    }
+
+    /// §12, §13, §14: `--fit`, `--influences N` (1 to 8) and `--camera motion|pose`.
+    #[test]
+    fn fit_influences_and_camera_are_read_and_checked() {
+        let render = ["a.obj", "b.bvh", "--render", "x.png"];
+        let config = parse(
+            &[
+                &render[..],
+                &["--fit", "--influences", "8", "--camera", "pose"],
+            ]
+            .concat(),
+        )
+        .expect("valid render invocation");
+        assert!(config.fit);
+        assert_eq!(config.influences, Some(8));
+        assert_eq!(config.camera, CameraChoice::Pose);
+        let config = parse(&[
+            "a.obj",
+            "b.bvh",
+            "--gltf",
+            "f.glb",
+            "--fit",
+            "--influences",
+            "1",
+        ])
+        .expect("valid glTF invocation");
+        assert_eq!((config.fit, config.influences), (true, Some(1)));
+        for (extra, reason) in [
+            (
+                &["--influences", "0"][..],
+                "--influences is a number of joints, 1 to 8, found '0'",
+            ),
+            (
+                &["--influences", "9"],
+                "--influences is a number of joints, 1 to 8, found '9'",
+            ),
+            (
+                &["--camera", "side"],
+                "--camera is motion or pose, found 'side'",
+            ),
+        ] {
+            let message = refusal(&[&render[..], extra].concat());
+            assert!(
+                message.contains(reason),
+                "message for {extra:?} should say '{reason}', got: {message}"
+            );
+        }
     }
 
     #[test]
@@ -673,18 +894,50 @@ mod tests {
             (vec!["a.obj", "-h"], "Keys in the window"),
             (vec!["--version"], env!("CARGO_PKG_VERSION")),
         ] {
-            let config = parse(&args).unwrap_or_else(|e| panic!("{args:?} is refused: {e}"));
-            let Action::Help { text } = &config.action else {
-                panic!(
-                    "{args:?} should print help or the version, got {:?}",
-                    config.action
-                );
+            let invocation = parse_args(args.iter().map(|s| s.to_string()))
+                .unwrap_or_else(|e| panic!("{args:?} is refused: {e}"));
+            let Invocation::Print(text) = invocation else {
+                panic!("{args:?} should print help or the version, got {invocation:?}");
             };
             assert!(
                 text.contains(expected),
                 "{args:?} should print a text with '{expected}', got:\n{text}"
             );
         }
+    }
+
+    /// The help shows the defaults and, from the table, the actions each option goes with.
+    #[test]
+    fn help_shows_defaults_and_where_each_option_applies() {
+        let Ok(Invocation::Print(help)) = parse_args(["--help".to_string()]) else {
+            panic!("--help prints the help");
+        };
+        let flat = help.split_whitespace().collect::<Vec<_>>().join(" ");
+        for expected in [
+            "[default: 800x600]",
+            "[default: 120]",
+            "[default: linear]",
+            "[default: solid for --render, wire in the window]",
+            "[default: 4 for --render, 1 in the window",
+            "[with the viewer or --write]",
+            "[with --render or --pose-out]",
+            "[with the viewer, --render or --pose-out]",
+            "[with --render] [default: motion]",
+            "[with the viewer, --render, --pose-out or --gltf] [default: 4 for --gltf",
+        ] {
+            assert!(
+                flat.contains(expected),
+                "--help should say '{expected}':\n{help}"
+            );
+        }
+        let quiet = help
+            .lines()
+            .find(|l| l.contains("--quiet"))
+            .expect("--quiet is in --help");
+        assert!(
+            !quiet.contains("[with"),
+            "--quiet goes with every action: {quiet}"
+        );
     }
 
     #[test]
@@ -719,123 +972,138 @@ mod tests {
                 "unknown option '--bogus'",
             ),
             (
-                vec!["a.obj", "b.bvh", "--pose-out", "p.obj"],
-                "needs --frame N",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--write", "--render", "x.png"],
-                "each run alone",
-            ),
-            (
                 vec!["a.obj", "b.bvh", "--write", "--write"],
                 "--write is given twice",
             ),
         ] {
-            let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
-            let message = err.to_string();
+            let message = refusal(&args);
             assert!(
-                message.contains(reason) && message.ends_with("(try --help)"),
-                "message for {args:?} should say '{reason}' and point to --help, got: {message}"
-            );
-            assert!(
-                !message.contains('\n'),
-                "message for {args:?} should be one line, got:\n{message}"
+                message.contains(reason),
+                "message for {args:?} should say '{reason}', got: {message}"
             );
         }
     }
 
-    /// §9: `--frame` for the viewer, `--mode` for `--write` and the like are errors.
+    /// What clap checks from the declarations: one action, `--frame` or `--frames`, and
+    /// `--pose-out` with `--frame`.
     #[test]
-    fn an_option_that_does_not_apply_to_the_action_is_refused() {
-        for (args, reason) in [
+    fn actions_run_alone_and_pose_out_needs_a_frame() {
+        for (extra, reason) in [
+            (&["--write", "--render", "x.png"][..], "each run alone"),
+            (&["--gltf", "f.glb", "--write"], "each run alone"),
+            (&["--pose-out", "p.obj"], "missing --frame"),
             (
-                vec!["a.obj", "b.bvh", "--frame", "5"],
-                "--frame does not apply to the viewer: it goes with --render or --pose-out",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--write", "--mode", "wire"],
-                "--mode does not apply to --write: it goes with the viewer or --render",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--render", "x.png", "--fps", "30"],
-                "--fps does not apply to --render: it goes with the viewer",
-            ),
-            (
-                vec![
-                    "a.obj",
-                    "b.bvh",
-                    "--pose-out",
-                    "p.obj",
-                    "--frame",
-                    "1",
-                    "--frames",
-                    "0:2:1",
-                ],
-                "give --frame or --frames, not both",
-            ),
-            (
-                vec![
-                    "a.obj",
-                    "b.bvh",
-                    "--pose-out",
-                    "p.obj",
-                    "--frame",
-                    "1",
-                    "--size",
-                    "9x9",
-                ],
-                "--size does not apply to --pose-out",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--write", "--validate"],
-                "--validate does not apply to --write",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--render", "x.png", "--out-dir", "d"],
-                "--out-dir does not apply to --render",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--gltf", "fig.glb", "--frames", "0:9:1"],
-                "--frames does not apply to --gltf",
-            ),
-            (
-                vec!["a.obj", "b.bvh", "--gltf", "fig.glb", "--skin", "dq"],
-                "--skin does not apply to --gltf",
+                &["--render", "x.png", "--frame", "1", "--frames", "0:2:1"],
+                "not both",
             ),
         ] {
-            let err = parse(&args).expect_err(&format!("{args:?} should be refused"));
+            let message = refusal(&[&["a.obj", "b.bvh"][..], extra].concat());
             assert!(
-                err.to_string().contains(reason),
-                "message for {args:?} should say '{reason}', got: {err}"
+                message.contains(reason),
+                "message for {extra:?} should say '{reason}', got: {message}"
             );
         }
-        // And what does apply is accepted.
-        for args in [
-            vec!["a.obj", "b.bvh", "--write", "--out-dir", "d", "--quiet"],
-            vec![
-                "a.obj",
-                "b.bvh",
-                "--pose-out",
-                "p.obj",
-                "--frame",
-                "3",
-                "--skin",
-                "dq",
-            ],
-            vec![
-                "a.obj", "b.bvh", "--fps", "30", "--mode", "wire", "--size", "640x480",
-            ],
-            vec![
-                "a.obj",
-                "b.bvh",
-                "--render",
-                "x.png",
-                "--frame",
-                "3",
-                "--validate",
-            ],
-        ] {
-            parse(&args).unwrap_or_else(|e| panic!("{args:?} should be accepted, got: {e}"));
+        let config = parse(&["a.obj", "b.bvh", "--pose-out", "p.obj", "--frame", "3"])
+            .expect("--pose-out with --frame");
+        assert_eq!(
+            config.action,
+            Action::PoseOut {
+                file: PathBuf::from("p.obj"),
+                frame: 3
+            }
+        );
+    }
+
+    /// Every option but the actions (and --help, --version) is in the table, and every
+    /// entry of the table is an option.
+    #[test]
+    fn the_table_covers_every_option() {
+        let command = command();
+        let actions: Vec<&str> = EVERY_ACTION.iter().filter_map(|k| k.option()).collect();
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if arg.is_positional() || actions.contains(&id) || ["help", "version"].contains(&id) {
+                continue;
+            }
+            assert!(applies_to(id).is_some(), "{id} is missing from APPLIES");
         }
+        for (id, _) in APPLIES {
+            assert!(
+                command.get_arguments().any(|arg| arg.get_id() == id),
+                "APPLIES names {id}, which is not an option"
+            );
+        }
+    }
+
+    fn action_args(kind: Kind) -> Vec<&'static str> {
+        match kind {
+            View => vec![],
+            Write => vec!["--write"],
+            Render => vec!["--render", "x.png"],
+            PoseOut => vec!["--pose-out", "p.obj", "--frame", "1"],
+            Gltf => vec!["--gltf", "f.glb"],
+        }
+    }
+
+    /// An example of each option of [`APPLIES`], as a user gives it.
+    fn example(id: &str) -> Vec<&'static str> {
+        match id {
+            "out_dir" => vec!["--out-dir", "d"],
+            "frame" => vec!["--frame", "3"],
+            "frames" => vec!["--frames", "0:9:1"],
+            "mode" => vec!["--mode", "wire"],
+            "skin" => vec!["--skin", "dq"],
+            "size" => vec!["--size", "9x9"],
+            "samples" => vec!["--samples", "1"],
+            "bone" => vec!["--bone", "2", "--show", "weights"],
+            "show" => vec!["--show", "visibility"],
+            "fps" => vec!["--fps", "30"],
+            "camera" => vec!["--camera", "pose"],
+            "influences" => vec!["--influences", "4"],
+            other => vec![["--validate", "--quiet", "--fit"]
+                .into_iter()
+                .find(|o| o[2..] == *other)
+                .unwrap_or_else(|| panic!("no example of {other}"))],
+        }
+    }
+
+    /// §9: each option is accepted with the actions of the table and refused, in one line
+    /// naming it and the action, with every other.
+    #[test]
+    fn an_option_applies_to_the_actions_of_the_table_and_no_other() {
+        for (id, kinds) in APPLIES {
+            for &kind in EVERY_ACTION {
+                let mut args = vec!["a.obj", "b.bvh"];
+                args.extend(action_args(kind));
+                match (kind, id) {
+                    // --pose-out's own --frame; --frames there is a conflict with it.
+                    (PoseOut, "frame") => {}
+                    (PoseOut, "frames") => continue,
+                    _ => args.extend(example(id)),
+                }
+                if kinds.contains(&kind) {
+                    parse(&args).unwrap_or_else(|e| panic!("{args:?} is refused: {e}"));
+                    continue;
+                }
+                let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+                let expected = format!(
+                    "{} does not apply to {}: it goes with {} (try --help)",
+                    example(id)[0],
+                    kind.name(),
+                    join_or(&names)
+                );
+                assert_eq!(refusal(&args), expected, "for {args:?}");
+            }
+        }
+        // The messages in full, for two options.
+        assert_eq!(
+            refusal(&["a.obj", "b.bvh", "--frame", "5"]),
+            "--frame does not apply to the viewer: it goes with --render or --pose-out (try --help)"
+        );
+        assert_eq!(
+            refusal(&["a.obj", "b.bvh", "--gltf", "f.glb", "--skin", "dq"]),
+            "--skin does not apply to --gltf: it goes with the viewer, --render or --pose-out \
+             (try --help)"
+        );
     }
 }

@@ -20,24 +20,25 @@ pub mod viewer;
 use std::process::ExitCode;
 
 use crate::error::Result;
-use cli::{parse_args, Action, Config};
+use cli::{parse_args, Action, Config, Invocation};
 use scene::{load_scene_checked, write_scene_files, Reporter};
 
 /// Runs the program on its arguments (after the program's name): parses them, reads and rigs
 /// the scene, and runs the action. Exit status 0, or 3 when `--validate` saw a validation
 /// error; an error is for the caller to print (§8).
 pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
-    let config = parse_args(args)?;
-    let reporter = Reporter {
-        quiet: config.quiet,
-    };
-    match &config.action {
-        Action::Help { text } => {
+    let config = match parse_args(args)? {
+        Invocation::Run(config) => config,
+        Invocation::Print(text) => {
             println!("{text}");
             return Ok(ExitCode::SUCCESS);
         }
-        Action::Write => return write_files(&config, &reporter),
-        _ => {}
+    };
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    if config.action == Action::Write {
+        return write_files(&config, &reporter);
     }
     // Before the rig, which takes seconds on a large mesh: the display the viewer needs, and
     // the frames and the bone asked for against the motion.
@@ -79,8 +80,8 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        // Answered before anything was read.
-        Action::Help { .. } | Action::Write => Ok(ExitCode::SUCCESS),
+        // Run above, before anything was read.
+        Action::Write => Ok(ExitCode::SUCCESS),
     }
 }
 
