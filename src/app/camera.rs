@@ -132,75 +132,111 @@ impl Camera {
     pub fn framing(poses: &[Bounds], up: DVec3, aspect: f64) -> Camera {
         let bounds = poses.iter().copied().fold(Bounds::EMPTY, Bounds::union);
         let corners: Vec<DVec3> = poses.iter().flat_map(|p| p.corners()).collect();
-        let fov_y = FIELD_OF_VIEW_Y_DEGREES.to_radians();
-        let tan_y = (fov_y * 0.5).tan() / MARGIN;
-        let tan_x = tan_y * aspect;
-        let centre = bounds.centre();
-        let radius = (bounds.size().length() * 0.5).max(1e-6);
-        // Horizontal directions every 22.5°, the coordinate axes first so that ties go to
-        // them: for +Y up the first is +Z, the side a BVH figure conventionally faces.
-        let (a, b) = horizontal_axes(up);
-        let mut directions: Vec<DVec3> = vec![a, -a, b, -b];
-        for k in 0..16 {
-            let angle = f64::from(k) * std::f64::consts::PI / 8.0;
-            if k % 4 != 0 {
-                directions.push(a * angle.cos() + b * angle.sin());
-            }
-        }
-        let mut best: Option<(f64, Camera)> = None;
-        for back in directions {
-            let right = up.cross(back);
-            let orientation = DQuat::from_mat3(&glam::DMat3::from_cols(right, up, back));
-            // A point at (x, y, z) in this frame, relative to the centre, is in view from an
-            // eye at (cx, cy, d) when |x − cx| ≤ tan_x (d − z), and likewise for y: the least
-            // d is (A + B) / 2tan with cx = (A − B) / 2, A = max(tan·z + x), B = max(tan·z − x).
-            let mut reach = [f64::NEG_INFINITY; 4];
-            for &corner in &corners {
-                let p = corner - centre;
-                let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
-                reach[0] = reach[0].max(tan_x * z + x);
-                reach[1] = reach[1].max(tan_x * z - x);
-                reach[2] = reach[2].max(tan_y * z + y);
-                reach[3] = reach[3].max(tan_y * z - y);
-            }
-            let (cx, cy) = ((reach[0] - reach[1]) * 0.5, (reach[2] - reach[3]) * 0.5);
-            let distance = ((reach[0] + reach[1]) / (2.0 * tan_x))
-                .max((reach[2] + reach[3]) / (2.0 * tan_y))
-                .max(radius * 1e-3);
-            let camera = Camera {
-                eye: centre + right * cx + up * cy + back * distance,
-                orientation,
-                target: centre,
-                up,
-                fov_y,
-                framed_aspect: aspect,
-                near: radius * 0.01,
-                far: (distance + 2.0 * radius) * 20.0,
-            };
+        best_side(up, |back| {
+            let camera = Camera::fitted(&bounds, &corners, up, back, aspect);
             let smallest = poses
                 .iter()
                 .map(|pose| camera.projected_extent(pose, aspect))
                 .fold(f64::INFINITY, f64::min);
-            // Strictly larger by a relative margin, so a mirror-image tie keeps the first.
-            if best
-                .as_ref()
-                .is_none_or(|(s, _)| smallest > *s * (1.0 + 1e-6))
-            {
-                best = Some((smallest, camera));
-            }
+            (smallest, camera)
+        })
+    }
+
+    /// The camera of the poses drawn (§14): §6's rules with the figure's own points in
+    /// place of its boxes, `poses` the points of each pose (all of them, or their
+    /// [`Camera::extreme_points`]). The points fit the picture but for the margin from every
+    /// side, so the longer side of the figure in the picture is the same from each: "largest"
+    /// is the area of its box in the picture (of the smallest pose), which puts a standing
+    /// figure face on rather than in profile.
+    pub fn framing_points(poses: &[Vec<DVec3>], up: DVec3, aspect: f64) -> Camera {
+        let points = poses.concat();
+        let bounds = Bounds::of(points.iter().copied());
+        best_side(up, |back| {
+            let camera = Camera::fitted(&bounds, &points, up, back, aspect);
+            let smallest = poses
+                .iter()
+                .map(|pose| camera.projected_area(pose, aspect))
+                .fold(f64::INFINITY, f64::min);
+            (smallest, camera)
+        })
+    }
+
+    /// The camera looking from `back` (its z) with up `up` placed so that every one of
+    /// `points` fits a picture of `aspect` with the margin, as close as that allows, the
+    /// margins equal; `bounds` (round `points`) gives its target and depth range.
+    fn fitted(bounds: &Bounds, points: &[DVec3], up: DVec3, back: DVec3, aspect: f64) -> Camera {
+        let (tan_x, tan_y) = tangents(aspect);
+        let centre = bounds.centre();
+        let radius = (bounds.size().length() * 0.5).max(1e-6);
+        let right = up.cross(back);
+        let orientation = DQuat::from_mat3(&glam::DMat3::from_cols(right, up, back));
+        // A point at (x, y, z) in this frame, relative to the centre, is in view from an eye
+        // at (cx, cy, d) when |x − cx| ≤ tan_x (d − z), and likewise for y: the least d is
+        // (A + B) / 2tan with cx = (A − B) / 2, A = max(tan·z + x), B = max(tan·z − x).
+        let mut reach = [f64::NEG_INFINITY; 4];
+        for &point in points {
+            let p = point - centre;
+            let (x, y, z) = (p.dot(right), p.dot(up), p.dot(back));
+            reach[0] = reach[0].max(tan_x * z + x);
+            reach[1] = reach[1].max(tan_x * z - x);
+            reach[2] = reach[2].max(tan_y * z + y);
+            reach[3] = reach[3].max(tan_y * z - y);
         }
-        best.expect("candidate directions").1
+        let (cx, cy) = ((reach[0] - reach[1]) * 0.5, (reach[2] - reach[3]) * 0.5);
+        let distance = ((reach[0] + reach[1]) / (2.0 * tan_x))
+            .max((reach[2] + reach[3]) / (2.0 * tan_y))
+            .max(radius * 1e-3);
+        Camera {
+            eye: centre + right * cx + up * cy + back * distance,
+            orientation,
+            target: centre,
+            up,
+            fov_y: FIELD_OF_VIEW_Y_DEGREES.to_radians(),
+            framed_aspect: aspect,
+            near: radius * 0.01,
+            far: (distance + 2.0 * radius) * 20.0,
+        }
+    }
+
+    /// Of `points`, the few that [`Camera::framing_points`]' fit depends on for a picture of
+    /// `aspect` with up `up`: for every side it may look from, the farthest point across each
+    /// side of the frustum. The fit on them is the fit on all of `points`, so that many poses
+    /// of a large mesh can be framed without keeping every vertex of each.
+    pub fn extreme_points(points: &[DVec3], up: DVec3, aspect: f64) -> Vec<DVec3> {
+        let (tan_x, tan_y) = tangents(aspect);
+        candidate_sides(up)
+            .into_iter()
+            .flat_map(|back| reach_axes(up, back, tan_x, tan_y))
+            .filter_map(|axis| {
+                points
+                    .iter()
+                    .copied()
+                    .max_by(|a, b| a.dot(axis).total_cmp(&b.dot(axis)))
+            })
+            .collect()
     }
 
     /// The larger side of the 2D box of `bounds`' projected corners, in picture heights.
     pub fn projected_extent(&self, bounds: &Bounds, aspect: f64) -> f64 {
+        let size = self
+            .projected_box(bounds.corners().into_iter(), aspect)
+            .size();
+        (size.x * aspect).max(size.y) * 0.5
+    }
+
+    /// The area of the 2D box of `points` projected, in picture heights squared.
+    pub fn projected_area(&self, points: &[DVec3], aspect: f64) -> f64 {
+        let size = self.projected_box(points.iter().copied(), aspect).size();
+        (size.x * aspect * 0.5) * (size.y * 0.5)
+    }
+
+    /// The box of `points` in normalised device coordinates.
+    fn projected_box(&self, points: impl Iterator<Item = DVec3>, aspect: f64) -> Bounds {
         let m = self.view_projection_f64(aspect);
-        let projected = Bounds::of(bounds.corners().iter().map(|&c| {
+        Bounds::of(points.map(|c| {
             let clip = m * c.extend(1.0);
             (clip / clip.w).truncate()
-        }));
-        let size = projected.size();
-        (size.x * aspect).max(size.y) * 0.5
+        }))
     }
 
     /// The point seen in the middle of the picture at the target's depth: the target moved by
@@ -281,6 +317,55 @@ impl Camera {
     }
 }
 
+/// Of the cameras `camera_from` gives for each candidate side, with how large it shows the
+/// figure, the one that shows it largest: strictly larger by a relative margin, so that a
+/// mirror-image tie keeps the first side.
+fn best_side(up: DVec3, camera_from: impl Fn(DVec3) -> (f64, Camera)) -> Camera {
+    let mut best: Option<(f64, Camera)> = None;
+    for back in candidate_sides(up) {
+        let (size, camera) = camera_from(back);
+        if best.as_ref().is_none_or(|(s, _)| size > *s * (1.0 + 1e-6)) {
+            best = Some((size, camera));
+        }
+    }
+    best.expect("candidate directions").1
+}
+
+/// The tangents of the half fields of view, across and up, inside which the framing fits the
+/// figure: the margin taken off the field of view.
+fn tangents(aspect: f64) -> (f64, f64) {
+    let tan_y = (FIELD_OF_VIEW_Y_DEGREES.to_radians() * 0.5).tan() / MARGIN;
+    (tan_y * aspect, tan_y)
+}
+
+/// The directions the framing may look from (its camera z, "back"): horizontal, every 22.5°,
+/// the coordinate axes first so that ties go to them: for +Y up the first is +Z, the side a
+/// BVH figure conventionally faces.
+fn candidate_sides(up: DVec3) -> Vec<DVec3> {
+    let (a, b) = horizontal_axes(up);
+    let mut sides: Vec<DVec3> = vec![a, -a, b, -b];
+    for k in 0..16 {
+        let angle = f64::from(k) * std::f64::consts::PI / 8.0;
+        if k % 4 != 0 {
+            sides.push(a * angle.cos() + b * angle.sin());
+        }
+    }
+    sides
+}
+
+/// For a camera looking from `back` with up `up`: the directions along which a point's reach
+/// past each side of the frustum grows (right, left, top, bottom), as `tan·z ± x` and
+/// `tan·z ± y` in the camera's frame.
+fn reach_axes(up: DVec3, back: DVec3, tan_x: f64, tan_y: f64) -> [DVec3; 4] {
+    let right = up.cross(back);
+    [
+        back * tan_x + right,
+        back * tan_x - right,
+        back * tan_y + up,
+        back * tan_y - up,
+    ]
+}
+
 /// Two unit coordinate axes perpendicular to the coordinate axis `up`, right-handed with it
 /// (for +Y: +Z then +X).
 fn horizontal_axes(up: DVec3) -> (DVec3, DVec3) {
@@ -328,6 +413,48 @@ mod tests {
         let top = picture_point(&camera, bounds.centre() + DVec3::Y, 4.0 / 3.0);
         let mid = picture_point(&camera, bounds.centre(), 4.0 / 3.0);
         assert!(top.y < mid.y, "+Y should be drawn above the centre");
+    }
+
+    /// §14's camera of one pose: framed on the figure's points (here a cloud 6 wide, 16
+    /// tall, 2 deep) it spans the picture but for the margin on its longer axis, every point
+    /// in view, face on; framed on the few extreme points it is the same camera.
+    #[test]
+    fn framing_on_points_fills_the_picture_and_needs_only_the_extreme_points() {
+        let points: Vec<DVec3> = (0..2000)
+            .map(|k| {
+                let (t, u) = (f64::from(k) * 0.37, f64::from(k) * 0.011);
+                DVec3::new(3.0 * t.cos() * u.sin(), 8.0 * u.cos(), t.sin() * u.sin())
+            })
+            .collect();
+        let aspect = 4.0 / 3.0;
+        let camera = Camera::framing_points(std::slice::from_ref(&points), DVec3::Y, aspect);
+        let seen = Bounds::of(points.iter().map(|&p| picture_point(&camera, p, aspect)));
+        assert!(
+            seen.min.x >= -1.0 && seen.max.x <= 1.0 && seen.min.y >= -1.0 && seen.max.y <= 1.0,
+            "every point is in view, the picture spans {seen:?}"
+        );
+        let span = (seen.size().x.max(seen.size().y)) * 0.5;
+        assert!(
+            (span - 1.0 / MARGIN).abs() < 1e-9,
+            "the cloud spans {span} of the picture on its longer axis, 1/{MARGIN} expected"
+        );
+        let forward = camera.orientation * -DVec3::Z;
+        assert!(
+            forward.dot(DVec3::Z).abs() > 0.999,
+            "the cloud is seen face on (its width of 6, not its depth of 2), looking along \
+             {forward}"
+        );
+        let extremes = Camera::extreme_points(&points, DVec3::Y, aspect);
+        assert!(
+            extremes.len() <= 4 * 16,
+            "4 points a side, got {}",
+            extremes.len()
+        );
+        let few = Camera::framing_points(&[extremes], DVec3::Y, aspect);
+        assert!(
+            (few.eye - camera.eye).length() < 1e-9 && few.orientation == camera.orientation,
+            "framed on the extreme points: {few:?}, on all: {camera:?}"
+        );
     }
 
     #[test]

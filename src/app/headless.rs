@@ -1,12 +1,16 @@
-//! `--render FILE.png` (SPEC §9): the figure drawn offscreen with the initial camera of §6,
-//! for the rest pose, one frame or a range of frames, each written as a PNG atomically; with
-//! `--show` coloured by a bone's weights (and a colour bar) or by visibility (§11).
+//! `--render FILE.png` (spec §9): the figure drawn offscreen, for the rest pose, one frame or
+//! a range of frames, each written as a PNG atomically, with the initial camera of §6 or one
+//! framed on the poses drawn (`--camera pose`, §14); with `--show` coloured by a bone's
+//! weights (and a colour bar) or by visibility (§11).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use glam::DVec3;
+use rayon::prelude::*;
+
 use crate::app::camera::{figure_up, Camera};
-use crate::app::cli::{Config, FrameSelection, RENDER_SAMPLES};
+use crate::app::cli::{CameraChoice, Config, FrameSelection, RENDER_SAMPLES};
 use crate::app::colour_bar::ColourBar;
 use crate::app::colouring::{resolve_bone, vertex_colours, viridis, View};
 use crate::app::pose::Poser;
@@ -65,14 +69,42 @@ pub fn push_constants(camera: &Camera, size: (u32, u32), mode: DrawMode) -> Push
 
 /// The initial camera of §6 for a picture of `size`.
 pub fn initial_camera(scene: &Scene, poser: &Poser, size: (u32, u32)) -> Camera {
+    Camera::framing(&poser.pose_bounds(), scene_up(scene), aspect(size))
+}
+
+/// The camera of `--camera` for the pictures of `frames`: the initial camera of §6, or the
+/// one §6's rules give for those poses alone (§14), fitted to their points (their extreme
+/// points, so that a long sequence of a large mesh keeps only a few of each), the same camera
+/// for every picture.
+fn pictures_camera(
+    config: &Config,
+    scene: &Scene,
+    poser: &Poser,
+    frames: &[Option<usize>],
+) -> Camera {
+    if config.camera == CameraChoice::Motion {
+        return initial_camera(scene, poser, config.size);
+    }
+    let (up, aspect) = (scene_up(scene), aspect(config.size));
+    let extremes: Vec<Vec<DVec3>> = frames
+        .par_iter()
+        .map(|&frame| Camera::extreme_points(&poser.points_at(config.skin, frame), up, aspect))
+        .collect();
+    Camera::framing_points(&extremes, up, aspect)
+}
+
+/// The figure's up in the rest pose (§6).
+fn scene_up(scene: &Scene) -> DVec3 {
     let names: Vec<&str> = scene.bvh.nodes.iter().map(|n| n.name.as_str()).collect();
-    let up = figure_up(
+    figure_up(
         &scene.mesh.positions,
         &scene.skeleton.rest_positions(),
         &names,
-    );
-    let aspect = f64::from(size.0) / f64::from(size.1);
-    Camera::framing(&poser.pose_bounds(), up, aspect)
+    )
+}
+
+fn aspect(size: (u32, u32)) -> f64 {
+    f64::from(size.0) / f64::from(size.1)
 }
 
 /// The view `--show` and `--bone` ask for (bone 1 when `--bone` is not given).
@@ -120,7 +152,7 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
     }
     let view = first_view(config, scene)?;
     let poser = Poser::new(scene);
-    let camera = initial_camera(scene, &poser, config.size);
+    let camera = pictures_camera(config, scene, &poser, &frames);
     let push = push_constants(&camera, config.size, config.mode);
     let colour_bar = match view {
         View::Weights { .. } => ColourBar::layout(config.size),

@@ -1,10 +1,10 @@
 //! The per-frame vertex data the renderer draws (§6): the skinned mesh followed by the two
 //! endpoints of every bone, for the rest pose or one motion frame; and the box of the skinned
-//! mesh over the whole motion, which the initial camera frames.
+//! mesh over the whole motion or over the frames drawn, which the cameras of §6 and §14 frame.
 
 use std::borrow::Cow;
 
-use glam::DMat4;
+use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
 use crate::app::camera::Bounds;
@@ -69,27 +69,28 @@ impl<'a> Poser<'a> {
     /// The box of the linearly skinned mesh (f64) and the bones in the rest pose and in
     /// every motion frame, in that order: what §6's initial camera must keep in view.
     pub fn pose_bounds(&self) -> Vec<Bounds> {
-        let scene = self.scene;
         let frames: Vec<Option<usize>> = std::iter::once(None)
-            .chain((0..scene.bvh.frame_count).map(Some))
+            .chain((0..self.scene.bvh.frame_count).map(Some))
             .collect();
         frames
             .par_iter()
-            .map(|&frame| {
-                let world = self.world(frame);
-                let nodes = Bounds::of(world.iter().map(|m| m.w_axis.truncate()));
-                let mesh = match frame {
-                    None => Bounds::of(scene.mesh.positions.iter().copied()),
-                    Some(_) => {
-                        let transforms = scene.skeleton.bone_transforms(&world);
-                        Bounds::of(
-                            self.skinning
-                                .skin_positions_f64(SkinMethod::Linear, &transforms),
-                        )
-                    }
-                };
-                mesh.union(nodes)
-            })
+            .map(|&frame| Bounds::of(self.points_at(SkinMethod::Linear, frame)))
             .collect()
+    }
+
+    /// The mesh skinned by `method` (f64) at `frame` (`None`: the rest pose, the mesh as
+    /// read), then the skeleton's nodes: the points a camera keeps in view.
+    pub fn points_at(&self, method: SkinMethod, frame: Option<usize>) -> Vec<DVec3> {
+        let scene = self.scene;
+        let world = self.world(frame);
+        let mut points = match frame {
+            None => scene.mesh.positions.clone(),
+            Some(_) => {
+                let transforms = scene.skeleton.bone_transforms(&world);
+                self.skinning.skin_positions_f64(method, &transforms)
+            }
+        };
+        points.extend(world.iter().map(|m| m.w_axis.truncate()));
+        points
     }
 }
