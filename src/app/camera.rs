@@ -132,7 +132,7 @@ impl Camera {
     pub fn framing(poses: &[Bounds], up: DVec3, aspect: f64) -> Camera {
         let bounds = poses.iter().copied().fold(Bounds::EMPTY, Bounds::union);
         let corners: Vec<DVec3> = poses.iter().flat_map(|p| p.corners()).collect();
-        best_side(up, |back| {
+        best_side(up, EXACT_TIE, |back| {
             let camera = Camera::fitted(&bounds, &corners, up, back, aspect);
             let smallest = poses
                 .iter()
@@ -151,7 +151,7 @@ impl Camera {
     pub fn framing_points(poses: &[Vec<DVec3>], up: DVec3, aspect: f64) -> Camera {
         let points = poses.concat();
         let bounds = Bounds::of(points.iter().copied());
-        best_side(up, |back| {
+        best_side(up, NEAR_TIE, |back| {
             let camera = Camera::fitted(&bounds, &points, up, back, aspect);
             let smallest = poses
                 .iter()
@@ -317,14 +317,23 @@ impl Camera {
     }
 }
 
+/// How much larger a later side must show the figure to be chosen over an earlier one, for
+/// the initial camera: only a mirror-image tie (equal but for rounding) keeps the first.
+const EXACT_TIE: f64 = 1e-6;
+/// The same for the camera of a pose, measured by area: the front and the back of a figure,
+/// or two nearby sides, differ only by perspective, so a side must show it 5% larger to win,
+/// and near ties go to the earlier side (the coordinate axes first, +Z first, the side a BVH
+/// figure conventionally faces).
+const NEAR_TIE: f64 = 0.05;
+
 /// Of the cameras `camera_from` gives for each candidate side, with how large it shows the
-/// figure, the one that shows it largest: strictly larger by a relative margin, so that a
-/// mirror-image tie keeps the first side.
-fn best_side(up: DVec3, camera_from: impl Fn(DVec3) -> (f64, Camera)) -> Camera {
+/// figure, the one that shows it largest: larger by the relative margin `tie` than every
+/// side before it.
+fn best_side(up: DVec3, tie: f64, camera_from: impl Fn(DVec3) -> (f64, Camera)) -> Camera {
     let mut best: Option<(f64, Camera)> = None;
     for back in candidate_sides(up) {
         let (size, camera) = camera_from(back);
-        if best.as_ref().is_none_or(|(s, _)| size > *s * (1.0 + 1e-6)) {
+        if best.as_ref().is_none_or(|(s, _)| size > *s * (1.0 + tie)) {
             best = Some((size, camera));
         }
     }
