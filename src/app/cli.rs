@@ -16,7 +16,7 @@ use clap::{Arg, ArgGroup, ArgMatches, Command, CommandFactory, FromArgMatches, P
 
 use crate::app::colouring::{BoneChoice, Show};
 use crate::error::Error;
-use crate::io::gltf::GltfForm;
+use crate::export::gltf::GltfForm;
 use crate::render::{DrawMode, SAMPLE_COUNTS};
 use crate::skinning::SkinMethod;
 

@@ -16,11 +16,13 @@ use crate::app::colouring::{resolve_bone, vertex_colours, viridis, View};
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
-use crate::io::outputs::write_atomically;
+use crate::export::outputs::write_atomically;
 use crate::model::motion::Bvh;
 use crate::render::core::validation_error_reported;
+use crate::render::figure::Geometry;
 use crate::render::offscreen::HeadlessRenderer;
-use crate::render::pipelines::PushConstants;
+use crate::render::pass::DrawParams;
+use crate::render::shader_interface::PushConstants;
 use crate::render::DrawMode;
 
 /// Exit status when `--validate` saw a validation error (§9).
@@ -64,6 +66,16 @@ pub fn push_constants(camera: &Camera, size: (u32, u32), mode: DrawMode) -> Push
             DrawMode::Solid => grey(0.88),
             DrawMode::Wire => grey(1.0),
         },
+    }
+}
+
+/// What the renderer draws of `scene`: its mesh vertices and bones, its triangles and edges.
+pub fn geometry(scene: &Scene) -> Geometry<'_> {
+    Geometry {
+        vertex_count: scene.mesh.positions.len(),
+        bone_count: scene.skeleton.bones.len(),
+        triangles: &scene.triangles,
+        edges: &scene.edges,
     }
 }
 
@@ -120,8 +132,9 @@ pub fn first_bone(config: &Config, scene: &Scene) -> Result<usize> {
     }
 }
 
-/// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing).
-pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
+/// Encodes RGBA rows as an RGB PNG (the background is opaque black, alpha carries nothing)
+/// for the picture file `file`, which a failure names.
+pub fn encode_png(rgba: &[u8], size: (u32, u32), file: &Path) -> Result<Vec<u8>> {
     let rgb: Vec<u8> = rgba
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
@@ -135,7 +148,7 @@ pub fn encode_png(rgba: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
         writer.write_image_data(&rgb)?;
         writer.finish()
     })();
-    encoded.map_err(|e| Error::Usage(format!("encoding a PNG failed: {e}")))?;
+    encoded.map_err(|e| Error::output(file, format!("encoding the PNG failed: {e}")))?;
     Ok(bytes)
 }
 
@@ -153,32 +166,30 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
     let view = first_view(config, scene)?;
     let poser = Poser::new(scene);
     let camera = pictures_camera(config, scene, &poser, &frames);
-    let push = push_constants(&camera, config.size, config.mode);
+    let params = DrawParams {
+        mode: config.mode,
+        push: push_constants(&camera, config.size, config.mode),
+        highlight: view.highlight(),
+    };
     let colour_bar = match view {
         View::Weights { .. } => ColourBar::layout(config.size),
         View::Figure | View::Visibility => None,
     };
     {
-        let mut renderer = HeadlessRenderer::new(
-            config.validate,
-            config.size,
-            config.samples.unwrap_or(RENDER_SAMPLES),
-            scene.mesh.positions.len(),
-            scene.skeleton.bones.len(),
-            &scene.triangles,
-            &scene.edges,
-        )?;
+        let samples = config.samples.unwrap_or(RENDER_SAMPLES);
+        let mut renderer =
+            HeadlessRenderer::new(config.validate, config.size, samples, &geometry(scene))?;
         if view != View::Figure {
-            renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view));
+            renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view))?;
         }
         for frame in frames {
-            poser.pose_into(config.skin, frame, renderer.vertices_mut());
-            let mut rgba = renderer.render(config.mode, &push, view.highlight())?;
+            let mut rgba =
+                renderer.render(&params, |out| poser.pose_into(config.skin, frame, out))?;
             if let Some(bar) = colour_bar {
                 bar.draw(&mut rgba, config.size, viridis);
             }
             let path = picture_path(pattern, frame);
-            write_atomically(&path, &encode_png(&rgba, config.size)?)?;
+            write_atomically(&path, &encode_png(&rgba, config.size, &path)?)?;
             if !config.quiet {
                 println!("{}", path.display());
             }
