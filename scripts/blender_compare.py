@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed against what a user would pick instead (issue 9): Blender's automatic weights (bone
+"""Speed against what a user would pick instead: Blender's automatic weights (bone
 heat, `parent_set(type='ARMATURE_AUTO')`) against personviewer's whole `--write` on the same
 meshes, timed side by side in one run, interleaved, several repetitions.
 

@@ -1,4 +1,4 @@
-//! The default figure (issue 2, SPEC §10): the committed `assets/figure.obj` and
+//! The default figure (SPEC §10): the committed `assets/figure.obj` and
 //! `assets/figure.bvh` are what `personviewer::figure::generate` makes; the mesh is one closed,
 //! outward-oriented surface with unit normals around a humanoid skeleton; it rigs cleanly; and
 //! the motion bends and twists the limbs and loops.

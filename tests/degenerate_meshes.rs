@@ -1,4 +1,4 @@
-//! Degenerate but valid meshes rig without NaN or infinity in W (issue 5, SPEC §4): zero-area
+//! Degenerate but valid meshes rig without NaN or infinity in W (SPEC §4): zero-area
 //! triangles, duplicate vertices, vertices used by no face, a vertex exactly on a bone (h = ∞,
 //! W row = C row), a vertex on a joint (a tie of two bones), a zero-length bone, and a piece
 //! of the mesh from which no bone is visible (the §4 fallback). A skeleton without bones is

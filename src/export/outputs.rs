@@ -214,8 +214,8 @@ type RowWriter<'a> = &'a (dyn Fn(usize, &mut String) + Sync);
 
 /// Rows formatted per chunk on all cores, written in order: the text of a million-vertex
 /// W.out (~700 MB) never has to be in memory at once. A batch of chunks is written while the
-/// next one is formatted (the writes of W.out at 137 000 vertices, 78 MB, no longer leave a
-/// core idle), and the two batches' buffers take turns, so the pages they touch are reused.
+/// next one is formatted (so the writes of W.out at 137 000 vertices, 78 MB, leave no core
+/// idle), and the two batches' buffers take turns, so the pages they touch are reused.
 fn write_rows(file: &mut std::fs::File, count: usize, row: RowWriter) -> std::io::Result<()> {
     // Small enough that person-small's W.out (3561 rows, the longest file by far) is 14
     // pieces for the two cores to share while the other files are laid out: with 2048 rows

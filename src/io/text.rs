@@ -43,7 +43,7 @@ pub fn read_text_file(path: &Path) -> Result<String> {
     loop {
         let start = bytes.len();
         // `read_to_end` reads straight into the spare capacity: no zeros written first (a
-        // last 1 MiB piece of zeros for the read that finds the end used to be most of the
+        // last 1 MiB piece of zeros for the read that finds the end would be most of the
         // page faults of reading a small file).
         let got = (&mut reader)
             .take(READ_CHUNK_BYTES as u64)

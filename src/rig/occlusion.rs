@@ -7,7 +7,7 @@
 //! boxes) makes a query cost about log F instead of F. We wrote our own rather than take a crate: the
 //! hit rule is exact and peculiar (closed triangle, open segment, triangles that contain the
 //! query vertex skipped, parallel segments never hit), the queries are segments rather than
-//! rays, and everything must be f64 — the ray-tracing crates we looked at are f32 or rays.
+//! rays, and everything must be f64 — general ray-tracing crates trace f32 rays.
 //!
 //! Exact, in three parts:
 //! - Each triangle test is a floating-point filter ([`filter`]) that computes the five
