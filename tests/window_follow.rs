@@ -84,7 +84,7 @@ fn spread(values: &[f64]) -> (f64, f64) {
 fn f_keeps_the_figure_in_the_middle_at_one_size_and_s_returns_to_the_fixed_camera() {
     let dir = scratch_dir("window-follow");
     let motion = circling_motion(&dir);
-    let display = Display::start(500);
+    let display = Display::start();
     let viewer = Viewer::start(&display, &[FIGURE_MESH, &motion, "--fps", "60"]);
     let start = viewer.settled();
 
@@ -198,7 +198,7 @@ fn f_keeps_the_figure_in_the_middle_at_one_size_and_s_returns_to_the_fixed_camer
 fn f_brings_a_figure_on_a_diagonal_path_into_the_middle_of_the_picture() {
     let dir = scratch_dir("window-follow-diagonal");
     let motion = moved_motion(&dir, "diagonal.bvh", |t| (60.0 * t, -30.0 * t));
-    let display = Display::start(600);
+    let display = Display::start();
     let viewer = Viewer::start(&display, &[FIGURE_MESH, &motion]);
     let fixed = viewer.settled();
     viewer.key("f", 1);

@@ -16,7 +16,7 @@ use xvfb::{Display, Viewer};
 
 #[test]
 fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
-    let display = Display::start(500);
+    let display = Display::start();
     let corpus = Path::new(CORPUS);
 
     // Into a folder: ok.glb, listed on stdout, valid.

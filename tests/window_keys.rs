@@ -70,11 +70,11 @@ fn top_column(picture: &Picture, what: &str) -> f64 {
     sum / count
 }
 
-/// Starts an X server (display numbers from `first`) and the viewer on the default figure
+/// Starts an X server and the viewer on the default figure
 /// with `extra` arguments, waits for the first picture, runs `check` with the viewer and that
 /// picture, then quits with `q`, asserting exit status 0 and no validation message.
-fn with_viewer(first: u32, extra: &[&str], check: impl FnOnce(&Display, &mut Viewer, &Picture)) {
-    let display = Display::start(first);
+fn with_viewer(extra: &[&str], check: impl FnOnce(&Display, &mut Viewer, &Picture)) {
+    let display = Display::start();
     let mut args = vec![FIGURE_MESH, FIGURE_MOTION];
     args.extend_from_slice(extra);
     let mut viewer = Viewer::start(&display, &args);
@@ -95,7 +95,7 @@ fn stop_and_expect_the_first_picture(viewer: &Viewer, rest: &Picture, after: &st
 
 #[test]
 fn p_plays_the_motion_by_the_clock_and_capital_p_pauses_it() {
-    with_viewer(200, &[], |_, viewer, rest| {
+    with_viewer(&[], |_, viewer, rest| {
         let title = viewer.title();
         for part in ["rest pose", "stopped", "linear", "wire"] {
             assert!(
@@ -156,7 +156,7 @@ fn p_plays_the_motion_by_the_clock_and_capital_p_pauses_it() {
 
 #[test]
 fn s_stops_and_shows_the_rest_pose_with_the_initial_camera() {
-    with_viewer(210, &[], |_, viewer, rest| {
+    with_viewer(&[], |_, viewer, rest| {
         viewer.key("p", 1);
         wait_for("p to leave the rest pose", || {
             (viewer.screenshot() != *rest).then_some(())
@@ -174,7 +174,7 @@ fn s_stops_and_shows_the_rest_pose_with_the_initial_camera() {
 
 #[test]
 fn the_viewer_starts_in_the_wire_frame_and_l_keys_switch_solid_and_wire() {
-    with_viewer(220, &[], |_, viewer, rest| {
+    with_viewer(&[], |_, viewer, rest| {
         // §6: white lines on black; with one sample (the viewer's default) nothing else.
         for p in rest.rgb.chunks_exact(3) {
             assert!(
@@ -204,7 +204,7 @@ fn the_viewer_starts_in_the_wire_frame_and_l_keys_switch_solid_and_wire() {
 
 #[test]
 fn m_turns_multisampling_on_and_off() {
-    with_viewer(230, &[], |_, viewer, rest| {
+    with_viewer(&[], |_, viewer, rest| {
         assert_eq!(
             partly_covered(rest),
             0,
@@ -233,7 +233,7 @@ fn m_turns_multisampling_on_and_off() {
 
 #[test]
 fn b_capital_b_and_capital_d_select_the_skinning_as_typed_characters() {
-    with_viewer(240, &[], |_, viewer, _| {
+    with_viewer(&[], |_, viewer, _| {
         for (key, name) in [("B", "spherical"), ("D", "dq"), ("b", "linear")] {
             viewer.key(key, 1);
             viewer.title_with(name);
@@ -272,7 +272,7 @@ fn wait_for_picture(
 
 #[test]
 fn camera_keys_move_and_turn_the_camera_in_its_own_frame() {
-    with_viewer(250, &[], |_, viewer, rest| {
+    with_viewer(&[], |_, viewer, rest| {
         let (x0, y0) = centre(rest, "rest");
         let (w0, h0) = extent(rest, "rest");
         // →: the camera moves +x, the figure left.
@@ -343,7 +343,7 @@ fn camera_keys_move_and_turn_the_camera_in_its_own_frame() {
 
 #[test]
 fn the_mouse_drag_orbits_and_the_wheel_zooms() {
-    with_viewer(260, &[], |display, viewer, rest| {
+    with_viewer(&[], |display, viewer, rest| {
         let window = viewer.window.clone();
         display.tool(
             "xdotool",
@@ -395,7 +395,7 @@ fn the_mouse_drag_orbits_and_the_wheel_zooms() {
 fn w_writes_and_lists_the_files_that_write_writes() {
     let out_dir = scratch_dir("window-keys-w");
     let out_text = out_dir.to_str().expect("UTF-8 scratch path");
-    with_viewer(270, &["--out-dir", out_text], |_, viewer, _| {
+    with_viewer(&["--out-dir", out_text], |_, viewer, _| {
         viewer.key("w", 1);
         let mut listed = Vec::new();
         wait_for("w to list seven files", || {
@@ -436,7 +436,7 @@ fn w_writes_and_lists_the_files_that_write_writes() {
 
 #[test]
 fn a_hidden_window_keeps_playing_and_draws_again_when_shown() {
-    with_viewer(280, &[], |display, viewer, _| {
+    with_viewer(&[], |display, viewer, _| {
         viewer.key("p", 1);
         let playing = viewer.title_with("playing");
         display.tool("xdotool", &["windowunmap", "--sync", &viewer.window]);
@@ -466,7 +466,7 @@ fn a_hidden_window_keeps_playing_and_draws_again_when_shown() {
 
 #[test]
 fn a_resized_window_keeps_the_whole_figure_its_shape_and_multisampling() {
-    with_viewer(290, &[], |display, viewer, rest| {
+    with_viewer(&[], |display, viewer, rest| {
         let (w0, h0) = extent(rest, "rest");
         // Multisampling on, so that its images are rebuilt with the swapchain.
         viewer.key("m", 1);

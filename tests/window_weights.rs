@@ -57,7 +57,7 @@ fn v_brackets_and_capital_v_change_the_picture_and_the_title_and_every_key_still
         scene.rig.fallback_vertices
     );
 
-    let display = Display::start(300);
+    let display = Display::start();
     let viewer = Viewer::start(&display, &[&mesh, FIGURE_MOTION]);
     let start = viewer.settled();
     assert_eq!(coloured(&start), 0, "the figure starts white on black");
@@ -172,7 +172,7 @@ fn v_brackets_and_capital_v_change_the_picture_and_the_title_and_every_key_still
 
 #[test]
 fn the_viewer_can_start_in_a_view_and_refuses_a_bad_bone_before_the_rig() {
-    let display = Display::start(400);
+    let display = Display::start();
     let viewer = Viewer::start(
         &display,
         &[

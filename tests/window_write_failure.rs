@@ -15,7 +15,7 @@ use xvfb::{Display, Viewer};
 
 #[test]
 fn w_into_a_missing_directory_names_the_file_and_the_viewer_keeps_running() {
-    let display = Display::start(700);
+    let display = Display::start();
     let mut viewer = Viewer::start_in(
         &display,
         Path::new(CORPUS),

@@ -7,9 +7,9 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::mpsc;
+use std::sync::{mpsc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::picture::{Picture, BINARY};
@@ -47,57 +47,57 @@ pub struct Display {
     pub name: String,
 }
 
+/// Held while a server starts: two servers of one test binary starting in the same instant
+/// can race for a display number so that the loser's retreat removes the winner's socket.
+static STARTING: Mutex<()> = Mutex::new(());
+
 impl Display {
-    /// Starts an X server on the first free display number from `first + (this process's id
-    /// mod 100)`: the window tests of one test binary run at once in threads, each with its own
-    /// `first`, and other test processes may be running beside them. A number is taken only
-    /// when the lock file Xvfb writes, `/tmp/.XN-lock`, holds this server's process id: a server
-    /// that lost the number to another one exits, and the next number is tried.
-    pub fn start(first: u32) -> Display {
+    /// Starts an X server on a display number Xvfb picks itself (`-displayfd`: it takes the
+    /// number's lock file itself, tries the next number when another server holds one, and
+    /// names the number once it listens), one server of this process at a time, and returns
+    /// it once a client (`xdpyinfo`) has connected to it; a server that no client reaches is
+    /// stopped and another one started.
+    pub fn start() -> Display {
         require_tool("Xvfb");
-        let mut number = first + std::process::id() % 100;
-        loop {
-            if let Some(display) = Display::try_start(number) {
+        require_tool("xdpyinfo");
+        let _one_at_a_time = STARTING.lock().unwrap_or_else(|e| e.into_inner());
+        for _ in 0..5 {
+            if let Some(display) = Display::try_start() {
                 return display;
             }
-            number += 1;
-            assert!(
-                number < first + 1000,
-                "no free X display number from {first} on"
-            );
         }
+        panic!("five Xvfb servers in a row took a display that no client could connect to");
     }
 
-    /// An Xvfb server on display `number`, or `None` when another server holds it.
-    fn try_start(number: u32) -> Option<Display> {
-        let lock = PathBuf::from(format!("/tmp/.X{number}-lock"));
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
-        if lock.exists() || socket.exists() {
-            return None;
-        }
-        let name = format!(":{number}");
+    fn try_start() -> Option<Display> {
         let mut server = Command::new("Xvfb")
-            .args([&name, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
+            .args(["-displayfd", "1", "-screen", "0", "1280x1024x24"])
+            .args(["-nolisten", "tcp"])
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb starts");
-        let pid = server.id().to_string();
-        let ours = wait_for(
-            &format!("Xvfb on {name} to take the display or give up"),
-            || {
-                if server.try_wait().expect("poll Xvfb").is_some() {
-                    return Some(false);
-                }
-                let owner = std::fs::read_to_string(&lock).unwrap_or_default();
-                (owner.trim() == pid && socket.exists()).then_some(true)
-            },
-        );
-        if !ours {
-            let _ = server.wait();
-            return None;
+        let stdout = server.stdout.take().expect("Xvfb's stdout is piped");
+        let number = lines_of(stdout).recv_timeout(PATIENCE);
+        let display = Display {
+            server,
+            name: format!(":{}", number.as_deref().unwrap_or("").trim()),
+        };
+        let number = number.ok()?;
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            let reached = Command::new("xdpyinfo")
+                .args(["-display", &format!(":{}", number.trim())])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|status| status.success());
+            if reached {
+                return Some(display);
+            }
+            std::thread::sleep(Duration::from_millis(50));
         }
-        Some(Display { server, name })
+        None
     }
 
     pub fn tool(&self, program: &str, args: &[&str]) -> std::process::Output {
@@ -119,7 +119,19 @@ impl Display {
 }
 
 impl Drop for Display {
+    /// Stops the server with SIGTERM, so that it removes its lock file and socket (SIGKILL
+    /// would leave both behind), and with SIGKILL if it is still there after a second.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.server.id().to_string()])
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(1) {
+            if let Ok(Some(_)) = self.server.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.server.kill();
         let _ = self.server.wait();
     }
