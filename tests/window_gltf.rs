@@ -16,7 +16,7 @@ use xvfb::{Display, Viewer};
 
 #[test]
 fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
-    let display = Display::start(500);
+    let display = Display::start();
     let corpus = Path::new(CORPUS);
 
     // Into a folder: ok.glb, listed on stdout, valid.
@@ -65,7 +65,7 @@ fn g_writes_mesh_glb_into_out_dir_and_a_failure_keeps_the_viewer_running() {
 /// ones), so that what the window shows is what an engine will show of the file.
 #[test]
 fn with_influences_the_title_says_so_and_g_writes_the_weights_played() {
-    let display = Display::start(800);
+    let display = Display::start();
     let corpus = Path::new(CORPUS);
     let out = TempDir::new("window-gltf-influences");
     let out_dir = out.0.to_string_lossy().into_owned();

@@ -17,7 +17,7 @@ use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::app::camera::Camera;
-use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
+use crate::app::cli::{Config, GLTF_INFLUENCES, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
 use crate::app::headless::{
@@ -33,7 +33,6 @@ use crate::render::pass::DrawParams;
 use crate::render::renderer::FrameTimings;
 use crate::render::window::{DrawOutcome, WindowRenderer};
 use crate::render::DrawMode;
-use crate::skinning::influences::DEFAULT_INFLUENCES;
 use crate::skinning::SkinMethod;
 
 /// §6: camera translation per arrow or i/I press, in scene units.
@@ -539,7 +538,7 @@ impl Viewer<'_> {
         let per_vertex = scene
             .played_influences
             .as_ref()
-            .map_or(DEFAULT_INFLUENCES, |r| r.per_vertex);
+            .map_or(usize::from(GLTF_INFLUENCES), |r| r.per_vertex);
         match write_figure(&file, scene, per_vertex, &config.mesh, &config.motion) {
             Ok(lines) => {
                 for line in lines {

@@ -54,10 +54,6 @@ use crate::rig::Rig;
 
 pub use difference::Difference;
 
-/// Joints a vertex in the glTF export when `--influences` is not given: the one set of 4 that
-/// every glTF reader must support (spec §12).
-pub const DEFAULT_INFLUENCES: usize = 4;
-
 /// The most joints a vertex `--influences` takes: two sets of 4.
 pub const MAX_INFLUENCES: usize = 8;
 
