@@ -31,8 +31,9 @@ fn apply(m: &Affine, v: DVec3) -> DVec3 {
 pub(super) struct JointMotion {
     joint_count: usize,
     frame_count: usize,
-    /// `M_j(t)` at `t * J + j`: the program's own (its first bone's `M_b`, spec §3).
-    matrices: Vec<Affine>,
+    /// `M_j(t)` at `t * J + j`: the program's own (its first bone's `M_b`, spec §3), its
+    /// columns x, y, z and the translation one after the other.
+    matrices: Vec<[f64; 12]>,
     /// The same about the centre, the centre's path taken off (module docs).
     centred: Vec<Affine>,
     centre: DVec3,
@@ -83,7 +84,17 @@ impl JointMotion {
         JointMotion {
             joint_count: joints.count(),
             frame_count: bvh.frame_count,
-            matrices: matrices.concat(),
+            matrices: matrices
+                .iter()
+                .flatten()
+                .map(|m| {
+                    let mut flat = [0.0; 12];
+                    for (k, column) in m.iter().enumerate() {
+                        flat[3 * k..3 * k + 3].copy_from_slice(&column.to_array());
+                    }
+                    flat
+                })
+                .collect(),
             centred: centred.concat(),
             centre,
         }
@@ -96,14 +107,15 @@ impl JointMotion {
     /// `Σ_j x_j M_j(t) v` for the (joint, x) of `blend`.
     pub(super) fn carry_blend(&self, t: usize, blend: &[(u32, f64)], v: DVec3) -> DVec3 {
         let frame = &self.matrices[t * self.joint_count..(t + 1) * self.joint_count];
-        let mut m = [DVec3::ZERO; 4];
+        // The 12 numbers of each matrix in one flat array, so that the sum is vectorised.
+        let mut m = [0.0; 12];
         for &(j, x) in blend {
-            let joint = &frame[j as usize];
-            for (column, &c) in m.iter_mut().zip(joint) {
-                *column += c * x;
+            for (sum, &c) in m.iter_mut().zip(&frame[j as usize]) {
+                *sum += c * x;
             }
         }
-        apply(&m, v)
+        let column = |k: usize| DVec3::new(m[3 * k], m[3 * k + 1], m[3 * k + 2]);
+        column(0) * v.x + column(1) * v.y + column(2) * v.z + column(3)
     }
 
     /// Joint `j`'s centred transform at frame `t` applied to `centred` (a rest position about
