@@ -154,7 +154,9 @@ impl Moments {
         }
         // All the sums at once as one product: X's column 4j + r holds column r of joint j's
         // centred matrix at every frame (x, y, z after one another), so (XᵀX) at (4j + r,
-        // 4k + c) is Σ_t M_j[r]·M_k[c].
+        // 4k + c) is Σ_t M_j[r]·M_k[c]. On one thread: faer's parallel product (or two halves
+        // on rayon's threads) made the parallel stages after it slower by more than it saved
+        // (person-small: 4 ms of the reduction's 17 in the program).
         let frames = motion.frame_count;
         let x = faer::Mat::<f64>::from_fn(3 * frames, 4 * n, |row, column| {
             let (t, axis, j, r) = (row / 3, row % 3, column / 4, column % 4);
@@ -167,7 +169,7 @@ impl Moments {
             x.transpose(),
             x.as_ref(),
             1.0,
-            faer::Par::rayon(0),
+            faer::Par::Seq,
         );
         let pairs = (0..n)
             .flat_map(|j| (j..n).map(move |k| (j, k)))
