@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::Joints;
 use crate::model::motion::Bvh;
-use crate::model::skeleton::Skeleton;
+use crate::model::skeleton::{world_transforms, Skeleton};
 
 /// Joint counts up to this get the table of pair sums (32 896 pairs); a larger skeleton's
 /// vertices sum their Gram matrices over the frames themselves.
@@ -58,12 +58,13 @@ impl JointMotion {
         let frames: Vec<(Vec<Affine>, Vec<Affine>)> = (0..bvh.frame_count)
             .into_par_iter()
             .map(|f| {
-                let bones = skeleton.bone_transforms_at(bvh, Some(f));
+                // M_b = G_p(t) · G_p(rest)⁻¹ (spec §3) for the joints p alone.
+                let world = world_transforms(bvh, Some(bvh.frame(f)));
                 let matrices: Vec<Affine> = joints
-                    .first_bone
+                    .nodes
                     .iter()
-                    .map(|&b| {
-                        let m = bones[b];
+                    .map(|&p| {
+                        let m = world[p] * skeleton.rest_world_inverse[p];
                         [
                             m.x_axis.truncate(),
                             m.y_axis.truncate(),
