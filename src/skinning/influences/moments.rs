@@ -159,16 +159,30 @@ impl Moments {
         // on rayon's threads) made the parallel stages after it slower by more than it saved
         // (person-small: 4 ms of the reduction's 17 in the program).
         let frames = motion.frame_count;
-        let x = faer::Mat::<f64>::from_fn(3 * frames, 4 * n, |row, column| {
-            let (t, axis, j, r) = (row / 3, row % 3, column / 4, column % 4);
-            motion.centred_at(t, j as u32)[r][axis]
-        });
+        let mut x = faer::Mat::<f64>::zeros(3 * frames, 4 * n);
+        for j in 0..n {
+            for r in 0..4 {
+                let column = x
+                    .col_mut(4 * j + r)
+                    .try_as_col_major_mut()
+                    .expect("contiguous");
+                let column = column.as_slice_mut();
+                for t in 0..frames {
+                    let m = motion.centred_at(t, j as u32)[r];
+                    column[3 * t..3 * t + 3].copy_from_slice(&m.to_array());
+                }
+            }
+        }
+        // XᵀX is symmetric: its upper triangle is all the pairs j ≤ k need.
         let mut product = faer::Mat::<f64>::zeros(4 * n, 4 * n);
-        faer::linalg::matmul::matmul(
+        faer::linalg::matmul::triangular::matmul(
             product.as_mut(),
+            faer::linalg::matmul::triangular::BlockStructure::TriangularUpper,
             faer::Accum::Replace,
             x.transpose(),
+            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
             x.as_ref(),
+            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
             1.0,
             faer::Par::Seq,
         );
@@ -176,7 +190,10 @@ impl Moments {
             .flat_map(|j| (j..n).map(move |k| (j, k)))
             .map(|(j, k)| {
                 ENTRIES.map(|(r, c)| {
-                    let p = |r: usize, c: usize| product[(4 * j + r, 4 * k + c)];
+                    let p = |r: usize, c: usize| {
+                        let (a, b) = (4 * j + r, 4 * k + c);
+                        product[(a.min(b), a.max(b))]
+                    };
                     if r == c {
                         p(r, r)
                     } else {
