@@ -72,7 +72,11 @@ impl Display {
     fn try_start() -> Option<Display> {
         let mut server = Command::new("Xvfb")
             .args(["-displayfd", "1", "-screen", "0", "1280x1024x24"])
-            .args(["-nolisten", "tcp"])
+            // Without -noreset the server resets when its last client leaves, and a test that
+            // starts a second viewer after the first quit can find it resetting. Keys repeat
+            // only after 30 s held: on a loaded machine xdotool's release can come later than
+            // the usual 660 ms, and one press would then act twice.
+            .args(["-nolisten", "tcp", "-noreset", "-ardelay", "30000"])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
