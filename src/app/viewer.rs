@@ -17,12 +17,13 @@ use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::app::camera::Camera;
-use crate::app::cli::{Config, RENDER_SAMPLES, VIEWER_SAMPLES};
+use crate::app::cli::{Config, GLTF_INFLUENCES, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
 use crate::app::headless::{
     first_bone, geometry, initial_camera, push_constants, VALIDATION_FAILED,
 };
+use crate::app::influences::write_figure;
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -331,8 +332,13 @@ impl Viewer<'_> {
             View::Visibility => format!(" — {}", self.visibility.describe()),
         };
         let follow = if self.following { " — follow" } else { "" };
+        // §12: reduced weights are said, so that the picture is not taken for the full rig's.
+        let influences = scene
+            .played_influences
+            .as_ref()
+            .map_or(String::new(), |r| format!(" — {} influences", r.per_vertex));
         window.set_title(&format!(
-            "personviewer — {frame} — {state} — {} — {}{antialiasing}{view}{follow} — {time}",
+            "personviewer — {frame} — {state} — {}{influences} — {}{antialiasing}{view}{follow} — {time}",
             self.skin.name(),
             self.mode.name()
         ));
@@ -529,11 +535,14 @@ impl Viewer<'_> {
     fn write_gltf(&self) {
         let (config, scene) = (self.config, self.scene);
         let file = crate::export::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
-        match crate::export::gltf::write_gltf(&file, &scene.figure(), &config.mesh, &config.motion)
-        {
-            Ok(paths) => {
-                for path in paths {
-                    println!("{}", path.display());
+        let per_vertex = scene
+            .played_influences
+            .as_ref()
+            .map_or(usize::from(GLTF_INFLUENCES), |r| r.per_vertex);
+        match write_figure(&file, scene, per_vertex, &config.mesh, &config.motion) {
+            Ok(lines) => {
+                for line in lines {
+                    println!("{line}");
                 }
             }
             Err(e) => eprintln!("personviewer: {e}"),

@@ -48,7 +48,11 @@ pub fn mesh_primitive(
             buffer.push(&texcoords, 2, Some(ARRAY_BUFFER), false),
         );
     }
-    let weights = joint_weights(figure, joints);
+    debug_assert_eq!(
+        figure.influences.joints.nodes, joints.nodes,
+        "the reduction numbers the joints as the skin does"
+    );
+    let weights = joint_weights(figure.influences);
     push_joint_sets(
         &weights,
         joints,

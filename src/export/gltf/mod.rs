@@ -9,8 +9,9 @@
 //! - Mesh (`mesh.rs`): one primitive, the triangles of §4, positions and rest normals in f32,
 //!   `TEXCOORD_0` only when every vertex has exactly one texture coordinate.
 //! - Skin (`skin.rs`): the joints are the nodes at the parent end of a bone, the weights of a
-//!   joint's bones added up; each vertex keeps at most [`MAX_JOINTS_PER_VERTEX`] joints
-//!   ([`joint_weights`]).
+//!   joint's bones added up; each vertex keeps the joints and weights of
+//!   [`RiggedFigure::influences`] (chosen by `skinning::influences` to reproduce the full
+//!   weights' skinning), in sets of four ([`joint_weights`]).
 //! - Animation (`animation.rs`): one, keys at `k × Frame Time` from §3's local transforms.
 //!
 //! Below them: the JSON objects (`json.rs`), the binary buffer and its accessors (`buffer.rs`),
@@ -22,6 +23,7 @@ use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
 use crate::rig::Rig;
+use crate::skinning::influences::Reduced;
 
 mod animation;
 mod buffer;
@@ -36,9 +38,7 @@ pub use container::GltfAsset;
 pub use document::Limit;
 pub use document::{build_gltf, node_names};
 pub use file::{viewer_gltf_path, write_gltf, GltfForm};
-pub use skin::{
-    joint_weights, JointWeights, Joints, JOINT_WEIGHT_PRUNE_TOTAL, MAX_JOINTS_PER_VERTEX,
-};
+pub use skin::{joint_weights, JointWeights, Joints};
 
 /// What the export reads: the model as read, its rig, and what was derived from them once for
 /// drawing (the rest normals, the fan triangles of §4).
@@ -52,4 +52,7 @@ pub struct RiggedFigure<'a> {
     pub rest_normals: &'a [DVec3],
     /// Fan-triangulated faces (0-based vertex indices).
     pub triangles: &'a [[u32; 3]],
+    /// The joints and weights each vertex keeps (spec §12: chosen to reproduce linear blend
+    /// skinning with the full weights over the motion).
+    pub influences: &'a Reduced,
 }

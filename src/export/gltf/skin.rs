@@ -4,8 +4,8 @@
 //! Bone b (p → c) moves rigidly with p (§3), so its weight goes to joint p and the weights of
 //! bones sharing a parent add up. glTF's joint matrix `G_p(t) · IBM_p` with
 //! `IBM_p = G_p(rest)⁻¹` is then exactly §3's `M_b(t)`, and glTF's skinning is §7's linear
-//! blend. The choice of each vertex's joints is [`joint_weights`]; writing them is
-//! [`push_joint_sets`].
+//! blend. Each vertex's joints and weights come chosen (`skinning::influences`, spec §12);
+//! [`joint_weights`] lays them out in sets of four and [`push_joint_sets`] writes them.
 
 use std::collections::BTreeMap;
 
@@ -14,18 +14,7 @@ use rayon::prelude::*;
 use super::buffer::BufferBuilder;
 use super::json::ARRAY_BUFFER;
 use super::{Limit, RiggedFigure};
-
-/// A vertex keeps at most this many joints (SPEC §12): sets of four, `JOINTS_0`/`WEIGHTS_0`,
-/// then `JOINTS_1`/`WEIGHTS_1` when any vertex needs more than four. Blender reads every set
-/// (scripts/blender_gltf_check.py; with 12 it reads `JOINTS_2` as well); some engines read only
-/// the first (three.js's loader, for one). On person-tiny eight is not enough for §12's 1e-3
-/// of the height (docs/gltf.md): twelve would be.
-pub const MAX_JOINTS_PER_VERTEX: usize = 8;
-
-/// A vertex drops its smallest joint weights as long as together they sum to at most this,
-/// then is renormalised (SPEC §12). Heat-diffusion weights never reach zero, and a joint that
-/// carries 1e-5 of a vertex only costs a slot.
-pub const JOINT_WEIGHT_PRUNE_TOTAL: f64 = 1e-4;
+use crate::skinning::influences::Reduced;
 
 /// A vertex's joints and weights as the file stores them: `slots` per vertex (4 or 8), the
 /// heaviest first, unused slots joint 0 with weight 0; each vertex's f32 weights sum to 1 to
@@ -72,119 +61,29 @@ impl Joints {
     }
 }
 
-/// Each vertex's weights per joint (W summed over the bones of each joint), cut as §12 says:
-/// heaviest first, the smallest dropped while together they stay within
-/// [`JOINT_WEIGHT_PRUNE_TOTAL`], at most [`MAX_JOINTS_PER_VERTEX`] kept, renormalised to sum 1.
-/// Weights ≤ 0 are dropped first (glTF has no negative weights; the rig's are ≥ 0 but for
-/// rounding). The sum is made 1 in f32 as stored: the heaviest weight is 1 minus the others'
-/// f32 values. A vertex with no positive weight (not possible from the rig, whose rows sum to
-/// 1) goes with the parent joint of its closest bone.
-pub fn joint_weights(figure: &RiggedFigure, joints: &Joints) -> JointWeights {
-    const K: usize = MAX_JOINTS_PER_VERTEX;
-    // Vertices per task: W's columns are read a chunk at a time, and person-small's 3561
-    // vertices are four tasks for the two cores.
-    const CHUNK: usize = 1024;
-    let rig = &figure.rig;
-    let (v, b) = (rig.vertex_count, rig.bone_count);
-    let joint_count = joints.nodes.len();
-    let mut kept_joints = vec![[0u16; K]; v];
-    let mut kept_weights = vec![[0f32; K]; v];
-    let most = kept_joints
-        .par_chunks_mut(CHUNK)
-        .zip(kept_weights.par_chunks_mut(CHUNK))
+/// The reduced weights (`skinning::influences`) in the file's layout: sets of four slots a
+/// vertex, one set when no vertex uses more than four joints, else two; each vertex's used
+/// slots heaviest first, the others joint 0 with weight 0. The joints are numbered as
+/// [`Joints`] numbers them (both in node order).
+pub fn joint_weights(reduced: &Reduced) -> JointWeights {
+    let slots = if reduced.most_used() <= 4 { 4 } else { 8 };
+    let v = reduced.vertex_count();
+    let (mut joints, mut weights) = (vec![0u16; v * slots], vec![0f32; v * slots]);
+    joints
+        .par_chunks_mut(slots)
+        .zip(weights.par_chunks_mut(slots))
         .enumerate()
-        .map(|(chunk, (out_joints, out_weights))| {
-            let (first, len) = (chunk * CHUNK, out_joints.len());
-            // The chunk's joint sums, joint after joint: each bone's column of W (column-major)
-            // is added to its joint's row in one contiguous pass.
-            let mut sums = vec![0f64; joint_count * len];
-            for j in 0..b {
-                let column = &rig.weights[j * v + first..j * v + first + len];
-                let joint = usize::from(joints.of_bone[j]);
-                for (sum, &w) in sums[joint * len..(joint + 1) * len].iter_mut().zip(column) {
-                    *sum += w;
-                }
+        .for_each(|(i, (joints, weights))| {
+            for (slot, (joint, w)) in reduced.row(i).enumerate() {
+                joints[slot] = joint as u16;
+                weights[slot] = w;
             }
-            let mut row: Vec<(u16, f64)> = Vec::with_capacity(joint_count);
-            let mut most = 0;
-            for (k, (slot_joints, slot_weights)) in out_joints
-                .iter_mut()
-                .zip(out_weights.iter_mut())
-                .enumerate()
-            {
-                row.clear();
-                row.extend((0..joint_count).filter_map(|joint| {
-                    let w = sums[joint * len + k];
-                    (w > 0.0).then_some((joint as u16, w))
-                }));
-                let kept = cut_row(&mut row);
-                if kept == 0 {
-                    let closest = rig
-                        .closest
-                        .row(first + k)
-                        .first()
-                        .map_or(0, |&b| b as usize);
-                    row.clear();
-                    row.push((joints.of_bone.get(closest).copied().unwrap_or(0), 1.0));
-                }
-                let row = &row[..kept.max(1)];
-                let total: f64 = row.iter().map(|&(_, w)| w).sum();
-                let mut rest = 0.0;
-                for (slot, &(joint, w)) in row.iter().enumerate().skip(1) {
-                    let w = (w / total) as f32;
-                    slot_joints[slot] = joint;
-                    slot_weights[slot] = w;
-                    rest += f64::from(w);
-                }
-                slot_joints[0] = row[0].0;
-                slot_weights[0] = (1.0 - rest) as f32;
-                most = most.max(row.len());
-            }
-            most
-        })
-        .max()
-        .unwrap_or(0);
-    // Whole sets of four: 4 when no vertex needs more, else 8.
-    let slots = most.div_ceil(4).max(1) * 4;
-    let (mut joints_out, mut weights_out) =
-        (Vec::with_capacity(v * slots), Vec::with_capacity(v * slots));
-    for (j, w) in kept_joints.iter().zip(&kept_weights) {
-        joints_out.extend_from_slice(&j[..slots]);
-        weights_out.extend_from_slice(&w[..slots]);
-    }
+        });
     JointWeights {
         slots,
-        joints: joints_out,
-        weights: weights_out,
+        joints,
+        weights,
     }
-}
-
-/// Orders the first entries of `row` (joint, weight > 0) heaviest first (ties by joint) and
-/// returns how many of them are kept: the smallest dropped while together they stay within
-/// [`JOINT_WEIGHT_PRUNE_TOTAL`] (never the last one), then at most [`MAX_JOINTS_PER_VERTEX`].
-/// Only the heaviest eight need an order: when the rest sum to more than the allowance, the
-/// dropping stops among them and the cut keeps the eight; otherwise all of them go and the
-/// dropping goes on among the eight.
-fn cut_row(row: &mut [(u16, f64)]) -> usize {
-    const K: usize = MAX_JOINTS_PER_VERTEX;
-    let heavier = |a: &(u16, f64), b: &(u16, f64)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
-    let mut dropped = 0.0;
-    if row.len() > K {
-        row.select_nth_unstable_by(K - 1, heavier);
-        dropped = row[K..].iter().map(|&(_, w)| w).sum();
-        if dropped > JOINT_WEIGHT_PRUNE_TOTAL {
-            row[..K].sort_unstable_by(heavier);
-            return K;
-        }
-    }
-    let top = row.len().min(K);
-    row[..top].sort_unstable_by(heavier);
-    let mut kept = top;
-    while kept > 1 && dropped + row[kept - 1].1 <= JOINT_WEIGHT_PRUNE_TOTAL {
-        dropped += row[kept - 1].1;
-        kept -= 1;
-    }
-    kept
 }
 
 /// `JOINTS_n`/`WEIGHTS_n` for each set of four slots of `weights` (n = 0, 1, …), appended to
