@@ -20,6 +20,7 @@
 pub mod app;
 pub mod error;
 pub mod figure;
+pub mod fit;
 pub mod io;
 pub mod model;
 pub mod render;
