@@ -87,6 +87,8 @@ pub struct Config {
     pub samples: Option<u32>,
     pub fps: f64,
     pub quiet: bool,
+    /// `--fit`: the skeleton fitted into the mesh before the rig (spec §13), every action.
+    pub fit: bool,
 }
 
 /// §11: `--render` draws with four samples where the device offers them.
@@ -138,6 +140,9 @@ struct Args {
     /// it), then exit
     #[arg(long, value_name = "FILE.glb", help_heading = ACTIONS, value_parser = parse_gltf)]
     gltf: Option<PathBuf>,
+    /// Place the BVH's skeleton inside the mesh first and retarget the motion (spec §13)
+    #[arg(long)]
+    fit: bool,
     /// Where --write and the key w put their files [default: .]
     #[arg(long, value_name = "DIR")]
     out_dir: Option<PathBuf>,
@@ -265,6 +270,7 @@ fn help_config(text: String) -> Config {
         samples: None,
         fps: 120.0,
         quiet: false,
+        fit: false,
     }
 }
 
@@ -334,6 +340,7 @@ fn validate(args: Args) -> Result<Config, Error> {
         samples: args.samples,
         fps: args.fps.unwrap_or(120.0),
         quiet: args.quiet,
+        fit: args.fit,
     })
 }
 
