@@ -1,6 +1,173 @@
-//! Fitting a skeleton that was not made for the mesh (spec §13).
+//! Fitting a skeleton that was not made for the mesh (spec §13): the BVH's skeleton placed
+//! inside the mesh and its motion moved onto the new rest pose, before the rig. The stages, each
+//! a module:
+//!
+//! 1. [`interior`] on a [`grid`], its [`distance`] field and its [`medial`] tree: the mesh's
+//!    shape;
+//! 2. [`body`]: the tree as one path from each extremity to the body's middle, and cuts across it;
+//! 3. [`chains`]: the skeleton's extremities and chains; [`names`] only hint at left and right;
+//! 4. [`matching`] and [`person`]: which extremity of each is which (two feet, two hands, a
+//!    head), which way each faces, left and right;
+//! 5. [`placement`]: where each joint goes in the mesh; [`refine`]: every joint inside and
+//!    centred;
+//! 6. [`embed`]: the fitted rest pose as the motion can drive it, one correction per joint;
+//! 7. [`retarget`] with [`euler`]: the motion moved onto it.
+//!
+//! docs/fitting.md explains the method and its limits.
 
+pub mod body;
+pub mod chains;
 pub mod distance;
+pub mod embed;
+pub mod euler;
 pub mod grid;
 pub mod interior;
+pub mod matching;
 pub mod medial;
+pub mod names;
+pub mod person;
+pub mod placement;
+pub mod refine;
+pub mod retarget;
+
+use glam::{DQuat, DVec3};
+
+use crate::model::mesh::ObjMesh;
+use crate::model::motion::{Bvh, NodeKind};
+use body::{mesh_limbs, vertical_extent};
+use chains::SourceSkeleton;
+use distance::DistanceField;
+use interior::{interior, Interior};
+use matching::turn_between;
+use medial::medial_tree;
+use person::{mesh_person, skeleton_person};
+use placement::{place, Scene};
+
+/// Cells of the grid along the mesh's longest side: a finger of a person 1.8 tall in T-pose is
+/// about one cell thick, an arm four.
+pub const GRID_CELLS: usize = 160;
+
+/// Why a skeleton could not be fitted into a mesh: the mesh's fault or the skeleton's.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FitError {
+    /// The mesh has no inside, or no person's shape.
+    Mesh(String),
+    /// The skeleton has no person's shape.
+    Skeleton(String),
+}
+
+/// A fitted skeleton and what was found on the way.
+#[derive(Clone, Debug)]
+pub struct Fitted {
+    /// The same nodes, order, names and channels as the source; new offsets; the motion
+    /// retargeted.
+    pub bvh: Bvh,
+    /// The turn about the vertical that faces the skeleton the way the mesh faces.
+    pub turn: DQuat,
+    /// Fitted over source leg length: the scale of the root's translation.
+    pub translation_scale: f64,
+}
+
+/// The mesh's shape as the fitting sees it.
+pub struct MeshShape {
+    pub interior: Interior,
+    pub field: DistanceField,
+    pub limbs: Vec<body::MeshLimb>,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// The interior, distance field and limbs of `mesh` on a grid of `cells` along its longest side.
+pub fn mesh_shape(mesh: &ObjMesh, cells: usize) -> Result<MeshShape, FitError> {
+    let triangles = mesh.triangles();
+    let interior =
+        interior(&mesh.positions, &triangles, cells).map_err(|e| FitError::Mesh(e.to_string()))?;
+    let field = DistanceField::new(&interior);
+    let tree = medial_tree(&interior, &field);
+    let (low, high) = vertical_extent(&interior);
+    let limbs = mesh_limbs(&tree, high - low);
+    Ok(MeshShape {
+        interior,
+        field,
+        limbs,
+        low,
+        high,
+    })
+}
+
+/// `bvh`'s skeleton fitted into `mesh` and its motion retargeted (spec §13).
+pub fn fit(mesh: &ObjMesh, bvh: &Bvh) -> Result<Fitted, FitError> {
+    let shape = mesh_shape(mesh, GRID_CELLS)?;
+    fit_into(&shape, bvh)
+}
+
+/// [`fit`] into a shape already found.
+pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
+    let cell = shape.interior.grid.cell;
+    let mesh = mesh_person(&shape.limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
+    let mut source = SourceSkeleton::new(bvh);
+    if !(source.height > 0.0) {
+        return Err(FitError::Skeleton(
+            "the skeleton's rest pose has no height to fit into the mesh".to_string(),
+        ));
+    }
+    let mut person = skeleton_person(&source, bvh).map_err(FitError::Skeleton)?;
+    let turn = turn_between(person.forward, mesh.forward);
+    for p in &mut source.rest {
+        *p = turn * *p;
+    }
+    person.forward = mesh.forward;
+    let scene = Scene {
+        source: &source,
+        person: &person,
+        limbs: &shape.limbs,
+        mesh: &mesh,
+        interior: &shape.interior,
+        field: &shape.field,
+        low: shape.low,
+        high: shape.high,
+    };
+    let placement = place(&scene);
+    let embedding = refine::refine(&scene, bvh, placement.targets);
+    let leg = |positions: &[DVec3]| -> f64 {
+        person
+            .legs
+            .iter()
+            .map(|l| {
+                let path = source.path_down(l.hip, l.ankle).expect("hip above ankle");
+                path.windows(2)
+                    .map(|w| positions[w[0]].distance(positions[w[1]]))
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    let source_leg = leg(&source.rest);
+    let translation_scale = if source_leg > 0.0 {
+        leg(&embedding.positions) / source_leg
+    } else {
+        placement.torso_scale
+    };
+    let bvh = retarget::retarget(bvh, &embedding, turn, translation_scale);
+    Ok(Fitted {
+        bvh,
+        turn,
+        translation_scale,
+    })
+}
+
+/// How many of `positions` (one per node of `bvh`, End Sites not counted) lie outside the
+/// interior whose distance field is `field`, and how many were counted.
+pub fn joints_outside(field: &DistanceField, bvh: &Bvh, positions: &[DVec3]) -> (usize, usize) {
+    let mut outside = 0;
+    let mut counted = 0;
+    for (node, &p) in bvh.nodes.iter().zip(positions) {
+        if node.kind == NodeKind::EndSite {
+            continue;
+        }
+        counted += 1;
+        if field.sample(p) <= 0.0 {
+            outside += 1;
+        }
+    }
+    (outside, counted)
+}

@@ -1,0 +1,271 @@
+//! The mesh's body as the fitting sees it (spec §13: the mesh's shape, through its medial
+//! axis): one path along the middle of the body from each extremity of the medial tree to its
+//! root, and the cross-sections of the interior across a path, from which the places where a
+//! rigger puts the joints are read: where a limb joins the body (the crotch, the armpit), where
+//! a foot turns up into the leg (the ankle), where a limb is narrowest before its end widens
+//! (the wrist).
+
+use glam::DVec3;
+
+use super::distance::DistanceField;
+use super::grid::Grid;
+use super::interior::Interior;
+use super::medial::MedialTree;
+
+/// A path along the middle of the body from an extremity to the medial tree's root.
+#[derive(Clone, Debug)]
+pub struct MeshLimb {
+    /// From the extremity (first) to the root, smoothed.
+    pub points: Vec<DVec3>,
+    /// Distance to the surface at each point.
+    pub radii: Vec<f64>,
+    /// Length along the path from the extremity to each point.
+    pub arc: Vec<f64>,
+    /// Length of the branch the extremity starts, before it meets another.
+    pub branch_length: f64,
+}
+
+impl MeshLimb {
+    pub fn tip(&self) -> DVec3 {
+        self.points[0]
+    }
+
+    /// The point `s` along the path from the extremity (clamped to the path).
+    pub fn at(&self, s: f64) -> DVec3 {
+        let k = self.arc.partition_point(|&a| a < s);
+        if k == 0 {
+            return self.points[0];
+        }
+        if k >= self.points.len() {
+            return *self.points.last().expect("a path has points");
+        }
+        let (a, b) = (self.arc[k - 1], self.arc[k]);
+        let t = if b > a { (s - a) / (b - a) } else { 0.0 };
+        self.points[k - 1].lerp(self.points[k], t)
+    }
+
+    /// The path's direction at `s`, from the extremity inward, over `window` either side.
+    pub fn direction(&self, s: f64, window: f64) -> DVec3 {
+        (self.at(s + window) - self.at(s - window)).normalize_or_zero()
+    }
+
+    pub fn length(&self) -> f64 {
+        *self.arc.last().expect("a path has points")
+    }
+
+    /// How far along the path the point of it nearest `p` lies.
+    pub fn arc_of(&self, p: DVec3) -> f64 {
+        let nearest = (0..self.points.len())
+            .min_by(|&a, &b| {
+                self.points[a]
+                    .distance_squared(p)
+                    .total_cmp(&self.points[b].distance_squared(p))
+            })
+            .expect("a path has points");
+        self.arc[nearest]
+    }
+}
+
+/// Branches shorter than this share of the body's height are bumps, not extremities.
+const SHORTEST_BRANCH: f64 = 0.04;
+
+/// The paths from every extremity of `tree` to its root.
+pub fn mesh_limbs(tree: &MedialTree, height: f64) -> Vec<MeshLimb> {
+    let mut limbs = Vec::new();
+    for (b, branch) in tree.branches.iter().enumerate() {
+        let branch_length = branch.length();
+        if branch_length < SHORTEST_BRANCH * height {
+            continue;
+        }
+        let (mut points, mut radii) = (Vec::new(), Vec::new());
+        let (mut current, mut from) = (b, 0usize);
+        loop {
+            let branch = &tree.branches[current];
+            points.extend_from_slice(&branch.points[from..]);
+            radii.extend_from_slice(&branch.radii[from..]);
+            match branch.joins {
+                Some((next, at)) => {
+                    // The join point is this branch's last point; go on after it.
+                    points.pop();
+                    radii.pop();
+                    current = next;
+                    from = at;
+                }
+                None => break,
+            }
+        }
+        let points = smooth(&points);
+        let mut arc = vec![0.0; points.len()];
+        for k in 1..points.len() {
+            arc[k] = arc[k - 1] + points[k].distance(points[k - 1]);
+        }
+        limbs.push(MeshLimb {
+            points,
+            radii,
+            arc,
+            branch_length,
+        });
+    }
+    limbs
+}
+
+/// A moving average over five points (fewer at the ends; the ends stay): the cell centres'
+/// stairs made into a curve.
+fn smooth(points: &[DVec3]) -> Vec<DVec3> {
+    let n = points.len();
+    (0..n)
+        .map(|k| {
+            if k == 0 || k + 1 == n {
+                return points[k];
+            }
+            let reach = 2.min(k).min(n - 1 - k);
+            let sum: DVec3 = points[k - reach..=k + reach].iter().copied().sum();
+            sum / (2 * reach + 1) as f64
+        })
+        .collect()
+}
+
+/// A cut across the body: the interior cells within half a cell of a plane that are connected
+/// (within the plane) to the cell at its centre.
+#[derive(Clone, Copy, Debug)]
+pub struct Section {
+    pub area: f64,
+    pub centroid: DVec3,
+    /// Twice the largest distance of a cell of the cut from the centroid.
+    pub width: f64,
+}
+
+/// The section of `interior` through `centre` across `normal`, out to `reach` from the centre;
+/// `None` when the centre is not inside.
+pub fn section(interior: &Interior, centre: DVec3, normal: DVec3, reach: f64) -> Option<Section> {
+    let grid = &interior.grid;
+    let start = nearest_inside(interior, centre)?;
+    let in_slab = |c: usize| {
+        let d = grid.centre_of(c) - centre;
+        let along = d.dot(normal);
+        along.abs() <= 0.5 * grid.cell && (d - along * normal).length_squared() <= reach * reach
+    };
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = vec![start];
+    seen.insert(start);
+    let (mut count, mut sum) = (0usize, DVec3::ZERO);
+    let mut cells = Vec::new();
+    while let Some(c) = stack.pop() {
+        let p = grid.centre_of(c);
+        count += 1;
+        sum += p;
+        cells.push(p);
+        for (n, _) in grid.neighbours(grid.coords(c)) {
+            if interior.inside[n] && in_slab(n) && seen.insert(n) {
+                stack.push(n);
+            }
+        }
+    }
+    let centroid = sum / count as f64;
+    let width = 2.0
+        * cells
+            .iter()
+            .map(|p| p.distance(centroid))
+            .fold(0.0, f64::max);
+    Some(Section {
+        area: count as f64 * grid.cell * grid.cell,
+        centroid,
+        width,
+    })
+}
+
+/// The inside cell nearest `p` within one cell's step, if any.
+fn nearest_inside(interior: &Interior, p: DVec3) -> Option<usize> {
+    let grid = &interior.grid;
+    let coords = grid.cell_of(p)?;
+    let here = grid.index(coords);
+    if interior.inside[here] {
+        return Some(here);
+    }
+    grid.neighbours(coords)
+        .filter(|&(n, _)| interior.inside[n])
+        .min_by(|a, b| {
+            grid.centre_of(a.0)
+                .distance_squared(p)
+                .total_cmp(&grid.centre_of(b.0).distance_squared(p))
+        })
+        .map(|(n, _)| n)
+}
+
+/// The vertical extent of the interior.
+pub fn vertical_extent(interior: &Interior) -> (f64, f64) {
+    let grid: &Grid = &interior.grid;
+    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, &inside) in interior.inside.iter().enumerate() {
+        if inside {
+            let y = grid.centre_of(i).y;
+            low = low.min(y);
+            high = high.max(y);
+        }
+    }
+    let half = 0.5 * grid.cell;
+    (low - half, high + half)
+}
+
+/// The cuts across `limb` every cell along it from `from` to `to` (arc lengths), each across
+/// the path's direction there.
+pub fn profile(interior: &Interior, limb: &MeshLimb, from: f64, to: f64) -> Vec<(f64, Section)> {
+    let step = interior.grid.cell;
+    let window = 2.0 * step;
+    let mut cuts = Vec::new();
+    let mut s = from.max(0.0);
+    while s <= to.min(limb.length()) {
+        let normal = limb.direction(s, window);
+        if normal != DVec3::ZERO {
+            let reach = f64::INFINITY;
+            if let Some(cut) = section(interior, limb.at(s), normal, reach) {
+                cuts.push((s, cut));
+            }
+        }
+        s += step;
+    }
+    cuts
+}
+
+/// Where along `limb` (from its extremity, at least `after` along it) the limb joins a larger
+/// part of the body: the first cut whose area is more than [`JOIN_GROWTH`] times that of the cut
+/// two cells before it, and stays so a cell further on.
+pub fn junction(interior: &Interior, limb: &MeshLimb, after: f64, before: f64) -> Option<f64> {
+    let cuts = profile(interior, limb, after, before);
+    (2..cuts.len().saturating_sub(1)).find_map(|k| {
+        let base = cuts[k - 2].1.area;
+        (cuts[k].1.area > JOIN_GROWTH * base && cuts[k + 1].1.area > JOIN_GROWTH * base)
+            .then_some(cuts[k - 1].0)
+    })
+}
+
+/// How much larger a cut must be than the one two cells before it to be where a limb joins.
+const JOIN_GROWTH: f64 = 1.8;
+
+/// Where along `limb` between `from` and `to` the cut is narrowest.
+pub fn narrowest(interior: &Interior, limb: &MeshLimb, from: f64, to: f64) -> Option<f64> {
+    profile(interior, limb, from, to)
+        .into_iter()
+        .min_by(|a, b| a.1.width.total_cmp(&b.1.width))
+        .map(|(s, _)| s)
+}
+
+/// Where along a leg's path (from the toes) it turns from running along the foot to running up
+/// the leg: the first point after which the path rises at more than 45° for two cells.
+pub fn foot_turn(limb: &MeshLimb, cell: f64, up: DVec3) -> Option<f64> {
+    let limit = std::f64::consts::FRAC_1_SQRT_2;
+    let mut s = 0.0;
+    while s < limb.length() {
+        let ahead = limb.at(s + 2.0 * cell) - limb.at(s);
+        if ahead.length() > 0.0 && ahead.normalize().dot(up) > limit {
+            return Some(s);
+        }
+        s += 0.5 * cell;
+    }
+    None
+}
+
+/// The depth of `p` inside the body (negative outside).
+pub fn depth(field: &DistanceField, p: DVec3) -> f64 {
+    field.sample(p)
+}

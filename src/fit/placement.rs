@@ -1,0 +1,441 @@
+//! Where each joint goes in the mesh, before the refinement (spec §13: hips, knees and ankles,
+//! shoulders, elbows, wrists and the head where a rigger would put them). What the mesh shows
+//! plainly is read from it; what it does not show (the knee of a straight leg, the elbow of a
+//! straight arm) comes from the skeleton's own proportions between the points that it does:
+//!
+//! - each ankle where the leg's medial path turns from the foot up into the leg;
+//! - each hip on the line of the leg's upper part, [`HIP_ABOVE_CROTCH`] thigh radii above the
+//!   crotch (where the two legs' cross-sections join);
+//! - the torso's scale from the height of the shoulders above the hips, the shoulders where each
+//!   arm's path is as far from the body's middle as the skeleton's shoulders are (scaled);
+//! - the knee and every joint between hip and ankle along the leg in the skeleton's proportions,
+//!   the elbow and wrist along the arm's path out to the fingertips in the arm's proportions;
+//! - the pelvis and the chest from the hips and the shoulders as the skeleton has them, the
+//!   spine between them, the neck up the head's path;
+//! - feet, hands and head (each extremity) as the skeleton has them, scaled with their limb and
+//!   turned to point where the mesh's foot, hand or head points.
+//!
+//! Every place here is in the mesh's frame, on a skeleton already turned to face the mesh.
+
+use glam::{DQuat, DVec3};
+
+use super::body::{foot_turn, junction, MeshLimb};
+use super::chains::SourceSkeleton;
+use super::distance::DistanceField;
+use super::interior::Interior;
+use super::matching::horizontal;
+use super::person::{MeshPerson, SkeletonPerson};
+
+/// How far above the crotch the hip joints lie, in radii of the thigh at the crotch: the head of
+/// the thigh bone sits about that high in the pelvis.
+pub const HIP_ABOVE_CROTCH: f64 = 1.4;
+
+/// What the placement works on.
+pub struct Scene<'a> {
+    /// The skeleton, turned to face the way the mesh faces.
+    pub source: &'a SourceSkeleton,
+    pub person: &'a SkeletonPerson,
+    pub limbs: &'a [MeshLimb],
+    pub mesh: &'a MeshPerson,
+    pub interior: &'a Interior,
+    pub field: &'a DistanceField,
+    /// Vertical extent of the mesh's interior.
+    pub low: f64,
+    pub high: f64,
+}
+
+/// The places found, and the scales they were found with.
+#[derive(Clone, Debug)]
+pub struct Placement {
+    /// A place for every node.
+    pub targets: Vec<DVec3>,
+    /// Mesh size over skeleton size: of the torso (and neck and head), of each leg, each arm.
+    pub torso_scale: f64,
+    pub leg_scale: [f64; 2],
+    pub arm_scale: [f64; 2],
+}
+
+/// A leg as the mesh shows it.
+struct MeshLeg {
+    hip: DVec3,
+    ankle: DVec3,
+    /// From the hip down to the ankle.
+    curve: Vec<DVec3>,
+}
+
+/// Places every node of the skeleton in the mesh.
+pub fn place(scene: &Scene) -> Placement {
+    let src = scene.source;
+    let person = scene.person;
+    let mut targets: Vec<Option<DVec3>> = vec![None; src.rest.len()];
+    let legs = [0, 1].map(|side| mesh_leg(scene, &scene.limbs[scene.mesh.legs[side]]));
+    let leg_scale = [0, 1].map(|side| {
+        let leg = &person.legs[side];
+        let from_hip = src.path_down(leg.hip, leg.ankle).expect("hip above ankle");
+        polyline_length(&legs[side].curve) / src.length(&from_hip).max(1e-300)
+    });
+    let (shoulders, shoulder_arcs, torso_scale) =
+        shoulders(scene, [legs[0].hip, legs[1].hip], leg_scale);
+    for side in 0..2 {
+        place_leg(scene, side, &legs[side], leg_scale[side], &mut targets);
+    }
+    let arm_scale = [0, 1].map(|side| place_arm(scene, side, shoulder_arcs[side], &mut targets));
+    place_torso(
+        scene,
+        torso_scale,
+        [legs[0].hip, legs[1].hip],
+        shoulders,
+        &mut targets,
+    );
+    place_neck(scene, torso_scale, &mut targets);
+    // Whatever is left (a tail, a prop, nodes above the pelvis) moves with its parent.
+    let mut placed = vec![DVec3::ZERO; src.rest.len()];
+    for n in 0..src.rest.len() {
+        placed[n] = match (targets[n], src.parent[n]) {
+            (Some(t), _) => t,
+            (None, Some(p)) => placed[p] + torso_scale * (src.rest[n] - src.rest[p]),
+            (None, None) => {
+                let pelvis = person.pelvis;
+                targets[pelvis].unwrap_or(src.rest[pelvis])
+                    + torso_scale * (src.rest[n] - src.rest[pelvis])
+            }
+        };
+    }
+    Placement {
+        targets: placed,
+        torso_scale,
+        leg_scale,
+        arm_scale,
+    }
+}
+
+/// The ankle, the crotch and the hip of one leg, and the curve between hip and ankle.
+fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
+    let height = scene.high - scene.low;
+    let cell = scene.interior.grid.cell;
+    let ankle_arc = foot_turn(limb, cell, DVec3::Y).unwrap_or(0.0);
+    let crotch_arc = junction(
+        scene.interior,
+        limb,
+        ankle_arc + 0.15 * height,
+        limb.length(),
+    )
+    .unwrap_or_else(|| arc_at_height(limb, scene.low + 0.45 * height));
+    let crotch = limb.at(crotch_arc);
+    let thigh = scene.field.sample(crotch).max(cell);
+    let hip_height = crotch.y + HIP_ABOVE_CROTCH * thigh;
+    // The leg's upper three quarters as a line, followed up to the hip's height.
+    let from = ankle_arc + 0.25 * (crotch_arc - ankle_arc);
+    let points: Vec<DVec3> = (0..limb.points.len())
+        .filter(|&k| limb.arc[k] >= from && limb.arc[k] <= crotch_arc)
+        .map(|k| limb.points[k])
+        .collect();
+    let hip = match line_through(&points) {
+        Some((centre, direction)) if direction.y.abs() > 0.5 => {
+            centre + direction * ((hip_height - centre.y) / direction.y)
+        }
+        _ => DVec3::new(crotch.x, hip_height, crotch.z),
+    };
+    let mut curve = vec![hip];
+    curve.extend(
+        (0..limb.points.len())
+            .rev()
+            .filter(|&k| limb.arc[k] < crotch_arc && limb.arc[k] > ankle_arc)
+            .map(|k| limb.points[k]),
+    );
+    let ankle = limb.at(ankle_arc);
+    curve.push(ankle);
+    MeshLeg { hip, ankle, curve }
+}
+
+/// How far along `limb` it first comes down (from its root end) to height `y`.
+fn arc_at_height(limb: &MeshLimb, y: f64) -> f64 {
+    (0..limb.points.len())
+        .rev()
+        .find(|&k| limb.points[k].y <= y)
+        .map_or(0.0, |k| limb.arc[k])
+}
+
+/// The least-squares line through `points`: a point on it and its direction.
+fn line_through(points: &[DVec3]) -> Option<(DVec3, DVec3)> {
+    if points.len() < 2 {
+        return None;
+    }
+    let centre = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    // The direction of most spread, by power iteration on the scatter matrix.
+    let mut direction = (points[points.len() - 1] - points[0]).normalize_or_zero();
+    if direction == DVec3::ZERO {
+        return None;
+    }
+    for _ in 0..20 {
+        let mut next = DVec3::ZERO;
+        for p in points {
+            let d = *p - centre;
+            next += d * d.dot(direction);
+        }
+        direction = next.normalize_or_zero();
+        if direction == DVec3::ZERO {
+            return None;
+        }
+    }
+    Some((centre, direction))
+}
+
+pub fn polyline_length(points: &[DVec3]) -> f64 {
+    points.windows(2).map(|w| w[0].distance(w[1])).sum()
+}
+
+/// The point `s` along a polyline from its first point (clamped).
+fn along(points: &[DVec3], s: f64) -> DVec3 {
+    let mut left = s.max(0.0);
+    for w in points.windows(2) {
+        let length = w[0].distance(w[1]);
+        if left <= length && length > 0.0 {
+            return w[0].lerp(w[1], left / length);
+        }
+        left -= length;
+    }
+    *points.last().expect("a polyline has points")
+}
+
+/// The shoulders in the mesh, how far along each arm's path from the fingertips they lie, and
+/// the torso's scale. The scale is the mesh's height of the shoulders above the hips over the
+/// skeleton's; each shoulder is where its arm's path comes as near the body's middle as the
+/// skeleton's shoulder is, scaled — found in turn from each other, starting from the legs'
+/// scale.
+fn shoulders(scene: &Scene, hips: [DVec3; 2], leg_scale: [f64; 2]) -> ([DVec3; 2], [f64; 2], f64) {
+    let src = scene.source;
+    let person = scene.person;
+    let src_hips = person.legs.each_ref().map(|l| src.rest[l.hip]);
+    let src_shoulders = person.arms.each_ref().map(|a| src.rest[a.shoulder]);
+    let src_rise = (src_shoulders[0].y + src_shoulders[1].y - src_hips[0].y - src_hips[1].y) / 2.0;
+    let src_half_width = horizontal(src_shoulders[0] - src_shoulders[1]).length() / 2.0;
+    let middle = horizontal(hips[0] + hips[1]) / 2.0;
+    let side = DVec3::Y.cross(scene.mesh.forward).normalize_or_zero();
+    let mut scale = (leg_scale[0] + leg_scale[1]) / 2.0;
+    let mut arcs = [0.0; 2];
+    for _ in 0..6 {
+        let reach = scale * src_half_width;
+        for (k, arc) in arcs.iter_mut().enumerate() {
+            let limb = &scene.limbs[scene.mesh.arms[k]];
+            *arc = arc_at_side_distance(limb, middle, side, reach);
+        }
+        let heights = [0, 1].map(|k| scene.limbs[scene.mesh.arms[k]].at(arcs[k]).y);
+        let rise = (heights[0] + heights[1] - hips[0].y - hips[1].y) / 2.0;
+        if src_rise > 0.0 && rise > 0.0 {
+            scale = rise / src_rise;
+        }
+    }
+    let points = [0, 1].map(|k| scene.limbs[scene.mesh.arms[k]].at(arcs[k]));
+    (points, arcs, scale)
+}
+
+/// How far along `limb` from its extremity it first comes within `reach` of the vertical
+/// plane through `middle` across `side`.
+fn arc_at_side_distance(limb: &MeshLimb, middle: DVec3, side: DVec3, reach: f64) -> f64 {
+    let distance = |p: DVec3| (horizontal(p) - middle).dot(side).abs();
+    for k in 1..limb.points.len() {
+        let (a, b) = (distance(limb.points[k - 1]), distance(limb.points[k]));
+        if b <= reach {
+            let t = if a > b {
+                ((a - reach) / (a - b)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            return limb.arc[k - 1] + t * (limb.arc[k] - limb.arc[k - 1]);
+        }
+    }
+    limb.length()
+}
+
+/// The similarity (scale, turn, shift) that takes the segment `from` onto `to`, applied to `p`;
+/// a segment of no length is taken with `scale` and no turn.
+fn map_segment(from: [DVec3; 2], to: [DVec3; 2], scale: f64, p: DVec3) -> DVec3 {
+    let (a, b) = (from[1] - from[0], to[1] - to[0]);
+    if a.length() <= 1e-12 * scale.abs().max(1.0) || b.length() <= 0.0 {
+        return to[0] + scale * (p - from[0]);
+    }
+    let turn = DQuat::from_rotation_arc(a.normalize(), b.normalize());
+    to[0] + (b.length() / a.length()) * (turn * (p - from[0]))
+}
+
+/// The leg's nodes from the hip to the ankle along the leg's curve in the skeleton's
+/// proportions, and the foot below the ankle turned to point where the mesh's foot points.
+fn place_leg(scene: &Scene, side: usize, leg: &MeshLeg, scale: f64, targets: &mut [Option<DVec3>]) {
+    let src = scene.source;
+    let chain = &scene.person.legs[side];
+    let from_hip = src
+        .path_down(chain.hip, chain.ankle)
+        .expect("hip above ankle");
+    let total = src.length(&from_hip).max(1e-300);
+    let curve_length = polyline_length(&leg.curve);
+    let mut covered = 0.0;
+    for (k, &n) in from_hip.iter().enumerate() {
+        if k > 0 {
+            covered += src.rest[n].distance(src.rest[from_hip[k - 1]]);
+        }
+        targets[n] = Some(along(&leg.curve, covered / total * curve_length));
+    }
+    let limb = &scene.limbs[scene.mesh.legs[side]];
+    let foot: Vec<usize> = src.subtree(chain.ankle).into_iter().skip(1).collect();
+    let ankle = src.rest[chain.ankle];
+    let toes = farthest(src, ankle, &foot);
+    let turn = match toes {
+        Some(toe) => {
+            let (a, b) = (
+                horizontal(src.rest[toe] - ankle),
+                horizontal(limb.tip() - leg.ankle),
+            );
+            if a.length() > 0.0 && b.length() > 0.0 {
+                DQuat::from_rotation_arc(a.normalize(), b.normalize())
+            } else {
+                DQuat::IDENTITY
+            }
+        }
+        None => DQuat::IDENTITY,
+    };
+    for n in foot {
+        targets[n] = Some(leg.ankle + scale * (turn * (src.rest[n] - ankle)));
+    }
+}
+
+/// Of `nodes`, the one farthest from `from`.
+fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize> {
+    nodes.iter().copied().max_by(|&a, &b| {
+        src.rest[a]
+            .distance_squared(from)
+            .total_cmp(&src.rest[b].distance_squared(from))
+    })
+}
+
+/// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the hand
+/// reaches the fingertips, and the hand turned to point along the mesh's hand. Returns the
+/// arm's scale.
+fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) -> f64 {
+    let src = scene.source;
+    let chain = &scene.person.arms[side];
+    let limb = &scene.limbs[scene.mesh.arms[side]];
+    let to_wrist = src
+        .path_down(chain.shoulder, chain.wrist)
+        .expect("shoulder above wrist");
+    let hand: Vec<usize> = src.subtree(chain.wrist).into_iter().skip(1).collect();
+    let wrist = src.rest[chain.wrist];
+    let fingertip = farthest(src, wrist, &hand);
+    let hand_length = fingertip.map_or(0.0, |f| src.rest[f].distance(wrist));
+    let arm_length = src.length(&to_wrist) + hand_length;
+    let scale = shoulder_arc / arm_length.max(1e-300);
+    let mut covered = 0.0;
+    for (k, &n) in to_wrist.iter().enumerate() {
+        if k > 0 {
+            covered += src.rest[n].distance(src.rest[to_wrist[k - 1]]);
+        }
+        targets[n] = Some(limb.at(shoulder_arc - scale * covered));
+    }
+    let wrist_at = targets[chain.wrist].expect("placed above");
+    let turn = match fingertip {
+        Some(f) => {
+            let (a, b) = (src.rest[f] - wrist, limb.tip() - wrist_at);
+            if a.length() > 0.0 && b.length() > 0.0 {
+                DQuat::from_rotation_arc(a.normalize(), b.normalize())
+            } else {
+                DQuat::IDENTITY
+            }
+        }
+        None => DQuat::IDENTITY,
+    };
+    for n in hand {
+        targets[n] = Some(wrist_at + scale * (turn * (src.rest[n] - wrist)));
+    }
+    scale
+}
+
+/// The pelvis and chest from the hips and shoulders as the skeleton has them, the spine between
+/// them and the nodes between pelvis and hips and between chest and shoulders.
+fn place_torso(
+    scene: &Scene,
+    scale: f64,
+    hips: [DVec3; 2],
+    shoulders: [DVec3; 2],
+    targets: &mut [Option<DVec3>],
+) {
+    let src = scene.source;
+    let person = scene.person;
+    let src_hips = person.legs.each_ref().map(|l| src.rest[l.hip]);
+    let src_shoulders = person.arms.each_ref().map(|a| src.rest[a.shoulder]);
+    let pelvis = (hips[0] + hips[1]) / 2.0
+        + scale * (src.rest[person.pelvis] - (src_hips[0] + src_hips[1]) / 2.0);
+    let chest = (shoulders[0] + shoulders[1]) / 2.0
+        + scale * (src.rest[person.chest] - (src_shoulders[0] + src_shoulders[1]) / 2.0);
+    let (src_pelvis, src_chest) = (src.rest[person.pelvis], src.rest[person.chest]);
+    if let Some(spine) = src.path_down(person.pelvis, person.chest) {
+        for &n in &spine {
+            targets[n] = Some(map_segment(
+                [src_pelvis, src_chest],
+                [pelvis, chest],
+                scale,
+                src.rest[n],
+            ));
+        }
+    }
+    targets[person.pelvis] = Some(pelvis);
+    targets[person.chest] = Some(chest);
+    for side in 0..2 {
+        let (hip, shoulder) = (person.legs[side].hip, person.arms[side].shoulder);
+        for (top, top_at, end, end_at) in [
+            (person.pelvis, pelvis, hip, hips[side]),
+            (person.chest, chest, shoulder, shoulders[side]),
+        ] {
+            let between = src.path_down(top, end).expect("a limb below its joint");
+            for &n in &between[1..between.len() - 1] {
+                targets[n] = Some(map_segment(
+                    [src.rest[top], src.rest[end]],
+                    [top_at, end_at],
+                    scale,
+                    src.rest[n],
+                ));
+            }
+        }
+    }
+}
+
+/// The neck's nodes up the head's path, each as high above the shoulders as the skeleton has
+/// it in the torso's scale (the chest may lie off the path, below where it starts), and the
+/// head's extremity as the skeleton has it, scaled.
+fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
+    let src = scene.source;
+    let person = scene.person;
+    let limb = &scene.limbs[scene.mesh.head];
+    let chest = targets[person.chest].expect("the chest is placed first");
+    let shoulders = person.arms.each_ref().map(|a| a.shoulder);
+    let mesh_level = shoulders
+        .iter()
+        .map(|&s| targets[s].expect("the shoulders are placed first").y)
+        .sum::<f64>()
+        / 2.0;
+    let src_level = shoulders.iter().map(|&s| src.rest[s].y).sum::<f64>() / 2.0;
+    for &n in person.neck.iter().skip(1) {
+        let y = mesh_level + scale * (src.rest[n].y - src_level);
+        targets[n] = Some(limb.at(arc_down_to(limb, y)));
+    }
+    let anchor = *person.neck.last().expect("the neck ends at the head");
+    let anchor_at = targets[anchor].unwrap_or(chest);
+    for &n in person.head.iter().skip(1) {
+        targets[n] = Some(anchor_at + scale * (src.rest[n] - src.rest[anchor]));
+    }
+}
+
+/// How far along `limb` from its extremity it first comes down to height `y`.
+fn arc_down_to(limb: &MeshLimb, y: f64) -> f64 {
+    for k in 1..limb.points.len() {
+        let (a, b) = (limb.points[k - 1].y, limb.points[k].y);
+        if b <= y {
+            let t = if a > b {
+                ((a - y) / (a - b)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            return limb.arc[k - 1] + t * (limb.arc[k] - limb.arc[k - 1]);
+        }
+    }
+    limb.length()
+}

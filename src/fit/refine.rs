@@ -1,0 +1,94 @@
+//! The continuous refinement (spec §13: every joint inside the mesh, chains along the middle of
+//! their part of it). The placement puts the limbs' joints on the medial paths; the spine and
+//! the neck, placed on straight lines between the hips, the shoulders and the head, are moved
+//! to the middle of the body's cut across them. Then the fitted rest pose is embedded (one
+//! correction per joint, [`embed`]) and every joint that the embedding leaves outside the body,
+//! or nearer its surface than [`MARGIN_CELLS`] cells, has its target moved inward up the
+//! distance field; the embedding is made again, and so on for a few rounds: a joint whose parent
+//! has several children cannot always be put where its target is, but the parent's correction
+//! leans towards the moved target.
+
+use glam::DVec3;
+
+use super::body::section;
+use super::embed::{embed, Embedding};
+use super::placement::Scene;
+use crate::model::motion::{Bvh, NodeKind};
+
+/// How deep inside the body every joint should be, in cells.
+pub const MARGIN_CELLS: f64 = 0.75;
+
+/// Rounds of push and embed at most.
+const ROUNDS: usize = 6;
+
+/// The fitted rest pose from the placement's `targets`, refined.
+pub fn refine(scene: &Scene, bvh: &Bvh, mut targets: Vec<DVec3>) -> Embedding {
+    centre_chains(scene, &mut targets);
+    let cell = scene.interior.grid.cell;
+    let margin = MARGIN_CELLS * cell;
+    let mut embedding = embed(bvh, scene.source, &targets);
+    for _ in 0..ROUNDS {
+        let mut moved = false;
+        for (n, node) in bvh.nodes.iter().enumerate() {
+            if node.kind == NodeKind::EndSite {
+                continue;
+            }
+            let at = embedding.positions[n];
+            if scene.field.sample(at) < margin {
+                let inward = push_inside(scene, at, 2.0 * margin);
+                targets[n] += inward - at;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+        embedding = embed(bvh, scene.source, &targets);
+    }
+    embedding
+}
+
+/// `p` moved up the distance field in half-cell steps until it is `depth` inside (or no deeper
+/// place is near).
+fn push_inside(scene: &Scene, mut p: DVec3, depth: f64) -> DVec3 {
+    let step = 0.5 * scene.interior.grid.cell;
+    for _ in 0..64 {
+        if scene.field.sample(p) >= depth {
+            break;
+        }
+        let up = scene.field.gradient(p).normalize_or_zero();
+        if up == DVec3::ZERO {
+            break;
+        }
+        p += step * up;
+    }
+    p
+}
+
+/// The joints strictly between the pelvis and the chest, and between the chest and the head,
+/// moved to the centroid of the body's cut across their chain.
+fn centre_chains(scene: &Scene, targets: &mut [DVec3]) {
+    let person = scene.person;
+    let src = scene.source;
+    let reach = 0.2 * (scene.high - scene.low);
+    let spine = src
+        .path_down(person.pelvis, person.chest)
+        .unwrap_or_default();
+    for chain in [spine, person.neck.clone()] {
+        if chain.len() < 3 {
+            continue;
+        }
+        let (first, last) = (targets[chain[0]], targets[chain[chain.len() - 1]]);
+        let along = (last - first).normalize_or_zero();
+        if along == DVec3::ZERO {
+            continue;
+        }
+        for &n in &chain[1..chain.len() - 1] {
+            if let Some(cut) = section(scene.interior, targets[n], along, reach) {
+                // Only across the chain: the joint keeps its height along it.
+                let shift = cut.centroid - targets[n];
+                targets[n] += shift - shift.dot(along) * along;
+            }
+        }
+    }
+}
