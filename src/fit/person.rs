@@ -187,6 +187,56 @@ fn skeleton_forward(
         .unwrap_or(DVec3::Z))
 }
 
+/// How far apart along the medial tree (as a share of the body's height) the tips of one
+/// extremity of the mesh may lie: the toes and the heel of a foot (a sixth of the height apart
+/// on person-small), the fingers of a hand, the top of the head and the nose (a quarter). The
+/// limbs of two extremities are at least two forearms apart.
+pub const MESH_EXTREMITY_REACH: f64 = 0.3;
+
+/// The limbs that end an extremity of the body: of the limbs whose tips lie within
+/// [`MESH_EXTREMITY_REACH`] of each other along the medial tree, the one reaching farthest —
+/// as the skeleton's extremities join the leaves close to each other.
+fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<usize> {
+    let reach = MESH_EXTREMITY_REACH * height;
+    let mut group: Vec<usize> = (0..limbs.len()).collect();
+    fn find(group: &mut [usize], mut a: usize) -> usize {
+        while group[a] != a {
+            group[a] = group[group[a]];
+            a = group[a];
+        }
+        a
+    }
+    for a in 0..limbs.len() {
+        for b in a + 1..limbs.len() {
+            if along_tree(&limbs[a], &limbs[b]) <= reach {
+                let (ra, rb) = (find(&mut group, a), find(&mut group, b));
+                group[ra] = rb;
+            }
+        }
+    }
+    let mut best: Vec<Option<usize>> = vec![None; limbs.len()];
+    for l in 0..limbs.len() {
+        let g = find(&mut group, l);
+        if best[g].is_none_or(|b| limbs[l].length() > limbs[b].length()) {
+            best[g] = Some(l);
+        }
+    }
+    best.into_iter().flatten().collect()
+}
+
+/// The distance along the medial tree between the tips of two limbs: each one's length up to
+/// where their paths to the root meet (their shared end, give or take the smoothing's reach).
+fn along_tree(a: &MeshLimb, b: &MeshLimb) -> f64 {
+    let same = |p: DVec3, q: DVec3| p.distance_squared(q) <= 1e-18 * (1.0 + p.length_squared());
+    let (mut i, mut j) = (a.points.len(), b.points.len());
+    while i > 0 && j > 0 && same(a.points[i - 1], b.points[j - 1]) {
+        i -= 1;
+        j -= 1;
+    }
+    let at = |limb: &MeshLimb, k: usize| limb.arc[k.min(limb.arc.len() - 1)];
+    at(a, i) + at(b, j)
+}
+
 /// The person in the mesh's `limbs` (paths from each extremity of its medial tree), whose
 /// interior reaches from `low` to `high`, or why there is none.
 pub fn mesh_person(
@@ -195,7 +245,7 @@ pub fn mesh_person(
     high: f64,
     cell: f64,
 ) -> Result<MeshPerson, String> {
-    let mut candidates: Vec<usize> = (0..limbs.len()).collect();
+    let mut candidates = extremities(limbs, high - low);
     candidates.sort_by(|&a, &b| limbs[b].length().total_cmp(&limbs[a].length()));
     candidates.truncate(MOST_CANDIDATES);
     if candidates.len() < 5 {
