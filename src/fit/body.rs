@@ -265,6 +265,35 @@ pub fn foot_turn(limb: &MeshLimb, cell: f64, up: DVec3) -> Option<f64> {
     None
 }
 
+/// Where along an arm's path (from the fingertips) the hand joins the forearm: after the palm
+/// (the largest cut within [`HAND_REACH`] of the `height` from the tip) the cuts shrink to the
+/// forearm's narrowest before they widen again (by a quarter); the wrist is the first cut
+/// within a tenth of that narrowest. `None` where the path shows no palm.
+pub fn wrist_arc(interior: &Interior, limb: &MeshLimb, height: f64) -> Option<f64> {
+    let cuts = profile(interior, limb, 0.0, 2.0 * HAND_REACH * height);
+    let palm = (0..cuts.len())
+        .filter(|&k| cuts[k].0 <= HAND_REACH * height)
+        .max_by(|&a, &b| cuts[a].1.area.total_cmp(&cuts[b].1.area))?;
+    let mut narrowest = cuts[palm].1.area;
+    let mut end = cuts.len();
+    for (k, cut) in cuts.iter().enumerate().skip(palm + 1) {
+        if cut.1.area > 1.25 * narrowest {
+            end = k;
+            break;
+        }
+        narrowest = narrowest.min(cut.1.area);
+    }
+    if narrowest > 0.9 * cuts[palm].1.area {
+        return None;
+    }
+    (palm + 1..end)
+        .find(|&k| cuts[k].1.area <= 1.1 * narrowest)
+        .map(|k| cuts[k].0)
+}
+
+/// How far from the fingertips (as a share of the body's height) the palm may lie.
+pub const HAND_REACH: f64 = 0.15;
+
 /// The depth of `p` inside the body (negative outside).
 pub fn depth(field: &DistanceField, p: DVec3) -> f64 {
     field.sample(p)

@@ -193,10 +193,10 @@ fn skeleton_forward(
 /// limbs of two extremities are at least two forearms apart.
 pub const MESH_EXTREMITY_REACH: f64 = 0.3;
 
-/// The limbs that end an extremity of the body: of the limbs whose tips lie within
-/// [`MESH_EXTREMITY_REACH`] of each other along the medial tree, the one reaching farthest —
-/// as the skeleton's extremities join the leaves close to each other.
-fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<usize> {
+/// The extremities of the body, as the limbs whose tips lie within [`MESH_EXTREMITY_REACH`] of
+/// each other along the medial tree, the one reaching farthest first — as the skeleton's
+/// extremities join the leaves close to each other.
+fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<Vec<usize>> {
     let reach = MESH_EXTREMITY_REACH * height;
     let mut group: Vec<usize> = (0..limbs.len()).collect();
     fn find(group: &mut [usize], mut a: usize) -> usize {
@@ -214,14 +214,16 @@ fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<usize> {
             }
         }
     }
-    let mut best: Vec<Option<usize>> = vec![None; limbs.len()];
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); limbs.len()];
     for l in 0..limbs.len() {
         let g = find(&mut group, l);
-        if best[g].is_none_or(|b| limbs[l].length() > limbs[b].length()) {
-            best[g] = Some(l);
-        }
+        members[g].push(l);
     }
-    best.into_iter().flatten().collect()
+    members.retain(|m| !m.is_empty());
+    for m in &mut members {
+        m.sort_by(|&a, &b| limbs[b].length().total_cmp(&limbs[a].length()));
+    }
+    members
 }
 
 /// The distance along the medial tree between the tips of two limbs: each one's length up to
@@ -245,7 +247,8 @@ pub fn mesh_person(
     high: f64,
     cell: f64,
 ) -> Result<MeshPerson, String> {
-    let mut candidates = extremities(limbs, high - low);
+    let groups = extremities(limbs, high - low);
+    let mut candidates: Vec<usize> = groups.iter().map(|g| g[0]).collect();
     candidates.sort_by(|&a, &b| limbs[b].length().total_cmp(&limbs[a].length()));
     candidates.truncate(MOST_CANDIDATES);
     if candidates.len() < 5 {
@@ -263,7 +266,17 @@ pub fn mesh_person(
     };
     let roles = best_roles(&layout, "mesh")?;
     let pick = |k: usize| candidates[k];
-    let (legs, arms, head) = (roles.legs.map(pick), roles.arms.map(pick), pick(roles.head));
+    let (legs, arms) = (roles.legs.map(pick), roles.arms.map(pick));
+    // The head's path is the one to its top (not to the nose or the chin).
+    let head = groups
+        .iter()
+        .find(|g| g[0] == pick(roles.head))
+        .and_then(|g| {
+            g.iter()
+                .copied()
+                .max_by(|&a, &b| limbs[a].tip().y.total_cmp(&limbs[b].tip().y))
+        })
+        .unwrap_or(pick(roles.head));
     let legs_across = horizontal(limbs[legs[0]].tip() - limbs[legs[1]].tip());
     let arms_across = horizontal(limbs[arms[0]].tip() - limbs[arms[1]].tip());
     let across = arms_across + legs_across * arms_across.dot(legs_across).signum();

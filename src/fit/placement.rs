@@ -19,7 +19,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::body::{foot_turn, junction, MeshLimb};
+use super::body::{foot_turn, junction, wrist_arc, MeshLimb};
 use super::chains::SourceSkeleton;
 use super::distance::DistanceField;
 use super::interior::Interior;
@@ -308,8 +308,9 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
     })
 }
 
-/// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the hand
-/// reaches the fingertips, and the hand turned to point along the mesh's hand. Returns the
+/// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the wrist
+/// is where the mesh's hand joins its forearm (or, where the mesh does not show it, so that the
+/// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the mesh's hand. Returns the
 /// arm's scale.
 fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) -> f64 {
     let src = scene.source;
@@ -322,8 +323,12 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     let wrist = src.rest[chain.wrist];
     let fingertip = farthest(src, wrist, &hand);
     let hand_length = fingertip.map_or(0.0, |f| src.rest[f].distance(wrist));
-    let arm_length = src.length(&to_wrist) + hand_length;
-    let scale = shoulder_arc / arm_length.max(1e-300);
+    let arm_length = src.length(&to_wrist);
+    let height = scene.high - scene.low;
+    let scale = match wrist_arc(scene.interior, limb, height).filter(|&w| w < shoulder_arc) {
+        Some(wrist_arc) => (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
+        None => shoulder_arc / (arm_length + hand_length).max(1e-300),
+    };
     let mut covered = 0.0;
     for (k, &n) in to_wrist.iter().enumerate() {
         if k > 0 {

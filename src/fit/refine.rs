@@ -4,7 +4,8 @@
 //! to the middle of the body's cut across them. Then the fitted rest pose is embedded (one
 //! correction per joint, [`embed`]) and every joint that the embedding leaves outside the body,
 //! or nearer its surface than [`MARGIN_CELLS`] cells, has its target moved inward up the
-//! distance field; the embedding is made again, and so on for a few rounds: a joint whose parent
+//! distance field (or, where the body is too thin for that, drawn back along its bone); the
+//! embedding is made again, and so on for a few rounds: a joint whose parent
 //! has several children cannot always be put where its target is, but the parent's correction
 //! leans towards the moved target.
 
@@ -35,7 +36,10 @@ pub fn refine(scene: &Scene, bvh: &Bvh, mut targets: Vec<DVec3>) -> Embedding {
             }
             let at = embedding.positions[n];
             if scene.field.sample(at) < margin {
-                let inward = push_inside(scene, at, 2.0 * margin);
+                let mut inward = push_inside(scene, at, 2.0 * margin);
+                if let Some(parent) = node.parent.filter(|_| scene.field.sample(inward) < margin) {
+                    inward = towards(scene, inward, embedding.positions[parent], margin);
+                }
                 targets[n] += inward - at;
                 moved = true;
             }
@@ -63,6 +67,16 @@ fn push_inside(scene: &Scene, mut p: DVec3, depth: f64) -> DVec3 {
         p += step * up;
     }
     p
+}
+
+/// The first point from `p` towards `parent`, in tenths of the way, that is `depth` inside: a
+/// joint in a part of the body too thin for the margin (a finger's tip) drawn back along its
+/// bone; nine tenths of the way if none is.
+fn towards(scene: &Scene, p: DVec3, parent: DVec3, depth: f64) -> DVec3 {
+    (1..10)
+        .map(|k| p.lerp(parent, k as f64 / 10.0))
+        .find(|&q| scene.field.sample(q) >= depth)
+        .unwrap_or_else(|| p.lerp(parent, 0.9))
 }
 
 /// The joints strictly between the pelvis and the chest, and between the chest and the head,
