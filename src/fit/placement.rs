@@ -403,9 +403,10 @@ fn place_torso(
     }
 }
 
-/// The neck's nodes up the head's path, each as high above the shoulders as the skeleton has
-/// it in the torso's scale (the chest may lie off the path, below where it starts), and the
-/// head's extremity as the skeleton has it, scaled.
+/// The neck's nodes and the head's joints on the way to its top up the head's path, each as
+/// high above the shoulders as the skeleton has it in the torso's scale (the chest may lie off
+/// the path, below where it starts); the rest of the head (End Sites, eyes, a jaw) as the
+/// skeleton has it below its parent, scaled.
 fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
     let src = scene.source;
     let person = scene.person;
@@ -418,14 +419,32 @@ fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
         .sum::<f64>()
         / 2.0;
     let src_level = shoulders.iter().map(|&s| src.rest[s].y).sum::<f64>() / 2.0;
-    for &n in person.neck.iter().skip(1) {
+    // The neck and, within the head, the joints on the way to its top: by their height.
+    let anchor = *person.neck.last().expect("the neck ends at the head");
+    let top = person
+        .head
+        .iter()
+        .copied()
+        .max_by(|&a, &b| src.rest[a].y.total_cmp(&src.rest[b].y))
+        .unwrap_or(anchor);
+    let mut chain = person.neck.clone();
+    if let Some(up) = src.path_down(anchor, top) {
+        chain.extend(
+            up.into_iter()
+                .skip(1)
+                .filter(|&n| !src.children[n].is_empty()),
+        );
+    }
+    for &n in chain.iter().skip(1) {
         let y = mesh_level + scale * (src.rest[n].y - src_level);
         targets[n] = Some(limb.at(arc_down_to(limb, y)));
     }
-    let anchor = *person.neck.last().expect("the neck ends at the head");
-    let anchor_at = targets[anchor].unwrap_or(chest);
-    for &n in person.head.iter().skip(1) {
-        targets[n] = Some(anchor_at + scale * (src.rest[n] - src.rest[anchor]));
+    for &n in &person.head {
+        if targets[n].is_none() {
+            let p = src.parent[n].expect("below the neck");
+            let parent_at = targets[p].unwrap_or(chest);
+            targets[n] = Some(parent_at + scale * (src.rest[n] - src.rest[p]));
+        }
     }
 }
 
