@@ -151,8 +151,9 @@ fn least_squares(columns: &[DVec3], target: DVec3) -> Vec<f64> {
     for p in 0..n {
         for r in p + 1..n {
             let f = normal[r][p] / normal[p][p];
-            for c in p..n {
-                normal[r][c] -= f * normal[p][c];
+            let pivot = normal[p];
+            for (cell, above) in normal[r].iter_mut().zip(pivot).skip(p) {
+                *cell -= f * above;
             }
             right[r] -= f * right[p];
         }
@@ -168,6 +169,7 @@ fn least_squares(columns: &[DVec3], target: DVec3) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec4;
 
     const ORDERS: [[usize; 3]; 6] = [
         [0, 1, 2],
@@ -177,6 +179,12 @@ mod tests {
         [2, 0, 1],
         [2, 1, 0],
     ];
+
+    /// The same rotation to 1e-9 in every component (q and −q are one rotation).
+    fn same(a: DQuat, b: DQuat) -> bool {
+        let (a, b) = (DVec4::from(a), DVec4::from(b));
+        (a - b).length().min((a + b).length()) < 1e-9
+    }
 
     #[test]
     fn every_order_of_three_axes_gives_back_the_rotation() {
@@ -192,10 +200,7 @@ mod tests {
                 let rotation = compose(&axes, &angles);
                 let back = decompose(rotation, &axes, &[0.0; 3]);
                 let again = compose(&axes, &back);
-                assert!(
-                    again.angle_between(rotation) < 1e-9,
-                    "{axes:?} {angles:?}: found {back:?}"
-                );
+                assert!(same(again, rotation), "{axes:?} {angles:?}: found {back:?}");
             }
         }
     }
@@ -228,9 +233,6 @@ mod tests {
         let repeated = [2, 0, 2];
         let target = compose(&repeated, &[20.0, 40.0, -30.0]);
         let found = decompose(target, &repeated, &[0.0, 10.0, 0.0]);
-        assert!(
-            compose(&repeated, &found).angle_between(target) < 1e-9,
-            "ZXZ: {found:?}"
-        );
+        assert!(same(compose(&repeated, &found), target), "ZXZ: {found:?}");
     }
 }

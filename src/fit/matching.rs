@@ -154,7 +154,8 @@ mod tests {
                 DVec3::new(-0.6, 0.1, -0.3),
                 DVec3::new(4.2, 5.9, 0.4),
             ],
-            reach: vec![5.0, 8.0, 3.0, 5.0, 8.0, 7.5, 4.7],
+            // A heel's path is about nine tenths as long as the toes' (person-small).
+            reach: vec![5.0, 8.0, 3.0, 5.0, 8.0, 7.3, 4.7],
             low: 0.0,
             high: 10.0,
         }
@@ -201,7 +202,10 @@ mod tests {
         assert_eq!(facing(DVec3::X, DVec3::X), None);
         assert_eq!(snap_to_axis(DVec3::new(0.2, 0.0, -1.0)), DVec3::NEG_Z);
         let diagonal = DVec3::new(1.0, 0.0, 1.0).normalize();
-        assert_eq!(snap_to_axis(diagonal), diagonal);
+        assert!(
+            snap_to_axis(diagonal).distance(diagonal) < 1e-12,
+            "not snapped"
+        );
         for (from, to) in [
             (DVec3::Z, DVec3::X),
             (DVec3::NEG_Z, DVec3::Z),

@@ -106,7 +106,7 @@ pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
     let cell = shape.interior.grid.cell;
     let mesh = mesh_person(&shape.limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
     let mut source = SourceSkeleton::new(bvh);
-    if !(source.height > 0.0) {
+    if source.height.is_nan() || source.height <= 0.0 {
         return Err(FitError::Skeleton(
             "the skeleton's rest pose has no height to fit into the mesh".to_string(),
         ));
