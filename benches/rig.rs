@@ -12,7 +12,8 @@
 //! `--write-subdivided MESH.obj N OUT.obj` writes MESH with every triangle split into N² as an
 //! OBJ, to time `--write` on; `--split MESH.obj MOTION.bvh [RUNS]` the `--write` row, with its
 //! split and the graph's time beside the visibility, for any mesh, e.g. the subdivided figures
-//! of scripts/blender_compare.py).
+//! of scripts/blender_compare.py); `--fit` the fitting of spec §13 beside the rig, on the main
+//! input and on it subdivided to either side of 100 000 vertices).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -155,7 +156,7 @@ fn end_to_end_of(mesh: &Path, motion: &Path, runs: usize) {
     let mut graph = Vec::new();
     for _ in 0..runs {
         let t0 = Instant::now();
-        write_scene_files(mesh, motion, &dir, &quiet).expect("write");
+        write_scene_files(mesh, motion, &dir, &quiet, false).expect("write");
         pipelined.push(t0.elapsed());
 
         let t0 = Instant::now();
@@ -386,6 +387,50 @@ fn visibility_alone(mesh: &ObjMesh, label: &str, skeleton: &Skeleton, runs: usiz
     );
 }
 
+/// `--fit` (spec §13): the fitting of the motion's skeleton into the mesh, beside the rig of
+/// the same mesh, on the main input and on it subdivided to either side of 100 000 vertices.
+/// The skeleton is the input's own, scaled 100× and turned to face +X, so that nothing is where
+/// the mesh's joints are.
+fn fit_bench(input: &Input) {
+    let mesh = read_obj(&input.mesh).expect("the mesh reads");
+    let mut bvh = read_bvh(&input.motion).expect("the motion reads");
+    let turn = glam::DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
+    for node in &mut bvh.nodes {
+        node.offset = turn * (100.0 * node.offset);
+    }
+    let (lo, hi) = splits_around(mesh.vertex_count(), 1e5);
+    let meshes = [
+        (mesh.clone(), input.name.to_string()),
+        (subdivide(&mesh, lo), format!("{} ×{}", input.name, lo * lo)),
+        (subdivide(&mesh, hi), format!("{} ×{}", input.name, hi * hi)),
+    ];
+    let skeleton = Skeleton::new(&read_bvh(&input.motion).expect("the motion reads"));
+    println!("| what | runs | median fit ms | (shape: inside, distance, medial tree) | median rig ms of the same mesh |");
+    println!("| --- | --- | --- | --- | --- |");
+    for (mesh, label) in &meshes {
+        let runs = 9;
+        let (mut fits, mut shapes, mut rigs) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..runs {
+            let t0 = Instant::now();
+            let shape = personviewer::fit::mesh_shape(mesh, personviewer::fit::GRID_CELLS)
+                .expect("the mesh has an inside");
+            shapes.push(t0.elapsed());
+            personviewer::fit::fit_into(&shape, &bvh).expect("the skeleton fits");
+            fits.push(t0.elapsed());
+            let t1 = Instant::now();
+            rig(mesh, &skeleton, &mut |_| {}).expect("rig");
+            rigs.push(t1.elapsed());
+        }
+        println!(
+            "| fit {label} ({} vertices) | {runs} | {:.1} | {:.1} | {:.1} |",
+            mesh.vertex_count(),
+            ms(median(fits)),
+            ms(median(shapes)),
+            ms(median(rigs)),
+        );
+    }
+}
+
 fn main() {
     if !std::env::args().any(|a| a == "--write-subdivided") {
         println!("{}", data::describe());
@@ -429,6 +474,10 @@ fn main() {
         println!("| what | runs | median ms as --write does it | in steps: total ms | parse ms (load minus rig) | rig ms | (visibility | factorisation | solves) | write ms |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         end_to_end_of(Path::new(mesh), Path::new(motion), runs);
+        return;
+    }
+    if std::env::args().any(|a| a == "--fit") {
+        fit_bench(&input);
         return;
     }
     if std::env::args().any(|a| a == "--visibility") {

@@ -178,8 +178,8 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
     );
     assert_eq!(
         stderr,
-        "personviewer: warning: bvh/outside-mesh.bvh: the skeleton lies entirely outside the mesh \
-         (mesh box [-0.500, -0.500, -0.500] to [0.500, 2.500, 0.500]); the weights will mean little\n",
+        "personviewer: warning: bvh/outside-mesh.bvh: 2 of the skeleton's 2 joints lie outside the mesh, \
+         so the weights will mean little; --fit places the skeleton inside the mesh (spec §13)\n",
         "expected exactly the warning line on stderr"
     );
     assert_eq!(

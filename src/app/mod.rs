@@ -55,7 +55,7 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             _ => Ok(()),
         }
     };
-    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
+    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check, config.fit)?;
     match &config.action {
         Action::Render { file } => headless::render_pictures(&config, &scene, file),
         Action::View => {
@@ -86,7 +86,13 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
 
 /// `--write`: the seven §5 files, listed on stdout.
 fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode> {
-    let written = write_scene_files(&config.mesh, &config.motion, &config.out_dir, reporter)?;
+    let written = write_scene_files(
+        &config.mesh,
+        &config.motion,
+        &config.out_dir,
+        reporter,
+        config.fit,
+    )?;
     if !config.quiet {
         for path in written {
             println!("{}", path.display());

@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::fit::FitError;
 use crate::io::bvh::read_bvh;
 use crate::io::gltf::RiggedFigure;
 use crate::io::obj::read_obj;
 use crate::io::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::model::mesh::ObjMesh;
-use crate::model::motion::Bvh;
+use crate::model::motion::{Bvh, NodeKind};
 use crate::model::skeleton::Skeleton;
 use crate::rig::{rig_beside, rig_with_topology, Rig};
 use crate::skinning::Skinning;
@@ -64,22 +65,29 @@ impl Reporter {
 
 /// Reads and checks both files, then rigs the mesh.
 pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> Result<Scene> {
-    load_scene_checked(mesh_path, motion_path, reporter, &|_| Ok(()))
+    load_scene_checked(mesh_path, motion_path, reporter, &|_| Ok(()), false)
 }
 
 /// [`load_scene`] with `check` run on the motion as soon as both files are read, before
 /// anything else: a request the motion cannot serve (a frame past its end) is refused at
-/// once, not after a rig that takes seconds on a large mesh.
+/// once, not after a rig that takes seconds on a large mesh. With `fit` (`--fit`) the skeleton
+/// is fitted into the mesh and its motion retargeted before the rig (spec §13).
 pub fn load_scene_checked(
     mesh_path: &Path,
     motion_path: &Path,
     reporter: &Reporter,
     check: &dyn Fn(&Bvh) -> Result<()>,
+    fit: bool,
 ) -> Result<Scene> {
     // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
     let (mesh, bvh) = rayon::join(|| read_obj(mesh_path), || read_bvh(motion_path));
     let (mesh, bvh) = (mesh?, bvh?);
     check(&bvh)?;
+    let bvh = if fit {
+        fitted_motion(&mesh, &bvh, mesh_path, motion_path, reporter)?
+    } else {
+        bvh
+    };
     let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
     let triangles = mesh.triangles();
     let edges = mesh.edges();
@@ -103,23 +111,34 @@ pub fn load_scene_checked(
 /// their paths in order. Each file is laid out as soon as what it needs is known, on a core
 /// that would otherwise wait: motionout.bvh while the mesh is still being read, meshout.obj
 /// beside the rig. They are renamed over their targets in order at the end, after the rig,
-/// so a bad input or a failed rig leaves `dir` as it was, as before (SPEC §5, §8).
+/// so a bad input or a failed rig leaves `dir` as it was, as before (SPEC §5, §8). With `fit`,
+/// motionout.bvh holds the fitted skeleton and the retargeted motion (spec §13), laid out once
+/// the fitting is done.
 pub fn write_scene_files(
     mesh_path: &Path,
     motion_path: &Path,
     dir: &Path,
     reporter: &Reporter,
+    fit: bool,
 ) -> Result<Vec<PathBuf>> {
     let (mesh, motion) = rayon::join(
         || read_obj(mesh_path),
         || {
             read_bvh(motion_path).map(|bvh| {
-                let file = fill_motion_file(dir, &bvh);
+                let file = (!fit).then(|| fill_motion_file(dir, &bvh));
                 (bvh, file)
             })
         },
     );
     let (mesh, (bvh, motion_file)) = (mesh?, motion?);
+    let (bvh, motion_file) = match motion_file {
+        Some(file) => (bvh, file),
+        None => {
+            let fitted = fitted_motion(&mesh, &bvh, mesh_path, motion_path, reporter)?;
+            let file = fill_motion_file(dir, &fitted);
+            (fitted, file)
+        }
+    };
     let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
     // S, C, h and L are laid out beside the factorisation, W after the solves.
     let (rigged, mesh_file) = rayon::join(
@@ -133,6 +152,35 @@ pub fn write_scene_files(
     let (rig, rig_files) = rigged?;
     report_fallback(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
+}
+
+/// `bvh` fitted into `mesh` (spec §13); a line on the reporter when it takes over a second.
+/// A mesh with no inside or no person's shape is the mesh file's error, a skeleton with no
+/// person's shape the motion file's.
+fn fitted_motion(
+    mesh: &ObjMesh,
+    bvh: &Bvh,
+    mesh_path: &Path,
+    motion_path: &Path,
+    reporter: &Reporter,
+) -> Result<Bvh> {
+    let (done, wait) = std::sync::mpsc::channel::<()>();
+    let fitted = std::thread::scope(|scope| {
+        scope.spawn(move || {
+            let second = std::time::Duration::from_secs(1);
+            if wait.recv_timeout(second) == Err(std::sync::mpsc::RecvTimeoutError::Timeout) {
+                reporter.say("fitting the skeleton into the mesh (spec §13)");
+            }
+        });
+        let fitted = crate::fit::fit(mesh, bvh);
+        drop(done);
+        fitted
+    });
+    match fitted {
+        Ok(fitted) => Ok(fitted.bvh),
+        Err(FitError::Mesh(message)) => Err(Error::input(mesh_path, message)),
+        Err(FitError::Skeleton(message)) => Err(Error::input(motion_path, message)),
+    }
 }
 
 /// The skeleton of `bvh`, which must have a bone; a warning when it lies outside the mesh.
@@ -151,7 +199,7 @@ fn checked_skeleton(
             "expected a skeleton with at least one bone, found a single node",
         ));
     }
-    if let Some(warning) = skeleton_outside_mesh(mesh, &skeleton) {
+    if let Some(warning) = skeleton_outside_mesh(mesh, bvh, &skeleton) {
         reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
     }
     Ok(skeleton)
@@ -171,23 +219,43 @@ fn report_fallback(rig: &Rig, reporter: &Reporter) {
     }
 }
 
-/// A warning when no joint of the rest pose lies within the mesh's bounding box: the skeleton
-/// is not embedded in the mesh, and the weights will mean little (§8).
-pub fn skeleton_outside_mesh(mesh: &ObjMesh, skeleton: &Skeleton) -> Option<String> {
-    let (mut min, mut max) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for &p in &mesh.positions {
-        min = min.min(p);
-        max = max.max(p);
-    }
-    let inside = skeleton
-        .rest_positions()
+/// A warning when most joints of the rest pose (End Sites not counted) lie outside the mesh:
+/// the skeleton was not made for the mesh, the weights will mean little, and `--fit` would
+/// place it inside (§8, §13). Inside is the fitting's interior on a coarse grid of
+/// [`WARNING_CELLS`]; a mesh with no inside there is judged by its bounding box.
+pub fn skeleton_outside_mesh(mesh: &ObjMesh, bvh: &Bvh, skeleton: &Skeleton) -> Option<String> {
+    let rest = skeleton.rest_positions();
+    let joints: Vec<DVec3> = bvh
+        .nodes
         .iter()
-        .any(|p| p.cmpge(min).all() && p.cmple(max).all());
-    if inside {
-        None
-    } else {
-        Some(format!(
-            "the skeleton lies entirely outside the mesh (mesh box {min:.3} to {max:.3}); the weights will mean little"
-        ))
-    }
+        .zip(&rest)
+        .filter(|(n, _)| n.kind != NodeKind::EndSite)
+        .map(|(_, &p)| p)
+        .collect();
+    let triangles = mesh.triangles();
+    let outside = match crate::fit::interior::interior(&mesh.positions, &triangles, WARNING_CELLS) {
+        Ok(inside) => {
+            let field = crate::fit::distance::DistanceField::new(&inside);
+            joints.iter().filter(|&&p| field.sample(p) <= 0.0).count()
+        }
+        Err(_) => {
+            let (mut min, mut max) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for &p in &mesh.positions {
+                min = min.min(p);
+                max = max.max(p);
+            }
+            let in_box = |p: &&DVec3| p.cmpge(min).all() && p.cmple(max).all();
+            joints.len() - joints.iter().filter(in_box).count()
+        }
+    };
+    (2 * outside > joints.len()).then(|| {
+        format!(
+            "{outside} of the skeleton's {} joints lie outside the mesh, so the weights will mean little; --fit places the skeleton inside the mesh (spec §13)",
+            joints.len()
+        )
+    })
 }
+
+/// Cells along the longest side of the grid the warning of [`skeleton_outside_mesh`] sees the
+/// mesh through: coarse, as it only counts joints.
+const WARNING_CELLS: usize = 48;
