@@ -7,6 +7,8 @@
 mod common;
 #[path = "../files_check/mod.rs"]
 mod files_check;
+#[path = "../fit_check/mod.rs"]
+mod fit_check;
 #[path = "../gltf_check/mod.rs"]
 mod gltf_check;
 #[path = "../picture/mod.rs"]
@@ -25,6 +27,7 @@ mod data;
 mod bad_input;
 mod exact;
 mod files;
+mod fit;
 mod gltf;
 mod pictures;
 mod readers;

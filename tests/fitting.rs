@@ -1,0 +1,347 @@
+//! `--fit` on the project's own data (spec §13): the default figure's skeleton changed as a
+//! motion library's skeleton differs from it, fitted back into the figure. The same checks on
+//! the course meshes are in tests/course/fit.rs.
+
+mod common;
+mod fit_check;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::{one_line_failure, TempDir, CORPUS};
+use fit_check::{accuracy, foreign, motion_error, Change, Foreign};
+use glam::DVec3;
+use personviewer::figure;
+use personviewer::figure::variants::{bvh_text, obj_text, TextStyle};
+use personviewer::fit::{fit, fit_into, mesh_shape, GRID_CELLS};
+use personviewer::io::bvh::read_bvh;
+use personviewer::model::motion::Bvh;
+use personviewer::model::skeleton::Skeleton;
+
+/// The figure's skeleton as the skeletons of spec §13 differ from it.
+fn variants() -> Vec<(&'static str, Vec<Change>)> {
+    use Change::*;
+    vec![
+        ("itself", vec![]),
+        (
+            "0.01×, moved",
+            vec![Scale(0.01), Move(DVec3::new(0.3, -0.05, 0.2))],
+        ),
+        (
+            "100×, moved",
+            vec![Scale(100.0), Move(DVec3::new(-500.0, 20.0, 80.0))],
+        ),
+        ("legs +25 %, arms −25 %", vec![Limbs(1.25, 0.75)]),
+        ("legs −25 %, arms +25 %", vec![Limbs(0.75, 1.25)]),
+        ("arms down 60°", vec![ArmsDown(60.0)]),
+        ("facing −Z", vec![Facing(180.0)]),
+        ("facing +X", vec![Facing(90.0)]),
+        ("facing −X, renamed j1…", vec![Facing(-90.0), Renamed]),
+        ("renamed j1…", vec![Renamed]),
+        ("fingers", vec![Fingers]),
+        ("fewer joints", vec![Fewer]),
+        (
+            "all at once",
+            vec![
+                Fingers,
+                Limbs(1.2, 0.8),
+                ArmsDown(60.0),
+                Scale(100.0),
+                Facing(90.0),
+                Renamed,
+            ],
+        ),
+    ]
+}
+
+#[test]
+fn every_foreign_skeleton_fits_into_the_figure_where_its_own_skeleton_is() {
+    let (mesh, truth) = figure::generate();
+    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
+    let mut failures = Vec::new();
+    for (what, changes) in variants() {
+        let source = foreign(&truth, &changes);
+        let fitted = fit_into(&shape, &source.bvh)
+            .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
+        let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
+        eprintln!(
+            "| {what} | figure | {:.2} % | {:.2} % ({}) | {} of {} |",
+            100.0 * a.mean,
+            100.0 * a.worst,
+            a.worst_joint,
+            a.outside,
+            a.joints
+        );
+        if a.mean > 0.025 || a.worst > 0.05 || a.outside > 0 || !a.left_on_left {
+            failures.push(format!("{what}: {a:?}"));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "expected a mean error ≤ 2.5 % and none over 5 % of the height, every joint inside, left on the left:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_fitted_skeleton_keeps_the_nodes_names_and_channels_of_the_source() {
+    let (mesh, truth) = figure::generate();
+    let source = foreign(
+        &truth,
+        &[Change::Fingers, Change::Renamed, Change::Scale(0.01)],
+    );
+    let fitted = fit(&mesh, &source.bvh).expect("a fit").bvh;
+    assert_eq!(fitted.nodes.len(), source.bvh.nodes.len(), "same nodes");
+    for (f, s) in fitted.nodes.iter().zip(&source.bvh.nodes) {
+        assert_eq!(
+            (&f.name, f.kind, f.parent, &f.channels),
+            (&s.name, s.kind, s.parent, &s.channels),
+            "node {} changed more than its offset",
+            s.name
+        );
+    }
+    assert_eq!(
+        (fitted.frame_count, fitted.channel_count, fitted.frame_time),
+        (
+            source.bvh.frame_count,
+            source.bvh.channel_count,
+            source.bvh.frame_time
+        ),
+        "same frames"
+    );
+}
+
+/// The fitted motion of `changes` and its largest errors of direction and of turn.
+fn motion_errors(changes: &[Change]) -> (Foreign, f64, f64) {
+    let (mesh, truth) = figure::generate();
+    let source = foreign(&truth, changes);
+    let fitted = fit(&mesh, &source.bvh).expect("a fit");
+    let (direction, twist) = motion_error(&source.bvh, &fitted.bvh, fitted.turn);
+    (source, direction, twist)
+}
+
+#[test]
+fn in_every_frame_every_fitted_bone_points_where_its_source_bone_points_and_turns_with_it() {
+    use Change::*;
+    for changes in [
+        vec![ArmsDown(60.0), Limbs(1.25, 0.75)],
+        vec![Facing(90.0), Scale(0.01), Renamed],
+        vec![Fingers, Facing(180.0)],
+    ] {
+        let (_, direction, twist) = motion_errors(&changes);
+        assert!(
+            direction <= 1.0 && twist <= 1.0,
+            "{changes:?}: expected every bone within 1° of its source's direction and turn, \
+             found {direction:.4}° and {twist:.4}°"
+        );
+    }
+}
+
+#[test]
+fn the_root_moves_as_the_source_root_turned_and_scaled_by_the_legs() {
+    let (mesh, truth) = figure::generate();
+    let source = foreign(&truth, &[Change::Scale(100.0), Change::Facing(90.0)]);
+    let fitted = fit(&mesh, &source.bvh).expect("a fit");
+    assert!(
+        (fitted.translation_scale - 0.01).abs() < 0.01 * 0.05,
+        "expected the legs' ratio near 0.01 (the source 100× the figure), found {}",
+        fitted.translation_scale
+    );
+    let first = source.bvh.nodes[0].first_channel;
+    for frame in [0, source.bvh.frame_count / 2, source.bvh.frame_count - 1] {
+        let t = |bvh: &Bvh| {
+            let row = &bvh.frame(frame)[first..first + 3];
+            DVec3::new(row[0], row[1], row[2])
+        };
+        let expected = fitted.translation_scale * (fitted.turn * t(&source.bvh));
+        assert!(
+            t(&fitted.bvh).distance(expected) < 1e-9,
+            "frame {frame}: expected the root's translation {expected}, found {}",
+            t(&fitted.bvh)
+        );
+    }
+}
+
+#[test]
+fn the_rig_of_a_fitted_skeleton_leaves_no_more_blind_pieces_than_the_true_one() {
+    let (mesh, truth) = figure::generate();
+    let blind = |bvh: &Bvh| {
+        personviewer::rig::rig(&mesh, &Skeleton::new(bvh), &mut |_| ())
+            .expect("the figure rigs")
+            .fallback_components
+    };
+    let own = blind(&truth);
+    for changes in [
+        vec![Change::ArmsDown(60.0), Change::Facing(90.0)],
+        vec![Change::Fewer, Change::Limbs(0.75, 1.25)],
+    ] {
+        let source = foreign(&truth, &changes);
+        let fitted = fit(&mesh, &source.bvh).expect("a fit").bvh;
+        assert!(
+            blind(&fitted) <= own,
+            "{changes:?}: {} pieces see no bone, the true skeleton leaves {own}",
+            blind(&fitted)
+        );
+    }
+}
+
+/// The figure's mesh and `bvh` written into `dir` as figure.obj and motion.bvh.
+fn write_inputs(dir: &Path, bvh: &Bvh) -> (std::path::PathBuf, std::path::PathBuf) {
+    let (mesh, _) = figure::generate();
+    let (mesh_path, motion_path) = (dir.join("figure.obj"), dir.join("motion.bvh"));
+    std::fs::write(&mesh_path, obj_text(&mesh, TextStyle::default())).expect("write the mesh");
+    std::fs::write(&motion_path, bvh_text(bvh, false)).expect("write the motion");
+    (mesh_path, motion_path)
+}
+
+fn program(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .args(args)
+        .output()
+        .expect("run personviewer")
+}
+
+#[test]
+fn fit_then_write_gives_a_motion_that_rigs_the_same_read_back_without_fit() {
+    let (_, truth) = figure::generate();
+    let source = foreign(
+        &truth,
+        &[Change::Scale(0.01), Change::Facing(180.0), Change::Renamed],
+    );
+    let inputs = TempDir::new("fit-inputs");
+    let (mesh, motion) = write_inputs(&inputs.0, &source.bvh);
+    let (first, second) = (TempDir::new("fit-first"), TempDir::new("fit-second"));
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let fitted = program(&[
+        &s(&mesh),
+        &s(&motion),
+        "--fit",
+        "--write",
+        "--out-dir",
+        &s(&first.0),
+        "-q",
+    ]);
+    assert!(fitted.status.success(), "--fit --write: {fitted:?}");
+    let again = first.0.join("motionout.bvh");
+    let plain = program(&[
+        &s(&mesh),
+        &s(&again),
+        "--write",
+        "--out-dir",
+        &s(&second.0),
+        "-q",
+    ]);
+    assert!(plain.status.success(), "motionout.bvh read back: {plain:?}");
+    assert!(plain.stderr.is_empty(), "no warning read back: {plain:?}");
+    for file in ["W.out", "S.out", "motionout.bvh"] {
+        assert!(
+            std::fs::read(first.0.join(file)).expect(file)
+                == std::fs::read(second.0.join(file)).expect(file),
+            "{file}: expected the same file fitted and read back"
+        );
+    }
+    let written = read_bvh(&again).expect("motionout.bvh reads");
+    assert_eq!(
+        written.nodes[3].name, source.bvh.nodes[3].name,
+        "the source's names"
+    );
+}
+
+#[test]
+fn every_action_takes_fit() {
+    let (_, truth) = figure::generate();
+    let source = foreign(&truth, &[Change::Scale(100.0), Change::ArmsDown(60.0)]);
+    let inputs = TempDir::new("fit-actions");
+    let (mesh, motion) = write_inputs(&inputs.0, &source.bvh);
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let posed = inputs.0.join("posed.obj");
+    let out = program(&[
+        &s(&mesh),
+        &s(&motion),
+        "--fit",
+        "--pose-out",
+        &s(&posed),
+        "--frame",
+        "40",
+    ]);
+    assert!(out.status.success(), "--fit --pose-out: {out:?}");
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("warning"),
+        "a fitted skeleton draws no warning: {out:?}"
+    );
+    let glb = inputs.0.join("figure.glb");
+    let out = program(&[&s(&mesh), &s(&motion), "--fit", "--gltf", &s(&glb), "-q"]);
+    assert!(
+        out.status.success() && glb.exists(),
+        "--fit --gltf: {out:?}"
+    );
+}
+
+#[test]
+fn a_skeleton_mostly_outside_the_mesh_draws_a_warning_that_names_fit() {
+    let (_, truth) = figure::generate();
+    let source = foreign(&truth, &[Change::Scale(100.0)]);
+    let inputs = TempDir::new("fit-warning");
+    let (mesh, motion) = write_inputs(&inputs.0, &source.bvh);
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let posed = inputs.0.join("posed.obj");
+    let out = program(&[
+        &s(&mesh),
+        &s(&motion),
+        "--pose-out",
+        &s(&posed),
+        "--frame",
+        "0",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "only a warning: {out:?}");
+    assert!(
+        stderr.contains("warning")
+            && stderr.contains("lie outside the mesh")
+            && stderr.contains("--fit"),
+        "expected a warning naming --fit, got {stderr}"
+    );
+}
+
+#[test]
+fn a_mesh_with_no_inside_and_a_skeleton_with_no_person_are_one_line_exit_2_nothing_written() {
+    let inputs = TempDir::new("fit-errors");
+    let (_, truth) = figure::generate();
+    let (figure_mesh, figure_motion) = write_inputs(&inputs.0, &truth);
+    let sheet = inputs.0.join("sheet.obj");
+    std::fs::write(
+        &sheet,
+        "v 0 0 0\nv 1 0 0\nv 1 2 0\nv 0 2 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n",
+    )
+    .expect("write the sheet");
+    let chain = Path::new(CORPUS).join("ok.bvh");
+    let boxed = Path::new(CORPUS).join("ok.obj");
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    for (mesh, motion, names, says) in [
+        (&sheet, &figure_motion, "sheet.obj", "no inside"),
+        (&boxed, &figure_motion, "ok.obj", "mesh"),
+        (&figure_mesh, &chain, "ok.bvh", "skeleton"),
+    ] {
+        let out_dir = TempDir::new("fit-errors-out");
+        // Quiet: a fit of over a second says so first, and only the error line is checked.
+        let out = program(&[
+            &s(mesh),
+            &s(motion),
+            "--fit",
+            "--write",
+            "--out-dir",
+            &s(&out_dir.0),
+            "-q",
+        ]);
+        let line = one_line_failure(&out, names);
+        assert!(
+            line.contains(names) && line.contains(says),
+            "expected the line to name {names} and say '{says}', got {line}"
+        );
+        assert!(
+            out_dir.entries().is_empty(),
+            "{names}: nothing written, found {:?}",
+            out_dir.entries()
+        );
+    }
+}
