@@ -79,12 +79,15 @@ fn towards(scene: &Scene, p: DVec3, parent: DVec3, depth: f64) -> DVec3 {
         .unwrap_or_else(|| p.lerp(parent, 0.9))
 }
 
+/// How far across the chain (in radii of the body at the joint) the cut that centres a joint
+/// reaches.
+const CUT_RADII: f64 = 2.5;
+
 /// The joints strictly between the pelvis and the chest, and between the chest and the head,
 /// moved to the centroid of the body's cut across their chain.
 fn centre_chains(scene: &Scene, targets: &mut [DVec3]) {
     let person = scene.person;
     let src = scene.source;
-    let reach = 0.2 * (scene.high - scene.low);
     let spine = src
         .path_down(person.pelvis, person.chest)
         .unwrap_or_default();
@@ -98,7 +101,10 @@ fn centre_chains(scene: &Scene, targets: &mut [DVec3]) {
             continue;
         }
         for &n in &chain[1..chain.len() - 1] {
-            if let Some(cut) = section(scene.interior, targets[n], along, reach) {
+            // Within a few radii of the body there: a neck at the shoulders' height must not
+            // be pulled towards an arm.
+            let radius = scene.field.sample(targets[n]).max(scene.interior.grid.cell);
+            if let Some(cut) = section(scene.interior, targets[n], along, CUT_RADII * radius) {
                 // Only across the chain: the joint keeps its height along it.
                 let shift = cut.centroid - targets[n];
                 targets[n] += shift - shift.dot(along) * along;
