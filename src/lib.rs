@@ -8,6 +8,7 @@
 //! | --- | --- | --- |
 //! | [`io`] | OBJ and BVH text | the model; and, at the end, the §5 files |
 //! | [`model`] | what the readers found | mesh, motion, skeleton (rest pose, bones, transforms) |
+//! | [`fit`] | mesh, and a skeleton not made for it (`--fit`) | the skeleton fitted inside the mesh, its motion retargeted (§13) |
 //! | [`rig`] | mesh and skeleton | S, C, h, L and W of §4 |
 //! | [`skinning`] | rest pose, W, one frame's bone transforms | that frame's vertices |
 //! | [`render`] | vertices, triangles, edges, camera matrices | pictures (window or offscreen) |
