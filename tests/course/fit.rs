@@ -14,7 +14,7 @@ use personviewer::model::mesh::ObjMesh;
 use personviewer::model::motion::Bvh;
 
 use crate::data::{data, MOTION};
-use crate::fit_check::{accuracy, foreign, motion_error, Change};
+use crate::fit_check::{accuracy, box_scaled, foreign, motion_error, Change};
 
 fn variants() -> Vec<(&'static str, Vec<Change>)> {
     use Change::*;
@@ -142,5 +142,42 @@ fn the_rig_of_a_fitted_rundive_leaves_no_more_blind_pieces_than_the_true_one() {
             "{mesh_name}: {} pieces see no bone, the true skeleton leaves {own}",
             blind(&fitted)
         );
+    }
+}
+
+#[test]
+fn the_fit_is_nearer_the_true_joints_than_the_skeleton_scaled_to_the_mesh_box() {
+    let rundive = read_bvh(Path::new(MOTION)).expect("rundive reads");
+    let (_, figure_bvh) = figure::generate();
+    for (mesh_name, mesh, truth) in meshes() {
+        let shape = mesh_shape(&mesh, GRID_CELLS).expect("the mesh has an inside");
+        for (skeleton_name, skeleton) in [("rundive", &rundive), ("figure", &figure_bvh)] {
+            for changes in [
+                vec![],
+                vec![Change::Limbs(1.25, 0.75)],
+                vec![Change::Limbs(0.75, 1.25)],
+                vec![Change::ArmsDown(60.0)],
+                vec![Change::Fewer],
+            ] {
+                let source = foreign(skeleton, &changes);
+                let fitted = fit_into(&shape, &source.bvh).expect("a fit");
+                let boxed = box_scaled(&source.bvh, &mesh, fitted.turn);
+                let (fit, base) = (
+                    accuracy(&mesh, &truth, &source, &fitted.bvh),
+                    accuracy(&mesh, &truth, &source, &boxed),
+                );
+                eprintln!(
+                    "baseline | {skeleton_name} {changes:?} | {mesh_name} | {:.2} % | {:.2} % | {} of {} |",
+                    100.0 * base.mean,
+                    100.0 * base.worst,
+                    base.outside,
+                    base.joints
+                );
+                assert!(
+                    fit.mean < base.mean && fit.outside <= base.outside,
+                    "{skeleton_name} {changes:?} in {mesh_name}: the fit ({fit:?}) should beat the box ({base:?})"
+                );
+            }
+        }
     }
 }

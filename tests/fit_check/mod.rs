@@ -540,3 +540,30 @@ fn source_scale(bvh: &Bvh) -> f64 {
         .map(|n| n.offset.length())
         .fold(0.0, f64::max)
 }
+
+/// The baseline a fitting must beat: `source` turned by `turn` (the fitting's facing), scaled so
+/// that its rest pose is as tall as the mesh, centred on the mesh's box across and standing on
+/// its bottom. The motion is left as it is (only the rest pose is compared).
+pub fn box_scaled(source: &Bvh, mesh: &ObjMesh, turn: DQuat) -> Bvh {
+    let mut bvh = source.clone();
+    for node in &mut bvh.nodes {
+        node.offset = turn * node.offset;
+    }
+    let extent = |points: &[DVec3]| {
+        points.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(low, high), p| (low.min(*p), high.max(*p)),
+        )
+    };
+    let (low, high) = extent(&Skeleton::new(&bvh).rest_positions());
+    let (mesh_low, mesh_high) = extent(&mesh.positions);
+    let k = (mesh_high.y - mesh_low.y) / (high.y - low.y);
+    for node in &mut bvh.nodes {
+        node.offset *= k;
+    }
+    let middle = |a: DVec3, b: DVec3| (a + b) / 2.0;
+    let mut shift = middle(mesh_low, mesh_high) - k * middle(low, high);
+    shift.y = mesh_low.y - k * low.y;
+    bvh.nodes[0].offset += shift;
+    bvh
+}
