@@ -12,6 +12,7 @@ pub mod colour_bar;
 pub mod colouring;
 pub mod follow;
 pub mod headless;
+pub mod influences;
 pub mod pose;
 pub mod pose_out;
 pub mod scene;
@@ -20,24 +21,25 @@ pub mod viewer;
 use std::process::ExitCode;
 
 use crate::error::Result;
-use cli::{parse_args, Action, Config};
+use cli::{parse_args, Action, Config, Invocation};
 use scene::{load_scene_checked, write_scene_files, Reporter};
 
 /// Runs the program on its arguments (after the program's name): parses them, reads and rigs
 /// the scene, and runs the action. Exit status 0, or 3 when `--validate` saw a validation
 /// error; an error is for the caller to print (§8).
 pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
-    let config = parse_args(args)?;
-    let reporter = Reporter {
-        quiet: config.quiet,
-    };
-    match &config.action {
-        Action::Help { text } => {
+    let config = match parse_args(args)? {
+        Invocation::Run(config) => config,
+        Invocation::Print(text) => {
             println!("{text}");
             return Ok(ExitCode::SUCCESS);
         }
-        Action::Write => return write_files(&config, &reporter),
-        _ => {}
+    };
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    if config.action == Action::Write {
+        return write_files(&config, &reporter);
     }
     // Before the rig, which takes seconds on a large mesh: the display the viewer needs, and
     // the frames and the bone asked for against the motion.
@@ -55,7 +57,15 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             _ => Ok(()),
         }
     };
-    let scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check, config.fit)?;
+    let mut scene =
+        load_scene_checked(&config.mesh, &config.motion, &reporter, &check, config.fit)?;
+    // §12: what is played is what the export writes (`--gltf` reduces for itself).
+    if let (Some(n), false) = (
+        config.influences,
+        matches!(config.action, Action::Gltf { .. }),
+    ) {
+        scene.play_influences(usize::from(n));
+    }
     match &config.action {
         Action::Render { file } => headless::render_pictures(&config, &scene, file),
         Action::View => {
@@ -70,17 +80,18 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Action::Gltf { file } => {
-            let written =
-                crate::io::gltf::write_gltf(file, &scene.figure(), &config.mesh, &config.motion)?;
+            let per_vertex = usize::from(config.influences.unwrap_or(cli::GLTF_INFLUENCES));
+            let lines =
+                influences::write_figure(file, &scene, per_vertex, &config.mesh, &config.motion)?;
             if !config.quiet {
-                for path in written {
-                    println!("{}", path.display());
+                for line in lines {
+                    println!("{line}");
                 }
             }
             Ok(ExitCode::SUCCESS)
         }
-        // Answered before anything was read.
-        Action::Help { .. } | Action::Write => Ok(ExitCode::SUCCESS),
+        // Run above, before anything was read.
+        Action::Write => Ok(ExitCode::SUCCESS),
     }
 }
 

@@ -6,15 +6,16 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::export::gltf::RiggedFigure;
+use crate::export::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::fit::FitError;
 use crate::io::bvh::read_bvh;
-use crate::io::gltf::RiggedFigure;
 use crate::io::obj::read_obj;
-use crate::io::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::{Bvh, NodeKind};
 use crate::model::skeleton::Skeleton;
 use crate::rig::{rig_beside, rig_with_topology, Rig};
+use crate::skinning::influences::{reduce, Reduced, Reduction};
 use crate::skinning::Skinning;
 
 /// A rigged figure.
@@ -29,11 +30,14 @@ pub struct Scene {
     pub triangles: Vec<[u32; 3]>,
     /// Every mesh edge once.
     pub edges: Vec<[u32; 2]>,
+    /// `--influences N` (§12): the rig's weights reduced to N joints a vertex, as the glTF
+    /// export writes them, played in place of the full W; `None` plays the full W.
+    pub played_influences: Option<Reduced>,
 }
 
 impl Scene {
-    /// The figure as the glTF export reads it.
-    pub fn figure(&self) -> RiggedFigure<'_> {
+    /// The figure as the glTF export reads it, with the joints and weights it writes.
+    pub fn figure<'a>(&'a self, influences: &'a Reduced) -> RiggedFigure<'a> {
         RiggedFigure {
             mesh: &self.mesh,
             bvh: &self.bvh,
@@ -41,12 +45,37 @@ impl Scene {
             rig: &self.rig,
             rest_normals: &self.rest_normals,
             triangles: &self.triangles,
+            influences,
         }
     }
 
-    /// The skinning of this figure: its rest positions and normals bound by the rig's W.
+    /// The skinning of this figure: its rest positions and normals bound by the rig's W, or by
+    /// the reduced weights of `--influences`.
     pub fn skinning(&self) -> Skinning {
-        Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig)
+        match &self.played_influences {
+            None => Skinning::new(&self.mesh.positions, &self.rest_normals, &self.rig),
+            Some(reduced) => {
+                let bones = self.rig.bone_count;
+                let weights = reduced.bone_weights(&self.rig.weights, bones);
+                Skinning::from_weights(&self.mesh.positions, &self.rest_normals, &weights, bones)
+            }
+        }
+    }
+
+    /// The rig's weights reduced to `per_vertex` joints a vertex over this motion (§12).
+    pub fn reduce_influences(&self, per_vertex: usize) -> Reduced {
+        reduce(
+            &self.rig,
+            &self.skeleton,
+            &self.bvh,
+            &self.mesh.positions,
+            Reduction::new(per_vertex),
+        )
+    }
+
+    /// `--influences N`: from here on the scene plays the weights reduced to N joints a vertex.
+    pub fn play_influences(&mut self, per_vertex: usize) {
+        self.played_influences = Some(self.reduce_influences(per_vertex));
     }
 }
 
@@ -93,7 +122,8 @@ pub fn load_scene_checked(
     let edges = mesh.edges();
     let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
         reporter.say(line)
-    })?;
+    })
+    .map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     let rest_normals = mesh.vertex_normals();
     Ok(Scene {
@@ -104,6 +134,7 @@ pub fn load_scene_checked(
         rest_normals,
         triangles,
         edges,
+        played_influences: None,
     })
 }
 
@@ -149,7 +180,7 @@ pub fn write_scene_files(
         },
         || fill_mesh_file(dir, &mesh),
     );
-    let (rig, rig_files) = rigged?;
+    let (rig, rig_files) = rigged.map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
 }
@@ -203,6 +234,15 @@ fn checked_skeleton(
         reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
     }
     Ok(skeleton)
+}
+
+/// A rig that cannot be solved, said of the mesh file it was solved for (spec §8's one line
+/// names the file); other errors as they are.
+fn naming_mesh(mesh_path: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |error| match error {
+        Error::Rig(message) => Error::Rig(format!("{}: {message}", mesh_path.display())),
+        other => other,
+    }
 }
 
 /// The stderr line of §4 for pieces of the mesh that see no bone.

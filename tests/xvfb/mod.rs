@@ -7,9 +7,9 @@
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::mpsc;
+use std::sync::{mpsc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::picture::{Picture, BINARY};
@@ -47,26 +47,61 @@ pub struct Display {
     pub name: String,
 }
 
+/// Held while a server starts: two servers of one test binary starting in the same instant
+/// can race for a display number so that the loser's retreat removes the winner's socket.
+static STARTING: Mutex<()> = Mutex::new(());
+
 impl Display {
-    /// `first` picks the range of display numbers (tests running at once use different ones).
-    pub fn start(first: u32) -> Display {
+    /// Starts an X server on a display number Xvfb picks itself (`-displayfd`: it takes the
+    /// number's lock file itself, tries the next number when another server holds one, and
+    /// names the number once it listens), one server of this process at a time, and returns
+    /// it once a client (`xdpyinfo`) has connected to it; a server that no client reaches is
+    /// stopped and another one started.
+    pub fn start() -> Display {
         require_tool("Xvfb");
-        let mut number = first + std::process::id() % 100;
-        while Path::new(&format!("/tmp/.X{number}-lock")).exists()
-            || Path::new(&format!("/tmp/.X11-unix/X{number}")).exists()
-        {
-            number += 1;
+        require_tool("xdpyinfo");
+        let _one_at_a_time = STARTING.lock().unwrap_or_else(|e| e.into_inner());
+        for _ in 0..5 {
+            if let Some(display) = Display::try_start() {
+                return display;
+            }
         }
-        let name = format!(":{number}");
-        let server = Command::new("Xvfb")
-            .args([&name, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
+        panic!("five Xvfb servers in a row took a display that no client could connect to");
+    }
+
+    fn try_start() -> Option<Display> {
+        let mut server = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1280x1024x24"])
+            // Without -noreset the server resets when its last client leaves, and a test that
+            // starts a second viewer after the first quit can find it resetting. Keys repeat
+            // only after 30 s held: on a loaded machine xdotool's release can come later than
+            // the usual 660 ms, and one press would then act twice.
+            .args(["-nolisten", "tcp", "-noreset", "-ardelay", "30000"])
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb starts");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
-        wait_for("Xvfb's socket", || socket.exists().then_some(()));
-        Display { server, name }
+        let stdout = server.stdout.take().expect("Xvfb's stdout is piped");
+        let number = lines_of(stdout).recv_timeout(PATIENCE);
+        let display = Display {
+            server,
+            name: format!(":{}", number.as_deref().unwrap_or("").trim()),
+        };
+        let number = number.ok()?;
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            let reached = Command::new("xdpyinfo")
+                .args(["-display", &format!(":{}", number.trim())])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|status| status.success());
+            if reached {
+                return Some(display);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        None
     }
 
     pub fn tool(&self, program: &str, args: &[&str]) -> std::process::Output {
@@ -88,7 +123,19 @@ impl Display {
 }
 
 impl Drop for Display {
+    /// Stops the server with SIGTERM, so that it removes its lock file and socket (SIGKILL
+    /// would leave both behind), and with SIGKILL if it is still there after a second.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.server.id().to_string()])
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(1) {
+            if let Ok(Some(_)) = self.server.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.server.kill();
         let _ = self.server.wait();
     }
@@ -160,12 +207,18 @@ impl<'a> Viewer<'a> {
             .expect("the viewer starts");
         let stdout = lines_of(process.stdout.take().expect("piped stdout"));
         let stderr = lines_of(process.stderr.take().expect("piped stderr"));
-        let output = display.tool("xdotool", &["search", "--sync", "--name", "personviewer"]);
-        let window = String::from_utf8_lossy(&output.stdout)
-            .lines()
-            .next()
-            .unwrap_or_else(|| panic!("the viewer's window appears (xdotool: {output:?})"))
-            .to_string();
+        // Polled here rather than by `xdotool search --sync`, which looks twice a second.
+        let window = wait_for("the viewer's window to appear", || {
+            if let Some(status) = process.try_wait().expect("poll the viewer") {
+                let said: Vec<String> = stderr.try_iter().collect();
+                panic!("the viewer ended ({status}) before its window appeared: {said:?}");
+            }
+            let output = display.tool("xdotool", &["search", "--name", "personviewer"]);
+            String::from_utf8_lossy(&output.stdout)
+                .lines()
+                .next()
+                .map(str::to_string)
+        });
         // XTEST key presses go to the focused window; with no window manager, focus it.
         display.tool("xdotool", &["windowfocus", "--sync", &window]);
         Viewer {
