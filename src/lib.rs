@@ -8,6 +8,7 @@
 //! | --- | --- | --- |
 //! | [`io`] | OBJ and BVH text | the model (and its text form, for the writers) |
 //! | [`model`] | what the readers found | mesh, motion, skeleton (rest pose, bones, transforms) |
+//! | [`fit`] | mesh, and a skeleton not made for it (`--fit`) | the skeleton fitted inside the mesh, its motion retargeted (§13) |
 //! | [`rig`] | mesh and skeleton | S, C, h, L and W of §4 |
 //! | [`skinning`] | rest pose, W, one frame's bone transforms | that frame's vertices |
 //! | [`render`] | vertices, triangles, edges, camera matrices | pictures (window or offscreen) |
@@ -24,6 +25,7 @@ pub mod app;
 pub mod error;
 pub mod export;
 pub mod figure;
+pub mod fit;
 pub mod io;
 pub mod model;
 pub mod render;

@@ -57,7 +57,8 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             _ => Ok(()),
         }
     };
-    let mut scene = load_scene_checked(&config.mesh, &config.motion, &reporter, &check)?;
+    let mut scene =
+        load_scene_checked(&config.mesh, &config.motion, &reporter, &check, config.fit)?;
     // §12: what is played is what the export writes (`--gltf` reduces for itself).
     if let (Some(n), false) = (
         config.influences,
@@ -96,7 +97,13 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
 
 /// `--write`: the seven §5 files, listed on stdout.
 fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode> {
-    let written = write_scene_files(&config.mesh, &config.motion, &config.out_dir, reporter)?;
+    let written = write_scene_files(
+        &config.mesh,
+        &config.motion,
+        &config.out_dir,
+        reporter,
+        config.fit,
+    )?;
     if !config.quiet {
         for path in written {
             println!("{}", path.display());
