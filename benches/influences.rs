@@ -1,4 +1,4 @@
-//! The reduction to N joints a vertex of the glTF export (SPEC §12, `skinning::influences`):
+//! The reduction to N joints a vertex of the glTF export (spec §12, `skinning::influences`):
 //! how close it stays to the full weights, and what it costs.
 //!
 //! For each mesh (the default figure; person-tiny and person-small with rundive when

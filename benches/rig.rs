@@ -1,4 +1,4 @@
-//! Rig benchmark (issue 2): `--write` end to end (parse, rig, write) on the course meshes, and
+//! Rig benchmark: `--write` end to end (parse, rig, write) on the course meshes, and
 //! the rig alone on person-small subdivided to about 100 000 and 1 000 000 vertices, with the
 //! split between visibility, factorisation and solves. Medians of several runs. Without
 //! `../shared/data` it runs on the default figure instead (benches/data), and says so.
@@ -254,7 +254,7 @@ fn rig_digest(r: &Rig) -> u64 {
     hash
 }
 
-/// The glTF export (SPEC §12) of `scene`, `runs` times: the whole `--gltf FILE.glb` write
+/// The glTF export (spec §12) of `scene`, `runs` times: the whole `--gltf FILE.glb` write
 /// (the weights reduced to 4 joints a vertex and their largest difference found, document and
 /// buffer built, GLB laid out, written atomically), its split, and the `.gltf` + `.bin` pair;
 /// `rig_ms` (the rig's own median, timed beside it) for the ratio.

@@ -21,7 +21,7 @@ importer's defaults, the same axis conversion as the OBJ), `rotate_mode='NATIVE'
 frame rate and length left alone. The armature then lands inside the mesh at the same scale
 (the default figure's Hips at height 9 of its 16.5). Bone heat uses the armature's rest pose
 (the BVH's OFFSETs); Blender makes one bone per joint (21 for the figure), personviewer one
-per parent-child pair (25, SPEC §2).
+per parent-child pair (25, spec §2).
 
 `--pair MESH.obj MOTION.bvh` (repeatable) adds other meshes to the check of Blender's weights
 (parent_set once each, untimed in the table): the course meshes, where bone heat fails.

@@ -1,5 +1,5 @@
 //! `personviewer MESH.obj MOTION.bvh [options]`: see `--help` and the README. Everything is
-//! in the library; this prints its error as the one line of SPEC §8, exit status 2.
+//! in the library; this prints its error as the one line of spec §8, exit status 2.
 
 use std::process::ExitCode;
 

@@ -1,4 +1,4 @@
-//! Bad input never panics (SPEC §8): every case of the corpus in `tests/corpus/` runs
+//! Bad input never panics (spec §8): every case of the corpus in `tests/corpus/` runs
 //! the real binary with `--write --out-dir <fresh empty directory>` and must exit with status 2,
 //! print exactly one line on stderr — the one `tests/corpus/cases.txt` expects — and leave the
 //! output directory empty. The binary runs with the corpus directory as its current directory

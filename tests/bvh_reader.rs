@@ -1,4 +1,4 @@
-//! Our BVH reader (SPEC §2, §3): the quirks of real files, bone numbering (on the project's own
+//! Our BVH reader (spec §2, §3): the quirks of real files, bone numbering (on the project's own
 //! figure; rundive's B = 37 is in tests/course/readers.rs), forward kinematics.
 
 use std::path::Path;

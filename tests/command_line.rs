@@ -1,4 +1,4 @@
-//! The command line as a user meets it (SPEC §8, §9): one line and exit status 2 for every
+//! The command line as a user meets it (spec §8, §9): one line and exit status 2 for every
 //! mistake, options that do not apply refused, and a missing display said in the user's words
 //! before anything is rigged. Runs on the project's own default figure.
 

@@ -1,4 +1,4 @@
-//! The default figure (SPEC §10): the committed `assets/figure.obj` and
+//! The default figure (spec §10): the committed `assets/figure.obj` and
 //! `assets/figure.bvh` are what `personviewer::figure::generate` makes; the mesh is one closed,
 //! outward-oriented surface with unit normals around a humanoid skeleton; it rigs cleanly; and
 //! the motion bends and twists the limbs and loops.
@@ -218,7 +218,7 @@ fn figure_mesh_is_one_closed_outward_component_with_unit_gradient_normals() {
         );
     }
 
-    // The skeleton sits inside the mesh (SPEC §1): points along every bone are enclosed.
+    // The skeleton sits inside the mesh (spec §1): points along every bone are enclosed.
     let skeleton = Skeleton::new(&figure_motion());
     for (b, bone) in skeleton.bones.iter().enumerate() {
         for t in [0.1, 0.5, 0.9] {

@@ -1,4 +1,4 @@
-//! Degenerate but valid meshes rig without NaN or infinity in W (SPEC §4): zero-area
+//! Degenerate but valid meshes rig without NaN or infinity in W (spec §4): zero-area
 //! triangles, duplicate vertices, vertices used by no face, a vertex exactly on a bone (h = ∞,
 //! W row = C row), a vertex on a joint (a tie of two bones), a zero-length bone, and a piece
 //! of the mesh from which no bone is visible (the §4 fallback). A skeleton without bones is
@@ -78,7 +78,7 @@ fn rig_with_files(obj: &str, bvh: &str, out_dir: Option<&Path>) -> Rig {
     rig
 }
 
-/// Every weight finite and every row summing to 1 (SPEC §4), with the vertex named on failure.
+/// Every weight finite and every row summing to 1 (spec §4), with the vertex named on failure.
 fn assert_weights_finite_and_rows_sum_to_one(rig: &Rig) {
     for i in 0..rig.vertex_count {
         let row = rig.weight_row(i);
@@ -124,7 +124,7 @@ fn zero_area_triangles_duplicate_and_unused_vertices_rig_to_finite_weights() {
     let rig = rig_of(&obj, TWO_BONES);
     assert_eq!(
         rig.vertex_count, 11,
-        "no vertex may be merged or dropped (SPEC §2)"
+        "no vertex may be merged or dropped (spec §2)"
     );
     assert_weights_finite_and_rows_sum_to_one(&rig);
     // The duplicate is a vertex of its own, bound like the one it duplicates.
@@ -191,7 +191,7 @@ fn a_vertex_exactly_on_a_bone_has_infinite_heat_and_its_c_row_as_weights() {
     );
     assert!(
         h_out.lines().any(|line| line == "9 inf"),
-        "h.out should print inf for vertex 9 (SPEC §4), found:\n{h_out}"
+        "h.out should print inf for vertex 9 (spec §4), found:\n{h_out}"
     );
     assert!(
         w_out.lines().any(|line| line == "9 1 0") && w_out.lines().any(|line| line == "12 0.5 0.5"),
@@ -201,7 +201,7 @@ fn a_vertex_exactly_on_a_bone_has_infinite_heat_and_its_c_row_as_weights() {
 
 #[test]
 fn a_zero_length_bone_is_a_point_and_rigs_to_finite_weights() {
-    // Bone 3 runs from the spine's end to an End Site at the same place: a point (SPEC §2).
+    // Bone 3 runs from the spine's end to an End Site at the same place: a point (spec §2).
     let bvh = TWO_BONES.replace(
         "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t}\n",
         "\t\tJOINT neck\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation\n\

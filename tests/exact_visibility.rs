@@ -1,4 +1,4 @@
-//! The visibility of SPEC §4 decided exactly: hand-made segments through shared
+//! The visibility of spec §4 decided exactly: hand-made segments through shared
 //! edges and corners, beside an edge by one ulp, nearly parallel to a triangle, ending on one
 //! and lying in its plane, all through the tree (`Occluders::blocked`); and a brute-force
 //! comparison of every vertex–bone pair of generated grid meshes with an independent reading

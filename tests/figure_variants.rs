@@ -1,5 +1,5 @@
 //! The default figure's variants (src/figure/variants.rs) are what the main suite tests the
-//! course files' properties on (SPEC §10): each variant must really have the property it
+//! course files' properties on (spec §10): each variant must really have the property it
 //! claims, or the tests built on it would check nothing.
 
 use personviewer::figure::variants::{figure, obj_text, TextStyle, Variant, BLIND_CUBE_VERTICES};

@@ -1,4 +1,4 @@
-//! The glTF export of SPEC §12 on the project's own data: the default figure (assets/), and
+//! The glTF export of spec §12 on the project's own data: the default figure (assets/), and
 //! small figures written here (quads with texture coordinates, two ROOTs). Each is checked by
 //! the Khronos glTF Validator (0 errors, 0 warnings) and played back by our own reader
 //! (`gltf_check`) against the program's linear blend skinning; the file's layout, numbering,

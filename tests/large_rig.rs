@@ -1,5 +1,5 @@
 //! The rig of a mesh large enough for the supernodal factorisation (rig/solve.rs: from 16 384
-//! unknowns on), checked against the system it solves (SPEC §4): every row of W sums to 1,
+//! unknowns on), checked against the system it solves (spec §4): every row of W sums to 1,
 //! and W satisfies (L + Δ(h)) W = Δ(h) C for every vertex off the bones, also when vertices
 //! lie on a bone (h = ∞: their rows are fixed and the pattern is redone without them).
 

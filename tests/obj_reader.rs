@@ -1,4 +1,4 @@
-//! Our OBJ reader (SPEC §2): file order kept, every index form, negative indices, groups, and
+//! Our OBJ reader (spec §2): file order kept, every index form, negative indices, groups, and
 //! the same triangles as tobj once tobj's renumbering is mapped back, on the project's own
 //! figure as real files differ from it (quads, `vt`, groups, CRLF, each `vn` before its `v`).
 //! The course meshes get the same checks in tests/course/readers.rs.

@@ -1,4 +1,4 @@
-//! `--render` on lavapipe with `--validate` (SPEC §6, §9, §11): rest-pose pictures of the
+//! `--render` on lavapipe with `--validate` (spec §6, §9, §11): rest-pose pictures of the
 //! project's default figure (`assets/`) against reference images, what the pictures must look
 //! like (black background, grey/white figure, shading, lines, anti-aliased edges), the framing
 //! over a whole motion, and the errors. (The checks: tests/render_check; person-tiny's and

@@ -1,4 +1,4 @@
-//! The attachment of SPEC §4 on the project's own figure, checked against its definitions:
+//! The attachment of spec §4 on the project's own figure, checked against its definitions:
 //! the default figure, its quads kept as polygons, and the variant with a blind piece (a cube
 //! that sees no bone) and a vertex on a bone (h = ∞); that the blind piece still gets weights
 //! is tests/figure_variants.rs. The course meshes get the same checks, with the course's

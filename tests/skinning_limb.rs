@@ -1,4 +1,4 @@
-//! What the three deformations must show on a limb (SPEC §7): a capped cylinder made here
+//! What the three deformations must show on a limb (spec §7): a capped cylinder made here
 //! around two collinear bones, weighted by our own rig (§4).
 //!
 //! - twisted 180° about the bone axis at the joint: `b` pinches the limb to a line there (the

@@ -1,4 +1,4 @@
-//! Skinning on the project's own figure (SPEC §3, §7): the default figure (assets/) rigged to
+//! Skinning on the project's own figure (spec §3, §7): the default figure (assets/) rigged to
 //! its marching motion. `b` is checked against a plain dense reference (every bone, full W),
 //! the render path (f32) against the f64 path for all three methods, and the rest pose against
 //! the input mesh (the checks: tests/skinning_check; person-small: tests/course/skinning.rs).

@@ -1,4 +1,4 @@
-//! `--pose-out FILE.obj --frame N --skin METHOD` (SPEC §9), run as a user runs it, on the
+//! `--pose-out FILE.obj --frame N --skin METHOD` (spec §9), run as a user runs it, on the
 //! project's own figure: the file reads back as the same mesh (vertex count, faces) with the
 //! skinned positions and normals of the library's f64 path; a frame past the end is refused
 //! before the rig. (The checks: tests/skinning_check; person-tiny: tests/course/skinning.rs.)

@@ -1,5 +1,5 @@
 //! Hand-made weights and bone transforms: the centre of rotation of `B` for sets of three
-//! and four bones (SPEC §7), rows the rig never makes (empty, many bones), and the agreement
+//! and four bones (spec §7), rows the rig never makes (empty, many bones), and the agreement
 //! of the render path with the f64 path on them.
 
 use glam::{DMat4, DQuat, DVec3};

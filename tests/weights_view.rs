@@ -1,4 +1,4 @@
-//! The weight and visibility pictures of SPEC §11 on the project's own default figure
+//! The weight and visibility pictures of spec §11 on the project's own default figure
 //! (`assets/`, no course data needed): `--render --show weights --bone N|NAME` colours each
 //! forearm's own pixels near the top of the ramp and the other's near the bottom, with a
 //! colour bar and the selected bone drawn over the figure; `--show visibility` colours exactly
@@ -214,10 +214,10 @@ fn a_bad_bone_is_one_line_and_exit_status_2_before_the_rig() {
     let picture = dir.join("never.png");
     let picture = picture.to_str().expect("UTF-8 path");
     for (bone, expected) in [
-        ("0", "--bone 0: bones are numbered from 1 (SPEC §2) (try --help)"),
+        ("0", "--bone 0: bones are numbered from 1 (spec §2) (try --help)"),
         (
             "26",
-            "--bone 26: the skeleton of FIGURE has 25 bones, numbered 1 to 25 (SPEC §2)",
+            "--bone 26: the skeleton of FIGURE has 25 bones, numbered 1 to 25 (spec §2)",
         ),
         (
             "LeftElbow",

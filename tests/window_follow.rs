@@ -1,4 +1,4 @@
-//! The camera that follows the figure (SPEC §6, key `f`) in the real viewer window under Xvfb,
+//! The camera that follows the figure (spec §6, key `f`) in the real viewer window under Xvfb,
 //! with the validation layer on. The default figure marches in place, so the test makes a
 //! motion of its own: the same marching with the root carried round a circle 25 units across
 //! (a figure 16.5 tall), near the fixed camera and far from it in turn. Paused at several

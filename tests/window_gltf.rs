@@ -1,4 +1,4 @@
-//! The viewer's key `g` (SPEC §12): MESH.glb written into `--out-dir` and listed on stdout (a
+//! The viewer's key `g` (spec §12): MESH.glb written into `--out-dir` and listed on stdout (a
 //! file the Khronos validator passes); into a missing folder, one line on stderr naming the
 //! file and why, nothing created, and the viewer keeps running — it still answers `q` with
 //! status 0. The real window under Xvfb, driven by real key presses (xdotool), on Mesa

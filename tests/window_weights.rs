@@ -1,4 +1,4 @@
-//! The weight and visibility views in the real viewer window (SPEC §11) under Xvfb, driven by
+//! The weight and visibility views in the real viewer window (spec §11) under Xvfb, driven by
 //! real key presses with the validation layer on: `v`, `[`, `]` and `V` change the picture
 //! and the title, the other keys keep working in those views, and `q` still exits 0 with no
 //! validation message. On the project's default figure with two boxes added (the visibility

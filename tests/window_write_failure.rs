@@ -1,4 +1,4 @@
-//! `w` in the viewer when the files cannot be written (SPEC §5, §8): one line on stderr
+//! `w` in the viewer when the files cannot be written (spec §5, §8): one line on stderr
 //! naming the file and why, and the viewer keeps running — it still answers `q` with status 0.
 //! The real window under Xvfb, driven by real key presses (xdotool), on Mesa lavapipe, with the
 //! validation layer on. (As root a read-only directory does not stop writes, so the output

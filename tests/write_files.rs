@@ -1,4 +1,4 @@
-//! `--write` end to end on the project's own figure (SPEC §5): the seven files, their formats
+//! `--write` end to end on the project's own figure (spec §5): the seven files, their formats
 //! to the character, and bit-identical read-back of meshout.obj and motionout.bvh, for the
 //! default figure and for the figure as real files differ from it (a piece that sees no bone,
 //! a vertex on a bone, quads, `vt`, groups, CRLF, each `vn` before its `v`); h.out against

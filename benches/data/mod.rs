@@ -1,7 +1,7 @@
 //! What the benches run on: the course files person-small.obj and rundive.bvh when
 //! `../shared/data` holds them (the numbers in BENCHMARKS.md were made on them), otherwise the
 //! project's default figure (`assets/`), so that `cargo bench` runs on a fresh clone with
-//! nothing beside it (SPEC §10). Each bench says which it used.
+//! nothing beside it (spec §10). Each bench says which it used.
 #![allow(dead_code)] // each bench uses its own subset
 
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! The viewer's camera (SPEC §6): the initial framing over the whole motion, the camera keys
+//! The viewer's camera (spec §6): the initial framing over the whole motion, the camera keys
 //! in the camera's own frame, and mouse orbit and zoom. Vulkan-free: it hands the renderer a
 //! view-projection matrix.
 //!
@@ -8,8 +8,8 @@
 
 use glam::{DMat4, DQuat, DVec3, Mat4};
 
-/// Vertical field of view of the initial framing: under the 45° the brief allows, so that
-/// the perspective stays mild.
+/// Vertical field of view of the initial framing (spec §6): narrow, so that the perspective
+/// stays mild.
 pub const FIELD_OF_VIEW_Y_DEGREES: f64 = 40.0;
 
 /// Room left around the figure's box, as a fraction of the picture's half-size.

@@ -681,7 +681,7 @@ fn parse_samples(text: &str) -> Result<u32, String> {
 /// and an unknown name once the motion is read, before the rig.
 fn parse_bone(text: &str) -> Result<BoneChoice, String> {
     match BoneChoice::parse(text) {
-        BoneChoice::Number(0) => Err("--bone 0: bones are numbered from 1 (SPEC §2)".to_string()),
+        BoneChoice::Number(0) => Err("--bone 0: bones are numbered from 1 (spec §2)".to_string()),
         BoneChoice::Name(name) if name.trim().is_empty() => {
             Err("--bone needs a bone number or a joint's name".to_string())
         }

@@ -1,4 +1,4 @@
-//! The colour bar of a weights picture (SPEC §11): the ramp from 0 (bottom) to 1 (top) in the
+//! The colour bar of a weights picture (spec §11): the ramp from 0 (bottom) to 1 (top) in the
 //! picture's bottom-right corner, with tick marks at 0, ½ and 1 and the digits 0 and 1 beside
 //! the end marks, drawn into the RGBA rows of `--render` after they are read back (tiny bitmap
 //! digits of its own, no font). Everything scales with the picture: one unit is a pixel below

@@ -1,4 +1,4 @@
-//! The weight and visibility views of SPEC §11: which view colours the figure, the bone the
+//! The weight and visibility views of spec §11: which view colours the figure, the bone the
 //! weight view shows, and the static per-vertex colours of each view — what the renderer's
 //! colour buffer ([`VertexColour`], a second vertex binding beside the skinned vertices) holds.
 //! They are made when the view or the selected bone changes, never per frame. Vulkan-free.
@@ -114,7 +114,7 @@ pub fn resolve_bone(choice: &BoneChoice, bvh: &Bvh, motion_path: &Path) -> Resul
     match choice {
         BoneChoice::Number(n) if (1..=count).contains(n) => Ok(n - 1),
         BoneChoice::Number(n) => Err(Error::Usage(format!(
-            "--bone {n}: the skeleton of {file} has {count} bone{}, numbered 1 to {count} (SPEC §2)",
+            "--bone {n}: the skeleton of {file} has {count} bone{}, numbered 1 to {count} (spec §2)",
             if count == 1 { "" } else { "s" }
         ))),
         BoneChoice::Name(name) => {

@@ -1,4 +1,4 @@
-//! The camera that follows the figure (SPEC §6, last bullet; key `f`): the initial view's
+//! The camera that follows the figure (spec §6, last bullet; key `f`): the initial view's
 //! direction and distance, translated with the root's horizontal motion (horizontal: at right
 //! angles to the figure's up), so that a figure running across a long motion stays in the
 //! middle of the picture (the root where the middle of the initial picture is seen,

@@ -1,4 +1,4 @@
-//! `--pose-out FILE.obj --frame N --skin METHOD` (SPEC §9): the mesh skinned at one motion
+//! `--pose-out FILE.obj --frame N --skin METHOD` (spec §9): the mesh skinned at one motion
 //! frame, written as an OBJ with the same vertex order and faces, skinned positions and the
 //! file's own normals skinned (see [`Skinning::skin_file_normals`]). Everything is f64.
 

@@ -142,7 +142,7 @@ pub fn load_scene_checked(
 /// their paths in order. Each file is laid out as soon as what it needs is known, on a core
 /// that would otherwise wait: motionout.bvh while the mesh is still being read, meshout.obj
 /// beside the rig. They are renamed over their targets in order at the end, after the rig,
-/// so a bad input or a failed rig leaves `dir` as it was, as before (SPEC §5, §8). With `fit`,
+/// so a bad input or a failed rig leaves `dir` as it was, as before (spec §5, §8). With `fit`,
 /// motionout.bvh holds the fitted skeleton and the retargeted motion (spec §13), laid out once
 /// the fitting is done.
 pub fn write_scene_files(
@@ -249,7 +249,7 @@ fn naming_mesh(mesh_path: &Path) -> impl Fn(Error) -> Error + '_ {
 fn report_fallback(rig: &Rig, reporter: &Reporter) {
     if rig.fallback_components > 0 {
         reporter.say(&format!(
-            "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (SPEC §4)",
+            "{} piece{} of the mesh ({} vertices) see{} no bone; {} weighted by the closest bones instead (spec §4)",
             rig.fallback_components,
             if rig.fallback_components == 1 { "" } else { "s" },
             rig.fallback_vertices,

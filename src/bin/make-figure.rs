@@ -1,5 +1,5 @@
 //! `make-figure [DIR]`: writes the default figure (`figure.obj`, `figure.bvh`) into DIR
-//! (default `assets`), the files the README's run command shows (SPEC §10). The figure is made
+//! (default `assets`), the files the README's run command shows (spec §10). The figure is made
 //! by [`personviewer::figure::generate`]; `tests/default_figure.rs` checks that the committed
 //! files are exactly what it makes, so rerun this after changing it.
 

@@ -1,4 +1,4 @@
-//! The seven files of SPEC §5, each written atomically: a temporary file in the same
+//! The seven files of spec §5, each written atomically: a temporary file in the same
 //! directory, then renamed over the target, so a reader (or a failed write) never sees a
 //! half-written file.
 

@@ -1,4 +1,4 @@
-//! The default figure (issue 2, SPEC §10): a humanoid skeleton with a marching motion, and one
+//! The default figure (spec §10): a humanoid skeleton with a marching motion, and one
 //! closed mesh around it, both made here so that the README's run command needs nothing from
 //! `../shared/data`.
 //!
@@ -6,7 +6,7 @@
 //!   spine (spine, chest, neck, head, End Site) and two arms (collar, shoulder, elbow, wrist,
 //!   End Site), standing along +Y in a T-pose, facing +Z, about 16.5 units tall (the course
 //!   data is about 15). Every joint rotates `Zrotation Yrotation Xrotation`, as the course data
-//!   does (SPEC §3: R = Rz·Ry·Rx).
+//!   does (spec §3: R = Rz·Ry·Rx).
 //! - Motion: four seconds at 120 frames per second of marching in place: knees lifted to 90°,
 //!   arms swinging against the legs with elbows bending to 85°, forearms twisting ±90° about
 //!   their own axis and the spine twisting ±90° (split between spine and chest) with the head

@@ -39,7 +39,7 @@ pub(super) struct Joints {
     pub hand_end: [usize; 2],
 }
 
-/// Nodes in depth-first order of the text (SPEC §2), as the reader would produce them.
+/// Nodes in depth-first order of the text (spec §2), as the reader would produce them.
 struct SkeletonBuilder {
     nodes: Vec<Node>,
     channel_count: usize,
@@ -189,7 +189,7 @@ pub(super) fn round_to(value: f64, decimals: i32) -> f64 {
 /// lowers the left arm (positive the right); then a positive Y rotation swings both arms'
 /// ends backward on the left and forward on the right; the elbow bends the forearm forward
 /// with a negative (left) or positive (right) Y rotation, and its X rotation twists the forearm
-/// about its own axis (X is applied first, SPEC §3).
+/// about its own axis (X is applied first, spec §3).
 pub(super) fn fill_motion(bvh: &mut Bvh, j: &Joints) {
     let count = bvh.channel_count;
     bvh.frame_count = FRAME_COUNT;

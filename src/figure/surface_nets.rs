@@ -241,7 +241,7 @@ impl QuadMesh {
         self.mesh_of(faces.map(|t| t.to_vec()))
     }
 
-    /// The mesh with its quads as 4-corner faces (SPEC §4 fan-triangulates them from their
+    /// The mesh with its quads as 4-corner faces (spec §4 fan-triangulates them from their
     /// first corner).
     pub fn polygons(&self) -> ObjMesh {
         self.mesh_of(self.quads.iter().map(|q| q.to_vec()))

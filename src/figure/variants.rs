@@ -1,5 +1,5 @@
 //! The default figure as real files differ from it, for the tests that must pass with nothing
-//! beside the repository (SPEC §10): a piece of the mesh that sees no bone, a vertex on a
+//! beside the repository (spec §10): a piece of the mesh that sees no bone, a vertex on a
 //! bone, polygons, texture coordinates and several groups in the mesh; CRLF line ends and
 //! each `vn` before its `v` in the text. The course files have all of these; these variants
 //! let the main suite test each property on the project's own data.
@@ -17,7 +17,7 @@ use crate::model::skeleton::Skeleton;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Variant {
     /// A closed cube beside the feet, outside the body: no bone is visible from it (the bones
-    /// are inside the closed body), so it takes the fallback of SPEC §4. It is the last
+    /// are inside the closed body), so it takes the fallback of spec §4. It is the last
     /// [`BLIND_CUBE_VERTICES`] vertices.
     pub blind_piece: bool,
     /// A small triangle inside the chest whose first corner is the chest joint itself: on two

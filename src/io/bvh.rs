@@ -3,8 +3,8 @@
 //! Tolerant where real files vary (CRLF, tabs, trailing spaces, `Frame Time: .0083333`, any
 //! channel order, position channels on any joint, several ROOTs, `End Site` with or without a
 //! name) and strict where a mistake would change the motion (counts, numbers, braces): every
-//! error names the file and line (SPEC §8). Nodes are kept in depth-first order of the text,
-//! which is the numbering of SPEC §2.
+//! error names the file and line (spec §8). Nodes are kept in depth-first order of the text,
+//! which is the numbering of spec §2.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -192,7 +192,7 @@ fn expect_hierarchy(tokens: &mut Tokens) -> Result<()> {
     }
 }
 
-/// The nodes read so far, in depth-first order of the text (SPEC §2), and how many channels
+/// The nodes read so far, in depth-first order of the text (spec §2), and how many channels
 /// they have together (the length of a motion row).
 #[derive(Default)]
 struct Hierarchy {
@@ -566,7 +566,7 @@ fn header_value<'a>(at: Place, line: &'a str, label: &str) -> Result<&'a str> {
     Ok(words[label_words.len()])
 }
 
-/// Writes the skeleton and whole motion as BVH text (tabs, LF), every number as SPEC §5 writes
+/// Writes the skeleton and whole motion as BVH text (tabs, LF), every number as spec §5 writes
 /// floats ([`push_f64`]: shortest round-trip text, plain or exponent form), so that reading it
 /// back gives the same values bit for bit.
 pub fn write_bvh_text(bvh: &Bvh) -> String {

@@ -1,4 +1,4 @@
-//! Floats as SPEC §5 prints them: the shortest text that reads back to the same f64, plain
+//! Floats as spec §5 prints them: the shortest text that reads back to the same f64, plain
 //! decimals (Rust's `{}`: `0`, `1`, `0.25`, `-0`) for 0 and for 1e-4 ≤ |x| < 1e16, Rust's
 //! exponent form (`{:e}`: `7.394515218603181e-44`, `1e-5`, `-2.5e20`) otherwise, and `inf`
 //! for infinity. Plain decimals alone spelled out hundreds of zeros for the tiny

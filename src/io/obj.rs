@@ -1,6 +1,6 @@
 //! Our own Wavefront OBJ reader and writer.
 //!
-//! SPEC §2 forbids any renumbering: vertex i of the program is the i-th `v` line of the file,
+//! spec §2 forbids any renumbering: vertex i of the program is the i-th `v` line of the file,
 //! unreferenced vertices stay, and nothing is merged or split. (That is why `tobj` is only a
 //! test-time cross-check: it renumbers positions by first use in a face.) Faces keep their index
 //! structure (`a`, `a/b`, `a//c`, `a/b/c`) so that `meshout.obj` reads back bit for bit (§5).
@@ -508,7 +508,7 @@ fn resolve_index(
 }
 
 /// Writes the mesh as OBJ text: every `v`, `vt`, `vn` in order, then the faces with their
-/// statements between them, indices absolute and 1-based, numbers as SPEC §5 writes floats
+/// statements between them, indices absolute and 1-based, numbers as spec §5 writes floats
 /// ([`push_f64`]: shortest round-trip text, plain or exponent form).
 pub fn write_obj_text(mesh: &ObjMesh) -> String {
     write_obj_text_with(mesh, &mesh.positions, &mesh.normals)

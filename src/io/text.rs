@@ -94,13 +94,13 @@ pub fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 /// The largest coordinate magnitude accepted for mesh vertices and skeleton offsets (README
-/// "Limits"). The rig squares distances (h = 1/d², SPEC §4): past about 1e154 they overflow
+/// "Limits"). The rig squares distances (h = 1/d², spec §4): past about 1e154 they overflow
 /// to infinity, h becomes 0 everywhere and W silently 0. 1e100 leaves room for sums of
 /// offsets down a deep skeleton.
 pub const MAX_COORDINATE: f64 = 1e100;
 
 /// Where a reader is: the file and the line. A reader carries one of these and makes its
-/// errors from it (`FILE:LINE: message`, SPEC §8), instead of passing the path into every
+/// errors from it (`FILE:LINE: message`, spec §8), instead of passing the path into every
 /// helper.
 #[derive(Clone, Copy, Debug)]
 pub struct Place<'a> {

@@ -1,4 +1,4 @@
-//! The mesh: vertices in the order of their `v` lines (SPEC §2: nothing renumbered, merged or
+//! The mesh: vertices in the order of their `v` lines (spec §2: nothing renumbered, merged or
 //! split), texture coordinates, normals and faces with their index structure, as read from an
 //! OBJ file by [`crate::io::obj`]; and what the later stages derive from it: the
 //! fan-triangulated faces (§4), every edge once (the adjacency of §4 and the wire frame of §6)
@@ -60,7 +60,7 @@ impl ObjMesh {
     }
 
     /// Triangles (0-based vertex indices) of every face, polygons fan-triangulated from their
-    /// first corner (SPEC §4).
+    /// first corner (spec §4).
     pub fn triangles(&self) -> Vec<[u32; 3]> {
         let mut triangles =
             Vec::with_capacity(self.corners.len().saturating_sub(2 * self.face_count()));
@@ -76,7 +76,7 @@ impl ObjMesh {
     }
 
     /// Every mesh edge once (0-based vertex pairs, smaller index first, sorted): the sides of
-    /// each face polygon. This is the adjacency A of SPEC §4 and the wire frame of §6.
+    /// each face polygon. This is the adjacency A of spec §4 and the wire frame of §6.
     pub fn edges(&self) -> Vec<[u32; 2]> {
         // Bucketed by the smaller end (a counting sort), then each short bucket sorted and
         // deduplicated: the same sorted list as sorting all (a, b) pairs, without the general

@@ -1,4 +1,4 @@
-//! The motion: a skeleton's nodes (ROOT, JOINT, End Site) in the depth-first order of SPEC §2,
+//! The motion: a skeleton's nodes (ROOT, JOINT, End Site) in the depth-first order of spec §2,
 //! their offsets and channels, and the motion rows, as read from a BVH file by
 //! [`crate::io::bvh`]. In: nothing but the reader's values; out: what the skeleton
 //! ([`super::skeleton`]), the camera and the writers read.
@@ -94,7 +94,7 @@ impl Node {
 /// A skeleton and its motion as read from a BVH file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {
-    /// Every node in depth-first order of the text (SPEC §2).
+    /// Every node in depth-first order of the text (spec §2).
     pub nodes: Vec<Node>,
     /// Number of values in one motion row (sum of all nodes' channels).
     pub channel_count: usize,

@@ -1,4 +1,4 @@
-//! The skeleton as the rig and the skinning see it: bones numbered as SPEC §2, rest pose and
+//! The skeleton as the rig and the skinning see it: bones numbered as spec §2, rest pose and
 //! forward kinematics as §3.
 
 use std::ops::Mul;

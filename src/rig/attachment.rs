@@ -1,4 +1,4 @@
-//! The attachment of SPEC §4 before the solve: for every vertex its closest bones S, its
+//! The attachment of spec §4 before the solve: for every vertex its closest bones S, its
 //! closest visible bones C and the distances to them (h = 1/d² of the closest visible one).
 //! In: the mesh's positions and triangles, the skeleton's bones; out: [`Attachments`], and the
 //! h and bones the solve uses ([`SolveInput`]: the spec's, except in the pieces that see no

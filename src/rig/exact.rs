@@ -1,4 +1,4 @@
-//! Exact signs of orient3d on f64 points, and the hit rule of SPEC §4 decided with them.
+//! Exact signs of orient3d on f64 points, and the hit rule of spec §4 decided with them.
 //!
 //! `orient3d(a, b, c, d)` is the determinant of the rows a − d, b − d, c − d (Shewchuk's
 //! convention): positive when d lies below the plane through a, b, c seen with a, b, c

@@ -1,4 +1,4 @@
-//! The graph of the mesh (SPEC §4): the adjacency A of its edges, the Laplacian
+//! The graph of the mesh (spec §4): the adjacency A of its edges, the Laplacian
 //! L = Δ(A·1) − A written to L.out, and the connected pieces, which decide where the
 //! fallback of §4 applies. In: the vertex count and every edge once; out: [`Laplacian`] and
 //! each vertex's piece.

@@ -1,4 +1,4 @@
-//! The rig: the attachment of SPEC §4 — closest bones S, closest visible bones C, heat h, the
+//! The rig: the attachment of spec §4 — closest bones S, closest visible bones C, heat h, the
 //! graph Laplacian L of the mesh and the weights W, all in f64. In: the mesh (positions,
 //! triangles, edges) and the skeleton's bones; out: a [`Rig`], which the skinning and the §5
 //! writers read.

@@ -1,4 +1,4 @@
-//! Visibility queries for the attachment (SPEC §4): does the open segment from a vertex to its
+//! Visibility queries for the attachment (spec §4): does the open segment from a vertex to its
 //! closest point on a bone meet a triangle of the mesh? Decided exactly, as if in rational
 //! arithmetic, on the f64 values of the points (docs/exact-visibility.md).
 //!

@@ -1,4 +1,4 @@
-//! The weights of SPEC §4: `(L + Δ(h)) W = Δ(h) C` (β = 1) for all B bones, with one sparse
+//! The weights of spec §4: `(L + Δ(h)) W = Δ(h) C` (β = 1) for all B bones, with one sparse
 //! Cholesky factorisation (faer) and B triangular solves. In: L, and the h and bones of the
 //! [`SolveInput`]; out: W, dense and column-major. Vertices on a bone (h = ∞) are fixed to
 //! their C row and moved to the right-hand side.

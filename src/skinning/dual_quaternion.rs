@@ -1,5 +1,5 @@
 //! `D`: dual quaternion skinning (Kavan, Collins, Žára & O'Sullivan, "Skinning with Dual
-//! Quaternions", I3D 2007; SPEC §7).
+//! Quaternions", I3D 2007; spec §7).
 //!
 //! Each bone's rigid transform `x ↦ R x + t` becomes the unit dual quaternion
 //! `q̂ = q₀ + ε q_ε` with `q₀` the rotation and `q_ε = ½ (0, t) q₀`. A vertex blends the dual

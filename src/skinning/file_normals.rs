@@ -1,4 +1,4 @@
-//! The skinned normals of an OBJ file's own `vn` list, for `--pose-out` (SPEC §9).
+//! The skinned normals of an OBJ file's own `vn` list, for `--pose-out` (spec §9).
 //!
 //! OBJ indexes `vn` separately from `v`, so a file normal has no weights of its own: each `vn`
 //! is skinned with the weights of the first vertex whose face corner uses it (in file order of

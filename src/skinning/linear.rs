@@ -1,4 +1,4 @@
-//! `b`: linear blend skinning (SPEC §7): `v' = Σ_j W_ij M_j v`; the normal goes through the
+//! `b`: linear blend skinning (spec §7): `v' = Σ_j W_ij M_j v`; the normal goes through the
 //! blended linear part `Σ_j W_ij R_j` and is renormalised (the transforms are rigid, so the
 //! inverse transpose of each R_j is R_j itself).
 

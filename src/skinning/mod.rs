@@ -1,4 +1,4 @@
-//! Smooth skinning (SPEC §7): deforms the rest-pose positions and normals for one motion frame
+//! Smooth skinning (spec §7): deforms the rest-pose positions and normals for one motion frame
 //! and writes them straight into the renderer's per-frame vertex slice. Free of Vulkan.
 //!
 //! Three deformations, each given the bone transforms `M_b(t) = G_p(t) · G_p(rest)⁻¹` of §3

@@ -1,4 +1,4 @@
-//! `B`: the combined linear and spherical deformation of SPEC §7, spherical blend skinning
+//! `B`: the combined linear and spherical deformation of spec §7, spherical blend skinning
 //! (Kavan & Žára, "Spherical Blend Skinning: A Real-time Deformation of Articulated Models",
 //! I3D 2005).
 //!

@@ -1,4 +1,4 @@
-//! Bad input on the course files (SPEC §8): rundive.bvh and person-tiny.obj given in the wrong
+//! Bad input on the course files (spec §8): rundive.bvh and person-tiny.obj given in the wrong
 //! order is one line naming the BVH file given as the mesh, exit status 2, nothing written.
 //! (The bad-input corpus, tests/corpus/cases.txt, has the same case on its own ok.bvh and
 //! ok.obj.) Run, as the corpus cases are, from tests/corpus with relative file names.

@@ -1,4 +1,4 @@
-//! Where the course files are: `../shared/data` beside the repository (SPEC §10).
+//! Where the course files are: `../shared/data` beside the repository (spec §10).
 
 use std::path::PathBuf;
 

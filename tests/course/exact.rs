@@ -1,4 +1,4 @@
-//! A course case of the visibility decided exactly (SPEC §4): on person-small with
+//! A course case of the visibility decided exactly (spec §4): on person-small with
 //! rundive, the segment from vertex 2242 to its closest point on bone 18 (nearer than bone
 //! 17; its closest bone, 19, is hidden anyway) meets edges shared by two triangles exactly,
 //! so bone 18 is hidden too and the closest visible bone is bone 17 alone. Rounding let that segment slip between the triangles (β + γ just

@@ -1,4 +1,4 @@
-//! `--write` end to end on the course data (SPEC §5): the seven files of person-tiny and
+//! `--write` end to end on the course data (spec §5): the seven files of person-tiny and
 //! person-small (1030 and 3561 vertices, 37 bones) in their formats to the character, and the
 //! first line of person-tiny's h.out, which §5 quotes. tests/write_files.rs checks the same on
 //! the project's own figure.
@@ -21,7 +21,7 @@ fn person_small_files_follow_section_5() {
 
 #[test]
 fn h_out_starts_with_the_values_the_spec_shows() {
-    // SPEC §5 quotes 5.841255391913258: person-tiny's first vertex.
+    // spec §5 quotes 5.841255391913258: person-tiny's first vertex.
     let dir = TempDir::new("h-example");
     write_files(Path::new(MESH_TINY), Path::new(MOTION), &dir.0);
     let h = std::fs::read_to_string(dir.0.join("h.out")).unwrap();

@@ -1,4 +1,4 @@
-//! The course-data suite (SPEC §10): tests on the real course files in `../shared/data`, which
+//! The course-data suite (spec §10): tests on the real course files in `../shared/data`, which
 //! are not the project's to ship. Built only with the `course-data` feature, which `make test`
 //! turns on whenever that folder holds the files; each property tested here also has a test on
 //! the project's own data in the main suite.

@@ -1,4 +1,4 @@
-//! `--render` on the course figures (SPEC §6, §8, §11): person-tiny's rest pose against its
+//! `--render` on the course figures (spec §6, §8, §11): person-tiny's rest pose against its
 //! reference images (tests/reference/tiny-rest-*.png), person-small + rundive framed in every
 //! tenth of its 427 frames (it travels about 60 units while 15 tall), and rundive's frames
 //! beyond 426 refused before person-tiny's rig. tests/render_headless.rs runs the same checks

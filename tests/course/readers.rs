@@ -1,4 +1,4 @@
-//! The readers (SPEC §2, §3) on the course files: person-tiny's and person-small's triangles
+//! The readers (spec §2, §3) on the course files: person-tiny's and person-small's triangles
 //! as tobj reads them, person-tiny's counts and file order (a `vn` before each `v`), every
 //! side of person-small once in its edges, and rundive's bone numbering (B = 37, 10
 //! zero-length links). tests/obj_reader.rs, tests/bvh_reader.rs and the unit tests of

@@ -1,4 +1,4 @@
-//! The attachment of SPEC §4 on the course meshes, checked against its definitions, with the
+//! The attachment of spec §4 on the course meshes, checked against its definitions, with the
 //! course's own numbers: B = 37 for rundive, person-tiny's 27 vertices that see no bone (6 of
 //! them in its two blind pieces), person-small's two blind pieces of 16 vertices.
 //! (tests/rig_data.rs checks the same on the project's own figure.)

@@ -1,4 +1,4 @@
-//! Skinning on the course figures (SPEC §3, §7, §9): person-small rigged to rundive against the
+//! Skinning on the course figures (spec §3, §7, §9): person-small rigged to rundive against the
 //! dense reference, the render path against the f64 path, the rest pose against the input; and
 //! `--pose-out` on person-tiny + rundive (427 frames: 0 to 426). tests/skinning_person.rs and
 //! tests/skinning_pose_out.rs run the same checks on the project's own figure.

@@ -1,4 +1,4 @@
-//! The weight and visibility pictures of SPEC §11 on the course data (person-tiny + rundive
+//! The weight and visibility pictures of spec §11 on the course data (person-tiny + rundive
 //! from `../shared/data`): the left and the right forearm's pictures, person-tiny's two blind
 //! pieces (its eyebrows) and the other vertices that see no bone in the visibility pictures,
 //! and a bad `--bone` refused in one line before the rig. A module of the course-data suite
@@ -79,7 +79,7 @@ fn person_tiny_bad_bones_are_one_line_and_exit_status_2_before_the_rig() {
     let dir = scratch_dir("course-weights-bad-bone");
     let file = dir.join("never.png");
     let file = file.to_str().expect("UTF-8 path");
-    // rundive's skeleton has 37 bones (SPEC §2).
+    // rundive's skeleton has 37 bones (spec §2).
     for (bone, expected) in [
         ("0", "--bone 0: bones are numbered from 1"),
         ("38", "has 37 bones, numbered 1 to 37"),

@@ -1,4 +1,4 @@
-//! `--write` end to end, checked file by file (SPEC §5): the seven files, their formats to the
+//! `--write` end to end, checked file by file (spec §5): the seven files, their formats to the
 //! character, and bit-identical read-back of meshout.obj and motionout.bvh. Used by
 //! `write_files.rs` on the project's own figure and by the course suite on the course meshes.
 #![allow(dead_code)] // each test crate uses its own subset

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The project's own default figure (SPEC §10): tests with it need no course data (the course
+/// The project's own default figure (spec §10): tests with it need no course data (the course
 /// files' paths are in tests/course/data.rs).
 pub const FIGURE_MESH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
 pub const FIGURE_MOTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.bvh");

@@ -1,4 +1,4 @@
-//! The definitions of SPEC §4 written out plainly (the closest point of a bone, visibility by
+//! The definitions of spec §4 written out plainly (the closest point of a bone, visibility by
 //! brute force over every triangle, S, C and h of one vertex), for the tests that check the
 //! rig against them: `rig_data.rs` and `write_files.rs` on the project's own figure, the
 //! course suite on the course meshes. Nothing here is borrowed from the rig, so that a mistake
@@ -95,7 +95,7 @@ pub fn row(positions: &[DVec3], triangles: &[[u32; 3]], skeleton: &Skeleton, i: 
     }
 }
 
-/// Every weight finite and every row of W summing to 1 within 1e-9 (SPEC §4).
+/// Every weight finite and every row of W summing to 1 within 1e-9 (spec §4).
 pub fn assert_weight_rows_sum_to_one(rig: &personviewer::rig::Rig, what: &str) {
     for i in 0..rig.vertex_count {
         let row = rig.weight_row(i);
@@ -113,7 +113,7 @@ pub fn assert_weight_rows_sum_to_one(rig: &personviewer::rig::Rig, what: &str) {
     }
 }
 
-/// L = Δ(A·1) − A (SPEC §4) with A from the sides of the faces: rows sum to 0, columns
+/// L = Δ(A·1) − A (spec §4) with A from the sides of the faces: rows sum to 0, columns
 /// ascending, symmetric, −1 exactly where two vertices share a side of some face, the degree
 /// on the diagonal, and one −1 per side in each direction. The sides are found here from the
 /// faces, not taken from the mesh's own edge list.

@@ -1,4 +1,4 @@
-//! Skinning checked on a rigged figure (SPEC §3, §7): `b` against a plain dense reference
+//! Skinning checked on a rigged figure (spec §3, §7): `b` against a plain dense reference
 //! written here (every bone, full W), the render path (f32) against the f64 path for all three
 //! methods, the rest pose against the input mesh, and `--pose-out` run as a user runs it.
 //! Used by `skinning_person.rs` and `skinning_pose_out.rs` on the project's own figure and by

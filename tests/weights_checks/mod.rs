@@ -1,4 +1,4 @@
-//! Checks of the weight and visibility pictures of SPEC §11, shared by the default figure's
+//! Checks of the weight and visibility pictures of spec §11, shared by the default figure's
 //! tests (`tests/weights_view.rs`) and the course data's (`tests/course/weights.rs`): what a
 //! vertex should look like is worked out here from the rig and the geometry, and compared with
 //! the pixels where the vertex lands, projected with the camera `--render` uses.
