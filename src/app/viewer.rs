@@ -586,7 +586,16 @@ impl ApplicationHandler for Viewer<'_> {
                 }
             }
             WindowEvent::RedrawRequested => self.redraw(event_loop),
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+            // A key already held when the window gains focus comes as a synthetic press: it
+            // was not typed here. A held key repeats only the keys that step (the camera's,
+            // the bones'); toggles and the writes act once a press.
+            WindowEvent::KeyboardInput {
+                event,
+                is_synthetic: false,
+                ..
+            } if event.state == ElementState::Pressed
+                && (!event.repeat || repeats(&event.logical_key)) =>
+            {
                 // logical_key is the typed character: Shift and Caps Lock are applied (§6).
                 self.key(event_loop, &event.logical_key);
             }
@@ -640,6 +649,19 @@ impl ApplicationHandler for Viewer<'_> {
 
     fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
         self.renderer = None;
+    }
+}
+
+/// Whether holding `key` repeats it: the keys that move or turn the camera, or step through
+/// the bones, do; toggles and the writes (`w`, `g`) act once a press.
+fn repeats(key: &Key) -> bool {
+    match key {
+        Key::Named(_) => true,
+        Key::Character(text) => matches!(
+            text.as_str(),
+            "i" | "I" | "t" | "T" | "a" | "A" | "c" | "C" | "[" | "]"
+        ),
+        _ => false,
     }
 }
 
