@@ -73,9 +73,9 @@ impl Error {
         }
     }
 
-    /// An output file whose writing failed with an I/O error.
+    /// An output file whose writing failed with an I/O error: `cannot write: why`.
     pub fn output_io(file: &Path, err: &std::io::Error) -> Self {
-        Error::output(file, describe_io(err))
+        Error::output(file, format!("cannot write: {}", describe_io(err)))
     }
 
     /// Which Vulkan call failed, for `map_err`: `.map_err(Error::vulkan("creating the device"))`.

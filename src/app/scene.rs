@@ -117,8 +117,8 @@ pub fn load_scene_checked(
     } else {
         bvh
     };
-    let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
     let triangles = mesh.triangles();
+    let skeleton = checked_skeleton(&mesh, &triangles, &bvh, motion_path, reporter, !fit)?;
     let edges = mesh.edges();
     let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
         reporter.say(line)
@@ -170,7 +170,7 @@ pub fn write_scene_files(
             (fitted, file)
         }
     };
-    let skeleton = checked_skeleton(&mesh, &bvh, motion_path, reporter)?;
+    let skeleton = checked_skeleton(&mesh, &mesh.triangles(), &bvh, motion_path, reporter, !fit)?;
     // S, C, h and L are laid out beside the factorisation, W after the solves.
     let (rigged, mesh_file) = rayon::join(
         || {
@@ -214,12 +214,15 @@ fn fitted_motion(
     }
 }
 
-/// The skeleton of `bvh`, which must have a bone; a warning when it lies outside the mesh.
+/// The skeleton of `bvh`, which must have a bone; with `warn` (a skeleton the program did not
+/// fit itself), a warning when it lies outside the mesh.
 fn checked_skeleton(
     mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
     bvh: &Bvh,
     motion_path: &Path,
     reporter: &Reporter,
+    warn: bool,
 ) -> Result<Skeleton> {
     let skeleton = Skeleton::new(bvh);
     if skeleton.bones.is_empty() {
@@ -230,7 +233,10 @@ fn checked_skeleton(
             "expected a skeleton with at least one bone, found a single node",
         ));
     }
-    if let Some(warning) = skeleton_outside_mesh(mesh, bvh, &skeleton) {
+    if let Some(warning) = warn
+        .then(|| skeleton_outside_mesh(mesh, triangles, bvh, &skeleton))
+        .flatten()
+    {
         reporter.say(&format!("warning: {}: {warning}", motion_path.display()));
     }
     Ok(skeleton)
@@ -263,7 +269,12 @@ fn report_fallback(rig: &Rig, reporter: &Reporter) {
 /// the skeleton was not made for the mesh, the weights will mean little, and `--fit` would
 /// place it inside (§8, §13). Inside is the fitting's interior on a coarse grid of
 /// [`WARNING_CELLS`]; a mesh with no inside there is judged by its bounding box.
-pub fn skeleton_outside_mesh(mesh: &ObjMesh, bvh: &Bvh, skeleton: &Skeleton) -> Option<String> {
+fn skeleton_outside_mesh(
+    mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
+    bvh: &Bvh,
+    skeleton: &Skeleton,
+) -> Option<String> {
     let rest = skeleton.rest_positions();
     let joints: Vec<DVec3> = bvh
         .nodes
@@ -272,8 +283,7 @@ pub fn skeleton_outside_mesh(mesh: &ObjMesh, bvh: &Bvh, skeleton: &Skeleton) -> 
         .filter(|(n, _)| n.kind != NodeKind::EndSite)
         .map(|(_, &p)| p)
         .collect();
-    let triangles = mesh.triangles();
-    let outside = match crate::fit::interior::interior(&mesh.positions, &triangles, WARNING_CELLS) {
+    let outside = match crate::fit::interior::interior(&mesh.positions, triangles, WARNING_CELLS) {
         Ok(inside) => {
             let field = crate::fit::distance::DistanceField::new(&inside);
             joints.iter().filter(|&&p| field.sample(p) <= 0.0).count()

@@ -9,7 +9,7 @@ use crate::io::bvh::write_bvh_text;
 use crate::model::motion::Bvh;
 use rayon::prelude::*;
 
-use crate::error::{describe_io, Error};
+use crate::error::Error;
 use crate::io::numfmt::{push_f64, push_spaced_f64s};
 use crate::io::obj::write_obj_text;
 use crate::model::mesh::ObjMesh;
@@ -54,10 +54,7 @@ pub fn write_atomically_together(files: &[(&Path, &[u8])]) -> Result<(), Error> 
     }
     for file in &mut pending {
         if let Some(e) = file.failure.take() {
-            return Err(Error::output(
-                &file.path,
-                format!("cannot write: {}", describe_io(&e)),
-            ));
+            return Err(Error::output_io(&file.path, &e));
         }
     }
     let mut placed: Vec<(&Pending, Replaced)> = Vec::with_capacity(pending.len());
@@ -73,10 +70,7 @@ pub fn write_atomically_together(files: &[(&Path, &[u8])]) -> Result<(), Error> 
                         Replaced::Renamed => std::fs::rename(&earlier.path, &earlier.temporary),
                     };
                 }
-                return Err(Error::output(
-                    &file.path,
-                    format!("cannot write: {}", describe_io(&e)),
-                ));
+                return Err(Error::output_io(&file.path, &e));
             }
         }
     }
@@ -158,7 +152,7 @@ impl Pending {
             Some(e) => Err(e),
             None => replace(&self.temporary, &self.path),
         };
-        result.map_err(|e| Error::output(&self.path, format!("cannot write: {}", describe_io(&e))))
+        result.map_err(|e| Error::output_io(&self.path, &e))
         // Drop removes the temporary when the rename did not happen.
     }
 }

@@ -7,7 +7,6 @@
 
 use glam::DVec3;
 
-use super::distance::DistanceField;
 use super::grid::Grid;
 use super::interior::Interior;
 use super::medial::MedialTree;
@@ -51,18 +50,6 @@ impl MeshLimb {
 
     pub fn length(&self) -> f64 {
         *self.arc.last().expect("a path has points")
-    }
-
-    /// How far along the path the point of it nearest `p` lies.
-    pub fn arc_of(&self, p: DVec3) -> f64 {
-        let nearest = (0..self.points.len())
-            .min_by(|&a, &b| {
-                self.points[a]
-                    .distance_squared(p)
-                    .total_cmp(&self.points[b].distance_squared(p))
-            })
-            .expect("a path has points");
-        self.arc[nearest]
     }
 }
 
@@ -131,8 +118,6 @@ fn smooth(points: &[DVec3]) -> Vec<DVec3> {
 pub struct Section {
     pub area: f64,
     pub centroid: DVec3,
-    /// Twice the largest distance of a cell of the cut from the centroid.
-    pub width: f64,
 }
 
 /// The section of `interior` through `centre` across `normal`, out to `reach` from the centre;
@@ -149,28 +134,19 @@ pub fn section(interior: &Interior, centre: DVec3, normal: DVec3, reach: f64) ->
     let mut stack = vec![start];
     seen.insert(start);
     let (mut count, mut sum) = (0usize, DVec3::ZERO);
-    let mut cells = Vec::new();
     while let Some(c) = stack.pop() {
         let p = grid.centre_of(c);
         count += 1;
         sum += p;
-        cells.push(p);
         for (n, _) in grid.neighbours(grid.coords(c)) {
             if interior.inside[n] && in_slab(n) && seen.insert(n) {
                 stack.push(n);
             }
         }
     }
-    let centroid = sum / count as f64;
-    let width = 2.0
-        * cells
-            .iter()
-            .map(|p| p.distance(centroid))
-            .fold(0.0, f64::max);
     Some(Section {
         area: count as f64 * grid.cell * grid.cell,
-        centroid,
-        width,
+        centroid: sum / count as f64,
     })
 }
 
@@ -242,14 +218,6 @@ pub fn junction(interior: &Interior, limb: &MeshLimb, after: f64, before: f64) -
 /// How much larger a cut must be than the one two cells before it to be where a limb joins.
 const JOIN_GROWTH: f64 = 1.8;
 
-/// Where along `limb` between `from` and `to` the cut is narrowest.
-pub fn narrowest(interior: &Interior, limb: &MeshLimb, from: f64, to: f64) -> Option<f64> {
-    profile(interior, limb, from, to)
-        .into_iter()
-        .min_by(|a, b| a.1.width.total_cmp(&b.1.width))
-        .map(|(s, _)| s)
-}
-
 /// Where along a leg's path (from the toes) it turns from running along the foot to running up
 /// the leg: the first point after which the path rises at more than 45° for two cells.
 pub fn foot_turn(limb: &MeshLimb, cell: f64, up: DVec3) -> Option<f64> {
@@ -293,8 +261,3 @@ pub fn wrist_arc(interior: &Interior, limb: &MeshLimb, height: f64) -> Option<f6
 
 /// How far from the fingertips (as a share of the body's height) the palm may lie.
 pub const HAND_REACH: f64 = 0.15;
-
-/// The depth of `p` inside the body (negative outside).
-pub fn depth(field: &DistanceField, p: DVec3) -> f64 {
-    field.sample(p)
-}

@@ -33,7 +33,7 @@ pub mod retarget;
 use glam::{DQuat, DVec3};
 
 use crate::model::mesh::ObjMesh;
-use crate::model::motion::{Bvh, NodeKind};
+use crate::model::motion::Bvh;
 use body::{mesh_limbs, vertical_extent};
 use chains::SourceSkeleton;
 use distance::DistanceField;
@@ -153,21 +153,4 @@ pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
         turn,
         translation_scale,
     })
-}
-
-/// How many of `positions` (one per node of `bvh`, End Sites not counted) lie outside the
-/// interior whose distance field is `field`, and how many were counted.
-pub fn joints_outside(field: &DistanceField, bvh: &Bvh, positions: &[DVec3]) -> (usize, usize) {
-    let mut outside = 0;
-    let mut counted = 0;
-    for (node, &p) in bvh.nodes.iter().zip(positions) {
-        if node.kind == NodeKind::EndSite {
-            continue;
-        }
-        counted += 1;
-        if field.sample(p) <= 0.0 {
-            outside += 1;
-        }
-    }
-    (outside, counted)
 }

@@ -218,15 +218,15 @@ impl<T: Target> Renderer<T> {
         let (wait, signal) = self
             .target
             .semaphores(frame.image_available.handle(), image);
-        let wait: Vec<vk::Semaphore> = wait.into_iter().collect();
-        let signal: Vec<vk::Semaphore> = signal.into_iter().collect();
-        let stages = vec![vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT; wait.len()];
+        // At most one of each: slices of the options, nothing allocated per frame.
+        let (wait, signal) = (wait.as_slice(), signal.as_slice());
+        let stages = &[vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT][..wait.len()];
         let cbs = [frame.command_buffer];
         let submit = [vk::SubmitInfo::default()
-            .wait_semaphores(&wait)
-            .wait_dst_stage_mask(&stages)
+            .wait_semaphores(wait)
+            .wait_dst_stage_mask(stages)
             .command_buffers(&cbs)
-            .signal_semaphores(&signal)];
+            .signal_semaphores(signal)];
         let fence = frame.fence.handle();
         // SAFETY: plain Vulkan calls. The fence is reset only now that a submission that
         // signals it is certain to follow (an early return before leaves it signalled).

@@ -137,6 +137,7 @@ pub(super) struct Sweep {
     /// Each vertex's largest distance and frame once played.
     maxima: Vec<Option<(f64, usize)>>,
     best: Difference,
+    has_frames: bool,
 }
 
 impl Sweep {
@@ -154,8 +155,9 @@ impl Sweep {
                 vertex: 0,
                 frame: None,
             },
+            has_frames: played.motion.frame_count() > 0,
         };
-        if played.motion.frame_count() == 0 {
+        if !sweep.has_frames {
             return sweep;
         }
         // The largest bound first: its distance leaves most of the others out at once.
@@ -180,10 +182,11 @@ impl Sweep {
         sweep
     }
 
-    /// The largest difference.
+    /// The largest difference: at a frame of the motion (the first when no vertex moves
+    /// apart), or at rest for a motion without frames.
     pub(super) fn largest(&self) -> Difference {
         let mut best = self.best;
-        if best.frame.is_none() {
+        if best.frame.is_none() && self.has_frames {
             best.frame = Some(0);
         }
         best
