@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use common::{one_line_failure, TempDir, CORPUS};
-use fit_check::{accuracy, foreign, motion_error, Change, Foreign};
+use fit_check::{accuracy, foreign, motion_error, Change, Foreign, TARGET};
 use glam::DVec3;
 use personviewer::figure;
 use personviewer::figure::variants::{bvh_text, obj_text, TextStyle};
@@ -64,23 +64,12 @@ fn every_foreign_skeleton_fits_into_the_figure_where_its_own_skeleton_is() {
         let fitted = fit_into(&shape, &source.bvh)
             .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
         let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
-        eprintln!(
-            "| {what} | figure | {:.2} % | {:.2} % ({}) | {} of {} |",
-            100.0 * a.mean,
-            100.0 * a.worst,
-            a.worst_joint,
-            a.outside,
-            a.joints
-        );
-        if a.mean > 0.025 || a.worst > 0.05 || a.outside > 0 || !a.left_on_left {
+        eprintln!("{}", a.table_row(&format!("{what} | figure")));
+        if !a.meets_target() {
             failures.push(format!("{what}: {a:?}"));
         }
     }
-    assert!(
-        failures.is_empty(),
-        "expected a mean error ≤ 2.5 % and none over 5 % of the height, every joint inside, left on the left:\n{}",
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "{TARGET}:\n{}", failures.join("\n"));
 }
 
 #[test]
@@ -248,7 +237,8 @@ fn fit_then_write_gives_a_motion_that_rigs_the_same_read_back_without_fit() {
 }
 
 #[test]
-fn every_action_takes_fit() {
+fn fit_goes_with_pose_out_render_and_gltf() {
+    // --write --fit is the read-back test above; the viewer takes --fit as these do.
     let (_, truth) = figure::generate();
     let source = foreign(&truth, &[Change::Scale(100.0), Change::ArmsDown(60.0)]);
     let inputs = TempDir::new("fit-actions");
@@ -268,6 +258,21 @@ fn every_action_takes_fit() {
     assert!(
         !String::from_utf8_lossy(&out.stderr).contains("warning"),
         "a fitted skeleton draws no warning: {out:?}"
+    );
+    let picture = inputs.0.join("fitted.png");
+    let out = program(&[
+        &s(&mesh),
+        &s(&motion),
+        "--fit",
+        "--render",
+        &s(&picture),
+        "--frame",
+        "40",
+        "-q",
+    ]);
+    assert!(
+        out.status.success() && picture.exists(),
+        "--fit --render: {out:?}"
     );
     let glb = inputs.0.join("figure.glb");
     let out = program(&[&s(&mesh), &s(&motion), "--fit", "--gltf", &s(&glb), "-q"]);

@@ -89,14 +89,7 @@ fn with_influences_8_both_forms_are_valid_hold_two_sets_and_stay_closer() {
          weights than 4 ({four:.3e})"
     );
     let read = read_back(&dir.0.join("export.glb"));
-    let primitive = read
-        .gltf
-        .meshes()
-        .next()
-        .expect("mesh")
-        .primitives()
-        .next()
-        .expect("primitive");
+    let primitive = read.primitive();
     for semantic in [gltf::Semantic::Joints(1), gltf::Semantic::Weights(1)] {
         assert!(
             primitive.get(&semantic).is_some(),
@@ -626,14 +619,7 @@ fn two_roots_hang_under_one_common_root_and_quads_with_uvs_keep_their_coordinate
         "and moves nothing"
     );
     let buffers = |b: gltf::Buffer| Some(&read.buffers[b.index()][..]);
-    let primitive = read
-        .gltf
-        .meshes()
-        .next()
-        .expect("mesh")
-        .primitives()
-        .next()
-        .expect("primitive");
+    let primitive = read.primitive();
     let uv: Vec<[f32; 2]> = primitive
         .reader(buffers)
         .read_tex_coords(0)
@@ -661,14 +647,7 @@ fn a_vertex_with_two_texture_coordinates_means_no_texcoord_0() {
     export(&mesh, &motion, &file);
     assert_valid(&file);
     let read = read_back(&file);
-    let primitive = read
-        .gltf
-        .meshes()
-        .next()
-        .expect("mesh")
-        .primitives()
-        .next()
-        .expect("primitive");
+    let primitive = read.primitive();
     assert!(
         primitive.get(&gltf::Semantic::TexCoords(0)).is_none(),
         "a vertex used with two different vt cannot be one glTF vertex: no TEXCOORD_0"

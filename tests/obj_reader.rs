@@ -5,6 +5,10 @@
 
 use std::path::Path;
 
+#[path = "common/mod.rs"]
+mod common;
+
+use common::edges_by_sorting;
 use glam::DVec3;
 use personviewer::figure::variants::{figure, obj_text, TextStyle, Variant};
 use personviewer::io::obj::{parse_obj, write_obj_text};
@@ -328,22 +332,6 @@ fn figure_file_keeps_the_file_order_and_counts() {
             );
         }
     }
-}
-
-/// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
-fn edges_by_sorting(mesh: &ObjMesh) -> Vec<[u32; 2]> {
-    let mut edges: Vec<[u32; 2]> = mesh
-        .faces()
-        .flat_map(|face| {
-            (0..face.len()).filter_map(move |k| {
-                let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
-                (a != b).then(|| [a.min(b), a.max(b)])
-            })
-        })
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    edges
 }
 
 #[test]

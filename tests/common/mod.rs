@@ -131,3 +131,19 @@ pub fn figure_height(positions: &[glam::DVec3]) -> f64 {
     }
     (max - min).max_element()
 }
+
+/// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
+pub fn edges_by_sorting(mesh: &personviewer::model::mesh::ObjMesh) -> Vec<[u32; 2]> {
+    let mut edges: Vec<[u32; 2]> = mesh
+        .faces()
+        .flat_map(|face| {
+            (0..face.len()).filter_map(move |k| {
+                let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
+                (a != b).then(|| [a.min(b), a.max(b)])
+            })
+        })
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges
+}

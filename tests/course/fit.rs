@@ -14,7 +14,7 @@ use personviewer::model::mesh::ObjMesh;
 use personviewer::model::motion::Bvh;
 
 use crate::data::{data, MOTION};
-use crate::fit_check::{accuracy, box_scaled, foreign, motion_error, Change};
+use crate::fit_check::{accuracy, box_scaled, foreign, motion_error, Change, TARGET};
 
 fn variants() -> Vec<(&'static str, Vec<Change>)> {
     use Change::*;
@@ -78,25 +78,14 @@ fn foreign_skeletons_from_rundive_and_the_figure_fit_into_every_mesh() {
                     }
                 };
                 let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
-                eprintln!(
-                    "| {label} | {:.2} % | {:.2} % ({}) | {} of {} |",
-                    100.0 * a.mean,
-                    100.0 * a.worst,
-                    a.worst_joint,
-                    a.outside,
-                    a.joints
-                );
-                if a.mean > 0.025 || a.worst > 0.05 || a.outside > 0 || !a.left_on_left {
+                eprintln!("{}", a.table_row(&label));
+                if !a.meets_target() {
                     failures.push(format!("{label}: {a:?}"));
                 }
             }
         }
     }
-    assert!(
-        failures.is_empty(),
-        "expected a mean error ≤ 2.5 % and none over 5 % of the height, every joint inside, left on the left:\n{}",
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "{TARGET}:\n{}", failures.join("\n"));
 }
 
 #[test]

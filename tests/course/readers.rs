@@ -7,27 +7,11 @@
 use glam::DVec3;
 use personviewer::io::bvh::read_bvh;
 use personviewer::io::obj::read_obj;
-use personviewer::model::mesh::ObjMesh;
 use personviewer::model::motion::NodeKind;
 use personviewer::model::skeleton::Skeleton;
 
+use crate::common::edges_by_sorting;
 use crate::data::data;
-
-/// The edges as the plain definition gives them: every polygon side, sorted, deduplicated.
-fn edges_by_sorting(mesh: &ObjMesh) -> Vec<[u32; 2]> {
-    let mut edges: Vec<[u32; 2]> = mesh
-        .faces()
-        .flat_map(|face| {
-            (0..face.len()).filter_map(move |k| {
-                let (a, b) = (face[k].v, face[(k + 1) % face.len()].v);
-                (a != b).then(|| [a.min(b), a.max(b)])
-            })
-        })
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    edges
-}
 
 #[test]
 fn edges_of_person_small_are_every_side_once_sorted() {

@@ -438,6 +438,30 @@ pub struct Accuracy {
     pub left_on_left: bool,
 }
 
+impl Accuracy {
+    /// The target of spec §13's checks: a mean error of at most 2.5 % and none over 5 % of
+    /// the height, every joint inside, left on the left.
+    pub fn meets_target(&self) -> bool {
+        self.mean <= 0.025 && self.worst <= 0.05 && self.outside == 0 && self.left_on_left
+    }
+
+    /// The row of BENCHMARKS.md's accuracy table after `label`'s cells.
+    pub fn table_row(&self, label: &str) -> String {
+        format!(
+            "| {label} | {:.2} % | {:.2} % ({}) | {} of {} |",
+            100.0 * self.mean,
+            100.0 * self.worst,
+            self.worst_joint,
+            self.outside,
+            self.joints
+        )
+    }
+}
+
+/// The message of a test that fitted skeletons and found `failures` off the target.
+pub const TARGET: &str =
+    "expected a mean error ≤ 2.5 % and none over 5 % of the height, every joint inside, left on the left";
+
 /// The winding number of the closed triangle mesh at `p` (1 inside, 0 outside).
 pub fn winding_number(positions: &[DVec3], triangles: &[[u32; 3]], p: DVec3) -> f64 {
     let mut total = 0.0;

@@ -141,6 +141,15 @@ pub struct ReadBack {
     pub buffers: Vec<Vec<u8>>,
 }
 
+impl ReadBack {
+    /// The one primitive of the one mesh (spec §12).
+    pub fn primitive(&self) -> gltf::Primitive<'_> {
+        let mesh = self.gltf.meshes().next().expect("one mesh");
+        assert_eq!(mesh.primitives().count(), 1, "§12: one primitive");
+        mesh.primitives().next().expect("a primitive")
+    }
+}
+
 /// Reads a `.glb` (its BIN chunk) or a `.gltf` (its buffers by relative URI).
 pub fn read_back(file: &Path) -> ReadBack {
     let bytes = std::fs::read(file).expect("read the exported file");
@@ -217,9 +226,7 @@ pub struct Played {
 pub fn play(read: &ReadBack) -> Played {
     let gltf = &read.gltf;
     let buffers = |b: gltf::Buffer| Some(&read.buffers[b.index()][..]);
-    let mesh = gltf.meshes().next().expect("one mesh");
-    assert_eq!(mesh.primitives().count(), 1, "§12: one primitive");
-    let primitive = mesh.primitives().next().expect("a primitive");
+    let primitive = read.primitive();
     let reader = primitive.reader(buffers);
     let positions: Vec<DVec3> = reader
         .read_positions()
