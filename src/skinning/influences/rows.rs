@@ -54,8 +54,9 @@ impl<'a> ChunkRows<'a> {
                 .filter(|&(_, &w)| w != 0.0)
                 .map(|(j, &w)| (j as u32, w)),
         );
+        // Both orders are total (ties by index), so the unstable sort gives the stable one's.
         self.bones
-            .sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()).then(x.0.cmp(&y.0)));
+            .sort_unstable_by(|x, y| y.1.abs().total_cmp(&x.1.abs()).then(x.0.cmp(&y.0)));
         let mut dropped = 0.0;
         while let Some(&(_, w)) = self.bones.last() {
             if dropped + w.abs() > WEIGHT_PRUNE_TOTAL {
@@ -78,7 +79,7 @@ impl<'a> ChunkRows<'a> {
             }
         }
         self.row
-            .sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+            .sort_unstable_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
         &self.row
     }
 }
