@@ -101,29 +101,50 @@ impl Problem<'_> {
             a[0] = 1.0;
             return Some((base, a));
         }
-        let k = m - 1;
-        let mut matrix = [0.0; REDUCED * REDUCED];
-        let mut gradient = [0.0; REDUCED];
-        for p in 0..k {
+        match m - 1 {
+            1 => self.reduced::<1>(idx, base),
+            2 => self.reduced::<2>(idx, base),
+            3 => self.reduced::<3>(idx, base),
+            4 => self.reduced::<4>(idx, base),
+            5 => self.reduced::<5>(idx, base),
+            6 => self.reduced::<6>(idx, base),
+            _ => self.reduced::<REDUCED>(idx, base),
+        }
+    }
+
+    /// [`Problem::sum_constrained`] for a subset of `K + 1` joints: the `K`-square system of
+    /// the null-space method, of a size known to the compiler (a subset search solves tens of
+    /// thousands of them).
+    fn reduced<const K: usize>(
+        &self,
+        idx: &[usize],
+        base: f64,
+    ) -> Option<(f64, [f64; MAX_INFLUENCES])> {
+        let r = idx[K];
+        let h_rr = self.h(r, r);
+        // H is symmetric, so H(r, q) is H(q, r).
+        let h_r: [f64; K] = std::array::from_fn(|p| self.h(idx[p], r));
+        let mut matrix = [[0.0; K]; K];
+        let mut gradient = [0.0; K];
+        for p in 0..K {
             let ip = idx[p];
-            gradient[p] = self.h(ip, r) - self.h(r, r) - (self.linear[ip] - self.linear[r]);
+            gradient[p] = h_r[p] - h_rr - (self.linear[ip] - self.linear[r]);
             for q in 0..=p {
-                let iq = idx[q];
-                matrix[p * REDUCED + q] =
-                    self.h(ip, iq) - self.h(ip, r) - self.h(r, iq) + self.h(r, r);
+                matrix[p][q] = self.h(ip, idx[q]) - h_r[p] - h_r[q] + h_rr;
             }
         }
         let mut u = gradient.map(|g| -g);
-        cholesky(&mut matrix, k)?;
-        cholesky_solve(&matrix, k, &mut u);
+        cholesky(&mut matrix)?;
+        cholesky_solve(&matrix, &mut u);
+        let mut a = [0.0; MAX_INFLUENCES];
         let mut value = base;
         let mut last = 1.0;
-        for p in 0..k {
+        for p in 0..K {
             value += gradient[p] * u[p];
             a[p] = u[p];
             last -= u[p];
         }
-        a[k] = last;
+        a[K] = last;
         Some((value, a))
     }
 
@@ -191,45 +212,45 @@ impl Problem<'_> {
     }
 }
 
-/// In-place Cholesky factor (lower triangle) of the `k × k` matrix stored with stride
-/// [`REDUCED`]; `None` when a pivot is not positive.
-fn cholesky(matrix: &mut [f64; REDUCED * REDUCED], k: usize) -> Option<()> {
-    for j in 0..k {
-        let mut d = matrix[j * REDUCED + j];
+/// In-place Cholesky factor (lower triangle) of the `K × K` matrix; `None` when a pivot is
+/// not positive.
+fn cholesky<const K: usize>(matrix: &mut [[f64; K]; K]) -> Option<()> {
+    for j in 0..K {
+        let mut d = matrix[j][j];
         for p in 0..j {
-            d -= matrix[j * REDUCED + p] * matrix[j * REDUCED + p];
+            d -= matrix[j][p] * matrix[j][p];
         }
         if d.is_nan() || d <= 0.0 {
             return None;
         }
         let d = d.sqrt();
-        matrix[j * REDUCED + j] = d;
-        for i in j + 1..k {
-            let mut s = matrix[i * REDUCED + j];
+        matrix[j][j] = d;
+        for i in j + 1..K {
+            let mut s = matrix[i][j];
             for p in 0..j {
-                s -= matrix[i * REDUCED + p] * matrix[j * REDUCED + p];
+                s -= matrix[i][p] * matrix[j][p];
             }
-            matrix[i * REDUCED + j] = s / d;
+            matrix[i][j] = s / d;
         }
     }
     Some(())
 }
 
 /// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`].
-fn cholesky_solve(factor: &[f64; REDUCED * REDUCED], k: usize, b: &mut [f64; REDUCED]) {
-    for i in 0..k {
+fn cholesky_solve<const K: usize>(factor: &[[f64; K]; K], b: &mut [f64; K]) {
+    for i in 0..K {
         let mut s = b[i];
         for p in 0..i {
-            s -= factor[i * REDUCED + p] * b[p];
+            s -= factor[i][p] * b[p];
         }
-        b[i] = s / factor[i * REDUCED + i];
+        b[i] = s / factor[i][i];
     }
-    for i in (0..k).rev() {
+    for i in (0..K).rev() {
         let mut s = b[i];
-        for p in i + 1..k {
-            s -= factor[p * REDUCED + i] * b[p];
+        for p in i + 1..K {
+            s -= factor[p][i] * b[p];
         }
-        b[i] = s / factor[i * REDUCED + i];
+        b[i] = s / factor[i][i];
     }
 }
 
