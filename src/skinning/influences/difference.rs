@@ -112,11 +112,18 @@ impl Played<'_> {
         // A full row without weights leaves the vertex at rest (the skinning's rule).
         let rest_weight = if full.is_empty() { -1.0 } else { 0.0 };
         let mut largest = (0.0, None);
+        // The square of the largest: a frame whose square is not above it cannot be farther
+        // (the square root is monotonic), so only the others pay for the root.
+        let mut largest_square = f64::NEG_INFINITY;
         for t in 0..self.motion.frame_count() {
-            let moved = self.motion.carry_blend(t, &d, v);
-            let distance = (moved + v * rest_weight).length();
-            if distance > largest.0 || largest.1.is_none() {
-                largest = (distance, Some(t));
+            let moved = self.motion.carry_blend(t, &d, v) + v * rest_weight;
+            let square = moved.dot(moved);
+            if square > largest_square || largest.1.is_none() {
+                let distance = square.sqrt();
+                if distance > largest.0 || largest.1.is_none() {
+                    largest = (distance, Some(t));
+                    largest_square = square;
+                }
             }
         }
         largest

@@ -55,48 +55,40 @@ impl JointMotion {
         } else {
             (min + max) / 2.0
         };
-        let frames: Vec<(Vec<Affine>, Vec<Affine>)> = (0..bvh.frame_count)
-            .into_par_iter()
-            .map(|f| {
+        let j = joints.count();
+        let mut matrices = vec![[0.0; 12]; bvh.frame_count * j];
+        let mut centred = vec![[DVec3::ZERO; 4]; bvh.frame_count * j];
+        // Each frame fills its own rows of both tables.
+        matrices
+            .par_chunks_mut(j.max(1))
+            .zip(centred.par_chunks_mut(j.max(1)))
+            .enumerate()
+            .for_each(|(f, (flat, about_centre))| {
                 // M_b = G_p(t) · G_p(rest)⁻¹ (spec §3) for the joints p alone.
                 let world = world_transforms(bvh, Some(bvh.frame(f)));
-                let matrices: Vec<Affine> = joints
-                    .nodes
-                    .iter()
-                    .map(|&p| {
-                        let m = world[p] * skeleton.rest_world_inverse[p];
-                        [
-                            m.x_axis.truncate(),
-                            m.y_axis.truncate(),
-                            m.z_axis.truncate(),
-                            m.w_axis.truncate(),
-                        ]
-                    })
-                    .collect();
-                let path = matrices.first().map_or(centre, |m| apply(m, centre));
-                let centred = matrices
-                    .iter()
-                    .map(|m| [m[0], m[1], m[2], apply(m, centre) - path])
-                    .collect();
-                (matrices, centred)
-            })
-            .collect();
-        let (matrices, centred): (Vec<_>, Vec<_>) = frames.into_iter().unzip();
-        JointMotion {
-            joint_count: joints.count(),
-            frame_count: bvh.frame_count,
-            matrices: matrices
-                .iter()
-                .flatten()
-                .map(|m| {
-                    let mut flat = [0.0; 12];
-                    for (k, column) in m.iter().enumerate() {
-                        flat[3 * k..3 * k + 3].copy_from_slice(&column.to_array());
+                let mut path = centre;
+                for (k, &p) in joints.nodes.iter().enumerate() {
+                    let m = world[p] * skeleton.rest_world_inverse[p];
+                    let m: Affine = [
+                        m.x_axis.truncate(),
+                        m.y_axis.truncate(),
+                        m.z_axis.truncate(),
+                        m.w_axis.truncate(),
+                    ];
+                    for (c, column) in m.iter().enumerate() {
+                        flat[k][3 * c..3 * c + 3].copy_from_slice(&column.to_array());
                     }
-                    flat
-                })
-                .collect(),
-            centred: centred.concat(),
+                    if k == 0 {
+                        path = apply(&m, centre);
+                    }
+                    about_centre[k] = [m[0], m[1], m[2], apply(&m, centre) - path];
+                }
+            });
+        JointMotion {
+            joint_count: j,
+            frame_count: bvh.frame_count,
+            matrices,
+            centred,
             centre,
         }
     }

@@ -20,6 +20,9 @@ use crate::rig::Rig;
 /// Vertices whose largest distance is at least this share of the largest are refitted.
 pub(super) const REFIT_SHARE: f64 = 0.6;
 
+/// The most dot products a frame has: `y_p · target` and `y_p · y_q` (q ≥ p) for 8 joints.
+const PRODUCTS: usize = MAX_INFLUENCES + MAX_INFLUENCES * (MAX_INFLUENCES + 1) / 2;
+
 /// Lawson's reweighting steps a vertex.
 const STEPS: usize = 16;
 
@@ -67,9 +70,19 @@ impl Refit<'_> {
             .iter()
             .map(|&(joint, _)| full.iter().find(|e| e.0 == joint).map_or(0.0, |e| e.1))
             .collect();
+        // Each frame's dot products, which every solve weights anew.
+        let products: Vec<f64> = (0..frames)
+            .flat_map(|t| {
+                let (y, target) = (&carried[t * m..(t + 1) * m], target[t]);
+                (0..m).flat_map(move |p| {
+                    std::iter::once(y[p].dot(target)).chain((p..m).map(move |q| y[p].dot(y[q])))
+                })
+            })
+            .collect();
         let fit = Fit {
             m,
             carried: &carried,
+            products: &products,
             target: &target,
             prior: &prior,
             lambda: self.lambda,
@@ -115,6 +128,9 @@ struct Fit<'a> {
     m: usize,
     /// `carried[t * m + p]`: joint p's position of the vertex at frame t.
     carried: &'a [DVec3],
+    /// Each frame's `y_p · target` then `y_p · y_q` (q ≥ p) for p = 0, 1, …, one frame after
+    /// the other (`y_p` = `carried[t * m + p]`).
+    products: &'a [f64],
     /// The full row's position at each frame.
     target: &'a [DVec3],
     /// The full row's weights of the played joints (the regularisation's aim).
@@ -129,13 +145,20 @@ impl Fit<'_> {
         let m = self.m;
         let mut hessian = [0.0; MAX_INFLUENCES * MAX_INFLUENCES];
         let mut linear = [0.0; MAX_INFLUENCES];
-        for (t, &o) in omega.iter().enumerate() {
-            let y = &self.carried[t * m..(t + 1) * m];
-            for p in 0..m {
-                linear[p] += o * y[p].dot(self.target[t]);
-                for q in p..m {
-                    hessian[p * m + q] += o * y[p].dot(y[q]);
-                }
+        // Each product's weighted sum over the frames, in one flat (vectorised) loop.
+        let stride = m + m * (m + 1) / 2;
+        let mut sums = [0.0; PRODUCTS];
+        let sums = &mut sums[..stride];
+        for (products, &o) in self.products.chunks_exact(stride).zip(omega) {
+            for (sum, &product) in sums.iter_mut().zip(products) {
+                *sum += o * product;
+            }
+        }
+        let mut sums = sums.iter();
+        for p in 0..m {
+            linear[p] = *sums.next().expect("y_p · target");
+            for q in p..m {
+                hessian[p * m + q] = *sums.next().expect("y_p · y_q");
             }
         }
         for p in 0..m {
