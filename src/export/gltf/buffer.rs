@@ -22,31 +22,38 @@ pub struct BufferBuilder {
 /// A number that can go into the buffer, little-endian as glTF stores it.
 pub trait Component: Copy {
     const TYPE: u32;
-    fn put(self, out: &mut Vec<u8>);
+    /// Bytes a value takes.
+    const SIZE: usize;
+    /// Writes the value little-endian into `out` (`SIZE` bytes).
+    fn put(self, out: &mut [u8]);
 }
 
 impl Component for f32 {
     const TYPE: u32 = FLOAT;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
+    const SIZE: usize = 4;
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
     }
 }
 impl Component for u32 {
     const TYPE: u32 = UNSIGNED_INT;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
+    const SIZE: usize = 4;
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
     }
 }
 impl Component for u16 {
     const TYPE: u32 = UNSIGNED_SHORT;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
+    const SIZE: usize = 2;
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
     }
 }
 impl Component for u8 {
     const TYPE: u32 = UNSIGNED_BYTE;
-    fn put(self, out: &mut Vec<u8>) {
-        out.push(self);
+    const SIZE: usize = 1;
+    fn put(self, out: &mut [u8]) {
+        out[0] = self;
     }
 }
 
@@ -76,9 +83,11 @@ impl BufferBuilder {
             self.bin.push(0);
         }
         let start = self.bin.len();
-        self.bin.reserve(std::mem::size_of_val(values));
-        for &x in values {
-            x.put(&mut self.bin);
+        // The bytes are laid out first, then each value written into its own (one pass the
+        // compiler can vectorise, not a growing vector's check per value).
+        self.bin.resize(start + values.len() * T::SIZE, 0);
+        for (out, &x) in self.bin[start..].chunks_exact_mut(T::SIZE).zip(values) {
+            x.put(out);
         }
         let (min, max) = if bounds {
             let mut min = vec![f64::INFINITY; width];
