@@ -217,8 +217,8 @@ impl Problem<'_> {
 fn cholesky<const K: usize>(matrix: &mut [[f64; K]; K]) -> Option<()> {
     for j in 0..K {
         let mut d = matrix[j][j];
-        for p in 0..j {
-            d -= matrix[j][p] * matrix[j][p];
+        for &x in &matrix[j][..j] {
+            d -= x * x;
         }
         if d.is_nan() || d <= 0.0 {
             return None;
@@ -227,8 +227,8 @@ fn cholesky<const K: usize>(matrix: &mut [[f64; K]; K]) -> Option<()> {
         matrix[j][j] = d;
         for i in j + 1..K {
             let mut s = matrix[i][j];
-            for p in 0..j {
-                s -= matrix[i][p] * matrix[j][p];
+            for (&x, &y) in matrix[i][..j].iter().zip(&matrix[j][..j]) {
+                s -= x * y;
             }
             matrix[i][j] = s / d;
         }
