@@ -79,6 +79,56 @@ impl SkinMethod {
 /// moves vertices by 1.01e-6 of the height at frame 213: over the limit).
 pub const WEIGHT_PRUNE_TOTAL: f64 = 1e-7;
 
+/// Sorts a row of (bone or joint, weight) heaviest first by magnitude, ties by id (so the
+/// order is deterministic), as every rule over W's rows reads them. The keys are integers:
+/// for the non-negative magnitudes the order of the bits is [`f64::total_cmp`]'s, so this is
+/// that order, at a fraction of the cost.
+pub(crate) fn sort_heaviest_first(row: &mut [(u32, f64)]) {
+    row.sort_unstable_by_key(|&(id, w)| (std::cmp::Reverse(w.abs().to_bits()), id));
+}
+
+/// W's row as the skinning plays it, before renormalising: heaviest first, its smallest
+/// weights dropped while together they stay within [`WEIGHT_PRUNE_TOTAL`] ([`pruned_len`]).
+/// A weight over that total is never dropped, so when all the others together stay well
+/// within it, they all go without being sorted (the usual row of heat-diffusion weights: a
+/// few heavy bones and a long tail of tiny ones); otherwise the row is sorted and pruned.
+pub(crate) fn keep_heaviest(row: &mut Vec<(u32, f64)>) {
+    let small = |w: f64| w.abs() <= WEIGHT_PRUNE_TOTAL;
+    let small_total: f64 = row
+        .iter()
+        .map(|&(_, w)| w)
+        .filter(|&w| small(w))
+        .map(f64::abs)
+        .sum();
+    // In whatever order they are added, the dropping's sums differ from this one by a few
+    // roundings: a margin of 1e-9 keeps every one of them under the total. (A NaN, which
+    // the sorted rule drops once it reaches it, takes that path.)
+    let any_nan = row.iter().any(|&(_, w)| w.is_nan());
+    if small_total <= WEIGHT_PRUNE_TOTAL * (1.0 - 1e-9) && !any_nan {
+        row.retain(|&(_, w)| !small(w));
+        sort_heaviest_first(row);
+    } else {
+        sort_heaviest_first(row);
+        row.truncate(pruned_len(row, 0));
+    }
+}
+
+/// How many of `row` (heaviest first) stay when its smallest weights are dropped while
+/// together they sum to at most [`WEIGHT_PRUNE_TOTAL`], at least `keep` of them.
+pub(crate) fn pruned_len(row: &[(u32, f64)], keep: usize) -> usize {
+    let mut kept = row.len();
+    let mut dropped = 0.0;
+    while kept > keep {
+        // (Written so that a NaN, which no comparison holds for, is dropped.)
+        if dropped + row[kept - 1].1.abs() > WEIGHT_PRUNE_TOTAL {
+            break;
+        }
+        dropped += row[kept - 1].1.abs();
+        kept -= 1;
+    }
+    kept
+}
+
 /// `B` keeps at most this many bones per vertex (§7).
 pub const SPHERICAL_MAX_BONES: usize = 4;
 
@@ -136,16 +186,7 @@ impl Influences {
                     .map(|j| (j as u32, weights[j * vertex_count + i]))
                     .filter(|&(_, w)| w != 0.0),
             );
-            // Heaviest first (ties by bone id, so the order is deterministic).
-            row.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()).then(a.0.cmp(&b.0)));
-            let mut dropped = 0.0;
-            while let Some(&(_, w)) = row.last() {
-                if dropped + w.abs() > WEIGHT_PRUNE_TOTAL {
-                    break;
-                }
-                dropped += w.abs();
-                row.pop();
-            }
+            keep_heaviest(&mut row);
             let total: f64 = row.iter().map(|&(_, w)| w).sum();
             // A row with no usable weight (it cannot come from the rig, whose rows sum to 1,
             // but a hand-made W can have one) stays empty: that vertex keeps its rest pose.
@@ -504,4 +545,72 @@ enum Pose64<'a> {
     Linear(&'a [DMat4]),
     Spherical(spherical::Pose64),
     DualQuaternion(dual_quaternion::Pose64),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rule as spec §4's pruning reads: sort heaviest first (ties by id), then drop the
+    /// smallest while together they stay within the total.
+    fn reference(row: &[(u32, f64)]) -> Vec<(u32, f64)> {
+        let mut row = row.to_vec();
+        row.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()).then(a.0.cmp(&b.0)));
+        let mut dropped = 0.0;
+        while let Some(&(_, w)) = row.last() {
+            if dropped + w.abs() > WEIGHT_PRUNE_TOTAL {
+                break;
+            }
+            dropped += w.abs();
+            row.pop();
+        }
+        row
+    }
+
+    #[test]
+    fn keep_heaviest_is_the_sorted_pruning_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let t = WEIGHT_PRUNE_TOTAL;
+        for case in 0..4000 {
+            let len = 1 + (next() * 40.0) as usize;
+            let mut row: Vec<(u32, f64)> = (0..len as u32)
+                .map(|id| {
+                    let w = match case % 5 {
+                        // Heat-diffusion-like: a few heavy bones, a tail of tiny ones.
+                        0 | 1 => {
+                            if next() < 0.2 {
+                                next()
+                            } else {
+                                next() * 1e-9
+                            }
+                        }
+                        // A tail that sums to about the total: the sorted path decides.
+                        2 => t * next() * 4.0 / len as f64,
+                        // Ties, and tiny weights exactly at the total.
+                        3 => [t, t / 2.0, 0.25, t / 4.0][(next() * 4.0) as usize],
+                        // Signed weights (a hand-made W).
+                        _ => (next() - 0.5) * 10f64.powi(-(next() * 10.0) as i32),
+                    };
+                    (id, w)
+                })
+                .collect();
+            if case % 97 == 0 {
+                row[0].1 = f64::NAN;
+            }
+            let expected = reference(&row);
+            keep_heaviest(&mut row);
+            let bits = |r: &[(u32, f64)]| -> Vec<(u32, u64)> {
+                r.iter().map(|&(id, w)| (id, w.to_bits())).collect()
+            };
+            assert_eq!(
+                bits(&row),
+                bits(&expected),
+                "case {case}: the fast pruning should keep the same weights in the same order"
+            );
+        }
+    }
 }

@@ -13,9 +13,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::moments::JointMotion;
-use super::rows::row_of;
-use super::Joints;
-use crate::rig::Rig;
+use super::rows::Rows;
 
 /// Vertices played at once while the bounds are above the largest distance found.
 const BATCH: usize = 64;
@@ -70,8 +68,7 @@ pub(super) fn bound(row: &[(u32, f64)], played: &[(u32, f64)], gram: &[f64], fra
 
 /// What the played weights are.
 pub(super) struct Played<'a> {
-    pub(super) rig: &'a Rig,
-    pub(super) joints: &'a Joints,
+    pub(super) rows: &'a Rows,
     pub(super) motion: &'a JointMotion,
     pub(super) positions: &'a [DVec3],
     pub(super) per_vertex: usize,
@@ -99,7 +96,7 @@ impl Played<'_> {
 
     /// Vertex i's largest distance over the frames, and its frame.
     fn largest_of(&self, i: usize) -> (f64, Option<usize>) {
-        let full = row_of(self.rig, self.joints, i);
+        let full = self.rows.row(i);
         // The stored weights renormalised as the skinning does, less the full ones.
         let mut d: Vec<(u32, f64)> = full.iter().map(|&(j, w)| (j, -w)).collect();
         for (joint, w) in self.played_row(i) {
@@ -111,23 +108,62 @@ impl Played<'_> {
         let v = self.positions[i];
         // A full row without weights leaves the vertex at rest (the skinning's rule).
         let rest_weight = if full.is_empty() { -1.0 } else { 0.0 };
-        let mut largest = (0.0, None);
-        // The square of the largest: a frame whose square is not above it cannot be farther
-        // (the square root is monotonic), so only the others pay for the root.
-        let mut largest_square = f64::NEG_INFINITY;
-        for t in 0..self.motion.frame_count() {
-            let moved = self.motion.carry_blend(t, &d, v) + v * rest_weight;
-            let square = moved.dot(moved);
-            if square > largest_square || largest.1.is_none() {
-                let distance = square.sqrt();
-                if distance > largest.0 || largest.1.is_none() {
-                    largest = (distance, Some(t));
-                    largest_square = square;
-                }
+        largest_over_frames(self.motion, &d, v, rest_weight)
+    }
+}
+
+/// The largest of `|Σ_j d_j M_j(t) v + rest_weight · v|` over the frames t, and its first
+/// frame; on x86_64 processors with AVX2 the same operations in wider registers (the blend of
+/// the 12 numbers of each matrix is most of the work, and no operation is fused, so the
+/// answer is the same to the bit).
+fn largest_over_frames(
+    motion: &JointMotion,
+    d: &[(u32, f64)],
+    v: DVec3,
+    rest_weight: f64,
+) -> (f64, Option<usize>) {
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, the only precondition of the function.
+        return unsafe { largest_over_frames_avx2(motion, d, v, rest_weight) };
+    }
+    largest_over_frames_portable(motion, d, v, rest_weight)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn largest_over_frames_avx2(
+    motion: &JointMotion,
+    d: &[(u32, f64)],
+    v: DVec3,
+    rest_weight: f64,
+) -> (f64, Option<usize>) {
+    largest_over_frames_portable(motion, d, v, rest_weight)
+}
+
+#[inline(always)]
+fn largest_over_frames_portable(
+    motion: &JointMotion,
+    d: &[(u32, f64)],
+    v: DVec3,
+    rest_weight: f64,
+) -> (f64, Option<usize>) {
+    let mut largest = (0.0, None);
+    // The square of the largest: a frame whose square is not above it cannot be farther (the
+    // square root is monotonic), so only the others pay for the root.
+    let mut largest_square = f64::NEG_INFINITY;
+    for t in 0..motion.frame_count() {
+        let moved = motion.carry_blend(t, d, v) + v * rest_weight;
+        let square = moved.dot(moved);
+        if square > largest_square || largest.1.is_none() {
+            let distance = square.sqrt();
+            if distance > largest.0 || largest.1.is_none() {
+                largest = (distance, Some(t));
+                largest_square = square;
             }
         }
-        largest
     }
+    largest
 }
 
 /// The search of the module docs, kept so that it can go on after some vertices change:

@@ -6,8 +6,8 @@
 //! `M_b = G_p(t) · G_p(rest)⁻¹`), so the bones that share a parent move as one: the program's
 //! linear blend skinning is the same with each vertex's weights summed per joint. The rows
 //! summed are the ones the skinning itself plays (the smallest bone weights dropped while they
-//! total at most [`WEIGHT_PRUNE_TOTAL`], then renormalised), so "the full weights" here are
-//! exactly what `--pose-out` without `--influences` skins with.
+//! total at most [`WEIGHT_PRUNE_TOTAL`](super::WEIGHT_PRUNE_TOTAL), then renormalised), so
+//! "the full weights" here are exactly what `--pose-out` without `--influences` skins with.
 //!
 //! For a vertex with more than N joints, the N joints and weights `a` (≥ 0, summing to 1) are
 //! chosen to minimise, over every frame t of the motion,
@@ -47,7 +47,7 @@ mod search;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::WEIGHT_PRUNE_TOTAL;
+use super::pruned_len;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
 use crate::rig::Rig;
@@ -233,6 +233,7 @@ pub fn figure_height(positions: &[DVec3]) -> f64 {
 struct Setting<'a> {
     rig: &'a Rig,
     joints: &'a Joints,
+    rows: &'a rows::Rows,
     motion: &'a moments::JointMotion,
     moments: &'a moments::Moments,
     search: search::Search,
@@ -257,11 +258,18 @@ pub fn reduce(
     let joints = Joints::new(skeleton);
     let height = figure_height(positions);
     let motion = moments::JointMotion::new(skeleton, bvh, &joints, positions);
-    let moments = moments::Moments::new(&motion);
+    // The pair sums are one product on this thread: the rows are made beside it, on the
+    // pool's threads.
+    let (moments, rows) = std::thread::scope(|scope| {
+        let rows = scope.spawn(|| rows::Rows::new(rig, &joints));
+        let moments = moments::Moments::new(&motion);
+        (moments, rows.join().expect("the rows of W"))
+    });
     let frames = motion.frame_count() as f64;
     let setting = Setting {
         rig,
         joints: &joints,
+        rows: &rows,
         motion: &motion,
         moments: &moments,
         search: search::Search {
@@ -275,7 +283,8 @@ pub fn reduce(
     let mut slot_joints = vec![0u32; v * n];
     let mut slot_weights = vec![0f32; v * n];
     let mut bounds = vec![0f64; v];
-    let chunk = rows::chunk_vertices(rig.bone_count);
+    // Vertices a task: few enough that both cores stay busy to the end.
+    let chunk = 256;
     slot_joints
         .par_chunks_mut(chunk * n)
         .zip(slot_weights.par_chunks_mut(chunk * n))
@@ -283,7 +292,6 @@ pub fn reduce(
         .enumerate()
         .for_each(|(c, ((out_joints, out_weights), out_bounds))| {
             let first = c * chunk;
-            let mut rows = rows::ChunkRows::new(rig, &joints, first, out_bounds.len());
             let mut scratch = search::Scratch::default();
             for (k, bound) in out_bounds.iter_mut().enumerate() {
                 let slots = k * n..(k + 1) * n;
@@ -291,7 +299,7 @@ pub fn reduce(
                     &setting,
                     first + k,
                     positions[first + k],
-                    rows.row(k),
+                    rows.row(first + k),
                     &mut scratch,
                     (&mut out_joints[slots.clone()], &mut out_weights[slots]),
                 );
@@ -319,8 +327,7 @@ fn played<'a>(
     reduced: &'a Reduced,
 ) -> difference::Played<'a> {
     difference::Played {
-        rig: setting.rig,
-        joints: setting.joints,
+        rows: setting.rows,
         motion: setting.motion,
         positions,
         per_vertex: reduced.per_vertex,
@@ -341,8 +348,7 @@ fn refit_worst(
     let n = reduced.per_vertex;
     let height = reduced.difference.height;
     let refit = refit::Refit {
-        rig: setting.rig,
-        joints: setting.joints,
+        rows: setting.rows,
         motion: setting.motion,
         positions,
         lambda: setting.search.lambda,
@@ -391,7 +397,7 @@ fn vertex_bound(
     played: &[(u32, f64)],
     scratch: &mut search::Scratch,
 ) -> f64 {
-    let row = rows::row_of(setting.rig, setting.joints, i);
+    let row = setting.rows.row(i);
     scratch.joints.clear();
     scratch.joints.extend(row.iter().map(|&(j, _)| j));
     scratch.gram.resize(row.len() * row.len(), 0.0);
@@ -401,7 +407,7 @@ fn vertex_bound(
         &scratch.joints,
         &mut scratch.gram,
     );
-    difference::bound(&row, played, &scratch.gram, setting.motion.frame_count())
+    difference::bound(row, played, &scratch.gram, setting.motion.frame_count())
 }
 
 /// One vertex: writes its slots and returns the bound of [`difference`] (its reduced
@@ -451,21 +457,17 @@ fn reduce_vertex(
 }
 
 /// Writes `chosen` (joint, weight > 0, heaviest first) into the slots in f32: the smallest
-/// dropped while together they stay within [`WEIGHT_PRUNE_TOTAL`] (as the skinning would drop
-/// them when it plays these weights), the others renormalised, each rounded, the heaviest 1
-/// minus the others' f32 values (so that the vertex sums to 1 as stored). Returns the weights
-/// as the skinning plays them: the f32 values renormalised in f64.
+/// dropped while together they stay within [`WEIGHT_PRUNE_TOTAL`](super::WEIGHT_PRUNE_TOTAL)
+/// (as the skinning would drop them when it plays these weights), the others renormalised,
+/// each rounded, the heaviest 1 minus the others' f32 values (so that the vertex sums to 1 as
+/// stored). Returns the weights as the skinning plays them: the f32 values renormalised in
+/// f64.
 fn round_to_f32(
     chosen: &[(u32, f64)],
     slot_joints: &mut [u32],
     slot_weights: &mut [f32],
 ) -> Vec<(u32, f64)> {
-    let mut kept = chosen.len();
-    let mut dropped = 0.0;
-    while kept > 1 && dropped + chosen[kept - 1].1 <= WEIGHT_PRUNE_TOTAL {
-        dropped += chosen[kept - 1].1;
-        kept -= 1;
-    }
+    let kept = pruned_len(chosen, 1);
     let total: f64 = chosen[..kept].iter().map(|&(_, w)| w).sum();
     let mut others = 0.0;
     for (slot, &(joint, w)) in chosen[..kept].iter().enumerate().skip(1) {

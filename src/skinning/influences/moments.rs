@@ -34,8 +34,9 @@ pub(super) struct JointMotion {
     /// `M_j(t)` at `t * J + j`: the program's own (its first bone's `M_b`, spec §3), its
     /// columns x, y, z and the translation one after the other.
     matrices: Vec<[f64; 12]>,
-    /// The same about the centre, the centre's path taken off (module docs).
-    centred: Vec<Affine>,
+    /// The translation of the same about the centre, the centre's path taken off (module
+    /// docs); its columns x, y, z are `matrices`'.
+    centred_translations: Vec<DVec3>,
     centre: DVec3,
 }
 
@@ -57,11 +58,11 @@ impl JointMotion {
         };
         let j = joints.count();
         let mut matrices = vec![[0.0; 12]; bvh.frame_count * j];
-        let mut centred = vec![[DVec3::ZERO; 4]; bvh.frame_count * j];
+        let mut centred_translations = vec![DVec3::ZERO; bvh.frame_count * j];
         // Each frame fills its own rows of both tables.
         matrices
             .par_chunks_mut(j.max(1))
-            .zip(centred.par_chunks_mut(j.max(1)))
+            .zip(centred_translations.par_chunks_mut(j.max(1)))
             .enumerate()
             .for_each(|(f, (flat, about_centre))| {
                 // M_b = G_p(t) · G_p(rest)⁻¹ (spec §3) for the joints p alone.
@@ -81,14 +82,14 @@ impl JointMotion {
                     if k == 0 {
                         path = apply(&m, centre);
                     }
-                    about_centre[k] = [m[0], m[1], m[2], apply(&m, centre) - path];
+                    about_centre[k] = apply(&m, centre) - path;
                 }
             });
         JointMotion {
             joint_count: j,
             frame_count: bvh.frame_count,
             matrices,
-            centred,
+            centred_translations,
             centre,
         }
     }
@@ -97,7 +98,9 @@ impl JointMotion {
         self.frame_count
     }
 
-    /// `Σ_j x_j M_j(t) v` for the (joint, x) of `blend`.
+    /// `Σ_j x_j M_j(t) v` for the (joint, x) of `blend` (inlined into the AVX2 loop of the
+    /// largest difference).
+    #[inline(always)]
     pub(super) fn carry_blend(&self, t: usize, blend: &[(u32, f64)], v: DVec3) -> DVec3 {
         let frame = &self.matrices[t * self.joint_count..(t + 1) * self.joint_count];
         // The 12 numbers of each matrix in one flat array, so that the sum is vectorised.
@@ -114,7 +117,7 @@ impl JointMotion {
     /// Joint `j`'s centred transform at frame `t` applied to `centred` (a rest position about
     /// the centre, [`Self::centred`]): where the joint carries it, less the centre's path.
     pub(super) fn centred_carry(&self, t: usize, j: u32, centred: DVec3) -> DVec3 {
-        apply(self.centred_at(t, j), centred)
+        apply(&self.centred_at(t, j), centred)
     }
 
     /// `v` about the centre, as the centred matrices take it.
@@ -122,8 +125,16 @@ impl JointMotion {
         v - self.centre
     }
 
-    fn centred_at(&self, t: usize, j: u32) -> &Affine {
-        &self.centred[t * self.joint_count + j as usize]
+    fn centred_at(&self, t: usize, j: u32) -> Affine {
+        let at = t * self.joint_count + j as usize;
+        let m = &self.matrices[at];
+        let column = |k: usize| DVec3::new(m[3 * k], m[3 * k + 1], m[3 * k + 2]);
+        [
+            column(0),
+            column(1),
+            column(2),
+            self.centred_translations[at],
+        ]
     }
 }
 
@@ -270,7 +281,7 @@ pub(super) fn gram_over_frames(
     let mut carried = vec![DVec3::ZERO; n];
     for t in 0..motion.frame_count {
         for (y, &j) in carried.iter_mut().zip(joints) {
-            *y = apply(motion.centred_at(t, j), centred);
+            *y = apply(&motion.centred_at(t, j), centred);
         }
         for p in 0..n {
             for q in p..n {

@@ -12,10 +12,9 @@
 use glam::DVec3;
 
 use super::moments::JointMotion;
-use super::rows::row_of;
+use super::rows::Rows;
 use super::search::Problem;
-use super::{Joints, MAX_INFLUENCES};
-use crate::rig::Rig;
+use super::MAX_INFLUENCES;
 
 /// Vertices whose largest distance is at least this share of the largest are refitted.
 pub(super) const REFIT_SHARE: f64 = 0.6;
@@ -28,8 +27,7 @@ const STEPS: usize = 16;
 
 /// What a refit reads.
 pub(super) struct Refit<'a> {
-    pub(super) rig: &'a Rig,
-    pub(super) joints: &'a Joints,
+    pub(super) rows: &'a Rows,
     pub(super) motion: &'a JointMotion,
     pub(super) positions: &'a [DVec3],
     /// λ of the reduction.
@@ -46,7 +44,7 @@ impl Refit<'_> {
         played: &[(u32, f64)],
         current: f64,
     ) -> Option<Vec<(u32, f64)>> {
-        let full = row_of(self.rig, self.joints, i);
+        let full = self.rows.row(i);
         let m = played.len();
         if full.is_empty() || m < 2 {
             return None;

@@ -1,11 +1,13 @@
 //! The full weights of a vertex as the reduction reads them: W's row as the skinning plays it
-//! (the smallest bone weights dropped while together they stay within [`WEIGHT_PRUNE_TOTAL`],
-//! the rest renormalised, the rule of `Influences::from_dense`), summed per joint, heaviest
-//! first (ties by joint).
+//! (the smallest bone weights dropped while together they stay within
+//! [`WEIGHT_PRUNE_TOTAL`](crate::skinning::WEIGHT_PRUNE_TOTAL), the rest renormalised: the
+//! skinning's rule, [`keep_heaviest`]), summed per joint, heaviest first (ties by joint).
+
+use rayon::prelude::*;
 
 use super::Joints;
 use crate::rig::Rig;
-use crate::skinning::WEIGHT_PRUNE_TOTAL;
+use crate::skinning::keep_heaviest;
 
 /// Vertices a chunk: about 32 768 values of W transposed at a time, so that each bone's column
 /// is read in one contiguous run (W is column-major), and between 64 and 1024 vertices.
@@ -54,17 +56,7 @@ impl<'a> ChunkRows<'a> {
                 .filter(|&(_, &w)| w != 0.0)
                 .map(|(j, &w)| (j as u32, w)),
         );
-        // Both orders are total (ties by index), so the unstable sort gives the stable one's.
-        self.bones
-            .sort_unstable_by(|x, y| y.1.abs().total_cmp(&x.1.abs()).then(x.0.cmp(&y.0)));
-        let mut dropped = 0.0;
-        while let Some(&(_, w)) = self.bones.last() {
-            if dropped + w.abs() > WEIGHT_PRUNE_TOTAL {
-                break;
-            }
-            dropped += w.abs();
-            self.bones.pop();
-        }
+        keep_heaviest(&mut self.bones);
         let total: f64 = self.bones.iter().map(|&(_, w)| w).sum();
         self.row.clear();
         if !(total.is_finite() && total > 0.0) {
@@ -84,7 +76,50 @@ impl<'a> ChunkRows<'a> {
     }
 }
 
-/// The joint weights of one vertex (see [`ChunkRows::row`]).
-pub(super) fn row_of(rig: &Rig, joints: &Joints, vertex: usize) -> Vec<(u32, f64)> {
-    ChunkRows::new(rig, joints, vertex, 1).row(0).to_vec()
+/// Every vertex's joint weights (see [`ChunkRows::row`]), made once for the search, the
+/// largest difference and the refit.
+pub(super) struct Rows {
+    /// Vertex i's entries are `start[i]..start[i + 1]`.
+    start: Vec<usize>,
+    entries: Vec<(u32, f64)>,
+}
+
+impl Rows {
+    /// The rows of every vertex of `rig`, chunk by chunk on all cores.
+    pub(super) fn new(rig: &Rig, joints: &Joints) -> Rows {
+        let v = rig.vertex_count;
+        let chunk = chunk_vertices(rig.bone_count);
+        // Each chunk's row lengths and entries.
+        type Chunk = (Vec<usize>, Vec<(u32, f64)>);
+        let chunks: Vec<Chunk> = (0..v.div_ceil(chunk))
+            .into_par_iter()
+            .map(|c| {
+                let (first, len) = (c * chunk, chunk.min(v - c * chunk));
+                let mut rows = ChunkRows::new(rig, joints, first, len);
+                let mut lengths = Vec::with_capacity(len);
+                let mut entries = Vec::with_capacity(8 * len);
+                for k in 0..len {
+                    let row = rows.row(k);
+                    lengths.push(row.len());
+                    entries.extend_from_slice(row);
+                }
+                (lengths, entries)
+            })
+            .collect();
+        let mut start = Vec::with_capacity(v + 1);
+        start.push(0);
+        let mut entries = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
+        for (lengths, chunk_entries) in chunks {
+            for len in lengths {
+                start.push(start.last().copied().unwrap_or(0) + len);
+            }
+            entries.extend(chunk_entries);
+        }
+        Rows { start, entries }
+    }
+
+    /// Vertex i's joint weights as (joint, weight), heaviest first.
+    pub(super) fn row(&self, i: usize) -> &[(u32, f64)] {
+        &self.entries[self.start[i]..self.start[i + 1]]
+    }
 }
