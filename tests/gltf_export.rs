@@ -847,3 +847,42 @@ fn a_gltf_names_its_bin_by_an_escaped_relative_uri() {
         "the buffer reads back"
     );
 }
+
+#[test]
+fn a_motion_without_frames_exports_the_rest_pose_and_says_at_rest() {
+    let dir = TempDir::new("gltf-still");
+    let motion = std::fs::read_to_string(FIGURE_MOTION).expect("read the figure's motion");
+    let hierarchy = &motion[..motion.find("MOTION").expect("a MOTION section")];
+    std::fs::write(
+        dir.0.join("still.bvh"),
+        format!("{hierarchy}MOTION\nFrames: 0\nFrame Time: 0.0083333\n"),
+    )
+    .expect("write still.bvh");
+    let output = Command::new(PROGRAM)
+        .args([FIGURE_MESH, "still.bvh", "--gltf", "still.glb"])
+        .current_dir(&dir.0)
+        .output()
+        .expect("run personviewer");
+    assert!(
+        output.status.success(),
+        "a motion of 0 frames should export: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    // Every joint at rest moves nothing: the reduced weights cannot differ from the full ones,
+    // and there is no frame to name.
+    assert_eq!(
+        String::from_utf8_lossy(&output.stdout),
+        "still.glb\n4 joints a vertex: largest difference from the full weights over the motion \
+         0.00e0 of the figure's height (vertex 1, at rest)\n",
+        "the file, then the difference at rest"
+    );
+    let file = dir.0.join("still.glb");
+    assert_valid(&file);
+    let read = read_back(&file);
+    assert_eq!(
+        read.gltf.animations().count(),
+        0,
+        "no frame, no animation: the file is the figure in its rest pose"
+    );
+    assert_eq!(read.gltf.skins().count(), 1, "the skin is still there");
+}
