@@ -42,6 +42,17 @@ pub fn write_figure(
             &made
         }
     };
+    write_reduced(file, scene, reduced, mesh_path, motion_path)
+}
+
+/// As [`write_figure`], with the weights already reduced.
+pub fn write_reduced(
+    file: &Path,
+    scene: &Scene,
+    reduced: &Reduced,
+    mesh_path: &Path,
+    motion_path: &Path,
+) -> Result<Vec<String>> {
     let written: Vec<PathBuf> = write_gltf(file, &scene.figure(reduced), mesh_path, motion_path)?;
     let mut lines: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
     lines.push(difference_line(reduced));

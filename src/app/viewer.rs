@@ -4,6 +4,7 @@
 //! (`f`), and a title that shows frame, playback speed, skin mode, draw mode, view and frame
 //! time.
 
+use std::cell::OnceCell;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -23,7 +24,7 @@ use crate::app::follow::FollowPath;
 use crate::app::headless::{
     first_bone, geometry, initial_camera, push_constants, VALIDATION_FAILED,
 };
-use crate::app::influences::write_figure;
+use crate::app::influences::write_reduced;
 use crate::app::pose::Poser;
 use crate::app::scene::Scene;
 use crate::error::{Error, Result};
@@ -33,6 +34,7 @@ use crate::render::pass::DrawParams;
 use crate::render::renderer::FrameTimings;
 use crate::render::window::{DrawOutcome, WindowRenderer};
 use crate::render::DrawMode;
+use crate::skinning::influences::Reduced;
 use crate::skinning::SkinMethod;
 
 /// §6: camera translation per arrow or i/I press, in scene units.
@@ -105,6 +107,10 @@ struct Viewer<'a> {
     size: PhysicalSize<u32>,
     failure: Option<Error>,
     frame_time: Option<Duration>,
+    /// `g` without `--influences`: the weights reduced to 4 joints a vertex, made at the
+    /// first press and written again at the next ones (the reduction depends only on the
+    /// scene, which does not change).
+    gltf_influences: OnceCell<Reduced>,
     title_shown: Instant,
     drag: Option<PhysicalPosition<f64>>,
     cursor: PhysicalPosition<f64>,
@@ -198,6 +204,7 @@ fn run(
         size: PhysicalSize::new(config.size.0, config.size.1),
         failure: None,
         frame_time: None,
+        gltf_influences: OnceCell::new(),
         title_shown: Instant::now(),
         drag: None,
         cursor: PhysicalPosition::new(0.0, 0.0),
@@ -535,11 +542,13 @@ impl Viewer<'_> {
     fn write_gltf(&self) {
         let (config, scene) = (self.config, self.scene);
         let file = crate::export::gltf::viewer_gltf_path(&config.out_dir, &config.mesh);
-        let per_vertex = scene
-            .played_influences
-            .as_ref()
-            .map_or(usize::from(GLTF_INFLUENCES), |r| r.per_vertex);
-        match write_figure(&file, scene, per_vertex, &config.mesh, &config.motion) {
+        let reduced = match &scene.played_influences {
+            Some(played) => played,
+            None => self
+                .gltf_influences
+                .get_or_init(|| scene.reduce_influences(usize::from(GLTF_INFLUENCES))),
+        };
+        match write_reduced(&file, scene, reduced, &config.mesh, &config.motion) {
             Ok(lines) => {
                 for line in lines {
                     println!("{line}");
