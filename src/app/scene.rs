@@ -42,7 +42,6 @@ impl Scene {
             mesh: &self.mesh,
             bvh: &self.bvh,
             skeleton: &self.skeleton,
-            rig: &self.rig,
             rest_normals: &self.rest_normals,
             triangles: &self.triangles,
             influences,

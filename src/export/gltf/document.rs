@@ -6,7 +6,7 @@ use super::buffer::BufferBuilder;
 use super::container::GltfAsset;
 use super::json::{Asset, Buffer, Document, MeshJson, NodeJson, SceneJson, SkinJson};
 use super::mesh::mesh_primitive;
-use super::skin::{push_inverse_bind_matrices, Joints};
+use super::skin::{push_inverse_bind_matrices, skin_joints};
 use super::RiggedFigure;
 use crate::model::motion::{Bvh, NodeKind};
 
@@ -101,11 +101,11 @@ pub fn build_gltf(
     mesh_name: &str,
     animation_name: &str,
 ) -> Result<GltfAsset, Limit> {
-    let joints = Joints::new(figure)?;
+    let joints = skin_joints(figure)?;
     let mut buffer = BufferBuilder::default();
     let nodes = scene_nodes(figure.bvh, mesh_name);
-    let primitive = mesh_primitive(figure, &joints, &mut buffer);
-    let inverse_bind_matrices = push_inverse_bind_matrices(figure, &joints, &mut buffer);
+    let primitive = mesh_primitive(figure, joints, &mut buffer);
+    let inverse_bind_matrices = push_inverse_bind_matrices(figure, joints, &mut buffer);
     let animations = animation(figure.bvh, animation_name, &mut buffer)?;
     if buffer.bin.len() > u32::MAX as usize - (1 << 24) {
         return Err(Limit(format!(
@@ -132,7 +132,7 @@ pub fn build_gltf(
             name: "skeleton".into(),
             inverse_bind_matrices,
             skeleton: nodes.skeleton_root,
-            joints: joints.nodes,
+            joints: joints.to_vec(),
         }],
         animations,
         accessors: buffer.accessors,

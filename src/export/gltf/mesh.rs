@@ -9,14 +9,14 @@ use rayon::prelude::*;
 
 use super::buffer::BufferBuilder;
 use super::json::{Primitive, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, MODE_POINTS, MODE_TRIANGLES};
-use super::skin::{joint_weights, push_joint_sets, Joints};
+use super::skin::{joint_weights, push_joint_sets};
 use super::RiggedFigure;
 
 /// The mesh's one primitive: positions, normals, texture coordinates where every vertex has
 /// exactly one, joints and weights, and the triangles.
 pub fn mesh_primitive(
     figure: &RiggedFigure,
-    joints: &Joints,
+    joints: &[usize],
     buffer: &mut BufferBuilder,
 ) -> Primitive {
     let mesh = &figure.mesh;
@@ -48,10 +48,6 @@ pub fn mesh_primitive(
             buffer.push(&texcoords, 2, Some(ARRAY_BUFFER), false),
         );
     }
-    debug_assert_eq!(
-        figure.influences.joints.nodes, joints.nodes,
-        "the reduction numbers the joints as the skin does"
-    );
     let weights = joint_weights(figure.influences);
     push_joint_sets(
         &weights,

@@ -22,7 +22,6 @@ use glam::DVec3;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
-use crate::rig::Rig;
 use crate::skinning::influences::Reduced;
 
 mod animation;
@@ -38,16 +37,16 @@ pub use container::GltfAsset;
 pub use document::Limit;
 pub use document::{build_gltf, node_names};
 pub use file::{viewer_gltf_path, write_gltf, GltfForm};
-pub use skin::{joint_weights, JointWeights, Joints};
+pub use skin::{joint_weights, skin_joints, JointWeights};
 
-/// What the export reads: the model as read, its rig, and what was derived from them once for
-/// drawing (the rest normals, the fan triangles of §4).
+/// What the export reads: the model as read, what was derived from it once for drawing (the
+/// rest normals, the fan triangles of §4), and the rig's weights reduced to the joints each
+/// vertex keeps.
 #[derive(Clone, Copy)]
 pub struct RiggedFigure<'a> {
     pub mesh: &'a ObjMesh,
     pub bvh: &'a Bvh,
     pub skeleton: &'a Skeleton,
-    pub rig: &'a Rig,
     /// One unit normal per vertex in the rest pose.
     pub rest_normals: &'a [DVec3],
     /// Fan-triangulated faces (0-based vertex indices).

@@ -27,44 +27,24 @@ pub struct JointWeights {
     pub weights: Vec<f32>,
 }
 
-/// The skin's joints: the nodes that are the parent end of a bone, in node order, and the
-/// joint of every bone (its parent's).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Joints {
-    pub nodes: Vec<usize>,
-    pub of_bone: Vec<u16>,
-}
-
-impl Joints {
-    pub fn new(figure: &RiggedFigure) -> Result<Joints, Limit> {
-        let bones = &figure.skeleton.bones;
-        let mut is_joint = vec![false; figure.bvh.nodes.len()];
-        for bone in bones {
-            is_joint[bone.parent] = true;
-        }
-        let nodes: Vec<usize> = (0..is_joint.len()).filter(|&n| is_joint[n]).collect();
-        if nodes.len() > usize::from(u16::MAX) + 1 {
-            return Err(Limit(format!(
-                "the skeleton has {} joints; a glTF skin holds at most 65536",
-                nodes.len()
-            )));
-        }
-        let mut joint_of_node = vec![0u16; is_joint.len()];
-        for (joint, &node) in nodes.iter().enumerate() {
-            joint_of_node[node] = joint as u16;
-        }
-        let of_bone = bones
-            .iter()
-            .map(|bone| joint_of_node[bone.parent])
-            .collect();
-        Ok(Joints { nodes, of_bone })
+/// The skin's joints: the nodes at the parent end of a bone, in node order, as the reduction
+/// numbered them (`skinning::influences::Joints`, whose indices the weights use); a skin's
+/// joint indices are u16, so at most 65536.
+pub fn skin_joints<'a>(figure: &RiggedFigure<'a>) -> Result<&'a [usize], Limit> {
+    let nodes = &figure.influences.joints.nodes;
+    if nodes.len() > usize::from(u16::MAX) + 1 {
+        return Err(Limit(format!(
+            "the skeleton has {} joints; a glTF skin holds at most 65536",
+            nodes.len()
+        )));
     }
+    Ok(nodes)
 }
 
 /// The reduced weights (`skinning::influences`) in the file's layout: sets of four slots a
 /// vertex, one set when no vertex uses more than four joints, else two; each vertex's used
 /// slots heaviest first, the others joint 0 with weight 0. The joints are numbered as
-/// [`Joints`] numbers them (both in node order).
+/// [`skin_joints`] lists them.
 pub fn joint_weights(reduced: &Reduced) -> JointWeights {
     let slots = if reduced.most_used() <= 4 { 4 } else { 8 };
     let v = reduced.vertex_count();
@@ -91,7 +71,7 @@ pub fn joint_weights(reduced: &Reduced) -> JointWeights {
 /// joints, else u16; weights as f32.
 pub fn push_joint_sets(
     weights: &JointWeights,
-    joints: &Joints,
+    joints: &[usize],
     vertex_count: usize,
     buffer: &mut BufferBuilder,
     attributes: &mut BTreeMap<String, usize>,
@@ -102,7 +82,7 @@ pub fn push_joint_sets(
         let joint_values: Vec<u16> = (0..vertex_count)
             .flat_map(|v| weights.joints[columns(v)].iter().copied())
             .collect();
-        let joint_accessor = if joints.nodes.len() <= 256 {
+        let joint_accessor = if joints.len() <= 256 {
             let bytes: Vec<u8> = joint_values.iter().map(|&j| j as u8).collect();
             buffer.push(&bytes, 4, Some(ARRAY_BUFFER), false)
         } else {
@@ -122,11 +102,11 @@ pub fn push_joint_sets(
 /// order.
 pub fn push_inverse_bind_matrices(
     figure: &RiggedFigure,
-    joints: &Joints,
+    joints: &[usize],
     buffer: &mut BufferBuilder,
 ) -> usize {
-    let mut inverse_bind = Vec::with_capacity(16 * joints.nodes.len());
-    for &node in &joints.nodes {
+    let mut inverse_bind = Vec::with_capacity(16 * joints.len());
+    for &node in joints {
         let matrix = figure.skeleton.rest_world_inverse[node];
         inverse_bind.extend(matrix.to_cols_array().iter().map(|&x| x as f32));
     }
