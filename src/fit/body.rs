@@ -16,12 +16,8 @@ use super::medial::MedialTree;
 pub struct MeshLimb {
     /// From the extremity (first) to the root, smoothed.
     pub points: Vec<DVec3>,
-    /// Distance to the surface at each point.
-    pub radii: Vec<f64>,
     /// Length along the path from the extremity to each point.
     pub arc: Vec<f64>,
-    /// Length of the branch the extremity starts, before it meets another.
-    pub branch_length: f64,
 }
 
 impl MeshLimb {
@@ -60,21 +56,18 @@ const SHORTEST_BRANCH: f64 = 0.04;
 pub fn mesh_limbs(tree: &MedialTree, height: f64) -> Vec<MeshLimb> {
     let mut limbs = Vec::new();
     for (b, branch) in tree.branches.iter().enumerate() {
-        let branch_length = branch.length();
-        if branch_length < SHORTEST_BRANCH * height {
+        if branch.length() < SHORTEST_BRANCH * height {
             continue;
         }
-        let (mut points, mut radii) = (Vec::new(), Vec::new());
+        let mut points = Vec::new();
         let (mut current, mut from) = (b, 0usize);
         loop {
             let branch = &tree.branches[current];
             points.extend_from_slice(&branch.points[from..]);
-            radii.extend_from_slice(&branch.radii[from..]);
             match branch.joins {
                 Some((next, at)) => {
                     // The join point is this branch's last point; go on after it.
                     points.pop();
-                    radii.pop();
                     current = next;
                     from = at;
                 }
@@ -86,12 +79,7 @@ pub fn mesh_limbs(tree: &MedialTree, height: f64) -> Vec<MeshLimb> {
         for k in 1..points.len() {
             arc[k] = arc[k - 1] + points[k].distance(points[k - 1]);
         }
-        limbs.push(MeshLimb {
-            points,
-            radii,
-            arc,
-            branch_length,
-        });
+        limbs.push(MeshLimb { points, arc });
     }
     limbs
 }

@@ -42,7 +42,6 @@ impl Branch {
 /// The medial tree: branches in the order they were found (the farthest extremity first).
 #[derive(Clone, Debug)]
 pub struct MedialTree {
-    pub root: DVec3,
     pub branches: Vec<Branch>,
 }
 
@@ -94,10 +93,7 @@ pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
             joins: joins.map(|(b, k)| (b as usize, k as usize)),
         });
     }
-    MedialTree {
-        root: interior.grid.centre_of(cells.cell[deepest]),
-        branches,
-    }
+    MedialTree { branches }
 }
 
 /// The dear path from `start` back to the first cell already on the tree (included).

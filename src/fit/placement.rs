@@ -49,10 +49,8 @@ pub struct Scene<'a> {
 pub struct Placement {
     /// A place for every node.
     pub targets: Vec<DVec3>,
-    /// Mesh size over skeleton size: of the torso (and neck and head), of each leg, each arm.
+    /// Mesh size over skeleton size of the torso (and neck and head).
     pub torso_scale: f64,
-    pub leg_scale: [f64; 2],
-    pub arm_scale: [f64; 2],
 }
 
 /// A leg as the mesh shows it.
@@ -79,7 +77,9 @@ pub fn place(scene: &Scene) -> Placement {
     for side in 0..2 {
         place_leg(scene, side, &legs[side], leg_scale[side], &mut targets);
     }
-    let arm_scale = [0, 1].map(|side| place_arm(scene, side, shoulder_arcs[side], &mut targets));
+    for side in [0, 1] {
+        place_arm(scene, side, shoulder_arcs[side], &mut targets);
+    }
     place_torso(
         scene,
         torso_scale,
@@ -104,8 +104,6 @@ pub fn place(scene: &Scene) -> Placement {
     Placement {
         targets: placed,
         torso_scale,
-        leg_scale,
-        arm_scale,
     }
 }
 
@@ -310,9 +308,9 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
 
 /// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the wrist
 /// is where the mesh's hand joins its forearm (or, where the mesh does not show it, so that the
-/// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the mesh's hand. Returns the
-/// arm's scale.
-fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) -> f64 {
+/// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the
+/// mesh's hand.
+fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) {
     let src = scene.source;
     let chain = &scene.person.arms[side];
     let limb = &scene.limbs[scene.mesh.arms[side]];
@@ -351,7 +349,6 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     for n in hand {
         targets[n] = Some(wrist_at + scale * (turn * (src.rest[n] - wrist)));
     }
-    scale
 }
 
 /// The pelvis and chest from the hips and shoulders as the skeleton has them, the spine between
