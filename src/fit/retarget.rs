@@ -12,8 +12,9 @@
 use glam::{DQuat, DVec3};
 
 use super::embed::Embedding;
-use super::euler::{compose, decompose, rotation_axes};
+use super::euler::{decompose, rotation_axes};
 use crate::model::motion::Bvh;
+use crate::model::skeleton::local_rotation;
 
 /// `bvh` with the fitted rest pose of `embedding` and its motion moved onto it. `turn` is the
 /// turn about the vertical; `translation_scale` the ratio of leg lengths.
@@ -73,17 +74,14 @@ fn retarget_row(
         let parent_correction = node.parent.map_or(DQuat::IDENTITY, |p| corrections[p]);
         let first = node.first_channel;
         let own = &values[first..first + node.channels.len()];
+        // The position channels alone (the OFFSET is the fitted skeleton's own).
         let mut translation = DVec3::ZERO;
-        let (mut axes, mut angles) = (Vec::new(), Vec::new());
-        for (k, channel) in node.channels.iter().enumerate() {
-            if channel.is_rotation() {
-                axes.push(channel.axis());
-                angles.push(own[k]);
-            } else {
-                translation[channel.axis()] += own[k];
+        for (&channel, &value) in node.channels.iter().zip(own) {
+            if !channel.is_rotation() {
+                translation[channel.axis()] += value;
             }
         }
-        let local = compose(&axes, &angles);
+        let local: DQuat = local_rotation(node, own);
         let fitted_local =
             parent_correction.inverse() * turn * local * turn.inverse() * corrections[i];
         let fitted_translation =
