@@ -486,6 +486,27 @@ pub(crate) mod tests {
         for axis in 0..3 {
             let stats = cast_axis(&grid, &positions, &triangles, axis, &mut votes);
             assert_eq!(stats.open_columns, 0, "axis {axis}: every column closed");
+            // Closed could also be two crossings in and two out (a diagonal or an edge taken
+            // by both triangles of a face on both sides of the box): every column through the
+            // box crosses it exactly once going in and once coming out.
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut crossings = Vec::new();
+            for &t in &triangles {
+                triangle_crossings(&grid, &positions, t, [u, v, axis], &mut crossings);
+            }
+            let mut per_column: std::collections::BTreeMap<u32, Vec<i8>> = Default::default();
+            for c in &crossings {
+                per_column.entry(c.column).or_default().push(c.sign);
+            }
+            assert!(!per_column.is_empty(), "axis {axis}: rays cross the box");
+            for (column, mut signs) in per_column {
+                signs.sort_unstable();
+                assert_eq!(
+                    signs,
+                    [-1, 1],
+                    "axis {axis}, column {column}: one crossing in, one out"
+                );
+            }
         }
     }
 }
