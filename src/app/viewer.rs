@@ -678,6 +678,38 @@ fn repeats(key: &Key) -> bool {
 mod tests {
     use super::*;
 
+    /// §6: a held key repeats the camera's steps and the bones' (`[` `]`); every toggle, the
+    /// writes and quitting act once a press (the README's key list).
+    #[test]
+    fn only_the_keys_that_step_repeat_when_held() {
+        let character = |text: &str| Key::Character(text.into());
+        for text in ["i", "I", "t", "T", "a", "A", "c", "C", "[", "]"] {
+            assert!(
+                repeats(&character(text)),
+                "{text} steps: it repeats when held"
+            );
+        }
+        for named in [
+            NamedKey::ArrowLeft,
+            NamedKey::ArrowRight,
+            NamedKey::ArrowUp,
+            NamedKey::ArrowDown,
+        ] {
+            assert!(
+                repeats(&Key::Named(named)),
+                "{named:?} moves the camera: it repeats"
+            );
+        }
+        for text in [
+            "p", "P", "s", "q", "b", "B", "D", "L", "l", "v", "V", "f", "m", "w", "g",
+        ] {
+            assert!(
+                !repeats(&character(text)),
+                "{text} toggles or writes: once a press, not again while held"
+            );
+        }
+    }
+
     /// §6: 120 motion frames per second by wall clock, looping to the first frame.
     #[test]
     fn playback_follows_the_wall_clock_and_wraps() {
