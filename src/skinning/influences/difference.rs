@@ -319,3 +319,45 @@ fn sort_by_bound(vertices: &mut [u32], bounds: &[f64]) {
             .then(x.cmp(&y))
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::figure;
+    use crate::model::skeleton::Skeleton;
+    use crate::skinning::influences::Joints;
+
+    /// The frame loop the processor runs (AVX2 where it has it) against the portable one, on
+    /// the default figure's motion: the same largest distance and frame, to the bit.
+    #[test]
+    fn the_frame_loop_in_avx2_registers_gives_the_portable_answer_to_the_bit() {
+        let (mesh, bvh) = figure::generate();
+        let skeleton = Skeleton::new(&bvh);
+        let joints = Joints::new(&skeleton);
+        let motion = JointMotion::new(&skeleton, &bvh, &joints, &mesh.positions);
+        let mut seed = 11u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (k, &v) in mesh.positions.iter().enumerate().step_by(53) {
+            // A difference of two rows over a few joints (summing to 0), or a played row
+            // against the rest position (summing to 1, rest weight −1).
+            let at_rest = k % 2 == 1;
+            let mut d: Vec<(u32, f64)> = (0..1 + k % 7)
+                .map(|_| ((next() * joints.count() as f64) as u32, next() - 0.5))
+                .collect();
+            let total: f64 = d.iter().map(|&(_, x)| x).sum();
+            d.push((0, if at_rest { 1.0 } else { 0.0 } - total));
+            let rest_weight = if at_rest { -1.0 } else { 0.0 };
+            let portable = largest_over_frames_portable(&motion, &d, v, rest_weight);
+            let run = largest_over_frames(&motion, &d, v, rest_weight);
+            assert_eq!(
+                (run.0.to_bits(), run.1),
+                (portable.0.to_bits(), portable.1),
+                "vertex {k}: the same largest distance and frame"
+            );
+            assert!(run.1.is_some() && run.0 > 0.0, "vertex {k}: a frame found");
+        }
+    }
+}
