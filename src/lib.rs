@@ -17,7 +17,7 @@
 //! Each stage imports only the stages above it in the table ([`export`] none of [`render`]).
 //! [`app`] puts the stages together for the command line: loading a scene, the viewer window,
 //! `--render`, `--pose-out`, `--write`, `--gltf`. [`figure`] makes the default figure the
-//! README runs (the fitting's unit tests use it too). Nothing before [`render`] knows Vulkan;
+//! README runs (the unit tests of the fitting and of the joints' reduction use it too). Nothing before [`render`] knows Vulkan;
 //! [`render`] knows nothing of OBJ or BVH.
 #![deny(unsafe_op_in_unsafe_fn)]
 
