@@ -655,8 +655,13 @@ fn a_vertex_with_two_texture_coordinates_means_no_texcoord_0() {
 }
 
 fn run(args: &[&str], dir: &Path) -> std::process::Output {
+    run_on(FIGURE_MESH, FIGURE_MOTION, args, dir)
+}
+
+/// `personviewer MESH MOTION ARGS` in `dir`.
+fn run_on(mesh: &str, motion: &str, args: &[&str], dir: &Path) -> std::process::Output {
     Command::new(PROGRAM)
-        .args([FIGURE_MESH, FIGURE_MOTION])
+        .args([mesh, motion])
         .args(args)
         .current_dir(dir)
         .output()
@@ -858,11 +863,7 @@ fn a_motion_without_frames_exports_the_rest_pose_and_says_at_rest() {
         format!("{hierarchy}MOTION\nFrames: 0\nFrame Time: 0.0083333\n"),
     )
     .expect("write still.bvh");
-    let output = Command::new(PROGRAM)
-        .args([FIGURE_MESH, "still.bvh", "--gltf", "still.glb"])
-        .current_dir(&dir.0)
-        .output()
-        .expect("run personviewer");
+    let output = run_on(FIGURE_MESH, "still.bvh", &["--gltf", "still.glb"], &dir.0);
     assert!(
         output.status.success(),
         "a motion of 0 frames should export: {}",

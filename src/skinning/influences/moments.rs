@@ -79,10 +79,12 @@ impl JointMotion {
                     for (c, column) in m.iter().enumerate() {
                         flat[k][3 * c..3 * c + 3].copy_from_slice(&column.to_array());
                     }
+                    // The first joint carries the centre along its path.
+                    let carried = apply(&m, centre);
                     if k == 0 {
-                        path = apply(&m, centre);
+                        path = carried;
                     }
-                    about_centre[k] = apply(&m, centre) - path;
+                    about_centre[k] = carried - path;
                 }
             });
         JointMotion {

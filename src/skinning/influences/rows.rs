@@ -110,9 +110,10 @@ impl Rows {
         start.push(0);
         let mut entries = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
         for (lengths, chunk_entries) in chunks {
-            for len in lengths {
-                start.push(start.last().copied().unwrap_or(0) + len);
-            }
+            start.extend(lengths.iter().scan(entries.len(), |end, &len| {
+                *end += len;
+                Some(*end)
+            }));
             entries.extend(chunk_entries);
         }
         Rows { start, entries }

@@ -95,9 +95,9 @@ impl Problem<'_> {
     fn sum_constrained(&self, idx: &[usize]) -> Option<(f64, [f64; MAX_INFLUENCES])> {
         let m = idx.len();
         let r = idx[m - 1];
-        let mut a = [0.0; MAX_INFLUENCES];
         let base = self.h(r, r) - 2.0 * self.linear[r];
         if m == 1 {
+            let mut a = [0.0; MAX_INFLUENCES];
             a[0] = 1.0;
             return Some((base, a));
         }
