@@ -335,6 +335,7 @@ fn gltf_bench(quick: bool) {
         triangles: large.triangles(),
         edges: large.edges(),
         mesh: large,
+        character: None,
         bvh: scene.bvh.clone(),
         skeleton: scene.skeleton.clone(),
         rig: rigged,

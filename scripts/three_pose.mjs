@@ -19,25 +19,59 @@ if (!file || !out || !frameList) {
   process.exit(2);
 }
 const requested = frameList === "all" ? null : frameList.split(",").map((f) => Number.parseInt(f, 10));
-const bytes = readFileSync(file);
-const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
 if (!file.endsWith(".glb")) {
   console.error(`${file}: a .glb (a .gltf's .bin would be fetched, which Node's loader cannot)`);
   process.exit(2);
+}
+const buffer = withoutTextures(readFileSync(file));
+
+// Node has no image decoder for GLTFLoader's textures: the images, textures and the
+// materials' texture slots are taken out of the JSON chunk before loading (the geometry, the
+// skin and the animation, which this script plays, are untouched).
+function withoutTextures(bytes) {
+  const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const jsonLength = view.getUint32(12, true);
+  const json = JSON.parse(new TextDecoder().decode(bytes.subarray(20, 20 + jsonLength)));
+  if (!json.images && !json.textures) {
+    return bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
+  }
+  delete json.images;
+  delete json.textures;
+  delete json.samplers;
+  for (const m of json.materials ?? []) {
+    for (const key of ["normalTexture", "occlusionTexture", "emissiveTexture"]) delete m[key];
+    if (m.pbrMetallicRoughness) {
+      delete m.pbrMetallicRoughness.baseColorTexture;
+      delete m.pbrMetallicRoughness.metallicRoughnessTexture;
+    }
+  }
+  let text = JSON.stringify(json);
+  while (text.length % 4 !== 0) text += " ";
+  const jsonBytes = new TextEncoder().encode(text);
+  const rest = bytes.subarray(20 + jsonLength);
+  const out = new Uint8Array(20 + jsonBytes.length + rest.length);
+  const outView = new DataView(out.buffer);
+  out.set(bytes.subarray(0, 20));
+  outView.setUint32(8, out.length, true);
+  outView.setUint32(12, jsonBytes.length, true);
+  out.set(jsonBytes, 20);
+  out.set(rest, 20 + jsonBytes.length);
+  return out.buffer;
 }
 
 const gltf = await new Promise((resolve, reject) =>
   new GLTFLoader().parse(buffer, "", resolve, reject),
 );
+// One skinned mesh a primitive (three.js makes a group of them for a mesh of several), in
+// the primitives' order: their vertices one after another are the file's.
 const meshes = [];
 gltf.scene.traverse((o) => {
   if (o.isSkinnedMesh) meshes.push(o);
 });
-if (meshes.length !== 1) {
-  console.error(`${file}: expected one skinned mesh, found ${meshes.length}`);
+if (meshes.length !== gltf.parser.json.meshes[0].primitives.length) {
+  console.error(`${file}: expected a skinned mesh a primitive, found ${meshes.length}`);
   process.exit(1);
 }
-const mesh = meshes[0];
 const clip = gltf.animations[0];
 if (!clip) {
   console.error(`${file}: no animation`);
@@ -54,7 +88,7 @@ const action = mixer.clipAction(clip);
 action.setLoop(LoopOnce, 1);
 action.clampWhenFinished = true;
 
-const count = mesh.geometry.attributes.position.count;
+const count = meshes.reduce((n, m) => n + m.geometry.attributes.position.count, 0);
 const result = new Float32Array(frames.length * count * 3);
 const p = new Vector3();
 frames.forEach((frame, f) => {
@@ -65,10 +99,13 @@ frames.forEach((frame, f) => {
   action.reset().play();
   mixer.setTime(times[frame]);
   gltf.scene.updateMatrixWorld(true);
-  for (let i = 0; i < count; i++) {
-    mesh.getVertexPosition(i, p);
-    p.applyMatrix4(mesh.matrixWorld);
-    result.set([p.x, p.y, p.z], (f * count + i) * 3);
+  let i = 0;
+  for (const mesh of meshes) {
+    for (let k = 0; k < mesh.geometry.attributes.position.count; k++, i++) {
+      mesh.getVertexPosition(k, p);
+      p.applyMatrix4(mesh.matrixWorld);
+      result.set([p.x, p.y, p.z], (f * count + i) * 3);
+    }
   }
 });
 writeFileSync(out, new Uint8Array(result.buffer));

@@ -10,17 +10,20 @@ use crate::export::gltf::RiggedFigure;
 use crate::export::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::fit::FitError;
 use crate::io::bvh::read_bvh;
-use crate::io::obj::read_obj;
+use crate::io::character::read_mesh;
+use crate::model::character::Character;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::{Bvh, NodeKind};
 use crate::model::skeleton::Skeleton;
-use crate::rig::{rig_beside, rig_with_topology, Rig};
+use crate::rig::{rig_beside, rig_with_topology, Rig, Seams};
 use crate::skinning::influences::{reduce, Reduced, Reduction};
 use crate::skinning::Skinning;
 
 /// A rigged figure.
 pub struct Scene {
     pub mesh: ObjMesh,
+    /// What a glTF or FBX carries beyond the mesh (spec §15); `None` for an OBJ.
+    pub character: Option<Character>,
     pub bvh: Bvh,
     pub skeleton: Skeleton,
     pub rig: Rig,
@@ -40,6 +43,7 @@ impl Scene {
     pub fn figure<'a>(&'a self, influences: &'a Reduced) -> RiggedFigure<'a> {
         RiggedFigure {
             mesh: &self.mesh,
+            character: self.character.as_ref(),
             bvh: &self.bvh,
             skeleton: &self.skeleton,
             rest_normals: &self.rest_normals,
@@ -108,8 +112,9 @@ pub fn load_scene_checked(
     fit: bool,
 ) -> Result<Scene> {
     // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
-    let (mesh, bvh) = rayon::join(|| read_obj(mesh_path), || read_bvh(motion_path));
-    let (mesh, bvh) = (mesh?, bvh?);
+    let (mesh, bvh) = rayon::join(|| read_mesh(mesh_path), || read_bvh(motion_path));
+    let ((mesh, character), bvh) = (mesh?, bvh?);
+    report_character(mesh_path, &mesh, character.as_ref(), reporter);
     check(&bvh)?;
     let bvh = if fit {
         fitted_motion(&mesh, &bvh, mesh_path, motion_path, reporter)?
@@ -119,14 +124,17 @@ pub fn load_scene_checked(
     let triangles = mesh.triangles();
     let skeleton = checked_skeleton(&mesh, &triangles, &bvh, motion_path, reporter, !fit)?;
     let edges = mesh.edges();
-    let rig = rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut |line| {
-        reporter.say(line)
-    })
+    let mut progress = |line: &str| reporter.say(line);
+    let rig = match seams_of(&mesh, character.as_ref()) {
+        Some(seams) => seams.rig(&mesh, &skeleton, &mut progress),
+        None => rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut progress),
+    }
     .map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     let rest_normals = mesh.vertex_normals();
     Ok(Scene {
         mesh,
+        character,
         bvh,
         skeleton,
         rig,
@@ -152,7 +160,7 @@ pub fn write_scene_files(
     fit: bool,
 ) -> Result<Vec<PathBuf>> {
     let (mesh, motion) = rayon::join(
-        || read_obj(mesh_path),
+        || read_mesh(mesh_path),
         || {
             read_bvh(motion_path).map(|bvh| {
                 let file = (!fit).then(|| fill_motion_file(dir, &bvh));
@@ -160,7 +168,8 @@ pub fn write_scene_files(
             })
         },
     );
-    let (mesh, (bvh, motion_file)) = (mesh?, motion?);
+    let ((mesh, character), (bvh, motion_file)) = (mesh?, motion?);
+    report_character(mesh_path, &mesh, character.as_ref(), reporter);
     let (bvh, motion_file) = match motion_file {
         Some(file) => (bvh, file),
         None => {
@@ -171,17 +180,77 @@ pub fn write_scene_files(
     };
     let skeleton = checked_skeleton(&mesh, &mesh.triangles(), &bvh, motion_path, reporter, !fit)?;
     // S, C, h and L are laid out beside the factorisation, W after the solves.
+    let seams = seams_of(&mesh, character.as_ref());
     let (rigged, mesh_file) = rayon::join(
         || {
-            rig_beside(&mesh, &skeleton, &mut |line| reporter.say(line), |before| {
-                fill_rig_files(dir, &before)
-            })
+            let mut progress = |line: &str| reporter.say(line);
+            let beside = |before: crate::rig::BeforeWeights<'_>| fill_rig_files(dir, &before);
+            match &seams {
+                Some(seams) => seams.rig_beside(&mesh, &skeleton, &mut progress, beside),
+                None => rig_beside(&mesh, &skeleton, &mut progress, beside),
+            }
         },
         || fill_mesh_file(dir, &mesh),
     );
     let (rig, rig_files) = rigged.map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
+}
+
+/// The points at which a glTF's or FBX's vertices are joined for the rig (spec §15); an OBJ
+/// is rigged as written.
+fn seams_of(mesh: &ObjMesh, character: Option<&Character>) -> Option<Seams> {
+    character.and_then(|_| Seams::of(&mesh.positions))
+}
+
+/// The lines of spec §15 on a character read: what it holds, and what the reader left out.
+fn report_character(
+    mesh_path: &Path,
+    mesh: &ObjMesh,
+    character: Option<&Character>,
+    reporter: &Reporter,
+) {
+    let Some(character) = character else { return };
+    reporter.say(&character_summary(mesh_path, mesh, character));
+    for dropped in &character.dropped {
+        reporter.say(&format!("{}: left out: {dropped}", mesh_path.display()));
+    }
+}
+
+/// "hero.glb: 2 meshes, 28 374 vertices, its own skeleton of 65 joints".
+pub fn character_summary(mesh_path: &Path, mesh: &ObjMesh, character: &Character) -> String {
+    let plural = |n: usize, one: &str, many: &str| {
+        format!("{} {}", grouped(n), if n == 1 { one } else { many })
+    };
+    let mut line = format!(
+        "{}: {}, {}, {}, {}",
+        mesh_path.display(),
+        plural(character.mesh_count, "mesh", "meshes"),
+        plural(mesh.vertex_count(), "vertex", "vertices"),
+        plural(character.materials.len(), "material", "materials"),
+        plural(character.images.len(), "image", "images"),
+    );
+    match &character.skeleton {
+        Some(own) => line.push_str(&format!(
+            ", its own skeleton of {}",
+            plural(own.joints.len(), "joint", "joints")
+        )),
+        None => line.push_str(", no skeleton of its own"),
+    }
+    line
+}
+
+/// A count with thin groups of three digits, as §15's report writes it ("28 374").
+fn grouped(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// `bvh` fitted into `mesh` (spec §13); a line on the reporter when it takes over a second.

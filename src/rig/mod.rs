@@ -7,12 +7,14 @@
 //! against the [`occlusion`] tree), [`laplacian`] (L and the mesh's connected pieces) and
 //! [`solve`] (`(L + Δ(h)) W = Δ(h) C`, β = 1, for all B bones with one sparse Cholesky
 //! factorisation and B solves). Pieces of the mesh from which no bone is visible take the
-//! fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only.
+//! fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only. [`seams`] rigs
+//! a glTF's or FBX's vertices that share a position as one point (§15).
 
 mod attachment;
 pub mod exact;
 mod laplacian;
 pub mod occlusion;
+mod seams;
 mod solve;
 
 use std::borrow::Cow;
@@ -26,6 +28,7 @@ use solve::{solve_weights, Pattern};
 
 pub use attachment::{closest_point_on_segment, distance, BoneSets, TIE_TOLERANCE};
 pub use laplacian::{connected_components, Laplacian};
+pub use seams::Seams;
 
 /// From this many vertices on, each stage of the rig says on stderr that it has begun (§9:
 /// progress for steps that take over about a second).

@@ -107,10 +107,12 @@ impl BufferBuilder {
             buffer: 0,
             byte_offset: start,
             byte_length: self.bin.len() - start,
+            byte_stride: None,
             target,
         });
         self.accessors.push(Accessor {
             buffer_view: self.views.len() - 1,
+            byte_offset: None,
             component_type: T::TYPE,
             count: values.len() / width,
             kind: element_type(width),
@@ -118,5 +120,78 @@ impl BufferBuilder {
             max,
         });
         self.accessors.len() - 1
+    }
+
+    /// [`BufferBuilder::push`] for the vertices of several primitives: one bufferView (with
+    /// its byteStride, as glTF asks of a view that several vertex accessors share) and one
+    /// accessor for each run of elements in `ranges`; returns their indices. A single run
+    /// over every element is [`BufferBuilder::push`] itself.
+    pub fn push_ranges<T: Component + Into<f64>>(
+        &mut self,
+        values: &[T],
+        width: usize,
+        target: Option<u32>,
+        bounds: bool,
+        ranges: &[std::ops::Range<usize>],
+    ) -> Vec<usize> {
+        if let [only] = ranges {
+            if only.start == 0 && only.end * width == values.len() {
+                return vec![self.push(values, width, target, bounds)];
+            }
+        }
+        let whole = self.push(values, width, target, false);
+        let view = self.accessors[whole].buffer_view;
+        self.accessors.pop();
+        self.views[view].byte_stride = Some(width * T::SIZE);
+        ranges
+            .iter()
+            .map(|range| {
+                let slice = &values[range.start * width..range.end * width];
+                let (min, max) = if bounds {
+                    let mut min = vec![f64::INFINITY; width];
+                    let mut max = vec![f64::NEG_INFINITY; width];
+                    for element in slice.chunks_exact(width) {
+                        for (c, &x) in element.iter().enumerate() {
+                            let x: f64 = x.into();
+                            min[c] = min[c].min(x);
+                            max[c] = max[c].max(x);
+                        }
+                    }
+                    (Some(min), Some(max))
+                } else {
+                    (None, None)
+                };
+                self.accessors.push(Accessor {
+                    buffer_view: view,
+                    byte_offset: (range.start > 0).then_some(range.start * width * T::SIZE),
+                    component_type: T::TYPE,
+                    count: range.len(),
+                    kind: element_type(width),
+                    min,
+                    max,
+                });
+                self.accessors.len() - 1
+            })
+            .collect()
+    }
+
+    /// Bytes as a bufferView of their own (an image); returns the view's index.
+    pub fn push_bytes(&mut self, bytes: &[u8]) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let start = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.views.push(BufferView {
+            buffer: 0,
+            byte_offset: start,
+            byte_length: bytes.len(),
+            byte_stride: None,
+            target: None,
+        });
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        self.views.len() - 1
     }
 }

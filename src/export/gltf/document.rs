@@ -5,7 +5,8 @@ use super::animation::animation;
 use super::buffer::BufferBuilder;
 use super::container::GltfAsset;
 use super::json::{Asset, Buffer, Document, MeshJson, NodeJson, SceneJson, SkinJson};
-use super::mesh::mesh_primitive;
+use super::looks::looks;
+use super::mesh::mesh_primitives;
 use super::skin::{push_inverse_bind_matrices, skin_joints};
 use super::RiggedFigure;
 use crate::model::motion::{Bvh, NodeKind};
@@ -104,9 +105,10 @@ pub fn build_gltf(
     let joints = skin_joints(figure)?;
     let mut buffer = BufferBuilder::default();
     let nodes = scene_nodes(figure.bvh, mesh_name);
-    let primitive = mesh_primitive(figure, joints, &mut buffer);
+    let primitives = mesh_primitives(figure, joints, &mut buffer);
     let inverse_bind_matrices = push_inverse_bind_matrices(figure, joints, &mut buffer);
     let animations = animation(figure.bvh, animation_name, &mut buffer)?;
+    let looks = looks(figure.character, &mut buffer);
     if buffer.bin.len() > u32::MAX as usize - (1 << 24) {
         return Err(Limit(format!(
             "the mesh needs {} bytes of buffer; a GLB holds at most 4 GiB",
@@ -126,8 +128,12 @@ pub fn build_gltf(
         nodes: nodes.nodes,
         meshes: vec![MeshJson {
             name: mesh_name.to_string(),
-            primitives: vec![primitive],
+            primitives,
         }],
+        materials: looks.materials,
+        textures: looks.textures,
+        images: looks.images,
+        samplers: looks.samplers,
         skins: vec![SkinJson {
             name: "skeleton".into(),
             inverse_bind_matrices,

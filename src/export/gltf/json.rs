@@ -25,6 +25,14 @@ pub struct Document {
     pub scenes: Vec<SceneJson>,
     pub nodes: Vec<NodeJson>,
     pub meshes: Vec<MeshJson>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub materials: Vec<MaterialJson>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub textures: Vec<TextureJson>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub images: Vec<ImageJson>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub samplers: Vec<SamplerJson>,
     pub skins: Vec<SkinJson>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub animations: Vec<AnimationJson>,
@@ -69,7 +77,87 @@ pub struct Primitive {
     pub attributes: BTreeMap<String, usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub indices: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<usize>,
     pub mode: u32,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct MaterialJson {
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    pub pbr_metallic_roughness: PbrJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_texture: Option<ScaledTextureJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_texture: Option<StrengthTextureJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emissive_texture: Option<TextureInfoJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub emissive_factor: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_mode: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_cutoff: Option<f64>,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub double_sided: bool,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PbrJson {
+    pub base_color_factor: [f64; 4],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_color_texture: Option<TextureInfoJson>,
+    pub metallic_factor: f64,
+    pub roughness_factor: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metallic_roughness_texture: Option<TextureInfoJson>,
+}
+
+#[derive(Serialize)]
+pub struct TextureInfoJson {
+    pub index: usize,
+}
+
+#[derive(Serialize)]
+pub struct ScaledTextureJson {
+    pub index: usize,
+    pub scale: f64,
+}
+
+#[derive(Serialize)]
+pub struct StrengthTextureJson {
+    pub index: usize,
+    pub strength: f64,
+}
+
+#[derive(Serialize)]
+pub struct TextureJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampler: Option<usize>,
+    pub source: usize,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ImageJson {
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    pub buffer_view: usize,
+    pub mime_type: String,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SamplerJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mag_filter: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_filter: Option<u32>,
+    pub wrap_s: u32,
+    pub wrap_t: u32,
 }
 
 #[derive(Serialize)]
@@ -111,6 +199,8 @@ pub struct Sampler {
 #[serde(rename_all = "camelCase")]
 pub struct Accessor {
     pub buffer_view: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub byte_offset: Option<usize>,
     pub component_type: u32,
     pub count: usize,
     #[serde(rename = "type")]
@@ -127,6 +217,8 @@ pub struct BufferView {
     pub buffer: usize,
     pub byte_offset: usize,
     pub byte_length: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub byte_stride: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<u32>,
 }

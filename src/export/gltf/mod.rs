@@ -6,8 +6,10 @@
 //! - Nodes (`document.rs`): glTF node n is BVH node n of §2 (End Sites too, named `NAME_end`),
 //!   its OFFSET as `translation`; the mesh node comes after them, a root of its own. Several
 //!   BVH ROOTs hang under one more node without a transform.
-//! - Mesh (`mesh.rs`): one primitive, the triangles of §4, positions and rest normals in f32,
-//!   `TEXCOORD_0` only when every vertex has exactly one texture coordinate.
+//! - Mesh (`mesh.rs`): one primitive (an OBJ) or one for each primitive a character was read
+//!   with (§15), the triangles of §4, positions and rest normals in f32, `TEXCOORD_0` only
+//!   where every vertex has exactly one texture coordinate; a character's materials, textures,
+//!   samplers and images (`looks.rs`), the images embedded in the buffer.
 //! - Skin (`skin.rs`): the joints are the nodes at the parent end of a bone, the weights of a
 //!   joint's bones added up; each vertex keeps the joints and weights of
 //!   [`RiggedFigure::influences`] (chosen by `skinning::influences` to reproduce the full
@@ -19,6 +21,7 @@
 
 use glam::DVec3;
 
+use crate::model::character::Character;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use crate::model::skeleton::Skeleton;
@@ -30,6 +33,7 @@ mod container;
 mod document;
 mod file;
 mod json;
+mod looks;
 mod mesh;
 mod skin;
 
@@ -45,6 +49,8 @@ pub use skin::{joint_weights, skin_joints, JointWeights};
 #[derive(Clone, Copy)]
 pub struct RiggedFigure<'a> {
     pub mesh: &'a ObjMesh,
+    /// A glTF's or FBX's primitives, materials and images (spec §15), given back whole.
+    pub character: Option<&'a Character>,
     pub bvh: &'a Bvh,
     pub skeleton: &'a Skeleton,
     /// One unit normal per vertex in the rest pose.

@@ -67,14 +67,16 @@ pub fn joint_weights(reduced: &Reduced) -> JointWeights {
 }
 
 /// `JOINTS_n`/`WEIGHTS_n` for each set of four slots of `weights` (n = 0, 1, …), appended to
-/// `buffer` and named in `attributes`: joint indices as u8 when the skin has at most 256
+/// `buffer`, one accessor of each for each run of vertices in `ranges` (a primitive's), named
+/// in that primitive's `attributes`: joint indices as u8 when the skin has at most 256
 /// joints, else u16; weights as f32.
 pub fn push_joint_sets(
     weights: &JointWeights,
     joints: &[usize],
     vertex_count: usize,
+    ranges: &[std::ops::Range<usize>],
     buffer: &mut BufferBuilder,
-    attributes: &mut BTreeMap<String, usize>,
+    attributes: &mut [BTreeMap<String, usize>],
 ) {
     let slots = weights.slots;
     for set in 0..slots / 4 {
@@ -82,18 +84,25 @@ pub fn push_joint_sets(
         let joint_values: Vec<u16> = (0..vertex_count)
             .flat_map(|v| weights.joints[columns(v)].iter().copied())
             .collect();
-        let joint_accessor = if joints.len() <= 256 {
+        let joint_accessors = if joints.len() <= 256 {
             let bytes: Vec<u8> = joint_values.iter().map(|&j| j as u8).collect();
-            buffer.push(&bytes, 4, Some(ARRAY_BUFFER), false)
+            buffer.push_ranges(&bytes, 4, Some(ARRAY_BUFFER), false, ranges)
         } else {
-            buffer.push(&joint_values, 4, Some(ARRAY_BUFFER), false)
+            buffer.push_ranges(&joint_values, 4, Some(ARRAY_BUFFER), false, ranges)
         };
         let weight_values: Vec<f32> = (0..vertex_count)
             .flat_map(|v| weights.weights[columns(v)].iter().copied())
             .collect();
-        let weight_accessor = buffer.push(&weight_values, 4, Some(ARRAY_BUFFER), false);
-        attributes.insert(format!("JOINTS_{set}"), joint_accessor);
-        attributes.insert(format!("WEIGHTS_{set}"), weight_accessor);
+        let weight_accessors =
+            buffer.push_ranges(&weight_values, 4, Some(ARRAY_BUFFER), false, ranges);
+        for ((attributes, j), w) in attributes
+            .iter_mut()
+            .zip(joint_accessors)
+            .zip(weight_accessors)
+        {
+            attributes.insert(format!("JOINTS_{set}"), j);
+            attributes.insert(format!("WEIGHTS_{set}"), w);
+        }
     }
 }
 

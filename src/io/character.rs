@@ -1,0 +1,138 @@
+//! What the glTF and FBX readers share: the mesh and the [`Character`] laid out primitive after
+//! primitive (spec §15's numbering: each primitive's vertices in its own order, the primitives
+//! one after another), and the choice of reader by the file's name.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+use crate::model::character::{Character, CharacterFormat, Primitive};
+use crate::model::mesh::{Corner, ObjMesh};
+
+/// One primitive as a reader found it, in world space at rest (+Y up, metres).
+pub struct PrimitiveData {
+    pub name: String,
+    pub positions: Vec<DVec3>,
+    /// One unit normal a vertex, when the file has them.
+    pub normals: Option<Vec<DVec3>>,
+    /// `TEXCOORD_0` as glTF has it (origin at the top left).
+    pub uvs: Option<Vec<[f64; 2]>>,
+    /// 0-based into this primitive's vertices, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+    pub material: Option<u32>,
+}
+
+/// The mesh and the character, filled one primitive at a time.
+pub struct CharacterBuilder {
+    pub mesh: ObjMesh,
+    pub character: Character,
+}
+
+impl CharacterBuilder {
+    pub fn new(format: CharacterFormat) -> Self {
+        CharacterBuilder {
+            mesh: ObjMesh {
+                face_start: vec![0],
+                ..ObjMesh::default()
+            },
+            character: Character {
+                format,
+                mesh_count: 0,
+                primitives: Vec::new(),
+                materials: Vec::new(),
+                textures: Vec::new(),
+                samplers: Vec::new(),
+                images: Vec::new(),
+                skeleton: None,
+                dropped: Vec::new(),
+            },
+        }
+    }
+
+    /// Appends a primitive: its vertices after the mesh's, its triangles as faces whose
+    /// corners name the vertex's own `vt` and `vn` (OBJ's `v/vt/vn` with all three equal
+    /// where the file has UVs and normals). UVs are kept in OBJ's convention, `(u, 1 − v)`.
+    pub fn push(&mut self, primitive: PrimitiveData) {
+        let mesh = &mut self.mesh;
+        let first_vertex = mesh.positions.len() as u32;
+        let first_face = mesh.face_count() as u32;
+        let first_vt = mesh.texcoords.len() as u32;
+        let first_vn = mesh.normals.len() as u32;
+        let count = primitive.positions.len() as u32;
+        mesh.positions.extend(&primitive.positions);
+        let has_uv = primitive.uvs.is_some();
+        if let Some(uvs) = &primitive.uvs {
+            mesh.texcoords
+                .extend(uvs.iter().map(|&[u, v]| vec![u, 1.0 - v]));
+        }
+        let has_normal = primitive.normals.is_some();
+        if let Some(normals) = &primitive.normals {
+            mesh.normals.extend(normals);
+        }
+        mesh.corners.reserve(3 * primitive.triangles.len());
+        for triangle in &primitive.triangles {
+            for &k in triangle {
+                mesh.corners.push(Corner {
+                    v: first_vertex + k,
+                    vt: has_uv.then_some(first_vt + k),
+                    vn: has_normal.then_some(first_vn + k),
+                });
+            }
+            mesh.face_start.push(mesh.corners.len() as u32);
+        }
+        self.character.primitives.push(Primitive {
+            name: primitive.name,
+            vertices: first_vertex..first_vertex + count,
+            faces: first_face..mesh.face_count() as u32,
+            material: primitive.material,
+        });
+    }
+
+    /// The mesh and character, or the error of a file without a triangle.
+    pub fn finish(self, path: &Path) -> Result<(ObjMesh, Character)> {
+        if self.mesh.face_count() == 0 {
+            let left_out = match self.character.dropped.first() {
+                Some(what) => format!(" (left out: {what})"),
+                None => String::new(),
+            };
+            return Err(Error::input(
+                path,
+                format!("expected a mesh with triangles, found none{left_out}"),
+            ));
+        }
+        Ok((self.mesh, self.character))
+    }
+}
+
+/// The kind of mesh file a path names, by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshKind {
+    Obj,
+    Gltf,
+    Fbx,
+}
+
+impl MeshKind {
+    pub fn of(path: &Path) -> MeshKind {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match extension.as_deref() {
+            Some("glb" | "gltf") => MeshKind::Gltf,
+            Some("fbx") => MeshKind::Fbx,
+            _ => MeshKind::Obj,
+        }
+    }
+}
+
+/// Reads any mesh file of spec §1: an OBJ as written (no character), a glTF or FBX with its
+/// character.
+pub fn read_mesh(path: &Path) -> Result<(ObjMesh, Option<Character>)> {
+    match MeshKind::of(path) {
+        MeshKind::Obj => crate::io::obj::read_obj(path).map(|mesh| (mesh, None)),
+        MeshKind::Gltf => crate::io::gltf::read_gltf(path).map(|(m, c)| (m, Some(c))),
+        MeshKind::Fbx => crate::io::fbx::read_fbx(path).map(|(m, c)| (m, Some(c))),
+    }
+}

@@ -1,0 +1,430 @@
+//! Characters as people have them (spec §15): glTF files of several primitives, materials and
+//! an embedded image, made here (`character_check`), and the default figure exported by the
+//! program and read back. Each is read in world space at rest, rigged with its seams joined,
+//! posed without a crack, and given back whole by `--gltf` (the Khronos validator, three.js).
+
+mod character_check;
+mod common;
+mod gltf_check;
+
+use std::path::Path;
+use std::process::Command;
+
+use character_check::{bounds, figure_mesh, planar_uv, write_split_figure, Layout, FIGURE_BVH};
+use common::{figure_height, TempDir};
+use gltf_check::{assert_valid, PROGRAM};
+use personviewer::app::scene::{load_scene, Reporter};
+use personviewer::io::gltf::read_gltf;
+use personviewer::model::character::AlphaMode;
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::new(PROGRAM)
+        .args(args)
+        .output()
+        .expect("the program runs")
+}
+
+fn succeeded(output: &std::process::Output, what: &str) {
+    assert!(
+        output.status.success(),
+        "{what} should succeed, exit {:?}: {}",
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+#[test]
+fn a_split_figure_reads_every_primitive_in_world_space_with_uvs_materials_and_its_image() {
+    let dir = TempDir::new("characters-read");
+    let (path, pieces) = write_split_figure(&dir.0, "split", Layout::default());
+    let (mesh, character) = read_gltf(&path).expect("the split figure reads");
+    let figure = figure_mesh();
+    let height = figure_height(&figure.positions);
+    let (min, max) = bounds(&figure.positions);
+    assert_eq!(character.primitives.len(), 3, "§15: a primitive a piece");
+    assert_eq!(character.mesh_count, 3);
+    let expected: usize = pieces.iter().map(|p| p.vertices.len()).sum();
+    assert_eq!(
+        mesh.vertex_count(),
+        expected,
+        "§15: nothing merged or split"
+    );
+    assert!(
+        expected > figure.vertex_count(),
+        "the cut must split vertices for the test to mean anything"
+    );
+    // Numbering: the pieces one after another, each in its own accessor order.
+    let mut v = 0;
+    let mut worst = 0.0f64;
+    for (k, piece) in pieces.iter().enumerate() {
+        let primitive = &character.primitives[k];
+        assert_eq!(
+            primitive.vertices,
+            v as u32..(v + piece.vertices.len()) as u32
+        );
+        assert_eq!(primitive.material, Some(k as u32));
+        for &f in &piece.vertices {
+            let p = figure.positions[f as usize];
+            worst = worst.max((mesh.positions[v] - p).length() / height);
+            let [u, t] = planar_uv(p, min, max);
+            let read = &mesh.texcoords[v];
+            assert!(
+                (read[0] - f64::from(u)).abs() < 1e-7
+                    && (read[1] - (1.0 - f64::from(t))).abs() < 1e-7,
+                "vertex {v}: UV (u, 1 − v) = ({u}, {}) expected, read {read:?}",
+                1.0 - t
+            );
+            v += 1;
+        }
+    }
+    assert!(
+        worst < 1e-5,
+        "§15: positions in world space (the parent's translation applied) within 1e-5 of the \
+         height, worst {worst:.2e}"
+    );
+    // Triangles: each piece's, in order.
+    let triangles = mesh.triangles();
+    assert_eq!(
+        triangles.len(),
+        pieces.iter().map(|p| p.triangles.len()).sum::<usize>()
+    );
+    assert_eq!(character.materials.len(), 3);
+    let [skin, cloth, glass] = &character.materials[..] else {
+        unreachable!()
+    };
+    assert_eq!(skin.name, "skin");
+    assert_eq!(skin.alpha_mode, AlphaMode::Opaque);
+    assert!(skin.base_colour_texture.is_some());
+    assert_eq!(skin.roughness, f64::from(0.7f32));
+    assert_eq!(cloth.alpha_mode, AlphaMode::Mask(f64::from(0.4f32)));
+    assert!(cloth.double_sided);
+    assert_eq!(glass.alpha_mode, AlphaMode::Blend);
+    assert_eq!(character.images.len(), 1);
+    assert_eq!(character.images[0].bytes, character_check::checker_png());
+    assert_eq!(character.images[0].mime_type, "image/png");
+    assert_eq!(character.samplers.len(), 1);
+    let s = character.samplers[0];
+    assert_eq!(
+        (s.mag_filter, s.min_filter, s.wrap_s, s.wrap_t),
+        (Some(9728), Some(9986), 33071, 10497)
+    );
+    assert!(character.skeleton.is_none());
+    // Normals: the file's for the first piece, computed for the others.
+    assert_eq!(mesh.normals.len(), pieces[0].vertices.len());
+}
+
+#[test]
+fn the_gltf_form_with_its_bin_beside_reads_as_the_glb() {
+    let dir = TempDir::new("characters-gltf");
+    let (glb, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let layout = Layout {
+        separate_bin: true,
+        ..Layout::default()
+    };
+    let (gltf, _) = write_split_figure(&dir.0, "split", layout);
+    assert_eq!(gltf.extension().unwrap(), "gltf");
+    let (a, ca) = read_gltf(&glb).expect("the GLB reads");
+    let (b, cb) = read_gltf(&gltf).expect("the .gltf reads");
+    assert_eq!(a, b, "the same mesh from both forms");
+    assert_eq!(ca, cb, "the same character from both forms");
+}
+
+/// The `v` lines of an OBJ file as written (the text, so "to the bit" is the digits).
+fn v_lines(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .expect("read the OBJ")
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn a_seam_stays_closed_when_posed_in_every_skinning() {
+    let dir = TempDir::new("characters-seam");
+    let (path, pieces) = write_split_figure(&dir.0, "split", Layout::default());
+    // Which vertices of the file are one figure vertex (one point of the surface).
+    let mut copies: std::collections::HashMap<u32, Vec<usize>> = Default::default();
+    let mut v = 0;
+    for piece in &pieces {
+        for &f in &piece.vertices {
+            copies.entry(f).or_default().push(v);
+            v += 1;
+        }
+    }
+    let seams: Vec<&Vec<usize>> = copies.values().filter(|c| c.len() > 1).collect();
+    assert!(seams.len() > 50, "the cuts make a seam of many points");
+    for skin in ["linear", "spherical", "dq"] {
+        let out = dir.0.join(format!("posed-{skin}.obj"));
+        let output = run(&[
+            path.to_str().unwrap(),
+            FIGURE_BVH,
+            "--pose-out",
+            out.to_str().unwrap(),
+            "--frame",
+            "200",
+            "--skin",
+            skin,
+            "--quiet",
+        ]);
+        succeeded(&output, "--pose-out on the split figure");
+        let lines = v_lines(&out);
+        assert_eq!(lines.len(), v);
+        for copies in &seams {
+            for &other in &copies[1..] {
+                assert_eq!(
+                    lines[copies[0]],
+                    lines[other],
+                    "§15 ({skin}): vertices {} and {} are one point of the surface and must \
+                     stay together to the bit when posed",
+                    copies[0] + 1,
+                    other + 1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_rig_joins_a_seam_and_gives_its_vertices_one_row_of_every_matrix() {
+    let dir = TempDir::new("characters-rig");
+    let (path, pieces) = write_split_figure(&dir.0, "split", Layout::default());
+    let scene = load_scene(&path, Path::new(FIGURE_BVH), &Reporter { quiet: true })
+        .expect("the split figure rigs");
+    let rig = &scene.rig;
+    assert_eq!(
+        rig.fallback_components, 0,
+        "§15: the pieces are counted over the joined surface, so no piece is blind"
+    );
+    let mut first_copy: std::collections::HashMap<u32, usize> = Default::default();
+    let mut v = 0;
+    let mut joined = 0;
+    for piece in &pieces {
+        for &f in &piece.vertices {
+            if let Some(&a) = first_copy.get(&f) {
+                joined += 1;
+                assert_eq!(rig.closest.row(a), rig.closest.row(v), "S");
+                assert_eq!(rig.visible.row(a), rig.visible.row(v), "C");
+                assert_eq!(rig.heat[a].to_bits(), rig.heat[v].to_bits(), "h");
+                assert_eq!(rig.weight_row(a), rig.weight_row(v), "W");
+                let neighbours: Vec<u32> = rig.laplacian.row(v).map(|(c, _)| c).collect();
+                assert!(
+                    neighbours.contains(&(a as u32)),
+                    "§15: vertices {} and {} at one point are adjacent in L",
+                    a + 1,
+                    v + 1
+                );
+            } else {
+                first_copy.insert(f, v);
+            }
+            v += 1;
+        }
+    }
+    assert!(joined > 50);
+    // The joined rig is the figure's own: the same weights as the OBJ's, point for point.
+    let obj = load_scene(
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj")),
+        Path::new(FIGURE_BVH),
+        &Reporter { quiet: true },
+    )
+    .expect("the figure rigs");
+    let mut worst = 0.0f64;
+    let mut v = 0;
+    for piece in &pieces {
+        for &f in &piece.vertices {
+            for (a, b) in rig.weight_row(v).iter().zip(obj.rig.weight_row(f as usize)) {
+                worst = worst.max((a - b).abs());
+            }
+            v += 1;
+        }
+    }
+    assert!(
+        worst < 1e-3,
+        "the split figure's joined rig should be the figure's (positions rounded to f32), \
+         largest weight difference {worst:.2e}"
+    );
+}
+
+#[test]
+fn the_report_names_meshes_vertices_materials_images_and_the_skeleton() {
+    let dir = TempDir::new("characters-report");
+    let (path, pieces) = write_split_figure(&dir.0, "split", Layout::default());
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--write",
+        "--out-dir",
+        dir.0.to_str().unwrap(),
+    ]);
+    succeeded(&output, "--write on the split figure");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let count: usize = pieces.iter().map(|p| p.vertices.len()).sum();
+    let grouped = format!("{} {:03}", count / 1000, count % 1000);
+    let expected = format!(
+        "personviewer: {}: 3 meshes, {grouped} vertices, 3 materials, 1 image, no skeleton of its own",
+        path.display()
+    );
+    assert!(
+        stderr.lines().any(|l| l == expected),
+        "§15: the character is reported as\n{expected}\ngot:\n{stderr}"
+    );
+    // meshout.obj holds what OBJ can: the positions, UVs, and faces of every primitive.
+    let meshout = std::fs::read_to_string(dir.0.join("meshout.obj")).expect("meshout.obj");
+    assert_eq!(
+        meshout.lines().filter(|l| l.starts_with("v ")).count(),
+        count
+    );
+    assert_eq!(
+        meshout.lines().filter(|l| l.starts_with("vt ")).count(),
+        count
+    );
+    let w = std::fs::read_to_string(dir.0.join("W.out")).expect("W.out");
+    assert_eq!(w.lines().count(), count, "W.out: a row a vertex");
+}
+
+#[test]
+fn the_character_is_given_back_whole_valid_and_read_back_the_same() {
+    let dir = TempDir::new("characters-export");
+    let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let (mesh, character) = read_gltf(&path).expect("reads");
+    for name in ["back.glb", "back.gltf"] {
+        let out = dir.0.join(name);
+        let output = run(&[
+            path.to_str().unwrap(),
+            FIGURE_BVH,
+            "--gltf",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        succeeded(&output, "--gltf of the split figure");
+        assert_valid(&out);
+        let (back, back_character) = read_gltf(&out).expect("the export reads back");
+        assert_eq!(
+            back.vertex_count(),
+            mesh.vertex_count(),
+            "§15: the same vertices"
+        );
+        assert_eq!(
+            back_character.primitives.len(),
+            3,
+            "§15: a primitive per input primitive"
+        );
+        assert_eq!(back_character.mesh_count, 1, "§15: one skinned mesh");
+        assert_eq!(back_character.materials.len(), character.materials.len());
+        assert_eq!(back_character.images.len(), character.images.len());
+        assert_eq!(back_character.images[0].bytes, character.images[0].bytes);
+        for (a, b) in back_character.materials.iter().zip(&character.materials) {
+            assert_eq!(a, b, "§15: each material given back as read");
+        }
+        assert_eq!(back_character.samplers, character.samplers);
+        assert_eq!(back.texcoords, mesh.texcoords, "§15: the UVs given back");
+        let height = figure_height(&mesh.positions);
+        let worst = back
+            .positions
+            .iter()
+            .zip(&mesh.positions)
+            .map(|(a, b)| (*a - *b).length() / height)
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-5,
+            "the export skinned at rest stands where the input did, worst {worst:.2e}"
+        );
+        let skeleton = back_character
+            .skeleton
+            .expect("§15: the export's skin is read as the character's own skeleton");
+        assert_eq!(
+            skeleton.joints.len(),
+            21,
+            "the figure's joints that move a bone"
+        );
+    }
+}
+
+#[test]
+fn three_js_plays_the_character_export_as_the_program() {
+    let dir = TempDir::new("characters-three");
+    let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let out = dir.0.join("three.glb");
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--gltf",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    succeeded(&output, "--gltf of the split figure");
+    let mut scene = load_scene(&path, Path::new(FIGURE_BVH), &Reporter { quiet: true })
+        .expect("the split figure rigs");
+    let (same, full) = gltf_check::three_js_against_the_program(&mut scene, &out, &dir.0);
+    assert!(
+        same <= 1e-4 && full <= 3e-3,
+        "§12/§15: three.js should play the character as --influences 4 within 1e-4 of the \
+         height (got {same:.3e}) and the full weights within 3e-3 (got {full:.3e})"
+    );
+}
+
+#[test]
+fn the_default_figure_exported_and_read_back_gives_the_same_positions_and_rig() {
+    let dir = TempDir::new("characters-roundtrip");
+    let figure = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj");
+    let out = dir.0.join("figure.glb");
+    let output = run(&[
+        figure,
+        FIGURE_BVH,
+        "--gltf",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    succeeded(&output, "--gltf of the figure");
+    let original = load_scene(
+        Path::new(figure),
+        Path::new(FIGURE_BVH),
+        &Reporter { quiet: true },
+    )
+    .expect("the figure rigs");
+    let back = load_scene(&out, Path::new(FIGURE_BVH), &Reporter { quiet: true })
+        .expect("the exported figure reads and rigs");
+    assert_eq!(back.mesh.vertex_count(), original.mesh.vertex_count());
+    assert_eq!(
+        back.triangles, original.triangles,
+        "§15: the same triangles in order"
+    );
+    let height = figure_height(&original.mesh.positions);
+    let worst = back
+        .mesh
+        .positions
+        .iter()
+        .zip(&original.mesh.positions)
+        .map(|(a, b)| (*a - *b).length() / height)
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-5,
+        "positions within 1e-5 of the height, worst {worst:.2e}"
+    );
+    let character = back.character.as_ref().expect("a glTF is a character");
+    assert_eq!(
+        character.skeleton.as_ref().map(|s| s.joints.len()),
+        Some(21)
+    );
+    // The rig of the read-back figure is the figure's (its positions rounded to f32).
+    let mut worst_w = 0.0f64;
+    let mut differing_s = 0;
+    for v in 0..back.mesh.vertex_count() {
+        if back.rig.closest.row(v) != original.rig.closest.row(v) {
+            differing_s += 1;
+        }
+        for (a, b) in back
+            .rig
+            .weight_row(v)
+            .iter()
+            .zip(original.rig.weight_row(v))
+        {
+            worst_w = worst_w.max((a - b).abs());
+        }
+    }
+    assert!(
+        worst_w < 1e-3 && differing_s == 0,
+        "the read-back figure rigs as the figure: largest weight difference {worst_w:.2e}, \
+         {differing_s} vertices with another S"
+    );
+}
