@@ -148,14 +148,16 @@ fn every_corpus_file_is_used_by_a_case() {
         .flat_map(|(args, _)| args.iter().map(String::as_str))
         .collect();
     let mut unused = Vec::new();
-    for sub in ["obj", "bvh"] {
+    for sub in ["obj", "bvh", "gltf", "fbx"] {
         for entry in std::fs::read_dir(Path::new(CORPUS).join(sub)).expect("read corpus dir") {
             let name = format!(
                 "{sub}/{}",
                 entry.expect("entry").file_name().to_string_lossy()
             );
-            // outside-mesh.bvh is the warning case below, not a failure.
-            if !used.contains(&name.as_str()) && name != "bvh/outside-mesh.bvh" {
+            // outside-mesh.bvh is the warning case below, ok.glb and ok.gltf the valid
+            // characters the cases vary, not failures.
+            let valid = ["bvh/outside-mesh.bvh", "gltf/ok.glb", "gltf/ok.gltf"];
+            if !used.contains(&name.as_str()) && !valid.contains(&name.as_str()) {
                 unused.push(name);
             }
         }
@@ -187,6 +189,43 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
         section5_files_sorted(),
         "expected the seven §5 files and nothing else"
     );
+}
+
+#[test]
+fn the_corpus_characters_that_the_cases_vary_are_valid_and_rig_as_the_obj() {
+    let (_, obj) = run_with_write(Path::new(CORPUS), &["ok.obj", "ok.bvh"], None);
+    assert_eq!(obj, section5_files_sorted());
+    for mesh in ["gltf/ok.glb", "gltf/ok.gltf"] {
+        let out_dir = TempDir::new("bad_input-character");
+        let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+            .args([mesh, "ok.bvh", "--write", "--out-dir"])
+            .arg(&out_dir.0)
+            .current_dir(CORPUS)
+            .output()
+            .expect("run personviewer");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(
+            output.status.code(),
+            Some(0),
+            "{mesh} is valid; stderr: {stderr}"
+        );
+        assert_eq!(
+            stderr,
+            format!("personviewer: {mesh}: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own\n"),
+            "§15: the one report line"
+        );
+        assert_eq!(out_dir.entries(), section5_files_sorted());
+        let w = std::fs::read_to_string(out_dir.0.join("W.out")).expect("W.out");
+        let obj_dir = TempDir::new("bad_input-character-obj");
+        let _ = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+            .args(["ok.obj", "ok.bvh", "--write", "--out-dir"])
+            .arg(&obj_dir.0)
+            .current_dir(CORPUS)
+            .output()
+            .expect("run personviewer");
+        let obj_w = std::fs::read_to_string(obj_dir.0.join("W.out")).expect("W.out");
+        assert_eq!(w, obj_w, "{mesh}: the same box as ok.obj, the same weights");
+    }
 }
 
 #[test]

@@ -10,7 +10,7 @@ use crate::export::gltf::RiggedFigure;
 use crate::export::outputs::{fill_mesh_file, fill_motion_file, fill_rig_files, finish_files};
 use crate::fit::FitError;
 use crate::io::bvh::read_bvh;
-use crate::io::character::read_mesh;
+use crate::io::read_mesh;
 use crate::model::character::Character;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::{Bvh, NodeKind};

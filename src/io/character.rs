@@ -1,6 +1,6 @@
 //! What the glTF and FBX readers share: the mesh and the [`Character`] laid out primitive after
 //! primitive (spec §15's numbering: each primitive's vertices in its own order, the primitives
-//! one after another), and the choice of reader by the file's name.
+//! one after another).
 
 use std::path::Path;
 
@@ -102,37 +102,5 @@ impl CharacterBuilder {
             ));
         }
         Ok((self.mesh, self.character))
-    }
-}
-
-/// The kind of mesh file a path names, by its extension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MeshKind {
-    Obj,
-    Gltf,
-    Fbx,
-}
-
-impl MeshKind {
-    pub fn of(path: &Path) -> MeshKind {
-        let extension = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
-        match extension.as_deref() {
-            Some("glb" | "gltf") => MeshKind::Gltf,
-            Some("fbx") => MeshKind::Fbx,
-            _ => MeshKind::Obj,
-        }
-    }
-}
-
-/// Reads any mesh file of spec §1: an OBJ as written (no character), a glTF or FBX with its
-/// character.
-pub fn read_mesh(path: &Path) -> Result<(ObjMesh, Option<Character>)> {
-    match MeshKind::of(path) {
-        MeshKind::Obj => crate::io::obj::read_obj(path).map(|mesh| (mesh, None)),
-        MeshKind::Gltf => crate::io::gltf::read_gltf(path).map(|(m, c)| (m, Some(c))),
-        MeshKind::Fbx => crate::io::fbx::read_fbx(path).map(|(m, c)| (m, Some(c))),
     }
 }

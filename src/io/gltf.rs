@@ -101,7 +101,9 @@ fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
     let mut at = 12;
     while at < total {
         let (Some(length), Some(_)) = (word(at), word(at + 4)) else {
-            return Err(format!("a chunk header at byte {at} runs past the end of the GLB"));
+            return Err(format!(
+                "a chunk header at byte {at} runs past the end of the GLB"
+            ));
         };
         if at + 8 + length > total {
             return Err(format!(
