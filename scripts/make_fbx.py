@@ -26,15 +26,15 @@ empty scene and prints the same counts from what came back.
 
 Set-up (Blender 5.0.1 as a Python module, Python 3.11, ~400 MB; not part of `make test`):
 
-    python3 -m venv /work/venv-bpy && /work/venv-bpy/bin/pip install bpy==5.0.1
+    python3 -m venv VENV && VENV/bin/pip install bpy==5.0.1
 
 Run from anywhere (the default mesh and motion are the repository's assets/):
 
-    /work/venv-bpy/bin/python scripts/make_fbx.py OUT.fbx [OUT.glb] [--check] [--no-anim] \\
+    VENV/bin/python scripts/make_fbx.py OUT.fbx [OUT.glb] [--check] [--no-anim] \\
         [--mesh MESH.obj] [--motion MOTION.bvh] [--colour R G B]
 
-e.g. `/work/venv-bpy/bin/python scripts/make_fbx.py /work/chars/figure-blender.fbx
-/work/chars/figure-blender.glb --check`. Arguments after a `--` are taken as well (the
+e.g. `VENV/bin/python scripts/make_fbx.py OUT/figure-blender.fbx
+OUT/figure-blender.glb --check`. Arguments after a `--` are taken as well (the
 way a `blender -b -P` run passes them; not tried here, where only the module is installed).
 """
 
