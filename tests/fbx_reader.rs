@@ -28,7 +28,11 @@ fn blenders_fbx_of_the_figure_reads_where_the_figure_stands() {
     assert_eq!(character.materials.len(), 1);
     // One vertex per distinct (control point, normal, UV): Blender's smart UV projection and
     // its flat normals split the 5 720 points (its glTF exporter splits them the same way).
-    assert_eq!(mesh.vertex_count(), 6956, "§15: one vertex per (point, normal, UV)");
+    assert_eq!(
+        mesh.vertex_count(),
+        6956,
+        "§15: one vertex per (point, normal, UV)"
+    );
     assert_eq!(mesh.texcoords.len(), mesh.vertex_count(), "a UV a vertex");
     assert_eq!(mesh.normals.len(), mesh.vertex_count(), "a normal a vertex");
     // Every vertex at one of the figure's points (the file's cm and Z-up converted).
@@ -102,7 +106,8 @@ fn blenders_fbx_rigs_without_a_crack_and_exports_valid_gltf() {
             Some(&a) => {
                 joined += 1;
                 assert_eq!(
-                    lines[a], lines[v],
+                    lines[a],
+                    lines[v],
                     "§15: FBX vertices {} and {} are one point and stay together posed",
                     a + 1,
                     v + 1

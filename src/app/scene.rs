@@ -117,7 +117,14 @@ pub fn load_scene_checked(
     report_character(mesh_path, &mesh, character.as_ref(), reporter);
     check(&bvh)?;
     let bvh = if fit {
-        fitted_motion(&mesh, &bvh, mesh_path, motion_path, reporter)?
+        fitted_motion(
+            &mesh,
+            own_skeleton(&character),
+            &bvh,
+            mesh_path,
+            motion_path,
+            reporter,
+        )?
     } else {
         bvh
     };
@@ -173,7 +180,14 @@ pub fn write_scene_files(
     let (bvh, motion_file) = match motion_file {
         Some(file) => (bvh, file),
         None => {
-            let fitted = fitted_motion(&mesh, &bvh, mesh_path, motion_path, reporter)?;
+            let fitted = fitted_motion(
+                &mesh,
+                own_skeleton(&character),
+                &bvh,
+                mesh_path,
+                motion_path,
+                reporter,
+            )?;
             let file = fill_motion_file(dir, &fitted);
             (fitted, file)
         }
@@ -195,6 +209,11 @@ pub fn write_scene_files(
     let (rig, rig_files) = rigged.map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
+}
+
+/// A character's own skeleton, which `--fit` places the BVH's joints on (spec §13).
+fn own_skeleton(character: &Option<Character>) -> Option<&crate::model::character::OwnSkeleton> {
+    character.as_ref().and_then(|c| c.skeleton.as_ref())
 }
 
 /// The points at which a glTF's or FBX's vertices are joined for the rig (spec §15); an OBJ
@@ -258,6 +277,7 @@ fn grouped(n: usize) -> String {
 /// person's shape the motion file's.
 fn fitted_motion(
     mesh: &ObjMesh,
+    own: Option<&crate::model::character::OwnSkeleton>,
     bvh: &Bvh,
     mesh_path: &Path,
     motion_path: &Path,
@@ -271,7 +291,10 @@ fn fitted_motion(
                 reporter.say("fitting the skeleton into the mesh (spec §13)");
             }
         });
-        let fitted = crate::fit::fit(mesh, bvh);
+        let fitted = match own {
+            Some(own) => crate::fit::fit_to_own(mesh, bvh, own),
+            None => crate::fit::fit(mesh, bvh),
+        };
         drop(done);
         fitted
     });

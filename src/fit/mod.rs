@@ -13,6 +13,9 @@
 //! 6. [`embed`]: the fitted rest pose as the motion can drive it, one correction per joint;
 //! 7. [`retarget`] with [`euler`]: the motion moved onto it.
 //!
+//! A character with its own skeleton (a glTF skin, FBX deformers) has the BVH's joints pinned to
+//! the artist's where the two correspond ([`own`]); only the rest is placed from the shape.
+//!
 //! docs/fitting.md explains the method and its limits.
 
 pub mod body;
@@ -25,6 +28,7 @@ pub mod interior;
 pub mod matching;
 pub mod medial;
 pub mod names;
+pub mod own;
 pub mod person;
 pub mod placement;
 pub mod refine;
@@ -32,6 +36,7 @@ pub mod retarget;
 
 use glam::{DQuat, DVec3};
 
+use crate::model::character::OwnSkeleton;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use body::{mesh_limbs, vertical_extent};
@@ -101,8 +106,31 @@ pub fn fit(mesh: &ObjMesh, bvh: &Bvh) -> Result<Fitted, FitError> {
     fit_into(&shape, bvh)
 }
 
+/// [`fit`] for a character with its own skeleton: the BVH's joints pinned to the artist's
+/// where the two correspond, the rest from the shape (spec §13). A character's skeleton that
+/// is not a person's (no two legs, two arms and a head) is left aside: the fit is the shape's.
+pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted, FitError> {
+    let shape = mesh_shape(mesh, GRID_CELLS)?;
+    let own_bvh = own::own_bvh(own);
+    let own_source = SourceSkeleton::new(&own_bvh);
+    match skeleton_person(&own_source, &own_bvh) {
+        Ok(own_person) => fit_pinned(&shape, bvh, Some((&own_source, &own_person))),
+        Err(_) => fit_into(&shape, bvh),
+    }
+}
+
 /// [`fit`] into a shape already found.
 pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
+    fit_pinned(shape, bvh, None)
+}
+
+/// [`fit_into`], with the joints that correspond to a character's own skeleton (`own`, in the
+/// mesh's frame) pinned to it.
+fn fit_pinned(
+    shape: &MeshShape,
+    bvh: &Bvh,
+    own: Option<(&SourceSkeleton, &person::SkeletonPerson)>,
+) -> Result<Fitted, FitError> {
     let cell = shape.interior.grid.cell;
     let mesh = mesh_person(&shape.limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
     let mut source = SourceSkeleton::new(bvh);
@@ -128,7 +156,11 @@ pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
         high: shape.high,
     };
     let placement = place(&scene);
-    let embedding = refine::refine(&scene, bvh, placement.targets);
+    let mut embedding = refine::refine(&scene, bvh, placement.targets);
+    if let Some((own_source, own_person)) = own {
+        let pins = own::pins(&source, &person, own_source, own_person);
+        embedding = pinned(bvh, &source, &embedding.positions, &pins);
+    }
     let leg = |positions: &[DVec3]| -> f64 {
         person
             .legs
@@ -153,4 +185,34 @@ pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
         turn,
         translation_scale,
     })
+}
+
+/// The rest pose with the pinned joints at their pins: every other joint moved with the pinned
+/// joint it hangs from, the corrections made again for those places, and the pins put back
+/// where a joint of several children cannot point them all.
+fn pinned(
+    bvh: &Bvh,
+    source: &SourceSkeleton,
+    positions: &[DVec3],
+    pins: &[Option<DVec3>],
+) -> embed::Embedding {
+    let mut moved = positions.to_vec();
+    let mut shift = vec![DVec3::ZERO; positions.len()];
+    for (n, node) in bvh.nodes.iter().enumerate() {
+        shift[n] = match pins[n] {
+            Some(pin) => pin - positions[n],
+            None => node.parent.map_or(DVec3::ZERO, |p| shift[p]),
+        };
+        moved[n] = positions[n] + shift[n];
+    }
+    let mut embedding = embed::embed(bvh, source, &moved);
+    let mut error = vec![DVec3::ZERO; positions.len()];
+    for (n, node) in bvh.nodes.iter().enumerate() {
+        error[n] = match pins[n] {
+            Some(pin) => pin - embedding.positions[n],
+            None => node.parent.map_or(DVec3::ZERO, |p| error[p]),
+        };
+        embedding.positions[n] += error[n];
+    }
+    embedding
 }

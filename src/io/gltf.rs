@@ -63,6 +63,7 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
             "the file requires the extension {required}, which personviewer does not read (spec §15)"
         )));
     }
+    check_position_accessors(&json).map_err(bad)?;
     let document = ::gltf::Document::from_json(json)
         .map_err(|e| bad(format!("inconsistent glTF: {}", describe_gltf_error(&e))))?;
     let base = path.parent().unwrap_or(Path::new("."));
@@ -81,6 +82,27 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
     };
     reader.read_scene()?;
     reader.builder.finish(path)
+}
+
+/// Every primitive's POSITION names an accessor: the gltf crate's validation reads that
+/// accessor's bounds before it checks the index (and would panic on one out of range).
+fn check_position_accessors(json: &::gltf::json::Root) -> std::result::Result<(), String> {
+    use ::gltf::json::validation::Checked;
+    let count = json.accessors.len();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&Checked::Valid(::gltf::json::mesh::Semantic::Positions));
+            if let Some(index) = position.filter(|i| i.value() >= count) {
+                return Err(format!(
+                    "inconsistent glTF: meshes[{m}].primitives[{p}].attributes.POSITION: accessor {} of {count}",
+                    index.value()
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A GLB's header and chunk lengths against the file's (glTF 2.0 §4.4), so that a truncated

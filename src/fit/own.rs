@@ -1,0 +1,273 @@
+//! Fitting onto a character's own skeleton (spec §13, §15): a glTF skin or FBX deformers give
+//! the joints an artist placed. The character's skeleton is read as a person the same way the
+//! BVH's is ([`super::person`]: legs, arms, neck and head by their chains and extremities, the
+//! names only as hints), and the BVH's joints on the chains that both have are pinned to the
+//! artist's: the hips, ankles, shoulders, wrists, pelvis, chest and the head's first joint to
+//! their counterparts, and the joints between them (knees, elbows, the spine, the neck) to the
+//! artist's joints between the same two, in order, where the two chains have as many; where
+//! they do not, at the same share of the chain's length along the artist's chain. Everything
+//! else (feet, hands, fingers, the head's end) is placed from the shape as without a
+//! skeleton, moved with the pinned joint it hangs from.
+
+use glam::DVec3;
+
+use super::chains::SourceSkeleton;
+use super::person::SkeletonPerson;
+use crate::model::character::OwnSkeleton;
+use crate::model::motion::{Bvh, Channel, Node, NodeKind};
+
+/// The character's skeleton as a BVH of one frame at rest (the fitting's reading of a
+/// skeleton): every joint a JOINT (a ROOT where it has no parent) with rotation channels, its
+/// offset from its parent's position, and below each joint without children an End Site half
+/// its bone's length on along the bone (a glTF skin or FBX deformers have no End Sites, and
+/// the head's extremity must start at the head, not below it).
+pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
+    let count = own.joints.len();
+    let mut has_child = vec![false; count];
+    for joint in &own.joints {
+        if let Some(p) = joint.parent {
+            has_child[p] = true;
+        }
+    }
+    // Children in the joints' order (parents come first), so a depth-first walk from each
+    // root gives the BVH's node order.
+    let mut children = vec![Vec::new(); count];
+    let mut roots = Vec::new();
+    for (j, joint) in own.joints.iter().enumerate() {
+        match joint.parent {
+            Some(p) => children[p].push(j),
+            None => roots.push(j),
+        }
+    }
+    let mut nodes: Vec<Node> = Vec::with_capacity(2 * count);
+    let mut first_channel = 0;
+    let mut stack: Vec<(usize, Option<usize>)> = roots.iter().rev().map(|&r| (r, None)).collect();
+    while let Some((j, parent_node)) = stack.pop() {
+        let joint = &own.joints[j];
+        let parent_position = joint.parent.map_or(DVec3::ZERO, |p| own.joints[p].position);
+        nodes.push(Node {
+            kind: if parent_node.is_some() {
+                NodeKind::Joint
+            } else {
+                NodeKind::Root
+            },
+            name: joint.name.clone(),
+            parent: parent_node,
+            offset: joint.position - parent_position,
+            first_channel,
+            channels: vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation],
+            line: 0,
+        });
+        first_channel += 3;
+        let node = nodes.len() - 1;
+        if !has_child[j] {
+            let bone = joint
+                .parent
+                .map_or(DVec3::ZERO, |_| joint.position - parent_position);
+            nodes.push(Node {
+                kind: NodeKind::EndSite,
+                name: String::new(),
+                parent: Some(node),
+                offset: 0.5 * bone,
+                first_channel,
+                channels: Vec::new(),
+                line: 0,
+            });
+        }
+        for &c in children[j].iter().rev() {
+            stack.push((c, Some(node)));
+        }
+    }
+    Bvh {
+        nodes,
+        channel_count: first_channel,
+        frame_time: 1.0,
+        motion: vec![0.0; first_channel],
+        frame_count: 1,
+    }
+}
+
+/// The pinned place of each BVH node (`None`: placed from the shape), given the BVH's person
+/// and the character's (both in the mesh's frame: the BVH's turned to face the mesh).
+pub fn pins(
+    source: &SourceSkeleton,
+    person: &SkeletonPerson,
+    own: &SourceSkeleton,
+    own_person: &SkeletonPerson,
+) -> Vec<Option<DVec3>> {
+    let mut pins = vec![None; source.rest.len()];
+    let pin_chain = |pins: &mut Vec<Option<DVec3>>, ours: &[usize], theirs: &[usize]| {
+        for (node, place) in chain_places(source, ours, own, theirs) {
+            pins[node] = Some(place);
+        }
+    };
+    for side in 0..2 {
+        let (leg, own_leg) = (&person.legs[side], &own_person.legs[side]);
+        let (ours, theirs) = (
+            leg_line(source, person.pelvis, leg.ankle),
+            leg_line(own, own_person.pelvis, own_leg.ankle),
+        );
+        // Joint for joint from the hip down, as far as the shorter line goes (a skeleton
+        // without toes leaves the other's toes to move with its foot).
+        let (ours, theirs) = (distinct(source, &ours), distinct(own, &theirs));
+        let n = ours.len().min(theirs.len());
+        for (&node, &joint) in ours[..n].iter().zip(&theirs[..n]) {
+            pins[node] = Some(own.rest[joint]);
+        }
+        let (arm, own_arm) = (&person.arms[side], &own_person.arms[side]);
+        pin_chain(
+            &mut pins,
+            &path(source, arm.shoulder, arm.wrist),
+            &path(own, own_arm.shoulder, own_arm.wrist),
+        );
+    }
+    pin_chain(
+        &mut pins,
+        &path(source, person.pelvis, person.chest),
+        &path(own, own_person.pelvis, own_person.chest),
+    );
+    pin_chain(
+        &mut pins,
+        &to_head(source, &person.neck),
+        &to_head(own, &own_person.neck),
+    );
+    pins
+}
+
+/// A chain on down to the last joint with children below it (the neck's to the head joint, a
+/// leg's to the toes), each step to the child whose subtree reaches farthest. (Where the
+/// head's extremity starts depends on how long its end is, which a glTF skin or FBX deformers
+/// do not say.)
+fn to_head(skeleton: &SourceSkeleton, neck: &[usize]) -> Vec<usize> {
+    let mut chain = neck.to_vec();
+    let reach = |n: usize| -> f64 {
+        let from = skeleton.rest[n];
+        skeleton
+            .subtree(n)
+            .iter()
+            .map(|&m| skeleton.rest[m].distance(from))
+            .fold(0.0, f64::max)
+    };
+    while let Some(&last) = chain.last() {
+        let next = skeleton.children[last]
+            .iter()
+            .copied()
+            .filter(|&c| !skeleton.children[c].is_empty())
+            .max_by(|&a, &b| {
+                (reach(a) + skeleton.rest[a].distance(skeleton.rest[last]))
+                    .total_cmp(&(reach(b) + skeleton.rest[b].distance(skeleton.rest[last])))
+            });
+        match next {
+            Some(c) => chain.push(c),
+            None => break,
+        }
+    }
+    chain
+}
+
+/// A leg from its hip joint (the first joint below the pelvis away from it: a hip stub of no
+/// length at the pelvis is not the hip) down through the ankle to the last joint with children
+/// (the toes, where the skeleton has them). Which joint ends the downward run (the fitting's
+/// ankle) depends on how steeply a skeleton's foot points, so two skeletons' legs are paired
+/// joint for joint from the hip down instead: hip, knee, ankle, toes.
+fn leg_line(skeleton: &SourceSkeleton, pelvis: usize, ankle: usize) -> Vec<usize> {
+    let tiny = 1e-6 * skeleton.height.max(1e-300);
+    let line = to_head(skeleton, &path(skeleton, pelvis, ankle));
+    let at_pelvis = line
+        .iter()
+        .take_while(|&&n| skeleton.rest[n].distance(skeleton.rest[pelvis]) <= tiny)
+        .count();
+    let start = at_pelvis.min(line.len() - 1);
+    line[start..].to_vec()
+}
+
+/// The joints of a chain each at a place of its own (the first of several at one place).
+fn distinct(skeleton: &SourceSkeleton, chain: &[usize]) -> Vec<usize> {
+    let tiny = 1e-6 * skeleton.height.max(1e-300);
+    let mut kept: Vec<usize> = Vec::with_capacity(chain.len());
+    for &n in chain {
+        let new_place = kept
+            .last()
+            .is_none_or(|&k| skeleton.rest[k].distance(skeleton.rest[n]) > tiny);
+        if new_place {
+            kept.push(n);
+        }
+    }
+    kept
+}
+
+/// The nodes from `top` down to `bottom` (just the two when the path is not found).
+fn path(skeleton: &SourceSkeleton, top: usize, bottom: usize) -> Vec<usize> {
+    skeleton
+        .path_down(top, bottom)
+        .unwrap_or_else(|| vec![top, bottom])
+}
+
+/// Where each node of our chain goes on theirs: the ends on the ends; the joints between (those
+/// after a bone with a length) in order on theirs when both have as many, else at the same
+/// share of the length along their polyline.
+fn chain_places(
+    source: &SourceSkeleton,
+    ours: &[usize],
+    own: &SourceSkeleton,
+    theirs: &[usize],
+) -> Vec<(usize, DVec3)> {
+    let points = |skeleton: &SourceSkeleton, chain: &[usize]| -> Vec<DVec3> {
+        chain.iter().map(|&n| skeleton.rest[n]).collect()
+    };
+    let (our_points, their_points) = (points(source, ours), points(own, theirs));
+    let inner = |pts: &[DVec3], height: f64| -> Vec<usize> {
+        let tiny = 1e-6 * height.max(1e-300);
+        (1..pts.len().saturating_sub(1))
+            .filter(|&k| pts[k].distance(pts[k - 1]) > tiny)
+            .collect()
+    };
+    let our_inner = inner(&our_points, source.height);
+    let their_inner = inner(&their_points, own.height);
+    let shares = |pts: &[DVec3]| -> Vec<f64> {
+        let mut along = vec![0.0];
+        for w in pts.windows(2) {
+            along.push(along.last().unwrap() + w[0].distance(w[1]));
+        }
+        let total = *along.last().unwrap();
+        along
+            .into_iter()
+            .map(|a| if total > 0.0 { a / total } else { 0.0 })
+            .collect()
+    };
+    let (our_share, their_share) = (shares(&our_points), shares(&their_points));
+    let at_share = |s: f64| -> DVec3 {
+        for k in 1..their_points.len() {
+            if s <= their_share[k] || k == their_points.len() - 1 {
+                let span = their_share[k] - their_share[k - 1];
+                let t = if span > 0.0 {
+                    ((s - their_share[k - 1]) / span).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                return their_points[k - 1].lerp(their_points[k], t);
+            }
+        }
+        their_points[0]
+    };
+    let mut places = Vec::with_capacity(ours.len());
+    let same_count = our_inner.len() == their_inner.len();
+    for (k, &node) in ours.iter().enumerate() {
+        let place = if k == 0 {
+            their_points[0]
+        } else if k == ours.len() - 1 {
+            *their_points.last().expect("a chain")
+        } else if let (true, Some(i)) = (same_count, our_inner.iter().position(|&j| j == k)) {
+            their_points[their_inner[i]]
+        } else if same_count {
+            // A joint after a bone of no length: where the joint before it went.
+            places
+                .last()
+                .map_or(their_points[0], |&(_, p): &(usize, DVec3)| p)
+        } else {
+            at_share(our_share[k])
+        };
+        places.push((node, place));
+    }
+    places
+}
