@@ -10,8 +10,10 @@ inverseBindMatrices, JOINTS_n/WEIGHTS_n normalised as the program does), the fir
 (LINEAR, STEP; CUBICSPLINE by its key values). A first line checks the reader: the artist's
 skinning at rest against the program's meshout.obj (the rest mesh, spec §15's vertex order).
 
-1. Joint placement, per foreign BVH: `personviewer CHARACTER BVH --fit --write`, the fitted rest
-   skeleton (sums of OFFSETs) from motionout.bvh. `humanoid` finds 13 joints by structure, End
+1. Joint placement, per foreign BVH: `personviewer CHARACTER BVH --fit --write` (onto the
+   character's own skeleton, spec §13), and the same on the character's rest mesh written as an
+   OBJ (meshout.obj: the shape alone, no skeleton), the fitted rest skeleton (sums of OFFSETs)
+   from motionout.bvh. `humanoid` finds 13 joints by structure, End
    Sites left out: the two lowest leaves are feet, the two other leaves reaching farthest sideways
    (on opposite sides) hands, the highest remaining leaf the head. On a leg (the chain below the
    joint both feet hang from) the ankle is the first joint under 15% of the height above the foot's
@@ -377,8 +379,8 @@ def joint_placement(args, rig, rest, triangles, height, fits):
     out13 = outside(rig["positions"][[artist[r] for r in ROLES]], rest, triangles)
     print(f"artist's 13 joints outside the mesh: {out13.sum()} "
           f"({', '.join(np.array(ROLES)[out13]) or 'none'})")
-    for bvh, (out, error) in zip(args.bvh, fits):
-        print(f"\n-- {os.path.basename(bvh)}: personviewer {args.character} {bvh} --fit --write")
+    for (bvh, mesh), (out, error) in zip(fit_runs(args), fits):
+        print(f"\n-- {os.path.basename(bvh)}: personviewer {mesh} {bvh} --fit --write")
         if error:
             print(f"   the program failed: {error}")
             continue
@@ -403,6 +405,13 @@ def joint_placement(args, rig, rest, triangles, height, fits):
         print(f"   fitted joints outside the mesh: {out_all.sum()} of {len(names)} "
               f"({', '.join(np.array(names)[out_all]) or 'none'}); "
               f"of the 13: {out_all[[fitted[r] for r in ROLES]].sum()}")
+
+
+def fit_runs(args):
+    """The --fit runs of part 1: each foreign BVH onto the character (its own skeleton), then
+    onto its rest mesh as an OBJ (the shape alone)."""
+    return [(bvh, args.character) for bvh in args.bvh] + [(bvh, "meshout.obj (the shape alone)")
+                                                         for bvh in args.bvh]
 
 
 # ---------------------------------------------------------------- part 2: deformation
@@ -479,7 +488,11 @@ def main():
         ran = [d for d, e in [(artist_dir, artist_error)] + fits if e is None]
         if not ran:
             sys.exit(f"{args.character}: the program failed on every run ({artist_error})")
-        rest, triangles = read_obj(os.path.join(ran[0], "meshout.obj"))
+        rest_obj = os.path.join(ran[0], "meshout.obj")
+        for foreign in args.bvh:
+            out = tempfile.mkdtemp(dir=tmp)
+            fits.append((out, run_program(args.program, rest_obj, foreign, out, "--fit")))
+        rest, triangles = read_obj(rest_obj)
         height = np.ptp(rest[:, 1])
         print(f"== {args.character}: {len(rest)} vertices, {len(triangles)} triangles, height "
               f"{height:.4g}, {len(rig['names'])} skin joints; {args.program} (built {built})")

@@ -428,3 +428,62 @@ fn the_default_figure_exported_and_read_back_gives_the_same_positions_and_rig() 
          {differing_s} vertices with another S"
     );
 }
+
+#[test]
+fn render_and_influences_work_on_a_character() {
+    let dir = TempDir::new("characters-render");
+    let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let png = dir.0.join("split.png");
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--render",
+        png.to_str().unwrap(),
+        "--frame",
+        "120",
+        "--camera",
+        "pose",
+        "--quiet",
+    ]);
+    succeeded(&output, "--render of the split figure");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png).expect("the picture"),
+    ));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut pixels = vec![0; reader.output_buffer_size().expect("a size")];
+    reader.next_frame(&mut pixels).expect("its pixels");
+    let lit = pixels.chunks_exact(3).filter(|p| p[0] > 40).count();
+    assert!(
+        lit > pixels.len() / 3 / 20,
+        "the character is drawn: {lit} lit pixels of {}",
+        pixels.len() / 3
+    );
+    // --influences 2: what is played is what the export with 2 joints writes (§12), and a
+    // seam stays closed with the reduced weights too.
+    let posed = dir.0.join("posed2.obj");
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--pose-out",
+        posed.to_str().unwrap(),
+        "--frame",
+        "120",
+        "--influences",
+        "2",
+        "--quiet",
+    ]);
+    succeeded(&output, "--pose-out --influences 2 on the split figure");
+    let (mesh, _) = read_gltf(&path).expect("reads");
+    let lines = v_lines(&posed);
+    let mut first: std::collections::HashMap<[u64; 3], usize> = Default::default();
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if let Some(&a) = first.get(&p.to_array().map(f64::to_bits)) {
+            assert_eq!(
+                lines[a], lines[v],
+                "a seam with 2 joints a vertex, vertices {a} and {v}"
+            );
+        } else {
+            first.insert(p.to_array().map(f64::to_bits), v);
+        }
+    }
+}

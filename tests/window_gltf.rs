@@ -111,3 +111,26 @@ fn with_influences_the_title_says_so_and_g_writes_the_weights_played() {
         );
     }
 }
+
+#[test]
+fn a_character_opens_in_the_viewer_and_g_gives_it_back_as_glb() {
+    let display = Display::start();
+    let corpus = Path::new(CORPUS);
+    let out = TempDir::new("window-gltf-character");
+    let out_dir = out.0.to_string_lossy().into_owned();
+    let viewer = Viewer::start_in(
+        &display,
+        corpus,
+        &["gltf/ok.glb", "ok.bvh", "--out-dir", &out_dir],
+    );
+    viewer.key("g", 1);
+    let written = format!("{out_dir}/ok.glb");
+    viewer.wait_for_stdout(&written);
+    let stderr = viewer.keeps_running_then_quits("after the character's glTF");
+    assert_eq!(
+        stderr,
+        "personviewer: gltf/ok.glb: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own",
+        "spec §15: the character's report, and nothing else"
+    );
+    gltf_check::assert_valid(Path::new(&written));
+}

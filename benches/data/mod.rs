@@ -6,6 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
+use glam::DVec3;
+use personviewer::model::mesh::{Corner, ObjMesh};
+
 /// The course files' folder, beside the repository.
 const COURSE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data");
 const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
@@ -89,4 +92,79 @@ pub fn splits_for(vertices: usize, target: f64) -> u32 {
 pub fn splits_around(vertices: usize, target: f64) -> (u32, u32) {
     let low = ((target / vertices as f64).sqrt().floor() as u32).max(1);
     (low, low + 1)
+}
+
+/// Splits every triangle into n² by dividing each edge into n parts; points on an edge are
+/// shared by the triangles on both sides, so the pieces of the mesh stay the same.
+pub fn subdivide(mesh: &ObjMesh, n: u32) -> ObjMesh {
+    let mut positions = mesh.positions.clone();
+    let mut edge_points: std::collections::HashMap<(u32, u32), u32> = Default::default();
+    let mut corners = Vec::new();
+    let mut face_start = vec![0u32];
+    for [a, b, c] in mesh.triangles() {
+        let corner = [a, b, c].map(|v| positions[v as usize]);
+        // Grid point (i, j) of the triangle: barycentric (n − i − j, i, j)/n.
+        let mut point = |i: u32, j: u32, positions: &mut Vec<DVec3>| -> u32 {
+            let k = n - i - j;
+            let mut on_edge = |u: u32, v: u32, t: u32, positions: &mut Vec<DVec3>| -> u32 {
+                // t steps from u towards v; key the edge by its ordered ends.
+                let (lo, hi, step) = if u < v { (u, v, t) } else { (v, u, n - t) };
+                let key = (lo, hi);
+                let base = *edge_points.entry(key).or_insert_with(|| {
+                    let first = positions.len() as u32;
+                    let (pl, ph) = (positions[lo as usize], positions[hi as usize]);
+                    for s in 1..n {
+                        positions.push(pl + (ph - pl) * (s as f64 / n as f64));
+                    }
+                    first
+                });
+                base + step - 1
+            };
+            match (i, j, k) {
+                (0, 0, _) => a,
+                (_, 0, 0) => b,
+                (0, _, 0) => c,
+                (_, 0, _) => on_edge(a, b, i, positions),
+                (0, _, _) => on_edge(a, c, j, positions),
+                (_, _, 0) => on_edge(b, c, j, positions),
+                _ => {
+                    positions.push(
+                        (corner[0] * k as f64 + corner[1] * i as f64 + corner[2] * j as f64)
+                            / n as f64,
+                    );
+                    positions.len() as u32 - 1
+                }
+            }
+        };
+        let mut grid = vec![vec![0u32; (n + 1) as usize]; (n + 1) as usize];
+        for i in 0..=n {
+            for j in 0..=n - i {
+                grid[i as usize][j as usize] = point(i, j, &mut positions);
+            }
+        }
+        let mut push = |t: [u32; 3]| {
+            for v in t {
+                corners.push(Corner {
+                    v,
+                    vt: None,
+                    vn: None,
+                });
+            }
+            face_start.push(corners.len() as u32);
+        };
+        for i in 0..n as usize {
+            for j in 0..n as usize - i {
+                push([grid[i][j], grid[i + 1][j], grid[i][j + 1]]);
+                if i + j + 1 < n as usize {
+                    push([grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]]);
+                }
+            }
+        }
+    }
+    ObjMesh {
+        positions,
+        corners,
+        face_start,
+        ..Default::default()
+    }
 }

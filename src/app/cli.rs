@@ -156,8 +156,8 @@ const WINDOW: &str = "The viewer";
     max_term_width = 100
 )]
 struct Args {
-    /// The mesh: a Wavefront OBJ file with `vn` normals
-    #[arg(value_name = "MESH.obj")]
+    /// The mesh: a Wavefront OBJ file, or a character as .glb, .gltf or .fbx (spec §15)
+    #[arg(value_name = "MESH")]
     mesh: PathBuf,
     /// The skeleton and its motion: a BVH file, the skeleton inside the mesh in its rest pose
     #[arg(value_name = "MOTION.bvh")]
@@ -555,9 +555,7 @@ fn one_line(e: &clap::Error) -> String {
         ErrorKind::UnknownArgument => {
             let arg = context(ContextKind::InvalidArg).join(" ");
             if !arg.starts_with('-') {
-                return format!(
-                    "expected two files, MESH.obj and MOTION.bvh, found more ('{arg}')"
-                );
+                return format!("expected two files, MESH and MOTION.bvh, found more ('{arg}')");
             }
             let tip = context(ContextKind::SuggestedArg);
             let tip = tip.first().map(|s| format!("; did you mean {s}?"));
@@ -568,7 +566,7 @@ fn one_line(e: &clap::Error) -> String {
             let files = missing.iter().filter(|a| !a.starts_with('-')).count();
             if files > 0 {
                 return format!(
-                    "expected two files, MESH.obj and MOTION.bvh, found {}",
+                    "expected two files, MESH and MOTION.bvh, found {}",
                     2usize.saturating_sub(files)
                 );
             }
@@ -945,12 +943,9 @@ mod tests {
         for (args, reason) in [
             (
                 vec!["a.obj"],
-                "expected two files, MESH.obj and MOTION.bvh, found 1",
+                "expected two files, MESH and MOTION.bvh, found 1",
             ),
-            (
-                vec![],
-                "expected two files, MESH.obj and MOTION.bvh, found 0",
-            ),
+            (vec![], "expected two files, MESH and MOTION.bvh, found 0"),
             (vec!["a.obj", "b.bvh", "c.obj"], "found more ('c.obj')"),
             (vec!["a.obj", "b.bvh", "--frames", "1:2:0"], "STEP ≥ 1"),
             (vec!["a.obj", "b.bvh", "--size", "0x10"], "1 to 8192"),

@@ -114,6 +114,11 @@ fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
             .map(|w| u32::from_le_bytes(w.try_into().expect("four bytes")) as usize)
     };
     let total = word(8).ok_or("a GLB header of 12 bytes, found fewer (truncated)")?;
+    if total < 12 {
+        return Err(format!(
+            "the GLB header says the file has {total} bytes, fewer than the header's own 12"
+        ));
+    }
     if total > bytes.len() {
         return Err(format!(
             "the GLB header says {total} bytes, but the file has {} (truncated)",
@@ -334,6 +339,78 @@ fn check_accessors(document: &::gltf::Document, buffers: &[Vec<u8>], path: &Path
 /// One JOINTS_n/WEIGHTS_n pair of a primitive, as read.
 type JointSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 
+use ::gltf::accessor::{DataType, Dimensions};
+
+/// Each attribute the reader reads is of a type glTF allows for it (the gltf crate's readers
+/// take the type for granted: a SCALAR u16 read as POSITION would be read as garbage).
+fn check_attribute_types(
+    primitive: &::gltf::Primitive,
+    which: &str,
+) -> std::result::Result<(), String> {
+    use ::gltf::Semantic;
+    use DataType::{F32, U16, U32, U8};
+    for (semantic, accessor) in primitive.attributes() {
+        let what = format!("{which}: {semantic:?}");
+        match semantic {
+            Semantic::Positions | Semantic::Normals => {
+                expect_type(&accessor, &what, Dimensions::Vec3, &[F32], false)?
+            }
+            Semantic::TexCoords(_) => {
+                expect_type(&accessor, &what, Dimensions::Vec2, &[F32, U8, U16], true)?
+            }
+            Semantic::Joints(_) => {
+                expect_type(&accessor, &what, Dimensions::Vec4, &[U8, U16], false)?
+            }
+            Semantic::Weights(_) => {
+                expect_type(&accessor, &what, Dimensions::Vec4, &[F32, U8, U16], true)?
+            }
+            _ => {}
+        }
+    }
+    if let Some(indices) = primitive.indices() {
+        expect_type(
+            &indices,
+            &format!("{which}: indices"),
+            Dimensions::Scalar,
+            &[U8, U16, U32],
+            false,
+        )?;
+    }
+    Ok(())
+}
+
+/// `accessor` has the dimensions and one of the component types given (integer types
+/// normalised where `normalised_ints`, as glTF asks of UVs and weights stored as integers).
+fn expect_type(
+    accessor: &::gltf::Accessor,
+    what: &str,
+    dimensions: Dimensions,
+    types: &[DataType],
+    normalised_ints: bool,
+) -> std::result::Result<(), String> {
+    let data_type = accessor.data_type();
+    let normalised_right = !normalised_ints || data_type == DataType::F32 || accessor.normalized();
+    if accessor.dimensions() != dimensions || !types.contains(&data_type) || !normalised_right {
+        return Err(format!(
+            "{what} is accessor {} of {:?} {:?}{}, expected {dimensions:?} of {}",
+            accessor.index(),
+            accessor.dimensions(),
+            data_type,
+            if accessor.normalized() {
+                " (normalized)"
+            } else {
+                ""
+            },
+            types
+                .iter()
+                .map(|t| format!("{t:?}"))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ));
+    }
+    Ok(())
+}
+
 /// The walk over the scene, with what it has read so far.
 struct Reader<'a> {
     path: &'a Path,
@@ -462,6 +539,11 @@ impl Reader<'_> {
 
     fn skin_matrices(&self, skin: &::gltf::Skin, world: &[Option<DMat4>]) -> Result<Vec<DMat4>> {
         let buffers = self.buffers;
+        if let Some(accessor) = skin.inverse_bind_matrices() {
+            let what = format!("skin {} inverseBindMatrices", skin.index());
+            expect_type(&accessor, &what, Dimensions::Mat4, &[DataType::F32], false)
+                .map_err(|m| self.error(m))?;
+        }
         let reader = skin.reader(|b| Some(&buffers[b.index()][..]));
         let inverse: Vec<DMat4> = match reader.read_inverse_bind_matrices() {
             Some(matrices) => matrices
@@ -501,8 +583,9 @@ impl Reader<'_> {
         skin: Option<&[DMat4]>,
     ) -> Result<PrimitiveData> {
         let buffers = self.buffers;
-        let reader = primitive.reader(|b| Some(&buffers[b.index()][..]));
         let which = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+        check_attribute_types(primitive, &which).map_err(|m| self.error(m))?;
+        let reader = primitive.reader(|b| Some(&buffers[b.index()][..]));
         let positions: Vec<DVec3> = reader
             .read_positions()
             .ok_or_else(|| self.error(format!("{which} has no POSITION")))?
