@@ -207,7 +207,11 @@ def main():
     if worst_frame and int(worst_frame.group(1)) not in frames:
         frames.append(int(worst_frame.group(1)))
     frame_time = frame_time_of(args.motion)
-    height = figure_height(read_obj_positions(args.mesh))
+    # The rest mesh as the program reads it (any mesh of spec §1 and §15: OBJ, glTF, FBX).
+    rest_dir = os.path.join(work, "rest")
+    os.makedirs(rest_dir, exist_ok=True)
+    run(args.program, args.mesh, args.motion, "--write", "--out-dir", rest_dir)
+    height = figure_height(read_obj_positions(os.path.join(rest_dir, "meshout.obj")))
     scene, mesh_object, armature = import_glb(glb, frame_time)
     keys = key_frames(armature)
     print(f"{glb}: imported by Blender {bpy.app.version_string}; fps {scene.render.fps}/"

@@ -68,6 +68,10 @@ pub fn parse_fbx(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
         materials: HashMap::new(),
         textures: HashMap::new(),
     };
+    // Every material of the file, in its order, used by a mesh or not.
+    for material in scene.materials.iter() {
+        reader.material(material);
+    }
     let mut meshes = 0;
     for node in depth_first(&scene.root_node) {
         if let Some(mesh) = &node.mesh {

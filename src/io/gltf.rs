@@ -80,6 +80,7 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
         samplers: HashMap::new(),
         images: HashMap::new(),
     };
+    reader.read_looks()?;
     reader.read_scene()?;
     reader.builder.finish(path)
 }
@@ -127,12 +128,12 @@ fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
     }
     let mut at = 12;
     while at < total {
-        let (Some(length), Some(_)) = (word(at), word(at + 4)) else {
+        let (true, Some(length)) = (at + 8 <= total, word(at)) else {
             return Err(format!(
                 "a chunk header at byte {at} runs past the end of the GLB"
             ));
         };
-        if at + 8 + length > total {
+        if length > total - at - 8 {
             return Err(format!(
                 "the GLB chunk at byte {at} says {length} bytes, but only {} follow (truncated)",
                 total - at - 8
@@ -455,6 +456,29 @@ fn local_matrix(node: &::gltf::Node) -> DMat4 {
 impl Reader<'_> {
     fn error(&self, message: String) -> Error {
         Error::input(self.path, message)
+    }
+
+    /// Every image, sampler, texture and material of the file, in its order (so a character
+    /// keeps as many as the file has, used or not, each at its own index).
+    fn read_looks(&mut self) -> Result<()> {
+        let document = self.document;
+        for image in document.images() {
+            self.image(image)?;
+        }
+        for sampler in document.samplers() {
+            if let Some(index) = sampler.index() {
+                self.sampler(&sampler, index);
+            }
+        }
+        for texture in document.textures() {
+            self.texture_at(texture, 0, "texture")?;
+        }
+        for material in document.materials() {
+            if let Some(index) = material.index() {
+                self.material(index)?;
+            }
+        }
+        Ok(())
     }
 
     fn read_scene(&mut self) -> Result<()> {
