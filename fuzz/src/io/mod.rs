@@ -5,7 +5,7 @@ pub mod bvh;
 pub mod character;
 #[path = "../../../src/io/fbx.rs"]
 pub mod fbx;
-#[path = "../../../src/io/gltf.rs"]
+#[path = "../../../src/io/gltf/mod.rs"]
 pub mod gltf;
 #[path = "../../../src/io/numfmt.rs"]
 pub mod numfmt;
