@@ -104,3 +104,13 @@ impl CharacterBuilder {
         Ok((self.mesh, self.character))
     }
 }
+
+/// `n` at unit length; +Y for a normal of no length or not finite (as §6's rest normals).
+pub fn unit(n: DVec3) -> DVec3 {
+    let length = n.length();
+    if length > 0.0 && length.is_finite() {
+        n / length
+    } else {
+        DVec3::Y
+    }
+}

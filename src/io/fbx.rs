@@ -18,7 +18,7 @@ use std::path::Path;
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::error::{Error, Result};
-use crate::io::character::{CharacterBuilder, PrimitiveData};
+use crate::io::character::{unit, CharacterBuilder, PrimitiveData};
 use crate::model::character::{
     AlphaMode, Character, CharacterFormat, Image, Material, OwnJoint, OwnSkeleton, Sampler,
     Texture, TextureRef, CLAMP_TO_EDGE, REPEAT,
@@ -339,15 +339,6 @@ impl Reader<'_> {
         };
         self.textures.insert(id, result);
         result.map(|texture| TextureRef { texture })
-    }
-}
-
-fn unit(n: DVec3) -> DVec3 {
-    let length = n.length();
-    if length > 0.0 && length.is_finite() {
-        n / length
-    } else {
-        DVec3::Y
     }
 }
 

@@ -90,15 +90,7 @@ impl BufferBuilder {
             x.put(out);
         }
         let (min, max) = if bounds {
-            let mut min = vec![f64::INFINITY; width];
-            let mut max = vec![f64::NEG_INFINITY; width];
-            for element in values.chunks_exact(width) {
-                for (c, &x) in element.iter().enumerate() {
-                    let x: f64 = x.into();
-                    min[c] = min[c].min(x);
-                    max[c] = max[c].max(x);
-                }
-            }
+            let (min, max) = min_max(values, width);
             (Some(min), Some(max))
         } else {
             (None, None)
@@ -148,15 +140,7 @@ impl BufferBuilder {
             .map(|range| {
                 let slice = &values[range.start * width..range.end * width];
                 let (min, max) = if bounds {
-                    let mut min = vec![f64::INFINITY; width];
-                    let mut max = vec![f64::NEG_INFINITY; width];
-                    for element in slice.chunks_exact(width) {
-                        for (c, &x) in element.iter().enumerate() {
-                            let x: f64 = x.into();
-                            min[c] = min[c].min(x);
-                            max[c] = max[c].max(x);
-                        }
-                    }
+                    let (min, max) = min_max(slice, width);
                     (Some(min), Some(max))
                 } else {
                     (None, None)
@@ -194,4 +178,19 @@ impl BufferBuilder {
         }
         self.views.len() - 1
     }
+}
+
+/// Each component's least and greatest value over `values` (`width` components an element),
+/// as stored: the `min` and `max` of an accessor.
+fn min_max<T: Component + Into<f64>>(values: &[T], width: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut min = vec![f64::INFINITY; width];
+    let mut max = vec![f64::NEG_INFINITY; width];
+    for element in values.chunks_exact(width) {
+        for (c, &x) in element.iter().enumerate() {
+            let x: f64 = x.into();
+            min[c] = min[c].min(x);
+            max[c] = max[c].max(x);
+        }
+    }
+    (min, max)
 }

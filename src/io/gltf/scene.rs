@@ -10,7 +10,7 @@ use glam::{DMat3, DMat4, DQuat, DVec3, DVec4};
 
 use super::checks::{check_attribute_types, expect_type};
 use crate::error::{Error, Result};
-use crate::io::character::{CharacterBuilder, PrimitiveData};
+use crate::io::character::{unit, CharacterBuilder, PrimitiveData};
 use crate::model::character::{OwnJoint, OwnSkeleton};
 use ::gltf::accessor::{DataType, Dimensions};
 
@@ -416,15 +416,6 @@ fn skinned(
         }
     }
     (out_positions, out_normals)
-}
-
-fn unit(n: DVec3) -> DVec3 {
-    let length = n.length();
-    if length > 0.0 && length.is_finite() {
-        n / length
-    } else {
-        DVec3::Y
-    }
 }
 
 /// The joints of the skins that the scene's meshes use, as one skeleton: each joint's parent
