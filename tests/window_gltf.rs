@@ -113,7 +113,7 @@ fn with_influences_the_title_says_so_and_g_writes_the_weights_played() {
 }
 
 #[test]
-fn a_character_opens_in_the_viewer_and_g_gives_it_back_as_glb() {
+fn a_character_opens_in_the_viewer_and_g_gives_it_back_beside_itself() {
     let display = Display::start();
     let corpus = Path::new(CORPUS);
     let out = TempDir::new("window-gltf-character");
@@ -124,7 +124,8 @@ fn a_character_opens_in_the_viewer_and_g_gives_it_back_as_glb() {
         &["gltf/ok.glb", "ok.bvh", "--out-dir", &out_dir],
     );
     viewer.key("g", 1);
-    let written = format!("{out_dir}/ok.glb");
+    // MESH-rigged.glb for a .glb: never the character's own file.
+    let written = format!("{out_dir}/ok-rigged.glb");
     viewer.wait_for_stdout(&written);
     let stderr = viewer.keeps_running_then_quits("after the character's glTF");
     assert_eq!(

@@ -81,7 +81,13 @@ pub fn write_gltf(
     }
 }
 
-/// Where the viewer's `g` writes: `MESH.glb` in `out_dir`, MESH the mesh file's stem.
+/// Where the viewer's `g` writes: `MESH.glb` in `out_dir`, MESH the mesh file's stem; for a
+/// mesh that is a `.glb` itself, `MESH-rigged.glb`, so that `g` in the character's own folder
+/// never writes over the character (spec §15).
 pub fn viewer_gltf_path(out_dir: &Path, mesh_path: &Path) -> PathBuf {
-    out_dir.join(format!("{}.glb", stem(mesh_path)))
+    let is_glb = mesh_path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let suffix = if is_glb { "-rigged" } else { "" };
+    out_dir.join(format!("{}{suffix}.glb", stem(mesh_path)))
 }
