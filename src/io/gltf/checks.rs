@@ -31,6 +31,27 @@ pub(super) fn check_position_accessors(
     Ok(())
 }
 
+/// Every image names its bytes as glTF asks (a bufferView with a mimeType, or a uri): the
+/// gltf crate takes both for granted (and would panic on an image without them).
+pub(super) fn check_images(json: &::gltf::json::Root) -> std::result::Result<(), String> {
+    for (i, image) in json.images.iter().enumerate() {
+        match (&image.buffer_view, &image.uri, &image.mime_type) {
+            (Some(_), _, None) => {
+                return Err(format!(
+                    "inconsistent glTF: images[{i}] has a bufferView but no mimeType"
+                ))
+            }
+            (None, None, _) => {
+                return Err(format!(
+                    "inconsistent glTF: images[{i}] has neither a bufferView nor a uri"
+                ))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// A GLB's header and chunk lengths against the file's (glTF 2.0 §4.4), so that a truncated
 /// file is said to be one.
 pub(super) fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {
