@@ -42,7 +42,18 @@ pub fn parse_fbx(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
             "expected an FBX file (binary \"Kaydara FBX Binary\", or ASCII with FBXHeaderExtension), found neither",
         ));
     }
+    // The memory ufbx may take, temporary and for the result: a file's arrays can say they
+    // are of any length, and a few bytes asking for gigabytes must be an error, not an
+    // attempt. 64 times the file (arrays of a binary FBX are deflated, usually 3 to 10 times)
+    // and at least 256 MiB.
+    let limit = (64 * bytes.len()).max(256 << 20);
+    let allocator = |limit| ufbx::AllocatorOpts {
+        memory_limit: limit,
+        ..Default::default()
+    };
     let options = ufbx::LoadOpts {
+        temp_allocator: allocator(limit),
+        result_allocator: allocator(limit),
         target_axes: ufbx::CoordinateAxes::right_handed_y_up(),
         target_unit_meters: 1.0,
         space_conversion: ufbx::SpaceConversion::ModifyGeometry,
