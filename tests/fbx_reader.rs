@@ -129,3 +129,27 @@ fn blenders_fbx_rigs_without_a_crack_and_exports_valid_gltf() {
     assert!(output.status.success(), "--gltf of the FBX");
     assert_valid(&glb);
 }
+
+#[test]
+fn ascii_and_binary_fbx_of_one_skinned_mesh_read_the_same() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+    let (ascii, ascii_character) =
+        read_fbx(&Path::new(dir).join("maya_transformed_skin_7700_ascii.fbx"))
+            .expect("Maya's ASCII FBX reads");
+    let (binary, binary_character) =
+        read_fbx(&Path::new(dir).join("maya_transformed_skin_7700_binary.fbx"))
+            .expect("Maya's binary FBX reads");
+    assert_eq!(ascii.vertex_count(), 48);
+    assert_eq!(
+        ascii, binary,
+        "§15: the same mesh from ASCII and binary FBX"
+    );
+    assert_eq!(
+        ascii_character.skeleton, binary_character.skeleton,
+        "the same skeleton"
+    );
+    let skeleton = ascii_character.skeleton.expect("the skin's bones");
+    assert_eq!(skeleton.joints.len(), 3);
+    assert_eq!(skeleton.joints[0].parent, None);
+    assert_eq!(skeleton.joints[2].parent, Some(1), "a chain of three");
+}
