@@ -82,7 +82,7 @@ fn end_to_end_of(mesh: &Path, motion: &Path, runs: usize) {
     let mut graph = Vec::new();
     for _ in 0..runs {
         let t0 = Instant::now();
-        write_scene_files(mesh, motion, &dir, &quiet, false).expect("write");
+        write_scene_files(mesh, motion, &dir, &quiet, Default::default()).expect("write");
         pipelined.push(t0.elapsed());
 
         let t0 = Instant::now();

@@ -255,9 +255,10 @@ fn fit_goes_with_pose_out_render_and_gltf() {
         "40",
     ]);
     assert!(out.status.success(), "--fit --pose-out: {out:?}");
+    // (§16's warning of vertices that see only far bones may come, as for any rig.)
     assert!(
-        !String::from_utf8_lossy(&out.stderr).contains("warning"),
-        "a fitted skeleton draws no warning: {out:?}"
+        !String::from_utf8_lossy(&out.stderr).contains("lie outside the mesh"),
+        "a fitted skeleton draws no warning that it lies outside the mesh: {out:?}"
     );
     let picture = inputs.0.join("fitted.png");
     let out = program(&[

@@ -104,6 +104,31 @@ pub struct Config {
     pub influences: Option<u8>,
     /// `--camera`: the camera of `--render`'s pictures (§14).
     pub camera: CameraChoice,
+    /// `--weights`: the attachment (§4 or §16), with every action.
+    pub weights: WeightsChoice,
+}
+
+impl Config {
+    /// How the scene is made: `--fit` and `--weights`.
+    pub fn making(&self) -> crate::app::scene::Making {
+        crate::app::scene::Making {
+            fit: self.fit,
+            weights: match self.weights {
+                WeightsChoice::Visible => crate::rig::Attachment::Visible,
+                WeightsChoice::Robust => crate::rig::Attachment::Robust,
+            },
+        }
+    }
+}
+
+/// `--weights visible|robust` (spec §4, §16).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum WeightsChoice {
+    /// §4 exactly: the closest bones each vertex can see.
+    #[default]
+    Visible,
+    /// §16: the bones near each vertex whatever other pieces hide them.
+    Robust,
 }
 
 /// `--camera motion|pose` (§14).
@@ -251,6 +276,10 @@ struct Args {
     /// Place the BVH's skeleton inside the mesh first (spec §13)
     #[arg(long)]
     fit: bool,
+    /// The attachment: spec §4 as written (visible), or §16's for characters of several pieces
+    /// and layers (robust)
+    #[arg(long, value_enum, value_name = "visible|robust", default_value_t = WeightsChoice::Visible)]
+    weights: WeightsChoice,
     /// Khronos validation layer on; exit status 3 if it reported an error
     #[arg(long)]
     validate: bool,
@@ -358,7 +387,7 @@ impl Kind {
 /// §9: which option applies to which action, for every option but the actions themselves.
 /// An option given for an action it does not apply to is an error, not silently ignored.
 /// `--bone` comes before `--show` so that a refused `--show weights --bone N` names `--bone`.
-const APPLIES: [(&str, &[Kind]); 15] = [
+const APPLIES: [(&str, &[Kind]); 16] = [
     ("out_dir", &[View, Write]),
     ("frame", &[Render, PoseOut]),
     ("frames", &[Render]),
@@ -372,6 +401,7 @@ const APPLIES: [(&str, &[Kind]); 15] = [
     ("camera", &[Render]),
     ("influences", &[View, Render, PoseOut, Gltf]),
     ("fit", EVERY_ACTION),
+    ("weights", EVERY_ACTION),
     ("validate", &[View, Render]),
     ("quiet", EVERY_ACTION),
 ];
@@ -493,6 +523,7 @@ impl Args {
             fps: self.fps,
             quiet: self.quiet,
             fit: self.fit,
+            weights: self.weights,
             influences: self.influences,
             camera: self.camera,
         }
@@ -1055,6 +1086,7 @@ mod tests {
             "fps" => vec!["--fps", "30"],
             "camera" => vec!["--camera", "pose"],
             "influences" => vec!["--influences", "4"],
+            "weights" => vec!["--weights", "robust"],
             other => vec![["--validate", "--quiet", "--fit"]
                 .into_iter()
                 .find(|o| o[2..] == *other)

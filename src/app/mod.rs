@@ -57,8 +57,13 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
             _ => Ok(()),
         }
     };
-    let mut scene =
-        load_scene_checked(&config.mesh, &config.motion, &reporter, &check, config.fit)?;
+    let mut scene = load_scene_checked(
+        &config.mesh,
+        &config.motion,
+        &reporter,
+        &check,
+        config.making(),
+    )?;
     // §12: what is played is what the export writes (`--gltf` reduces for itself).
     if let (Some(n), false) = (
         config.influences,
@@ -102,7 +107,7 @@ fn write_files(config: &Config, reporter: &Reporter) -> Result<ExitCode> {
         &config.motion,
         &config.out_dir,
         reporter,
-        config.fit,
+        config.making(),
     )?;
     if !config.quiet {
         for path in written {

@@ -15,7 +15,7 @@ use crate::model::character::Character;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::{Bvh, NodeKind};
 use crate::model::skeleton::Skeleton;
-use crate::rig::{rig_beside, rig_with_topology, Rig, Seams};
+use crate::rig::{rig_beside_with, rig_with, Attachment, Rig, Seams, FAR_VISIBLE};
 use crate::skinning::influences::{reduce, Reduced, Reduction};
 use crate::skinning::Skinning;
 
@@ -95,9 +95,24 @@ impl Reporter {
     }
 }
 
+/// How a scene is made beyond its two files: `--fit` and `--weights`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Making {
+    /// Fit the BVH's skeleton into the mesh first (spec §13).
+    pub fit: bool,
+    /// The attachment: §4 (`visible`) or §16 (`robust`).
+    pub weights: Attachment,
+}
+
 /// Reads and checks both files, then rigs the mesh.
 pub fn load_scene(mesh_path: &Path, motion_path: &Path, reporter: &Reporter) -> Result<Scene> {
-    load_scene_checked(mesh_path, motion_path, reporter, &|_| Ok(()), false)
+    load_scene_checked(
+        mesh_path,
+        motion_path,
+        reporter,
+        &|_| Ok(()),
+        Making::default(),
+    )
 }
 
 /// [`load_scene`] with `check` run on the motion as soon as both files are read, before
@@ -109,8 +124,9 @@ pub fn load_scene_checked(
     motion_path: &Path,
     reporter: &Reporter,
     check: &dyn Fn(&Bvh) -> Result<()>,
-    fit: bool,
+    making: Making,
 ) -> Result<Scene> {
+    let fit = making.fit;
     // Both files at once, on both cores; a bad mesh is still reported before a bad motion.
     let (mesh, bvh) = rayon::join(|| read_mesh(mesh_path), || read_bvh(motion_path));
     let ((mesh, character), bvh) = (mesh?, bvh?);
@@ -132,12 +148,20 @@ pub fn load_scene_checked(
     let skeleton = checked_skeleton(&mesh, &triangles, &bvh, motion_path, reporter, !fit)?;
     let edges = mesh.edges();
     let mut progress = |line: &str| reporter.say(line);
-    let rig = match seams_of(&mesh, character.as_ref()) {
-        Some(seams) => seams.rig(&mesh, &skeleton, &mut progress),
-        None => rig_with_topology(&mesh, &triangles, &edges, &skeleton, &mut progress),
+    let rig = match seams_of(&mesh, character.as_ref(), making.weights) {
+        Some(seams) => seams.rig(&mesh, &skeleton, making.weights, &mut progress),
+        None => rig_with(
+            &mesh,
+            &triangles,
+            &edges,
+            &skeleton,
+            making.weights,
+            &mut progress,
+        ),
     }
     .map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
+    report_far_visible(&rig, reporter);
     let rest_normals = mesh.vertex_normals();
     Ok(Scene {
         mesh,
@@ -164,8 +188,9 @@ pub fn write_scene_files(
     motion_path: &Path,
     dir: &Path,
     reporter: &Reporter,
-    fit: bool,
+    making: Making,
 ) -> Result<Vec<PathBuf>> {
+    let fit = making.fit;
     let (mesh, motion) = rayon::join(
         || read_mesh(mesh_path),
         || {
@@ -194,20 +219,23 @@ pub fn write_scene_files(
     };
     let skeleton = checked_skeleton(&mesh, &mesh.triangles(), &bvh, motion_path, reporter, !fit)?;
     // S, C, h and L are laid out beside the factorisation, W after the solves.
-    let seams = seams_of(&mesh, character.as_ref());
+    let seams = seams_of(&mesh, character.as_ref(), making.weights);
     let (rigged, mesh_file) = rayon::join(
         || {
             let mut progress = |line: &str| reporter.say(line);
             let beside = |before: crate::rig::BeforeWeights<'_>| fill_rig_files(dir, &before);
             match &seams {
-                Some(seams) => seams.rig_beside(&mesh, &skeleton, &mut progress, beside),
-                None => rig_beside(&mesh, &skeleton, &mut progress, beside),
+                Some(seams) => {
+                    seams.rig_beside(&mesh, &skeleton, making.weights, &mut progress, beside)
+                }
+                None => rig_beside_with(&mesh, &skeleton, making.weights, &mut progress, beside),
             }
         },
         || fill_mesh_file(dir, &mesh),
     );
     let (rig, rig_files) = rigged.map_err(naming_mesh(mesh_path))?;
     report_fallback(&rig, reporter);
+    report_far_visible(&rig, reporter);
     finish_files(dir, mesh_file, motion_file, rig_files, &rig)
 }
 
@@ -216,10 +244,12 @@ fn own_skeleton(character: &Option<Character>) -> Option<&crate::model::characte
     character.as_ref().and_then(|c| c.skeleton.as_ref())
 }
 
-/// The points at which a glTF's or FBX's vertices are joined for the rig (spec §15); an OBJ
-/// is rigged as written.
-fn seams_of(mesh: &ObjMesh, character: Option<&Character>) -> Option<Seams> {
-    character.and_then(|_| Seams::of(&mesh.positions))
+/// The points at which a glTF's or FBX's vertices are joined for the rig (spec §15), and any
+/// mesh's for `--weights robust` (§16: one position, one row of weights, whatever the format);
+/// an OBJ's §4 rig is computed as written.
+fn seams_of(mesh: &ObjMesh, character: Option<&Character>, weights: Attachment) -> Option<Seams> {
+    let join = character.is_some() || weights == Attachment::Robust;
+    join.then(|| Seams::of(&mesh.positions)).flatten()
 }
 
 /// The lines of spec §15 on a character read: what it holds, and what the reader left out.
@@ -352,6 +382,23 @@ fn report_fallback(rig: &Rig, reporter: &Reporter) {
             rig.fallback_vertices,
             if rig.fallback_components == 1 { "s" } else { "" },
             if rig.fallback_components == 1 { "it is" } else { "they are" },
+        ));
+    }
+}
+
+/// The warning of spec §16 for §4's weights: vertices whose closest visible bone is much
+/// farther than their closest bone (a piece hidden inside another sees its bones only across
+/// the body), and the option that binds them to the bones near them.
+fn report_far_visible(rig: &Rig, reporter: &Reporter) {
+    let far = rig.far_visible.iter().filter(|&&f| f).count();
+    if far > 0 {
+        reporter.say(&format!(
+            "warning: {far} vert{} can see no bone within {:.0} % of the figure's height of {} closest bone (a piece hidden by another?), so {} follow{} a bone farther away; --weights robust binds them to the bones near them (spec §16)",
+            if far == 1 { "ex" } else { "ices" },
+            100.0 * FAR_VISIBLE,
+            if far == 1 { "its" } else { "their" },
+            if far == 1 { "it" } else { "they" },
+            if far == 1 { "s" } else { "" },
         ));
     }
 }

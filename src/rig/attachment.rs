@@ -289,3 +289,108 @@ impl<'a> SolveInput<'a> {
         }
     }
 }
+
+/// What a visible bone must not be farther than, beyond the closest bone, for `--weights
+/// robust` (spec §16) to bind a vertex to it, as a fraction of the figure's height; also the
+/// gap from which `visible` warns.
+pub const FAR_VISIBLE: f64 = 0.1;
+
+/// The figure's height for [`FAR_VISIBLE`]: the largest side of the mesh's bounding box.
+pub fn height(positions: &[DVec3]) -> f64 {
+    let (min, max) = positions.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    (max - min).max_element().max(0.0)
+}
+
+/// S, C and the distances for `--weights robust` (spec §16): visibility tested against the
+/// vertex's own piece only (the triangles of its connected piece, `component`), so another
+/// piece — a boot over a foot, a jacket over an arm, the body round a joint's sphere — hides
+/// nothing; and a visible bone counts only when it is at most `cap` farther than the closest
+/// bone, else the vertex is bound to its closest bones (S as C, h = 1/d² of the closest), so
+/// every vertex is weighted by the bones near it. One occlusion tree for each piece, over that
+/// piece's vertices alone.
+pub(super) fn attach_robust(
+    mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
+    skeleton: &Skeleton,
+    component: &[u32],
+    cap: f64,
+) -> Attachments {
+    let pieces = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+    let mut vertices: Vec<Vec<u32>> = vec![Vec::new(); pieces];
+    for (v, &c) in component.iter().enumerate() {
+        vertices[c as usize].push(v as u32);
+    }
+    let mut piece_triangles: Vec<Vec<[u32; 3]>> = vec![Vec::new(); pieces];
+    for t in triangles {
+        piece_triangles[component[t[0] as usize] as usize].push(*t);
+    }
+    let per_piece: Vec<(Vec<u32>, Attachments)> = vertices
+        .into_par_iter()
+        .zip(piece_triangles.into_par_iter())
+        .map(|(vertices, triangles)| {
+            let positions: Vec<DVec3> = vertices
+                .iter()
+                .map(|&v| mesh.positions[v as usize])
+                .collect();
+            // Local numbers: a vertex's index in `vertices` (ascending, so a binary search).
+            let local_triangles: Vec<[u32; 3]> = triangles
+                .iter()
+                .map(|t| t.map(|v| vertices.binary_search(&v).expect("in its piece") as u32))
+                .collect();
+            let occluders = Occluders::new(&positions, &local_triangles);
+            let mut out = Attachments::with_capacity(positions.len());
+            let mut order = Vec::with_capacity(skeleton.bones.len());
+            let mut answers = Vec::with_capacity(skeleton.bones.len());
+            for (k, &p) in positions.iter().enumerate() {
+                attach_vertex(
+                    k as u32,
+                    p,
+                    skeleton,
+                    &occluders,
+                    &mut order,
+                    &mut answers,
+                    &mut out,
+                );
+            }
+            (vertices, out)
+        })
+        .collect();
+    let mut row_of = vec![(0usize, 0usize); mesh.vertex_count()];
+    for (piece, (vertices, _)) in per_piece.iter().enumerate() {
+        for (k, &v) in vertices.iter().enumerate() {
+            row_of[v as usize] = (piece, k);
+        }
+    }
+    let mut all = Attachments::with_capacity(mesh.vertex_count());
+    for &(piece, k) in &row_of {
+        let a = &per_piece[piece].1;
+        let d = a.closest_distance[k];
+        let near = a.visible_distance[k].filter(|&dv| dv - d <= cap);
+        all.closest.bones.extend_from_slice(a.closest.row(k));
+        all.closest.start.push(all.closest.bones.len() as u32);
+        let visible = if near.is_some() {
+            a.visible.row(k)
+        } else {
+            a.closest.row(k)
+        };
+        all.visible.bones.extend_from_slice(visible);
+        all.visible.start.push(all.visible.bones.len() as u32);
+        all.closest_distance.push(d);
+        all.visible_distance.push(Some(near.unwrap_or(d)));
+    }
+    all
+}
+
+/// The vertices of §4 whose closest visible bone is farther than their closest bone by more
+/// than [`FAR_VISIBLE`] of the height (spec §16's warning), as a flag a vertex.
+pub(super) fn far_visible(attachments: &Attachments, height: f64) -> Vec<bool> {
+    attachments
+        .visible_distance
+        .iter()
+        .zip(&attachments.closest_distance)
+        .map(|(dv, &d)| dv.is_some_and(|dv| dv - d > FAR_VISIBLE * height))
+        .collect()
+}

@@ -23,10 +23,22 @@ use std::time::{Duration, Instant};
 use crate::error::Error;
 use crate::model::mesh::ObjMesh;
 use crate::model::skeleton::Skeleton;
-use attachment::{attach_all, Attachments, SolveInput};
+use attachment::{attach_all, attach_robust, far_visible, height, Attachments, SolveInput};
 use solve::{solve_weights, Pattern};
 
-pub use attachment::{closest_point_on_segment, distance, BoneSets, TIE_TOLERANCE};
+pub use attachment::{closest_point_on_segment, distance, BoneSets, FAR_VISIBLE, TIE_TOLERANCE};
+
+/// Which attachment the rig computes (`--weights`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Attachment {
+    /// §4 exactly: the closest bones a vertex can see past every triangle of the mesh.
+    #[default]
+    Visible,
+    /// §16: visibility against the vertex's own piece only, and a visible bone only when not
+    /// more than [`FAR_VISIBLE`] of the height farther than the closest (else the closest
+    /// bones): for characters of several pieces and layers.
+    Robust,
+}
 pub use laplacian::{connected_components, Laplacian};
 pub use seams::Seams;
 
@@ -70,6 +82,10 @@ pub struct Rig {
     /// Per vertex: whether it lies in one of those pieces (its row of W came from the
     /// fallback). The visibility view of §11 colours these vertices.
     pub fallback: Vec<bool>,
+    /// Per vertex, for §4 (`visible`): whether its closest visible bone is farther than its
+    /// closest bone by more than [`FAR_VISIBLE`] of the height (spec §16's warning); all
+    /// false for `robust`, which binds such vertices to their closest bones.
+    pub far_visible: Vec<bool>,
     pub timings: RigTimings,
 }
 
@@ -118,7 +134,48 @@ pub fn rig(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
-    rig_from_parts(mesh, None, None, skeleton, progress, |_| ()).map(|(rig, ())| rig)
+    rig_from_parts(
+        mesh,
+        None,
+        None,
+        skeleton,
+        Attachment::Visible,
+        progress,
+        |_| (),
+    )
+    .map(|(rig, ())| rig)
+}
+
+/// [`rig_with_topology`] with the attachment of `--weights` (spec §4 or §16).
+pub fn rig_with(
+    mesh: &ObjMesh,
+    triangles: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    skeleton: &Skeleton,
+    attachment: Attachment,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Rig, Error> {
+    rig_from_parts(
+        mesh,
+        Some(triangles),
+        Some(edges),
+        skeleton,
+        attachment,
+        progress,
+        |_| (),
+    )
+    .map(|(rig, ())| rig)
+}
+
+/// [`rig_beside`] with the attachment of `--weights` (spec §4 or §16).
+pub fn rig_beside_with<R: Send>(
+    mesh: &ObjMesh,
+    skeleton: &Skeleton,
+    attachment: Attachment,
+    progress: &mut dyn FnMut(&str),
+    beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
+) -> Result<(Rig, R), Error> {
+    rig_from_parts(mesh, None, None, skeleton, attachment, progress, beside)
 }
 
 /// [`rig`], with `beside` run on S, C, h and L as soon as they are known, on a core that the
@@ -131,7 +188,15 @@ pub fn rig_beside<R: Send>(
     progress: &mut dyn FnMut(&str),
     beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
 ) -> Result<(Rig, R), Error> {
-    rig_from_parts(mesh, None, None, skeleton, progress, beside)
+    rig_from_parts(
+        mesh,
+        None,
+        None,
+        skeleton,
+        Attachment::Visible,
+        progress,
+        beside,
+    )
 }
 
 /// [`rig`] with the mesh's `triangles()` and `edges()` already made (the scene keeps them for
@@ -143,15 +208,14 @@ pub fn rig_with_topology(
     skeleton: &Skeleton,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Rig, Error> {
-    rig_from_parts(
+    rig_with(
         mesh,
-        Some(triangles),
-        Some(edges),
+        triangles,
+        edges,
         skeleton,
+        Attachment::Visible,
         progress,
-        |_| (),
     )
-    .map(|(rig, ())| rig)
 }
 
 /// The mesh graph's part of the rig: L, each vertex's piece and the system's pattern with its
@@ -188,8 +252,18 @@ fn attach_and_order(
     triangles: Option<&[[u32; 3]]>,
     edges: Option<&[[u32; 2]]>,
     skeleton: &Skeleton,
+    attachment: Attachment,
 ) -> (Attachments, MeshGraph, Duration) {
     let started = Instant::now();
+    if attachment == Attachment::Robust {
+        // The pieces first: the visibility of §16 is tested within each.
+        let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
+        let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
+        let graph = MeshGraph::new(mesh.vertex_count(), &edges);
+        let cap = FAR_VISIBLE * height(&mesh.positions);
+        let attachments = attach_robust(mesh, &triangles, skeleton, &graph.component, cap);
+        return (attachments, graph, started.elapsed());
+    }
     let (attachments, graph) = rayon::join(
         || {
             let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
@@ -210,6 +284,7 @@ fn rig_from_parts<R: Send>(
     triangles: Option<&[[u32; 3]]>,
     edges: Option<&[[u32; 2]]>,
     skeleton: &Skeleton,
+    attachment: Attachment,
     progress: &mut dyn FnMut(&str),
     beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
 ) -> Result<(Rig, R), Error> {
@@ -226,7 +301,9 @@ fn rig_from_parts<R: Send>(
             "rigging {vertex_count} vertices to {bone_count} bones: visibility and ordering…"
         ));
     }
-    let (attachments, graph, visibility) = attach_and_order(mesh, triangles, edges, skeleton);
+    let (attachments, graph, visibility) =
+        attach_and_order(mesh, triangles, edges, skeleton, attachment);
+    let far_visible = far_visible(&attachments, height(&mesh.positions));
     let heat = attachments.heat();
     let started = Instant::now();
     if large {
@@ -276,6 +353,7 @@ fn rig_from_parts<R: Send>(
         fallback_components: blind_pieces,
         fallback_vertices: blind_vertices,
         fallback: blind,
+        far_visible,
         timings: RigTimings {
             visibility,
             graph: graph.time,

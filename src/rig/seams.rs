@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::{rig_from_parts, BeforeWeights, BoneSets, Laplacian, Rig};
+use super::{rig_from_parts, Attachment, BeforeWeights, BoneSets, Laplacian, Rig};
 use crate::error::Error;
 use crate::model::mesh::{Corner, ObjMesh};
 use crate::model::skeleton::Skeleton;
@@ -99,9 +99,10 @@ impl Seams {
         &self,
         mesh: &ObjMesh,
         skeleton: &Skeleton,
+        attachment: Attachment,
         progress: &mut dyn FnMut(&str),
     ) -> Result<Rig, Error> {
-        self.rig_beside(mesh, skeleton, progress, |_| ())
+        self.rig_beside(mesh, skeleton, attachment, progress, |_| ())
             .map(|(rig, ())| rig)
     }
 
@@ -111,23 +112,32 @@ impl Seams {
         &self,
         mesh: &ObjMesh,
         skeleton: &Skeleton,
+        attachment: Attachment,
         progress: &mut dyn FnMut(&str),
         beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
     ) -> Result<(Rig, R), Error> {
         let joined = self.joined_mesh(mesh);
-        let (rig, result) = rig_from_parts(&joined, None, None, skeleton, progress, |before| {
-            let closest = self.bone_sets(before.closest);
-            let visible = self.bone_sets(before.visible);
-            let heat = self.per_vertex(before.heat);
-            let laplacian = self.laplacian(before.laplacian);
-            beside(BeforeWeights {
-                vertex_count: self.point_of.len(),
-                closest: &closest,
-                visible: &visible,
-                heat: &heat,
-                laplacian: &laplacian,
-            })
-        })?;
+        let (rig, result) = rig_from_parts(
+            &joined,
+            None,
+            None,
+            skeleton,
+            attachment,
+            progress,
+            |before| {
+                let closest = self.bone_sets(before.closest);
+                let visible = self.bone_sets(before.visible);
+                let heat = self.per_vertex(before.heat);
+                let laplacian = self.laplacian(before.laplacian);
+                beside(BeforeWeights {
+                    vertex_count: self.point_of.len(),
+                    closest: &closest,
+                    visible: &visible,
+                    heat: &heat,
+                    laplacian: &laplacian,
+                })
+            },
+        )?;
         Ok((self.expanded(rig), result))
     }
 
@@ -186,6 +196,7 @@ impl Seams {
             }
         }
         let fallback = self.per_vertex(&rig.fallback);
+        let far_visible = self.per_vertex(&rig.far_visible);
         Rig {
             vertex_count,
             bone_count: rig.bone_count,
@@ -197,6 +208,7 @@ impl Seams {
             fallback_components: rig.fallback_components,
             fallback_vertices: fallback.iter().filter(|&&f| f).count(),
             fallback,
+            far_visible,
             timings: rig.timings,
         }
     }

@@ -34,3 +34,4 @@ mod readers;
 mod rig;
 mod skinning;
 mod weights;
+mod weights_robust;

@@ -1,0 +1,220 @@
+//! `--weights robust` (spec §16) on the project's own figures: on the default figure (one
+//! closed skin whose every vertex sees a bone near it) it is §4 to the bit; a piece that §4
+//! leaves blind, or that is hidden by the body around it, is bound to the bones near it; every
+//! row sums to 1. (`visible`'s warning of far-visible vertices is checked on person-small, in
+//! the course suite: no mesh of the project's own has such vertices yet.)
+
+mod character_check;
+mod common;
+
+use character_check::{write_split_figure, Layout};
+use common::TempDir;
+use glam::DVec3;
+use personviewer::figure::variants::{figure, Variant, BLIND_CUBE_VERTICES};
+use personviewer::io::gltf::read_gltf;
+use personviewer::model::mesh::{Corner, ObjMesh};
+use personviewer::model::skeleton::Skeleton;
+use personviewer::rig::{rig_with, Attachment, Rig};
+
+fn rig_both(mesh: &ObjMesh, skeleton: &Skeleton) -> (Rig, Rig) {
+    let (triangles, edges) = (mesh.triangles(), mesh.edges());
+    let rig = |attachment| {
+        rig_with(mesh, &triangles, &edges, skeleton, attachment, &mut |_| {}).expect("rigs")
+    };
+    (rig(Attachment::Visible), rig(Attachment::Robust))
+}
+
+fn assert_rows_sum_to_one(rig: &Rig, what: &str) {
+    for v in 0..rig.vertex_count {
+        let sum: f64 = rig.weight_row(v).iter().sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-9,
+            "{what}: vertex {} has weights summing to {sum}, expected 1",
+            v + 1
+        );
+    }
+}
+
+#[test]
+fn on_the_default_figure_robust_is_section_4_to_the_bit() {
+    let (mesh, bvh) = figure(Variant::default());
+    let skeleton = Skeleton::new(&bvh);
+    let (visible, robust) = rig_both(&mesh, &skeleton);
+    assert!(
+        visible.far_visible.iter().all(|&f| !f),
+        "every vertex of the figure sees a bone near it"
+    );
+    assert_eq!(visible.visible, robust.visible, "the same C");
+    assert_eq!(visible.heat, robust.heat, "the same h");
+    assert!(
+        visible
+            .weights
+            .iter()
+            .zip(&robust.weights)
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "§16: on a single closed skin whose vertices see a bone near them, robust is §4"
+    );
+}
+
+#[test]
+fn a_piece_that_sees_no_bone_is_weighted_by_the_bones_near_it() {
+    let variant = Variant {
+        blind_piece: true,
+        ..Variant::default()
+    };
+    let (mesh, bvh) = figure(variant);
+    let skeleton = Skeleton::new(&bvh);
+    let (visible, robust) = rig_both(&mesh, &skeleton);
+    assert_eq!(visible.fallback_components, 1, "§4: the cube sees no bone");
+    assert_eq!(
+        robust.fallback_components, 0,
+        "§16: no piece is left to the fallback"
+    );
+    assert_rows_sum_to_one(&robust, "robust");
+    let cube = mesh.vertex_count() - BLIND_CUBE_VERTICES..mesh.vertex_count();
+    for v in cube {
+        assert!(
+            !robust.visible.row(v).is_empty(),
+            "§16: cube vertex {} is bound to bones",
+            v + 1
+        );
+    }
+}
+
+/// A closed box of `half` half-sides centred at `centre`, appended to `mesh` as a piece of
+/// its own (counter-clockwise seen from outside); returns its vertices.
+fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: f64) -> std::ops::Range<usize> {
+    let first = mesh.positions.len() as u32;
+    for k in 0..8 {
+        let corner = DVec3::new(
+            if k & 1 == 0 { -1.0 } else { 1.0 },
+            if k & 2 == 0 { -1.0 } else { 1.0 },
+            if k & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        mesh.positions.push(centre + half * corner);
+    }
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        for t in [[a, b, c], [a, c, d]] {
+            for v in t {
+                mesh.corners.push(Corner {
+                    v: first + v,
+                    vt: None,
+                    vn: None,
+                });
+            }
+            mesh.face_start.push(mesh.corners.len() as u32);
+        }
+    }
+    first as usize..mesh.positions.len()
+}
+
+#[test]
+fn a_pad_round_the_knee_follows_the_knee_whatever_the_leg_hides() {
+    let (mut mesh, bvh) = figure(Variant::default());
+    let skeleton = Skeleton::new(&bvh);
+    let rest = skeleton.rest_positions();
+    let knee = bvh
+        .nodes
+        .iter()
+        .position(|n| n.name == "LeftLeg")
+        .expect("the figure's left knee");
+    // A box round the knee, wider than the leg: its corners stand outside the leg, which
+    // hides the knee's bones from them.
+    let pad = add_box(&mut mesh, rest[knee], 0.9);
+    let (visible, robust) = rig_both(&mesh, &skeleton);
+    assert_rows_sum_to_one(&robust, "robust");
+    let near_knee: Vec<usize> = skeleton
+        .bones
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.parent == knee || b.child == knee)
+        .map(|(j, _)| j)
+        .collect();
+    let on_knee = |rig: &Rig, v: usize| near_knee.iter().map(|&j| rig.weight(v, j)).sum::<f64>();
+    for v in pad.clone() {
+        assert!(
+            on_knee(&robust, v) > 0.5,
+            "§16: pad vertex {} should follow the knee's bones, has {:.3} on them (visible: {:.3})",
+            v + 1,
+            on_knee(&robust, v),
+            on_knee(&visible, v)
+        );
+    }
+    println!(
+        "pad vertices' weight on the knee's bones: visible {:?}, robust {:?}",
+        pad.clone()
+            .map(|v| format!("{:.2}", on_knee(&visible, v)))
+            .collect::<Vec<_>>(),
+        pad.map(|v| format!("{:.2}", on_knee(&robust, v)))
+            .collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn robust_gives_an_obj_seam_one_row_and_visible_keeps_the_obj_as_written() {
+    // The default figure cut into three primitives (a seam where each cut runs), as an OBJ:
+    // one `v` line a vertex of the cut, so each point of the seam is two `v` lines.
+    let dir = TempDir::new("weights-robust-seam");
+    let (glb, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let (mesh, _) = read_gltf(&glb).expect("the split figure reads");
+    let obj = dir.0.join("split.obj");
+    std::fs::write(&obj, personviewer::io::obj::write_obj_text(&mesh)).expect("write the OBJ");
+    let mut same_point: std::collections::HashMap<[u64; 3], usize> = Default::default();
+    let mut pairs = Vec::new();
+    for (v, p) in mesh.positions.iter().enumerate() {
+        let key = p.to_array().map(f64::to_bits);
+        match same_point.get(&key) {
+            Some(&a) => pairs.push((a, v)),
+            None => {
+                same_point.insert(key, v);
+            }
+        }
+    }
+    assert!(pairs.len() > 50, "the cuts make a seam");
+    let weights_of = |weights: &str| {
+        let out = dir.0.join(weights);
+        std::fs::create_dir_all(&out).unwrap();
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_personviewer"))
+            .arg(&obj)
+            .arg(character_check::FIGURE_BVH)
+            .args(["--write", "--quiet", "--weights", weights, "--out-dir"])
+            .arg(&out)
+            .output()
+            .expect("runs");
+        assert!(
+            output.status.success(),
+            "{weights}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let w = std::fs::read_to_string(out.join("W.out")).expect("W.out");
+        w.lines()
+            .map(|l| l.split_once(' ').map_or("", |(_, rest)| rest).to_string())
+            .collect::<Vec<String>>()
+    };
+    let robust = weights_of("robust");
+    for &(a, b) in &pairs {
+        assert_eq!(
+            robust[a],
+            robust[b],
+            "§16: vertices {} and {} of the OBJ are at one position and get one row",
+            a + 1,
+            b + 1
+        );
+    }
+    let visible = weights_of("visible");
+    let split = pairs
+        .iter()
+        .filter(|&&(a, b)| visible[a] != visible[b])
+        .count();
+    assert!(
+        split > 0,
+        "§4 rigs an OBJ as written: the two sides of its seam are rigged apart"
+    );
+}
