@@ -116,7 +116,7 @@ fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: f64) -> std::ops::Range<usiz
 }
 
 #[test]
-fn a_pad_round_the_knee_follows_the_knee_whatever_the_leg_hides() {
+fn under_robust_a_pad_round_the_knee_follows_the_knee() {
     let (mut mesh, bvh) = figure(Variant::default());
     let skeleton = Skeleton::new(&bvh);
     let rest = skeleton.rest_positions();
@@ -126,7 +126,8 @@ fn a_pad_round_the_knee_follows_the_knee_whatever_the_leg_hides() {
         .position(|n| n.name == "LeftLeg")
         .expect("the figure's left knee");
     // A box round the knee, wider than the leg: its corners stand outside the leg, which
-    // hides the knee's bones from them.
+    // hides the knee's bones from them. (§4 gives the same here through its fallback: the box
+    // sees no bone at all; what this checks is that robust, seeing them past the leg, does.)
     let pad = add_box(&mut mesh, rest[knee], 0.9);
     let (visible, robust) = rig_both(&mesh, &skeleton);
     assert_rows_sum_to_one(&robust, "robust");

@@ -135,7 +135,7 @@ pub fn load_scene_checked(
     let bvh = if fit {
         fitted_motion(
             &mesh,
-            own_skeleton(&character),
+            own_skeleton(character.as_ref()),
             &bvh,
             mesh_path,
             motion_path,
@@ -207,7 +207,7 @@ pub fn write_scene_files(
         None => {
             let fitted = fitted_motion(
                 &mesh,
-                own_skeleton(&character),
+                own_skeleton(character.as_ref()),
                 &bvh,
                 mesh_path,
                 motion_path,
@@ -240,8 +240,8 @@ pub fn write_scene_files(
 }
 
 /// A character's own skeleton, which `--fit` places the BVH's joints on (spec §13).
-fn own_skeleton(character: &Option<Character>) -> Option<&crate::model::character::OwnSkeleton> {
-    character.as_ref().and_then(|c| c.skeleton.as_ref())
+fn own_skeleton(character: Option<&Character>) -> Option<&crate::model::character::OwnSkeleton> {
+    character.and_then(|c| c.skeleton.as_ref())
 }
 
 /// The points at which a glTF's or FBX's vertices are joined for the rig (spec §15), and any

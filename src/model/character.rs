@@ -14,15 +14,6 @@ pub enum CharacterFormat {
     Fbx,
 }
 
-impl CharacterFormat {
-    pub fn name(self) -> &'static str {
-        match self {
-            CharacterFormat::Gltf => "glTF",
-            CharacterFormat::Fbx => "FBX",
-        }
-    }
-}
-
 /// Everything of a character file that is not positions, normals, UVs and faces.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Character {
@@ -40,13 +31,6 @@ pub struct Character {
     pub skeleton: Option<OwnSkeleton>,
     /// What the reader left out, one line each, said on stderr (`--quiet` aside).
     pub dropped: Vec<String>,
-}
-
-impl Character {
-    /// The primitive that vertex `v` (0-based) belongs to.
-    pub fn primitive_of_vertex(&self, v: u32) -> Option<usize> {
-        self.primitives.iter().position(|p| p.vertices.contains(&v))
-    }
 }
 
 /// One primitive: a run of the mesh's vertices and of its faces (every face's corners lie in

@@ -188,15 +188,7 @@ pub fn rig_beside<R: Send>(
     progress: &mut dyn FnMut(&str),
     beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
 ) -> Result<(Rig, R), Error> {
-    rig_from_parts(
-        mesh,
-        None,
-        None,
-        skeleton,
-        Attachment::Visible,
-        progress,
-        beside,
-    )
+    rig_beside_with(mesh, skeleton, Attachment::Visible, progress, beside)
 }
 
 /// [`rig`] with the mesh's `triangles()` and `edges()` already made (the scene keeps them for
@@ -253,6 +245,7 @@ fn attach_and_order(
     edges: Option<&[[u32; 2]]>,
     skeleton: &Skeleton,
     attachment: Attachment,
+    height: f64,
 ) -> (Attachments, MeshGraph, Duration) {
     let started = Instant::now();
     if attachment == Attachment::Robust {
@@ -260,7 +253,7 @@ fn attach_and_order(
         let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
         let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
         let graph = MeshGraph::new(mesh.vertex_count(), &edges);
-        let cap = FAR_VISIBLE * height(&mesh.positions);
+        let cap = FAR_VISIBLE * height;
         let attachments = attach_robust(mesh, &triangles, skeleton, &graph.component, cap);
         return (attachments, graph, started.elapsed());
     }
@@ -301,9 +294,10 @@ fn rig_from_parts<R: Send>(
             "rigging {vertex_count} vertices to {bone_count} bones: visibility and ordering…"
         ));
     }
+    let height = height(&mesh.positions);
     let (attachments, graph, visibility) =
-        attach_and_order(mesh, triangles, edges, skeleton, attachment);
-    let far_visible = far_visible(&attachments, height(&mesh.positions));
+        attach_and_order(mesh, triangles, edges, skeleton, attachment, height);
+    let far_visible = far_visible(&attachments, height);
     let heat = attachments.heat();
     let started = Instant::now();
     if large {

@@ -16,6 +16,14 @@ use crate::error::Error;
 use crate::model::mesh::{Corner, ObjMesh};
 use crate::model::skeleton::Skeleton;
 
+/// S, C, h and L with a row for every vertex.
+struct ExpandedBefore {
+    closest: BoneSets,
+    visible: BoneSets,
+    heat: Vec<f64>,
+    laplacian: Laplacian,
+}
+
 /// Which point each vertex lies at.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Seams {
@@ -117,7 +125,7 @@ impl Seams {
         beside: impl FnOnce(BeforeWeights<'_>) -> R + Send,
     ) -> Result<(Rig, R), Error> {
         let joined = self.joined_mesh(mesh);
-        let (rig, result) = rig_from_parts(
+        let (rig, (before, result)) = rig_from_parts(
             &joined,
             None,
             None,
@@ -125,20 +133,25 @@ impl Seams {
             attachment,
             progress,
             |before| {
-                let closest = self.bone_sets(before.closest);
-                let visible = self.bone_sets(before.visible);
-                let heat = self.per_vertex(before.heat);
-                let laplacian = self.laplacian(before.laplacian);
-                beside(BeforeWeights {
+                // S, C, h and L of the vertices, made once: for `beside` here, and for the
+                // rig after the solve (which does not change them).
+                let before = ExpandedBefore {
+                    closest: self.bone_sets(before.closest),
+                    visible: self.bone_sets(before.visible),
+                    heat: self.per_vertex(before.heat),
+                    laplacian: self.laplacian(before.laplacian),
+                };
+                let result = beside(BeforeWeights {
                     vertex_count: self.point_of.len(),
-                    closest: &closest,
-                    visible: &visible,
-                    heat: &heat,
-                    laplacian: &laplacian,
-                })
+                    closest: &before.closest,
+                    visible: &before.visible,
+                    heat: &before.heat,
+                    laplacian: &before.laplacian,
+                });
+                (before, result)
             },
         )?;
-        Ok((self.expanded(rig), result))
+        Ok((self.expanded(rig, before), result))
     }
 
     fn per_vertex<T: Copy>(&self, per_point: &[T]) -> Vec<T> {
@@ -182,8 +195,8 @@ impl Seams {
         Laplacian::from_edges(self.point_of.len(), &edges)
     }
 
-    /// The joined surface's rig with a row for every vertex.
-    fn expanded(&self, rig: Rig) -> Rig {
+    /// The joined surface's rig with a row for every vertex (S, C, h and L already expanded).
+    fn expanded(&self, rig: Rig, before: ExpandedBefore) -> Rig {
         let points = rig.vertex_count;
         let vertex_count = self.point_of.len();
         let mut weights = vec![0.0; vertex_count * rig.bone_count];
@@ -200,10 +213,10 @@ impl Seams {
         Rig {
             vertex_count,
             bone_count: rig.bone_count,
-            closest: self.bone_sets(&rig.closest),
-            visible: self.bone_sets(&rig.visible),
-            heat: self.per_vertex(&rig.heat),
-            laplacian: self.laplacian(&rig.laplacian),
+            closest: before.closest,
+            visible: before.visible,
+            heat: before.heat,
+            laplacian: before.laplacian,
             weights,
             fallback_components: rig.fallback_components,
             fallback_vertices: fallback.iter().filter(|&&f| f).count(),
