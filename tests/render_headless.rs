@@ -168,7 +168,7 @@ fn the_sample_count_is_the_most_the_device_offers_up_to_the_request() {
             triangles: &[[0, 1, 2]],
             edges: &[[0, 1]],
         };
-        let renderer = HeadlessRenderer::new(true, (32, 32), requested, &triangle)
+        let renderer = HeadlessRenderer::new(true, (32, 32), requested, &triangle, None)
             .unwrap_or_else(|e| panic!("a renderer asking {requested} samples: {e}"));
         device = renderer.device_name().to_string();
         chosen.push((requested, renderer.samples()));
@@ -210,7 +210,7 @@ fn a_renderer_that_cannot_be_made_leaves_no_vulkan_object_behind() {
         triangles: &[[0, 1, 2]],
         edges: &[[0, 1]],
     };
-    let made = HeadlessRenderer::new(true, (32, 32), 4, &too_large);
+    let made = HeadlessRenderer::new(true, (32, 32), 4, &too_large, None);
     let error = made
         .err()
         .expect("a vertex buffer of 1.5 TiB cannot be allocated");

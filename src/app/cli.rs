@@ -106,6 +106,9 @@ pub struct Config {
     pub camera: CameraChoice,
     /// `--weights`: the attachment (§4 or §16), with every action.
     pub weights: WeightsChoice,
+    /// `--look`: a character's materials and textures in the solid figure (issue 24), in
+    /// `--render`'s pictures and at the viewer's start (key `M`).
+    pub look: LookChoice,
 }
 
 impl Config {
@@ -129,6 +132,15 @@ pub enum WeightsChoice {
     Visible,
     /// §16: the bones near each vertex whatever other pieces hide them.
     Robust,
+}
+
+/// `--look textured|plain`: a character drawn with its materials and textures, or as the
+/// course's figure. A mesh without materials (an OBJ) is drawn plain either way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum LookChoice {
+    #[default]
+    Textured,
+    Plain,
 }
 
 /// `--camera motion|pose` (§14).
@@ -251,6 +263,17 @@ struct Args {
     /// name of the node it ends at (LeftHand: the left forearm) [default: 1]
     #[arg(long, value_name = "N|NAME", help_heading = PICTURES, value_parser = parse_bone)]
     bone: Option<BoneChoice>,
+    /// A character's materials and textures in the solid figure, or the plain figure; in the
+    /// window, the look at the start (key M). A mesh without materials is always plain
+    #[arg(
+        long,
+        value_enum,
+        value_name = "textured|plain",
+        hide_possible_values = true,
+        default_value_t = LookChoice::Textured,
+        help_heading = PICTURES
+    )]
+    look: LookChoice,
     /// Playback speed in motion frames per second
     #[arg(
         long,
@@ -387,7 +410,7 @@ impl Kind {
 /// §9: which option applies to which action, for every option but the actions themselves.
 /// An option given for an action it does not apply to is an error, not silently ignored.
 /// `--bone` comes before `--show` so that a refused `--show weights --bone N` names `--bone`.
-const APPLIES: [(&str, &[Kind]); 16] = [
+const APPLIES: [(&str, &[Kind]); 17] = [
     ("out_dir", &[View, Write]),
     ("frame", &[Render, PoseOut]),
     ("frames", &[Render]),
@@ -397,6 +420,7 @@ const APPLIES: [(&str, &[Kind]); 16] = [
     ("samples", &[View, Render]),
     ("bone", &[View, Render]),
     ("show", &[View, Render]),
+    ("look", &[View, Render]),
     ("fps", &[View]),
     ("camera", &[Render]),
     ("influences", &[View, Render, PoseOut, Gltf]),
@@ -524,6 +548,7 @@ impl Args {
             quiet: self.quiet,
             fit: self.fit,
             weights: self.weights,
+            look: self.look,
             influences: self.influences,
             camera: self.camera,
         }

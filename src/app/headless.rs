@@ -1,7 +1,8 @@
 //! `--render FILE.png` (spec §9): the figure drawn offscreen, for the rest pose, one frame or
 //! a range of frames, each written as a PNG atomically, with the initial camera of §6 or one
 //! framed on the poses drawn (`--camera pose`, §14); with `--show` coloured by a bone's
-//! weights (and a colour bar) or by visibility (§11).
+//! weights (and a colour bar) or by visibility (§11); a character's solid figure with its
+//! materials and textures unless `--look plain` (issue 24).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -10,11 +11,12 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::app::camera::{figure_up, Camera};
-use crate::app::cli::{CameraChoice, Config, FrameSelection, RENDER_SAMPLES};
+use crate::app::cli::{CameraChoice, Config, FrameSelection, LookChoice, RENDER_SAMPLES};
 use crate::app::colour_bar::ColourBar;
 use crate::app::colouring::{resolve_bone, vertex_colours, viridis, View};
+use crate::app::looks::look_of;
 use crate::app::pose::Poser;
-use crate::app::scene::Scene;
+use crate::app::scene::{Reporter, Scene};
 use crate::error::{Error, Result};
 use crate::export::outputs::write_atomically;
 use crate::model::motion::Bvh;
@@ -166,10 +168,19 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
     let view = first_view(config, scene)?;
     let poser = Poser::new(scene);
     let camera = pictures_camera(config, scene, &poser, &frames);
+    // The textured look only where it is drawn: the solid figure, not coloured by a view.
+    let drawn_textured = config.look == LookChoice::Textured
+        && config.mode == DrawMode::Solid
+        && view == View::Figure;
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    let look = drawn_textured.then(|| look_of(scene, &reporter)).flatten();
     let params = DrawParams {
         mode: config.mode,
         push: push_constants(&camera, config.size, config.mode),
         highlight: view.highlight(),
+        textured: look.is_some(),
     };
     let colour_bar = match view {
         View::Weights { .. } => ColourBar::layout(config.size),
@@ -177,8 +188,13 @@ pub fn render_pictures(config: &Config, scene: &Scene, pattern: &Path) -> Result
     };
     {
         let samples = config.samples.unwrap_or(RENDER_SAMPLES);
-        let mut renderer =
-            HeadlessRenderer::new(config.validate, config.size, samples, &geometry(scene))?;
+        let mut renderer = HeadlessRenderer::new(
+            config.validate,
+            config.size,
+            samples,
+            &geometry(scene),
+            look.as_ref(),
+        )?;
         if view != View::Figure {
             renderer.set_colours(&vertex_colours(&scene.rig, poser.skinning(), view))?;
         }

@@ -13,6 +13,7 @@ pub mod colouring;
 pub mod follow;
 pub mod headless;
 pub mod influences;
+pub mod looks;
 pub mod pose;
 pub mod pose_out;
 pub mod scene;

@@ -1,8 +1,8 @@
 //! The viewer window (spec §6, §11): winit 0.30's `ApplicationHandler` over the
 //! [`WindowRenderer`], with the keys of §6, a wall-clock playback clock, mouse orbit and zoom,
 //! the weight and visibility views (`v`, `[`, `]`, `V`), the camera that follows the figure
-//! (`f`), and a title that shows frame, playback speed, skin mode, draw mode, view and frame
-//! time.
+//! (`f`), a character's materials and textures on and off (`M`, issue 24), and a title that
+//! shows frame, playback speed, skin mode, draw mode and look, view and frame time.
 
 use std::cell::OnceCell;
 use std::process::ExitCode;
@@ -18,18 +18,20 @@ use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::app::camera::Camera;
-use crate::app::cli::{Config, GLTF_INFLUENCES, RENDER_SAMPLES, VIEWER_SAMPLES};
+use crate::app::cli::{Config, LookChoice, GLTF_INFLUENCES, RENDER_SAMPLES, VIEWER_SAMPLES};
 use crate::app::colouring::{bone_label, vertex_colours, Show, View, VisibilityCounts};
 use crate::app::follow::FollowPath;
 use crate::app::headless::{
     first_bone, geometry, initial_camera, push_constants, VALIDATION_FAILED,
 };
 use crate::app::influences::write_reduced;
+use crate::app::looks::look_of;
 use crate::app::pose::Poser;
-use crate::app::scene::Scene;
+use crate::app::scene::{Reporter, Scene};
 use crate::error::{Error, Result};
 use crate::export::outputs::write_outputs;
 use crate::render::core::validation_error_reported;
+use crate::render::looks::LookDesc;
 use crate::render::pass::DrawParams;
 use crate::render::renderer::FrameTimings;
 use crate::render::window::{DrawOutcome, WindowRenderer};
@@ -99,6 +101,11 @@ struct Viewer<'a> {
     shown: Show,
     bone: usize,
     visibility: VisibilityCounts,
+    /// A character's textured look, until the renderer has taken it to the GPU; `has_look`
+    /// says whether there is one, `textured` whether it is shown (`M`, `--look`).
+    look: Option<LookDesc>,
+    has_look: bool,
+    textured: bool,
     // The renderer is declared (and dropped) before the window it draws into.
     renderer: Option<WindowRenderer>,
     window: Option<Window>,
@@ -174,6 +181,10 @@ fn run(
     let poser = Poser::new(scene);
     let camera = initial_camera(scene, &poser, config.size);
     let bone = first_bone(config, scene)?;
+    let reporter = Reporter {
+        quiet: config.quiet,
+    };
+    let look = look_of(scene, &reporter);
     // The initial camera's up is the figure's (§6); the root is followed into the middle of
     // the picture.
     let follow_path = FollowPath::new(&scene.bvh, camera.up, camera.view_centre());
@@ -199,6 +210,9 @@ fn run(
         shown: config.show,
         bone,
         visibility: VisibilityCounts::of(&scene.rig),
+        has_look: look.is_some(),
+        look,
+        textured: config.look == LookChoice::Textured,
         renderer: None,
         window: None,
         size: PhysicalSize::new(config.size.0, config.size.1),
@@ -250,8 +264,11 @@ impl Viewer<'_> {
                 display,
                 raw_window,
                 &geometry(self.scene),
+                self.look.as_ref(),
             )
         }?;
+        // The texels are on the GPU now.
+        self.look = None;
         self.size = window.inner_size();
         self.renderer = Some(renderer);
         self.window = Some(window);
@@ -339,13 +356,19 @@ impl Viewer<'_> {
             View::Visibility => format!(" — {}", self.visibility.describe()),
         };
         let follow = if self.following { " — follow" } else { "" };
+        // The look, for a character that has one (it shows in the solid figure).
+        let look = match (self.has_look, self.textured) {
+            (false, _) => "",
+            (true, true) => " textured",
+            (true, false) => " plain",
+        };
         // §12: reduced weights are said, so that the picture is not taken for the full rig's.
         let influences = scene
             .played_influences
             .as_ref()
             .map_or(String::new(), |r| format!(" — {} influences", r.per_vertex));
         window.set_title(&format!(
-            "personviewer — {frame} — {state} — {}{influences} — {}{antialiasing}{view}{follow} — {time}",
+            "personviewer — {frame} — {state} — {}{influences} — {}{look}{antialiasing}{view}{follow} — {time}",
             self.skin.name(),
             self.mode.name()
         ));
@@ -357,6 +380,7 @@ impl Viewer<'_> {
         let (size, frame) = (self.size, self.shown_frame());
         let camera = self.drawn_camera(frame);
         let highlight = self.view().highlight();
+        let textured = self.textured && self.shown == Show::Figure;
         let (Some(window), Some(renderer)) = (&self.window, self.renderer.as_mut()) else {
             return;
         };
@@ -371,6 +395,7 @@ impl Viewer<'_> {
                 mode,
                 push: push_constants(&camera, (w, h), mode),
                 highlight,
+                textured,
             },
         );
         match drawn {
@@ -445,6 +470,7 @@ impl Viewer<'_> {
             "l" => self.mode = DrawMode::Wire,
             "w" => self.write_files(),
             "m" => self.toggle_multisampling(),
+            "M" => self.textured = !self.textured,
             "g" => self.write_gltf(),
             _ => return self.camera_key(text),
         }

@@ -9,6 +9,7 @@ pub mod bvh;
 pub mod character;
 pub mod fbx;
 pub mod gltf;
+pub mod image;
 pub mod numfmt;
 pub mod obj;
 pub mod text;

@@ -104,6 +104,11 @@ impl FigureBuffers {
         Ok(figure)
     }
 
+    /// How many vertices a slice has: the mesh's, then two per bone.
+    pub fn slice_len(&self) -> usize {
+        self.slice_len
+    }
+
     /// The vertices of slice `k`: mesh vertices `[..V]`, bone endpoints `[V..]`. The caller
     /// must have waited for the frame in flight that reads it (the GPU may read it until then).
     pub fn slice_mut(&mut self, k: usize) -> &mut [Vertex] {

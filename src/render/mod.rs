@@ -23,6 +23,7 @@ pub mod core;
 pub mod device;
 pub mod figure;
 pub mod frames;
+pub mod looks;
 pub mod offscreen;
 pub mod owned;
 pub mod pass;
@@ -31,6 +32,7 @@ pub mod renderer;
 pub mod resources;
 pub mod shader_interface;
 pub mod swapchain;
+pub mod textures;
 pub mod window;
 
 /// How the figure is drawn (§6).

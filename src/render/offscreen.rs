@@ -13,6 +13,7 @@ use super::attachments::{supported_samples, DrawAttachments};
 use super::core::Core;
 use super::device::Device;
 use super::figure::Geometry;
+use super::looks::LookDesc;
 use super::owned::Owned;
 use super::pass::{DrawParams, FigurePass};
 use super::renderer::{Renderer, Target};
@@ -152,14 +153,15 @@ impl Target for OffscreenTarget {
 }
 
 impl Renderer<OffscreenTarget> {
-    /// A renderer for `geometry` in pictures of `size` pixels, with up to `samples` samples
-    /// per pixel (1: no multisampling; fewer where the device offers fewer, see
-    /// [`Self::samples`]).
+    /// A renderer for `geometry` (with its textured `look`, if any) in pictures of `size`
+    /// pixels, with up to `samples` samples per pixel (1: no multisampling; fewer where the
+    /// device offers fewer, see [`Self::samples`]).
     pub fn new(
         validate: bool,
         size: (u32, u32),
         samples: u32,
         geometry: &Geometry<'_>,
+        look: Option<&LookDesc>,
     ) -> Result<HeadlessRenderer> {
         let core = Arc::new(Core::new(validate, &[])?);
         let device = Device::new(core, None)?;
@@ -169,9 +171,9 @@ impl Renderer<OffscreenTarget> {
         };
         let samples = supported_samples(&device, samples, COLOUR_FORMAT);
         let layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-        let pass = FigurePass::new(&device, COLOUR_FORMAT, layout, samples)?;
+        let pass = FigurePass::new(&device, COLOUR_FORMAT, layout, samples, look.is_some())?;
         let target = OffscreenTarget::new(&device, &pass, extent)?;
-        Renderer::assemble(device, pass, target, geometry)
+        Renderer::assemble(device, pass, target, geometry, look)
     }
 
     /// The samples per pixel the pictures are drawn with.

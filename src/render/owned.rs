@@ -52,6 +52,9 @@ destroyed_by! {
     vk::CommandPool => destroy_command_pool,
     vk::Fence => destroy_fence,
     vk::Semaphore => destroy_semaphore,
+    vk::Sampler => destroy_sampler,
+    vk::DescriptorSetLayout => destroy_descriptor_set_layout,
+    vk::DescriptorPool => destroy_descriptor_pool,
 }
 
 impl DeviceObject for vk::SwapchainKHR {

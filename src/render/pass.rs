@@ -12,8 +12,9 @@ use ash::vk;
 
 use super::device::Device;
 use super::figure::{FigureBuffers, IndexRange};
+use super::looks::Looks;
 use super::owned::Owned;
-use super::pipelines::Pipelines;
+use super::pipelines::{Pipelines, TexturedPipelines};
 use super::shader_interface::{PushConstants, PUSH_STAGES};
 use super::DrawMode;
 use crate::error::Result;
@@ -29,12 +30,14 @@ pub struct Highlight {
 }
 
 /// What one frame draws: the figure as `mode`, seen through `push`, and `highlight`'s bone
-/// over it.
+/// over it; the solid figure with its materials and textures when `textured` and the
+/// renderer has a textured look (issue 24), else plain.
 #[derive(Clone, Copy, Debug)]
 pub struct DrawParams {
     pub mode: DrawMode,
     pub push: PushConstants,
     pub highlight: Option<Highlight>,
+    pub textured: bool,
 }
 
 /// Where a pass is drawn: a framebuffer of the pass and its size.
@@ -55,18 +58,20 @@ pub struct FigurePass {
 impl FigurePass {
     /// A pass that draws `samples` samples per pixel (one the device offers) into a target
     /// image of `colour_format`, which it leaves in `final_layout` (PRESENT_SRC for a
-    /// swapchain, TRANSFER_SRC for the copy out).
+    /// swapchain, TRANSFER_SRC for the copy out); with the textured look's pipelines when
+    /// `textured`.
     pub fn new(
         device: &Arc<Device>,
         colour_format: vk::Format,
         final_layout: vk::ImageLayout,
         samples: vk::SampleCountFlags,
+        textured: bool,
     ) -> Result<FigurePass> {
         let attachments =
             attachment_descriptions(colour_format, device.depth_format, samples, final_layout);
         let render_pass = create_render_pass(device, &attachments)?;
         Ok(FigurePass {
-            pipelines: Pipelines::new(device, render_pass.handle(), samples)?,
+            pipelines: Pipelines::new(device, render_pass.handle(), samples, textured)?,
             render_pass,
             samples,
             device: device.clone(),
@@ -81,16 +86,24 @@ impl FigurePass {
         self.samples
     }
 
+    /// Whether the pass has the textured look's pipelines.
+    pub fn textured(&self) -> bool {
+        self.pipelines.textured.is_some()
+    }
+
     /// Records the pass into `cb`: cleared to black and far depth, the figure from vertex
-    /// slice `slice` as `params` says, then the highlighted bone three pixels wide over it.
+    /// slice `slice` as `params` says (with `looks` when textured), then the highlighted bone
+    /// three pixels wide over it.
     ///
     /// # Safety
-    /// `cb` is recording, outside a render pass; `target.framebuffer` belongs to this pass.
+    /// `cb` is recording, outside a render pass; `target.framebuffer` belongs to this pass;
+    /// `looks` was made for `figure`.
     pub unsafe fn record(
         &self,
         cb: vk::CommandBuffer,
         target: PassTarget,
         figure: &FigureBuffers,
+        looks: Option<&Looks>,
         slice: usize,
         params: &DrawParams,
     ) {
@@ -100,13 +113,26 @@ impl FigurePass {
             DrawMode::Wire => &self.pipelines.line,
         };
         let (streams, offsets) = figure.vertex_streams(slice);
+        let textured = match (&self.pipelines.textured, looks) {
+            (Some(pipelines), Some(looks)) if params.textured && params.mode == DrawMode::Solid => {
+                Some((pipelines, looks))
+            }
+            _ => None,
+        };
         // SAFETY: plain Vulkan recording calls; the caller guarantees `cb` is recording.
         unsafe {
             self.cmd_begin(cb, target);
-            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.handle());
-            self.cmd_push(cb, &params.push);
-            device.cmd_bind_vertex_buffers(cb, 0, &streams, &offsets);
-            self.cmd_draw_indices(cb, figure.indices(params.mode));
+            if let Some((pipelines, looks)) = textured {
+                let streams = [streams[0], streams[1], looks.uv_buffer()];
+                let offsets = [offsets[0], offsets[1], 0];
+                device.cmd_bind_vertex_buffers(cb, 0, &streams, &offsets);
+                self.cmd_draw_textured(cb, figure, pipelines, looks, &params.push);
+            } else {
+                device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.handle());
+                self.cmd_push(cb, &params.push);
+                device.cmd_bind_vertex_buffers(cb, 0, &streams, &offsets);
+                self.cmd_draw_indices(cb, figure.indices(params.mode));
+            }
             if let Some((highlight, line)) = params
                 .highlight
                 .and_then(|h| Some((h, figure.bone_line(h.bone)?)))
@@ -156,6 +182,52 @@ impl FigurePass {
             device.cmd_begin_render_pass(cb, &begin, vk::SubpassContents::INLINE);
             device.cmd_set_viewport(cb, 0, &[viewport]);
             device.cmd_set_scissor(cb, 0, &[area]);
+        }
+    }
+
+    /// The textured look: the opaque runs (OPAQUE, MASK) in order, then the blended ones
+    /// farthest first, each with its material's set and pipeline. The streams are bound.
+    unsafe fn cmd_draw_textured(
+        &self,
+        cb: vk::CommandBuffer,
+        figure: &FigureBuffers,
+        pipelines: &TexturedPipelines,
+        looks: &Looks,
+        push: &PushConstants,
+    ) {
+        let device = &self.device.raw;
+        let layout = pipelines.layout.handle();
+        let eye = glam::Vec4::from(push.light_position).truncate();
+        let triangles = figure.indices(DrawMode::Solid).buffer;
+        let mut bound = None;
+        // SAFETY: plain Vulkan recording calls; the caller guarantees `cb` is recording.
+        unsafe {
+            device.cmd_bind_index_buffer(cb, triangles, 0, vk::IndexType::UINT32);
+            for part in looks.opaque.iter().chain(looks.blended_far_to_near(eye)) {
+                let pipeline = pipelines.for_material(part.blend, part.double_sided);
+                if bound != Some(pipeline) {
+                    device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                    if bound.is_none() {
+                        device.cmd_push_constants(
+                            cb,
+                            layout,
+                            PUSH_STAGES,
+                            0,
+                            bytemuck::bytes_of(push),
+                        );
+                    }
+                    bound = Some(pipeline);
+                }
+                device.cmd_bind_descriptor_sets(
+                    cb,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    layout,
+                    0,
+                    &[part.set],
+                    &[],
+                );
+                device.cmd_draw_indexed(cb, part.index_count, 1, part.first_index, 0, 0);
+            }
         }
     }
 

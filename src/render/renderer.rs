@@ -12,6 +12,7 @@ use ash::vk;
 use super::device::Device;
 use super::figure::{FigureBuffers, Geometry};
 use super::frames::Frame;
+use super::looks::{LookDesc, Looks};
 use super::pass::{DrawParams, FigurePass, PassTarget};
 use super::shader_interface::VertexColour;
 use crate::error::{Error, Result};
@@ -72,6 +73,8 @@ pub struct FrameTimings {
 /// instance) when the last owner lets go of it.
 pub struct Renderer<T: Target> {
     pub(super) frames: Vec<Frame>,
+    /// The textured look (issue 24), when the figure has one.
+    pub(super) looks: Option<Looks>,
     pub(super) figure: FigureBuffers,
     pub(super) target: T,
     pub(super) pass: FigurePass,
@@ -82,20 +85,26 @@ pub struct Renderer<T: Target> {
 }
 
 impl<T: Target> Renderer<T> {
-    /// The renderer for `geometry` drawn by `pass` into `target`: the figure's buffers and
-    /// `T::FRAMES_IN_FLIGHT` frames.
+    /// The renderer for `geometry` drawn by `pass` into `target`: the figure's buffers, its
+    /// textured look when `look` describes one, and `T::FRAMES_IN_FLIGHT` frames.
     pub(super) fn assemble(
         device: Arc<Device>,
         pass: FigurePass,
         target: T,
         geometry: &Geometry<'_>,
+        look: Option<&LookDesc>,
     ) -> Result<Renderer<T>> {
         let figure = FigureBuffers::new(&device, geometry, T::FRAMES_IN_FLIGHT)?;
+        let looks = match look {
+            Some(desc) => Some(Looks::new(&device, desc, figure.slice_len())?),
+            None => None,
+        };
         let frames = (0..T::FRAMES_IN_FLIGHT)
             .map(|_| Frame::new(&device))
             .collect::<Result<Vec<_>>>()?;
         Ok(Renderer {
             frames,
+            looks,
             figure,
             target,
             pass,
@@ -103,6 +112,13 @@ impl<T: Target> Renderer<T> {
             next_frame: 0,
             device,
         })
+    }
+
+    /// The mip levels of each texture of the textured look (none without one).
+    pub fn texture_levels(&self) -> &[u32] {
+        self.looks
+            .as_ref()
+            .map_or(&[], |l| &l.levels[..l.levels.len() - 1])
     }
 
     /// The Vulkan device's name (lavapipe: "llvmpipe (LLVM …)").
@@ -204,8 +220,9 @@ impl<T: Target> Renderer<T> {
         unsafe {
             raw.begin_command_buffer(cb, &begin)
                 .map_err(Error::vulkan("beginning a command buffer"))?;
+            let looks = self.looks.as_ref();
             self.pass
-                .record(cb, target, &self.figure, self.next_frame, params);
+                .record(cb, target, &self.figure, looks, self.next_frame, params);
             self.target.cmd_after_pass(cb, image);
             raw.end_command_buffer(cb)
                 .map_err(Error::vulkan("ending a command buffer"))

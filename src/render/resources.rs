@@ -178,7 +178,7 @@ pub fn create_view(
 /// Memory named `name` for an object of `requirements` in `location`, bound to it by `bind`
 /// (given the memory and the offset in it). `linear`: for a buffer, not for an image of
 /// optimal tiling.
-fn bound_memory(
+pub(super) fn bound_memory(
     device: &Arc<Device>,
     name: &str,
     requirements: vk::MemoryRequirements,

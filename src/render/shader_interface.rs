@@ -1,7 +1,8 @@
 //! What the renderer and the shaders of `shaders/` agree on, in one place: the two vertex
 //! streams (binding 0, the skinned [`Vertex`] records of the per-frame ring that the skinning
-//! writes; binding 1, the static [`VertexColour`] of spec §11), the attributes each shader
-//! program reads from them, the push constants, and the SPIR-V `build.rs` compiles from each
+//! writes; binding 1, the static [`VertexColour`] of spec §11; binding 2, the textured look's
+//! static texture coordinates), the attributes each shader program reads from them, the push
+//! constants, the textured look's material set, and the SPIR-V `build.rs` compiles from each
 //! file. Every file in `shaders/` says "must match src/render/shader_interface.rs".
 //!
 //! [`Vertex`] itself is the skinning's (it is written before anything here runs) and knows no
@@ -91,6 +92,59 @@ const COLOUR: vk::VertexInputAttributeDescription = vk::VertexInputAttributeDesc
     offset: 0,
 };
 
+/// `layout(location = 3) in vec2 uv`, from the static texture coordinates (the textured
+/// look only).
+const UV: vk::VertexInputAttributeDescription = vk::VertexInputAttributeDescription {
+    location: 3,
+    binding: 2,
+    format: vk::Format::R32G32_SFLOAT,
+    offset: 0,
+};
+
+/// The textured look's streams: [`VERTEX_BINDINGS`] and binding 2, the static texture
+/// coordinates (one `[f32; 2]` per vertex of a slice, the same for every slice).
+pub const TEXTURED_BINDINGS: [vk::VertexInputBindingDescription; 3] = [
+    VERTEX_BINDINGS[0],
+    VERTEX_BINDINGS[1],
+    vk::VertexInputBindingDescription {
+        binding: 2,
+        stride: size_of::<[f32; 2]>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    },
+];
+
+/// A material of the textured look: the `Material` block (set 0, binding 1, std140) of
+/// `shaders/textured.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct MaterialUniform {
+    /// Linear RGBA: glTF's baseColorFactor.
+    pub base_colour: [f32; 4],
+    /// x: MASK's alpha cutoff (below 0: none); y: 1 for BLEND, 0 otherwise; z, w unused.
+    pub alpha: [f32; 4],
+}
+
+/// The material set of `shaders/textured.frag`: binding 0 the base colour texture (a combined
+/// image sampler), binding 1 the [`MaterialUniform`], both read by the fragment shader.
+pub const MATERIAL_SET_BINDINGS: [vk::DescriptorSetLayoutBinding<'static>; 2] = [
+    vk::DescriptorSetLayoutBinding {
+        binding: 0,
+        descriptor_type: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        descriptor_count: 1,
+        stage_flags: vk::ShaderStageFlags::FRAGMENT,
+        p_immutable_samplers: std::ptr::null(),
+        _marker: std::marker::PhantomData,
+    },
+    vk::DescriptorSetLayoutBinding {
+        binding: 1,
+        descriptor_type: vk::DescriptorType::UNIFORM_BUFFER,
+        descriptor_count: 1,
+        stage_flags: vk::ShaderStageFlags::FRAGMENT,
+        p_immutable_samplers: std::ptr::null(),
+        _marker: std::marker::PhantomData,
+    },
+];
+
 /// A vertex and a fragment shader compiled by `build.rs`, the vertex attributes the vertex
 /// shader reads, and the primitives it is drawn as.
 pub struct ShaderProgram {
@@ -105,6 +159,15 @@ pub const MESH_PROGRAM: ShaderProgram = ShaderProgram {
     vertex: include_bytes!(concat!(env!("OUT_DIR"), "/mesh.vert.spv")),
     fragment: include_bytes!(concat!(env!("OUT_DIR"), "/mesh.frag.spv")),
     attributes: &[POSITION, NORMAL, COLOUR],
+    topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+};
+
+/// The textured look (issue 24): `shaders/textured.vert`, `shaders/textured.frag`, over
+/// [`TEXTURED_BINDINGS`].
+pub const TEXTURED_PROGRAM: ShaderProgram = ShaderProgram {
+    vertex: include_bytes!(concat!(env!("OUT_DIR"), "/textured.vert.spv")),
+    fragment: include_bytes!(concat!(env!("OUT_DIR"), "/textured.frag.spv")),
+    attributes: &[POSITION, NORMAL, UV],
     topology: vk::PrimitiveTopology::TRIANGLE_LIST,
 };
 

@@ -14,6 +14,7 @@ use super::attachments::supported_samples;
 use super::core::Core;
 use super::device::{CanPresent, Device};
 use super::figure::Geometry;
+use super::looks::LookDesc;
 use super::pass::{DrawParams, FigurePass};
 use super::renderer::{FrameTimings, Renderer, Target};
 use super::swapchain::{choose_surface_format, Swapchain, SwapchainDesc};
@@ -200,9 +201,9 @@ impl Target for WindowTarget {
 }
 
 impl Renderer<WindowTarget> {
-    /// A renderer for `geometry` in the window of `display` and `window`, with up to
-    /// `samples` samples per pixel (1: no multisampling; fewer where the device offers
-    /// fewer, see [`Self::samples`]).
+    /// A renderer for `geometry` (with its textured `look`, if any) in the window of
+    /// `display` and `window`, with up to `samples` samples per pixel (1: no multisampling;
+    /// fewer where the device offers fewer, see [`Self::samples`]).
     ///
     /// # Safety
     /// `display` and `window` are valid handles of a window that outlives the renderer.
@@ -212,6 +213,7 @@ impl Renderer<WindowTarget> {
         display: RawDisplayHandle,
         window: RawWindowHandle,
         geometry: &Geometry<'_>,
+        look: Option<&LookDesc>,
     ) -> Result<WindowRenderer> {
         let extensions = ash_window::enumerate_required_extensions(display).map_err(
             Error::vulkan("finding the window system's Vulkan extensions"),
@@ -243,8 +245,9 @@ impl Renderer<WindowTarget> {
             target.format.format,
             vk::ImageLayout::PRESENT_SRC_KHR,
             target.wanted_samples,
+            look.is_some(),
         )?;
-        Renderer::assemble(device, pass, target, geometry)
+        Renderer::assemble(device, pass, target, geometry, look)
     }
 
     /// The samples per pixel the window is drawn with (from the next frame on, after
@@ -306,7 +309,8 @@ impl Renderer<WindowTarget> {
         let _replaced = if wanted != self.pass.samples() {
             let format = self.target.format.format;
             let layout = vk::ImageLayout::PRESENT_SRC_KHR;
-            let pass = FigurePass::new(&self.device, format, layout, wanted)?;
+            let textured = self.pass.textured();
+            let pass = FigurePass::new(&self.device, format, layout, wanted, textured)?;
             Some(std::mem::replace(&mut self.pass, pass))
         } else {
             None

@@ -107,6 +107,9 @@ pub struct Layout {
     pub parent_translation: [f32; 3],
     /// Write `.gltf` + `.bin` instead of a GLB.
     pub separate_bin: bool,
+    /// The MASK material's alphaCutoff (its factor's alpha is 0.8: above 0.8 nothing of it
+    /// is drawn).
+    pub mask_cutoff: f32,
 }
 
 impl Default for Layout {
@@ -115,13 +118,14 @@ impl Default for Layout {
             normals_on_first: true,
             parent_translation: [0.5, 0.0, -0.25],
             separate_bin: false,
+            mask_cutoff: 0.4,
         }
     }
 }
 
 /// The split figure as a glTF file named `name` in `dir`: three pieces (below 45 %, to 80 %,
 /// above: legs, body, head), one mesh each under one parent node; materials OPAQUE with the
-/// checker PNG, MASK at 0.4 (double-sided), BLEND. Returns the file and the pieces.
+/// checker PNG (nearest magnification), MASK at `layout.mask_cutoff` (double-sided), BLEND. Returns the file and the pieces.
 pub fn write_split_figure(dir: &Path, name: &str, layout: Layout) -> (PathBuf, Vec<Piece>) {
     let mesh = figure_mesh();
     let pieces = split(&mesh, &[0.45, 0.8]);
@@ -225,7 +229,7 @@ pub fn write_split_figure(dir: &Path, name: &str, layout: Layout) -> (PathBuf, V
         "meshes": meshes,
         "materials": [
             {"name": "skin", "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.9, 0.8, 1.0], "baseColorTexture": {"index": 0}, "metallicFactor": 0.0, "roughnessFactor": 0.7}},
-            {"name": "cloth", "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.6, 0.3, 0.8], "metallicFactor": 0.0}, "alphaMode": "MASK", "alphaCutoff": 0.4, "doubleSided": true},
+            {"name": "cloth", "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.6, 0.3, 0.8], "metallicFactor": 0.0}, "alphaMode": "MASK", "alphaCutoff": layout.mask_cutoff, "doubleSided": true},
             {"name": "glass", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 1.0, 0.5]}, "alphaMode": "BLEND"}
         ],
         "textures": [{"sampler": 0, "source": 0}],
