@@ -14,8 +14,13 @@
 //! costs against the plain figure (800×600 solid, `--show weights --bone 1`: the same
 //! per-frame path, with the static colour buffer bound and the selected bone drawn over).
 //!
-//! `PERSONVIEWER_FRAME_TIME_ONLY=weights` runs only the configurations of that last
-//! comparison.
+//! And what the textured look costs (issue 24): the same mesh written as a character of
+//! three primitives (tests/character_check: an OPAQUE material with a 1024×1024 checker
+//! texture and its mip chain, a MASK one, a BLEND one; 800×600 solid), drawn textured against
+//! `--look plain`.
+//!
+//! `PERSONVIEWER_FRAME_TIME_ONLY=weights` (or `=textured`) runs only the configurations of
+//! that comparison.
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -33,6 +38,8 @@ const CHILD: &str = "PERSONVIEWER_FRAME_TIME_CHILD";
 /// Samples per pixel compared: none, and §11's four.
 const SAMPLES: [u32; 2] = [1, 4];
 
+#[path = "../tests/character_check/mod.rs"]
+mod character_check;
 mod data;
 
 /// The `q` quantile (0..1) by nearest rank.
@@ -57,11 +64,14 @@ const COLUMNS: [&str; 7] = [
     "period", "draw", "gpu wait", "acquire", "skinning", "record", "present",
 ];
 
-/// What the figure is coloured by: as §6 draws it, or §11's weight view.
+/// What is drawn: the mesh as §6 draws it, §11's weight view, or the mesh written as a
+/// textured character, drawn plain or textured.
 #[derive(Clone, Copy, PartialEq)]
 enum View {
     Figure,
     Weights,
+    Plain,
+    Textured,
 }
 
 impl View {
@@ -69,8 +79,39 @@ impl View {
         match self {
             View::Figure => "figure",
             View::Weights => "weights",
+            View::Plain => "character-plain",
+            View::Textured => "character-textured",
         }
     }
+
+    fn of(name: &str) -> View {
+        [View::Figure, View::Weights, View::Plain, View::Textured]
+            .into_iter()
+            .find(|v| v.name() == name)
+            .expect("a view the bench knows")
+    }
+
+    /// The view this one's cost is measured against.
+    fn baseline(self) -> Option<View> {
+        match self {
+            View::Weights => Some(View::Figure),
+            View::Textured => Some(View::Plain),
+            View::Figure | View::Plain => None,
+        }
+    }
+}
+
+/// The bench's mesh as a character of three textured primitives, written into a folder of
+/// its own.
+fn character_of(mesh: &std::path::Path) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("personviewer-frame-time-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a folder for the bench's character");
+    let obj = personviewer::io::obj::read_obj(mesh).expect("the bench's mesh reads");
+    let layout = character_check::Layout {
+        checker_side: 1024,
+        ..character_check::Layout::default()
+    };
+    character_check::write_split_mesh(&obj, &dir, "character", layout).0
 }
 
 /// In the child: run the viewer and print one line per frame, the COLUMNS in ms.
@@ -81,8 +122,13 @@ fn child(spec: &str) {
         .try_into()
         .expect("child spec is 'WxH mode samples view'");
     let input = data::main_input();
+    let view = View::of(view);
+    let mesh = match view {
+        View::Plain | View::Textured => character_of(&input.mesh),
+        View::Figure | View::Weights => input.mesh.clone(),
+    };
     let mut args = vec![
-        input.mesh.display().to_string(),
+        mesh.display().to_string(),
         input.motion.display().to_string(),
         "--size".into(),
         size.into(),
@@ -92,8 +138,10 @@ fn child(spec: &str) {
         samples.into(),
         "--quiet".into(),
     ];
-    if view == View::Weights.name() {
-        args.extend(["--show", "weights", "--bone", "1"].map(String::from));
+    match view {
+        View::Weights => args.extend(["--show", "weights", "--bone", "1"].map(String::from)),
+        View::Plain => args.extend(["--look", "plain"].map(String::from)),
+        View::Figure | View::Textured => {}
     }
     let Ok(Invocation::Run(config)) = parse_args(args) else {
         panic!("the benchmark's arguments are not a valid invocation");
@@ -116,6 +164,9 @@ fn child(spec: &str) {
         })),
     };
     run_viewer_benchmark(&config, &scene, &mut plan).expect("the viewer runs");
+    if mesh != input.mesh {
+        let _ = std::fs::remove_dir_all(mesh.parent().expect("the character's folder"));
+    }
     let (cpu_start, cpu_end) = cpu.get();
     eprintln!("cpu {}", (cpu_end - cpu_start) * 1e3 / FRAMES as f64);
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -201,8 +252,8 @@ fn main() {
         "|---|---|---|---|{}---|---|---|---|",
         "---|".repeat(COLUMNS.len())
     );
-    let weights_only = std::env::var("PERSONVIEWER_FRAME_TIME_ONLY").as_deref() == Ok("weights");
-    let mut configurations: Vec<Configuration> = if weights_only {
+    let only = std::env::var("PERSONVIEWER_FRAME_TIME_ONLY").ok();
+    let mut configurations: Vec<Configuration> = if only.is_some() {
         Vec::new()
     } else {
         ["800x600", "1280x720"]
@@ -212,9 +263,15 @@ fn main() {
             .filter(|&(size, mode, _, _)| !(size == "800x600" && mode == DrawMode::Solid))
             .collect()
     };
-    // The weight view's comparison, each next to the plain figure it is compared with.
+    // The weight view's and the textured look's comparisons, each next to what it is
+    // compared with.
+    let compared: &[View] = match only.as_deref() {
+        Some("weights") => &[View::Figure, View::Weights],
+        Some("textured") => &[View::Plain, View::Textured],
+        _ => &[View::Figure, View::Weights, View::Plain, View::Textured],
+    };
     for samples in SAMPLES {
-        for view in [View::Figure, View::Weights] {
+        for &view in compared {
             configurations.push(("800x600", DrawMode::Solid, samples, view));
         }
     }
@@ -302,26 +359,29 @@ fn ratios(a: &[f64], b: &[f64]) -> (f64, f64) {
     )
 }
 
-/// The weight view against the plain figure, at the same size, mode and samples.
+/// The weight view against the plain figure, and the textured look against the plain one,
+/// at the same size, mode and samples.
 fn print_view_costs(configurations: &[Configuration], periods: &[Vec<f64>]) {
     println!();
-    println!("the weight view's cost: period with --show weights / period without (medians)");
-    println!("| size | mode | samples | period figure (ms) | period weights (ms) | ratio of medians | median of round ratios |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("a view's cost: its period / its baseline's (medians)");
+    println!("| size | mode | samples | view | baseline | period baseline (ms) | period view (ms) | ratio of medians | median of round ratios |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (c, &(size, mode, samples, view)) in configurations.iter().enumerate() {
-        if view != View::Weights {
+        let Some(baseline) = view.baseline() else {
             continue;
-        }
+        };
         let Some(plain) = configurations
             .iter()
-            .position(|&(s, m, n, v)| s == size && m == mode && n == samples && v == View::Figure)
+            .position(|&(s, m, n, v)| s == size && m == mode && n == samples && v == baseline)
         else {
             continue;
         };
         let (of_medians, of_rounds) = ratios(&periods[c], &periods[plain]);
         println!(
-            "| {size} | {} | {samples} | {:.3} | {:.3} | {of_medians:.3} | {of_rounds:.3} |",
+            "| {size} | {} | {samples} | {} | {} | {:.3} | {:.3} | {of_medians:.3} | {of_rounds:.3} |",
             mode.name(),
+            view.name(),
+            baseline.name(),
             median(&mut periods[plain].clone()),
             median(&mut periods[c].clone()),
         );

@@ -100,7 +100,7 @@ fn a_split_figure_reads_every_primitive_in_world_space_with_uvs_materials_and_it
     assert!(cloth.double_sided);
     assert_eq!(glass.alpha_mode, AlphaMode::Blend);
     assert_eq!(character.images.len(), 1);
-    assert_eq!(character.images[0].bytes, character_check::checker_png());
+    assert_eq!(character.images[0].bytes, character_check::checker_png(4));
     assert_eq!(character.images[0].mime_type, "image/png");
     assert_eq!(character.samplers.len(), 1);
     let s = character.samplers[0];

@@ -173,7 +173,8 @@ const DEFAULT_FPS: f64 = 120.0;
 const KEYS: &str = "\
 Keys in the window: p play, P pause, s stop (rest pose, initial camera), q quit;
 b/B/D linear/spherical/dual-quaternion skinning; L solid, l wire frame (the start); w write files;
-g write MESH.glb into --out-dir; m multisampling (anti-aliasing) on/off; v weight view on/off,
+g write MESH.glb into --out-dir; m multisampling (anti-aliasing) on/off; M a character's
+textures on/off; v weight view on/off,
 [ ] previous/next bone, V visibility view on/off; f camera that follows the figure on/off;
 arrows, i/I move the camera; t/T, a/A, c/C rotate it (see README).";
 

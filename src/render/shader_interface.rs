@@ -1,4 +1,4 @@
-//! What the renderer and the shaders of `shaders/` agree on, in one place: the two vertex
+//! What the renderer and the shaders of `shaders/` agree on, in one place: the vertex
 //! streams (binding 0, the skinned [`Vertex`] records of the per-frame ring that the skinning
 //! writes; binding 1, the static [`VertexColour`] of spec §11; binding 2, the textured look's
 //! static texture coordinates), the attributes each shader program reads from them, the push

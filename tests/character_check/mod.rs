@@ -74,11 +74,11 @@ pub fn planar_uv(p: DVec3, min: DVec3, max: DVec3) -> [f32; 2] {
     ]
 }
 
-/// A 4×4 RGBA checker of red and blue, as PNG bytes.
-pub fn checker_png() -> Vec<u8> {
+/// A `side`×`side` RGBA checker of red and blue texels, as PNG bytes.
+pub fn checker_png(side: u32) -> Vec<u8> {
     let mut pixels = Vec::new();
-    for y in 0..4 {
-        for x in 0..4 {
+    for y in 0..side {
+        for x in 0..side {
             pixels.extend(if (x + y) % 2 == 0 {
                 [255u8, 0, 0, 255]
             } else {
@@ -88,7 +88,7 @@ pub fn checker_png() -> Vec<u8> {
     }
     let mut bytes = Vec::new();
     {
-        let mut encoder = png::Encoder::new(&mut bytes, 4, 4);
+        let mut encoder = png::Encoder::new(&mut bytes, side, side);
         encoder.set_color(png::ColorType::Rgba);
         encoder.set_depth(png::BitDepth::Eight);
         let mut writer = encoder.write_header().expect("png header");
@@ -110,6 +110,8 @@ pub struct Layout {
     /// The MASK material's alphaCutoff (its factor's alpha is 0.8: above 0.8 nothing of it
     /// is drawn).
     pub mask_cutoff: f32,
+    /// The checker texture's side in texels (4: each cell a quarter of the figure).
+    pub checker_side: u32,
 }
 
 impl Default for Layout {
@@ -119,6 +121,7 @@ impl Default for Layout {
             parent_translation: [0.5, 0.0, -0.25],
             separate_bin: false,
             mask_cutoff: 0.4,
+            checker_side: 4,
         }
     }
 }
@@ -127,8 +130,17 @@ impl Default for Layout {
 /// above: legs, body, head), one mesh each under one parent node; materials OPAQUE with the
 /// checker PNG (nearest magnification), MASK at `layout.mask_cutoff` (double-sided), BLEND. Returns the file and the pieces.
 pub fn write_split_figure(dir: &Path, name: &str, layout: Layout) -> (PathBuf, Vec<Piece>) {
-    let mesh = figure_mesh();
-    let pieces = split(&mesh, &[0.45, 0.8]);
+    write_split_mesh(&figure_mesh(), dir, name, layout)
+}
+
+/// [`write_split_figure`] of any mesh standing upright (+Y up, facing +Z).
+pub fn write_split_mesh(
+    mesh: &ObjMesh,
+    dir: &Path,
+    name: &str,
+    layout: Layout,
+) -> (PathBuf, Vec<Piece>) {
+    let pieces = split(mesh, &[0.45, 0.8]);
     let (min, max) = bounds(&mesh.positions);
     let normals = mesh.vertex_normals();
     let offset = DVec3::from_array(layout.parent_translation.map(f64::from));
@@ -210,7 +222,7 @@ pub fn write_split_figure(dir: &Path, name: &str, layout: Layout) -> (PathBuf, V
         accessors.push(json!({"bufferView": view, "componentType": component, "count": 3 * piece.triangles.len(), "type": "SCALAR"}));
         meshes.push(json!({"name": format!("piece{k}"), "primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "material": k}]}));
     }
-    let image_view = push(&mut bin, &checker_png(), None);
+    let image_view = push(&mut bin, &checker_png(layout.checker_side), None);
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
