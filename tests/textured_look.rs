@@ -412,3 +412,72 @@ fn an_obj_looks_the_same_with_either_look() {
     let b = render(&dir.0, obj, "b.png", &["--look", "plain"]);
     assert_eq!(a, b, "an OBJ is drawn plain either way");
 }
+
+/// The views of §11 colour the plain figure: a weights picture of a character is the same
+/// whatever `--look` says.
+#[test]
+fn the_weight_view_colours_the_plain_figure() {
+    let dir = TempDir::new("textured-look-views");
+    let (glb, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let weights = ["--show", "weights", "--bone", "3"];
+    let a = render(&dir.0, &glb, "a.png", &weights);
+    let b = render(
+        &dir.0,
+        &glb,
+        "b.png",
+        &[&weights[..], &["--look", "plain"]].concat(),
+    );
+    assert_eq!(
+        a, b,
+        "--show weights draws over the plain look, textured or not"
+    );
+}
+
+/// An image that does not decode (here the checker's compressed data zeroed) is left out of
+/// the look with one line on stderr; the picture is still drawn, its material in its colour
+/// factor alone (the legs' 1, 0.9, 0.8: no pure red or blue left).
+#[test]
+fn an_image_that_does_not_decode_is_left_out_with_a_line() {
+    let dir = TempDir::new("textured-look-broken-image");
+    let (glb, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let mut bytes = std::fs::read(&glb).unwrap();
+    let at = bytes
+        .windows(4)
+        .position(|w| w == b"IDAT")
+        .expect("the checker's data chunk");
+    for b in &mut bytes[at + 4..at + 12] {
+        *b = 0;
+    }
+    std::fs::write(&glb, &bytes).unwrap();
+    let out = dir.0.join("broken.png");
+    let output = picture::run_ok(&[
+        glb.to_str().unwrap(),
+        FIGURE_BVH,
+        "--render",
+        out.to_str().unwrap(),
+        "--size",
+        "200x300",
+        "--validate",
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let said: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("left out of the textured look"))
+        .collect();
+    assert_eq!(said.len(), 1, "one line for the broken image:\n{stderr}");
+    assert!(
+        said[0]
+            .starts_with("personviewer: left out of the textured look: image 0 \"checker\" (PNG"),
+        "the line names the image and why: {}",
+        said[0]
+    );
+    let picture = Picture::read(&out);
+    assert!(picture.lit_count() > 1000, "the figure is drawn");
+    assert!(
+        !picture
+            .rgb
+            .chunks_exact(3)
+            .any(|p| (p[0] > 60 && p[1] < 10) || (p[2] > 60 && p[0] < 10 && p[1] < 10)),
+        "no checker texel drawn"
+    );
+}
