@@ -251,6 +251,151 @@ fn mask_cuts_at_its_cutoff_and_blend_lets_half_through() {
     );
 }
 
+/// A 16×16 picture of `geometry` at `positions` with `look`, drawn by the renderer itself
+/// under the validation layer, clip space as the world (identity matrix; y down the
+/// picture), every normal towards the light at the eye (0, 0, −10), so every pixel is fully
+/// lit; and the textures' mip levels.
+fn draw_in_clip_space(
+    look: &LookDesc,
+    geometry: &Geometry<'_>,
+    positions: &[[f32; 3]],
+) -> (Vec<u32>, Vec<u8>) {
+    let mut renderer = HeadlessRenderer::new(true, (16, 16), 1, geometry, Some(look))
+        .expect("a renderer with a textured look");
+    let params = DrawParams {
+        mode: DrawMode::Solid,
+        push: PushConstants {
+            mvp: glam::Mat4::IDENTITY.to_cols_array_2d(),
+            light_position: [0.0, 0.0, -10.0, 1.0],
+            ambient: [0.12, 0.12, 0.12, 1.0],
+            diffuse: [0.88, 0.88, 0.88, 1.0],
+        },
+        highlight: None,
+        textured: true,
+    };
+    let rgba = renderer
+        .render(&params, |out| {
+            for (v, &position) in out.iter_mut().zip(positions) {
+                *v = Vertex {
+                    position,
+                    normal: [0.0, 0.0, -1.0],
+                };
+            }
+        })
+        .expect("the look is drawn");
+    (renderer.texture_levels().to_vec(), rgba)
+}
+
+/// An untextured material of `colour`.
+fn flat(colour: [f32; 4], alpha: Alpha, double_sided: bool) -> MaterialDesc {
+    MaterialDesc {
+        base_colour: colour,
+        texture: None,
+        alpha,
+        double_sided,
+    }
+}
+
+/// Back faces are culled unless the material is double-sided; the front is counter-clockwise
+/// as seen in the picture (glTF's winding, the picture upright).
+#[test]
+fn single_sided_materials_cull_their_back_faces() {
+    // Counter-clockwise on the picture (y down): top left, bottom left, top right, large
+    // enough to cover it.
+    let front = Geometry {
+        vertex_count: 3,
+        bone_count: 0,
+        triangles: &[[0, 1, 2]],
+        edges: &[[0, 1]],
+    };
+    let back = Geometry {
+        triangles: &[[0, 2, 1]],
+        ..front
+    };
+    let positions = [[-1.0, -1.0, 0.5], [-1.0, 3.0, 0.5], [3.0, -1.0, 0.5]];
+    let look = |double_sided| LookDesc {
+        uvs: vec![[0.0, 0.0]; 3],
+        materials: vec![flat([1.0, 0.0, 0.0, 1.0], Alpha::Opaque, double_sided)],
+        parts: vec![Part {
+            triangles: 0..1,
+            material: 0,
+            centre: [0.0; 3],
+        }],
+        ..LookDesc::default()
+    };
+    let red = |rgba: &[u8]| rgba.chunks_exact(4).filter(|p| p[0] > 200).count();
+    let (_, single_front) = draw_in_clip_space(&look(false), &front, &positions);
+    let (_, single_back) = draw_in_clip_space(&look(false), &back, &positions);
+    let (_, double_back) = draw_in_clip_space(&look(true), &back, &positions);
+    assert_eq!(red(&single_front), 256, "a front face fills the picture");
+    assert_eq!(
+        red(&single_back),
+        0,
+        "a back face of a single-sided material is culled"
+    );
+    assert_eq!(
+        red(&double_back),
+        256,
+        "a double-sided material draws its back faces"
+    );
+}
+
+/// BLEND runs are drawn after the opaque ones, farthest first: a near red and a far blue
+/// square at alpha 0.5 over black give red 0.5 and blue 0.25 (the far one first), whichever
+/// order the runs are listed in.
+#[test]
+fn blended_runs_are_drawn_far_to_near() {
+    let squares = Geometry {
+        vertex_count: 8,
+        bone_count: 0,
+        triangles: &[[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]],
+        edges: &[[0, 1]],
+    };
+    let square = |z: f32| {
+        [
+            [-1.0, -1.0, z],
+            [-1.0, 1.0, z],
+            [1.0, 1.0, z],
+            [1.0, -1.0, z],
+        ]
+    };
+    let positions: Vec<[f32; 3]> = [square(0.2), square(0.8)].concat();
+    for near_first in [true, false] {
+        let (near, far) = (
+            Part {
+                triangles: 0..2,
+                material: 0,
+                centre: [0.0, 0.0, 0.2],
+            },
+            Part {
+                triangles: 2..4,
+                material: 1,
+                centre: [0.0, 0.0, 0.8],
+            },
+        );
+        let look = LookDesc {
+            uvs: vec![[0.0, 0.0]; 8],
+            materials: vec![
+                flat([1.0, 0.0, 0.0, 0.5], Alpha::Blend, true),
+                flat([0.0, 0.0, 1.0, 0.5], Alpha::Blend, true),
+            ],
+            parts: if near_first {
+                vec![near, far]
+            } else {
+                vec![far, near]
+            },
+            ..LookDesc::default()
+        };
+        let (_, rgba) = draw_in_clip_space(&look, &squares, &positions);
+        assert!(
+            rgba.chunks_exact(4)
+                .all(|p| p[0].abs_diff(128) <= 3 && p[2].abs_diff(64) <= 3 && p[1] == 0),
+            "far blue first, near red over it (listed near first: {near_first}): {:?}",
+            &rgba[..4]
+        );
+    }
+}
+
 /// The texture's mip chain and its sampler, through the renderer itself: a 64×64 checker of
 /// single red and blue texels on a square filling a 16×16 picture (four texels a pixel).
 /// Sampled at level 0 only (glTF's NEAREST) every pixel is one texel, red or blue; with the
@@ -287,6 +432,7 @@ fn the_mip_chain_averages_a_minified_texture_and_level_zero_does_not() {
         edges: &[[0, 1]],
     };
     let corners = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+    let positions = corners.map(|[x, y]| [x, y, 0.5]);
     let picture = |mipmap| {
         let look = LookDesc {
             uvs: corners
@@ -306,35 +452,9 @@ fn the_mip_chain_averages_a_minified_texture_and_level_zero_does_not() {
                 centre: [0.0; 3],
             }],
         };
-        let mut renderer = HeadlessRenderer::new(true, (16, 16), 1, &square, Some(&look))
-            .expect("a renderer with a textured look");
-        assert_eq!(
-            renderer.texture_levels(),
-            [7],
-            "64×64 has 7 levels down to 1×1"
-        );
-        // Clip space is the world: the light straight ahead makes every pixel fully lit.
-        let params = DrawParams {
-            mode: DrawMode::Solid,
-            push: PushConstants {
-                mvp: glam::Mat4::IDENTITY.to_cols_array_2d(),
-                light_position: [0.0, 0.0, -10.0, 1.0],
-                ambient: [0.12, 0.12, 0.12, 1.0],
-                diffuse: [0.88, 0.88, 0.88, 1.0],
-            },
-            highlight: None,
-            textured: true,
-        };
-        renderer
-            .render(&params, |out| {
-                for (v, [x, y]) in out.iter_mut().zip(corners) {
-                    *v = Vertex {
-                        position: [x, y, 0.5],
-                        normal: [0.0, 0.0, -1.0],
-                    };
-                }
-            })
-            .expect("the square is drawn")
+        let (levels, rgba) = draw_in_clip_space(&look, &square, &positions);
+        assert_eq!(levels, [7], "64×64 has 7 levels down to 1×1");
+        rgba
     };
     let level_zero = picture(None);
     assert!(

@@ -1113,6 +1113,7 @@ mod tests {
             "camera" => vec!["--camera", "pose"],
             "influences" => vec!["--influences", "4"],
             "weights" => vec!["--weights", "robust"],
+            "look" => vec!["--look", "plain"],
             other => vec![["--validate", "--quiet", "--fit"]
                 .into_iter()
                 .find(|o| o[2..] == *other)
