@@ -24,6 +24,7 @@
 //! degrees for channels), which also keeps the files small.
 
 mod body;
+pub mod pieces;
 mod skeleton;
 mod surface_nets;
 pub mod variants;
