@@ -308,8 +308,11 @@ pub fn height(positions: &[DVec3]) -> f64 {
 /// vertex's own piece only (the triangles of its connected piece, `component`), so another
 /// piece — a boot over a foot, a jacket over an arm, the body round a joint's sphere — hides
 /// nothing; and a visible bone counts only when it is at most `cap` farther than the closest
-/// bone, else the vertex is bound to its closest bones (S as C, h = 1/d² of the closest), so
-/// every vertex is weighted by the bones near it. One occlusion tree for each piece, over that
+/// bone and at most twice as far, else the vertex is bound to its closest bones (S as C,
+/// h = 1/d² of the closest), so every vertex is weighted by the bones near it. (The cap alone
+/// lets a piece hidden in one knee take the other leg, 2.1 units away, when its own knee's
+/// bones are behind it: within 10 % of a 16.5-unit figure's height of the closest bone at
+/// 0.3; twice the closest distance does not.) One occlusion tree for each piece, over that
 /// piece's vertices alone.
 pub(super) fn attach_robust(
     mesh: &ObjMesh,
@@ -368,7 +371,7 @@ pub(super) fn attach_robust(
     for &(piece, k) in &row_of {
         let a = &per_piece[piece].1;
         let d = a.closest_distance[k];
-        let near = a.visible_distance[k].filter(|&dv| dv - d <= cap);
+        let near = a.visible_distance[k].filter(|&dv| dv - d <= cap.min(d));
         all.closest.bones.extend_from_slice(a.closest.row(k));
         all.closest.start.push(all.closest.bones.len() as u32);
         let visible = if near.is_some() {

@@ -35,8 +35,8 @@ pub enum Attachment {
     #[default]
     Visible,
     /// §16: visibility against the vertex's own piece only, and a visible bone only when not
-    /// more than [`FAR_VISIBLE`] of the height farther than the closest (else the closest
-    /// bones): for characters of several pieces and layers.
+    /// more than [`FAR_VISIBLE`] of the height farther than the closest and not more than
+    /// twice as far (else the closest bones): for characters of several pieces and layers.
     Robust,
 }
 pub use laplacian::{connected_components, Laplacian};
