@@ -13,7 +13,11 @@ use std::path::Path;
 use std::process::Command;
 
 use personviewer::app::colour_bar::ColourBar;
-use personviewer::app::colouring::{viridis, SELECTED_BONE};
+use personviewer::app::colouring::{
+    viridis, VisibilityCounts, FALLBACK_PIECE, SEES_A_BONE, SEES_NO_BONE, SEES_ONLY_FAR_BONES,
+    SELECTED_BONE,
+};
+use personviewer::figure::pieces::{character, Pieces};
 use picture::{scratch_dir, Picture, BINARY, FIGURE_MESH, FIGURE_MOTION};
 use weights_checks::{
     bone_from, check_forearm_pictures, check_visibility_pictures, class_of, figure_with_boxes,
@@ -53,12 +57,92 @@ fn the_visibility_picture_colours_exactly_the_vertices_that_see_no_bone() {
         "one piece, the floating box, takes the fallback"
     );
     let seen = check_visibility_pictures(&scene, &mesh, FIGURE_MOTION, &dir, (1200, 900));
+    assert!(
+        scene.rig.far_visible.iter().all(|&f| !f),
+        "no vertex of the figure with boxes sees only far bones"
+    );
     // Both boxes are in front of the figure, nothing covers their corners: every corner of a
     // colour's class is in sight and shows it, in both pictures.
-    for s in seen {
+    for s in seen
+        .into_iter()
+        .filter(|s| s.class != Class::SeesOnlyFarBones)
+    {
         assert!(
             s.in_sight >= 4 && s.shown.len() == s.in_sight,
             "{s:?}: every vertex of the class in sight should show its colour"
+        );
+    }
+}
+
+#[test]
+fn the_visibility_picture_shows_the_vertices_that_see_only_far_bones_in_a_colour_of_their_own() {
+    let dir = scratch_dir("weights-figure-far-bones");
+    // The figure with a ball round each knee and elbow joint and a cap beside it, inside the
+    // body (personviewer::figure::pieces): the ball hides the joint's bones from the cap, which
+    // sees only bones far down the limb (spec §16's warning), and the ball and the cap hide
+    // them from some of the skin in front of the knees.
+    let (figure, _, pieces) = character(Pieces {
+        joint_caps: true,
+        eyes: false,
+        jacket: false,
+    });
+    let mesh = dir.join("figure-with-caps.obj");
+    std::fs::write(&mesh, personviewer::io::obj::write_obj_text(&figure)).expect("write it");
+    let mesh = mesh.to_str().expect("UTF-8 path");
+    let scene = load(mesh, FIGURE_MOTION);
+    for cap in &pieces.caps {
+        for v in cap.clone() {
+            assert_eq!(
+                class_of(&scene, v),
+                Class::SeesOnlyFarBones,
+                "cap vertex {} sees only far bones",
+                v + 1
+            );
+        }
+    }
+    for ball in &pieces.balls {
+        assert!(
+            ball.clone()
+                .all(|v| class_of(&scene, v) == Class::SeesABone),
+            "the balls see their joint's bones"
+        );
+    }
+    let far = scene.rig.far_visible.iter().filter(|&&f| f).count();
+    let in_body = pieces
+        .body
+        .clone()
+        .filter(|&v| class_of(&scene, v) == Class::SeesOnlyFarBones)
+        .count();
+    assert!(in_body > 0, "some of the skin sees only far bones too");
+    assert_eq!(far, 4 * pieces.caps[0].len() + in_body);
+    assert!(
+        VisibilityCounts::of(&scene.rig)
+            .describe()
+            .ends_with(&format!("; {far} see only far bones")),
+        "the V view's title counts them"
+    );
+    let colours = [SEES_NO_BONE, FALLBACK_PIECE, SEES_A_BONE];
+    assert!(
+        !colours.contains(&SEES_ONLY_FAR_BONES),
+        "a colour of its own"
+    );
+    let seen = check_visibility_pictures(&scene, mesh, FIGURE_MOTION, &dir, (1200, 900));
+    let of = |mode: &str| {
+        seen.iter()
+            .find(|s| s.mode == mode && s.class == Class::SeesOnlyFarBones)
+            .expect("both pictures were checked")
+    };
+    // Solid: the skin in front of the knees shows the colour at each of its vertices in sight
+    // (checked above); the caps are hidden.
+    assert!(of("solid").in_sight >= 10, "{:?}", of("solid"));
+    // Wire: the caps show through the body's wire frame.
+    let wire = of("wire");
+    for (k, cap) in pieces.caps.iter().enumerate() {
+        let shown = wire.shown.iter().filter(|&v| cap.contains(v)).count();
+        assert!(
+            2 * shown >= cap.len(),
+            "cap {k}: most of its vertices show the colour through the wire frame ({shown} of {})",
+            cap.len()
         );
     }
 }

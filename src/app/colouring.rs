@@ -8,8 +8,10 @@
 //!   weights pruned, the rest renormalised to sum 1), so the colours show the weights that move
 //!   the vertices. The selected bone is drawn over the figure in [`SELECTED_BONE`].
 //! - Visibility view: vertices of the pieces that took the §4 fallback in [`FALLBACK_PIECE`],
-//!   the other vertices with h = 0 (they see no bone) in [`SEES_NO_BONE`], the rest in
-//!   [`SEES_A_BONE`].
+//!   the other vertices with h = 0 (they see no bone) in [`SEES_NO_BONE`], those whose closest
+//!   visible bone is farther than their closest bone by more than 10 % of the height (the
+//!   vertices `--weights visible` warns of, [`Rig::far_visible`]) in [`SEES_ONLY_FAR_BONES`],
+//!   the rest in [`SEES_A_BONE`].
 
 use std::path::Path;
 
@@ -101,6 +103,11 @@ pub const SELECTED_BONE: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 pub const SEES_NO_BONE: [u8; 3] = [230, 159, 0];
 /// Visibility view: a vertex of a piece that took the §4 fallback (Okabe–Ito sky blue).
 pub const FALLBACK_PIECE: [u8; 3] = [86, 180, 233];
+/// Visibility view: a vertex that sees a bone, but none within 10 % of the height beyond its
+/// closest bone (spec §16: §4 binds it to a bone far from it; `--weights robust` would not).
+/// Okabe–Ito reddish purple: its hue (about 327°) is far from the orange's (41°) and the sky
+/// blue's (202°), and from grey.
+pub const SEES_ONLY_FAR_BONES: [u8; 3] = [204, 121, 167];
 /// Visibility view: every other vertex (it sees a bone).
 pub const SEES_A_BONE: [u8; 3] = [150, 150, 150];
 
@@ -220,12 +227,14 @@ fn opaque([r, g, b]: [u8; 3]) -> VertexColour {
 }
 
 /// How many vertices the visibility view colours: those with h = 0, and of them those in the
-/// pieces that took the §4 fallback, and how many pieces those are.
+/// pieces that took the §4 fallback, and how many pieces those are; and those that see only
+/// bones far from them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct VisibilityCounts {
     pub sees_no_bone: usize,
     pub fallback_vertices: usize,
     pub fallback_pieces: usize,
+    pub sees_only_far_bones: usize,
 }
 
 impl VisibilityCounts {
@@ -234,14 +243,20 @@ impl VisibilityCounts {
             sees_no_bone: rig.heat.iter().filter(|&&h| h == 0.0).count(),
             fallback_vertices: rig.fallback_vertices,
             fallback_pieces: rig.fallback_components,
+            sees_only_far_bones: rig.far_visible.iter().filter(|&&f| f).count(),
         }
     }
 
-    /// What the title says: `27 see no bone, 6 of them in 2 blind pieces`.
+    /// What the title says: `27 see no bone, 6 of them in 2 blind pieces`, and when there are
+    /// any, `; 16 see only far bones`.
     pub fn describe(&self) -> String {
         let pieces = self.fallback_pieces;
+        let far = match self.sees_only_far_bones {
+            0 => String::new(),
+            n => format!("; {n} see only far bones"),
+        };
         format!(
-            "visibility: {} see no bone, {} of them in {pieces} blind piece{}",
+            "visibility: {} see no bone, {} of them in {pieces} blind piece{}{far}",
             self.sees_no_bone,
             self.fallback_vertices,
             if pieces == 1 { "" } else { "s" }
@@ -273,6 +288,8 @@ pub fn vertex_colours(rig: &Rig, skinning: &Skinning, view: View) -> Vec<VertexC
                     FALLBACK_PIECE
                 } else if rig.heat[i] == 0.0 {
                     SEES_NO_BONE
+                } else if rig.far_visible[i] {
+                    SEES_ONLY_FAR_BONES
                 } else {
                     SEES_A_BONE
                 });

@@ -8,11 +8,12 @@
 use std::process::Command;
 
 use crate::common::one_line_failure;
-use crate::data::{MESH_TINY, MOTION};
+use crate::data::{MESH_SMALL, MESH_TINY, MOTION};
 use crate::picture::{scratch_dir, BINARY};
 use crate::weights_checks::{
     check_forearm_pictures, check_visibility_pictures, class_of, load, Class,
 };
+use personviewer::app::colouring::VisibilityCounts;
 use personviewer::rig::connected_components;
 
 #[test]
@@ -39,6 +40,11 @@ fn person_tiny_visibility_pictures_colour_its_blind_pieces_and_nothing_else() {
     assert_eq!(
         scene.rig.fallback_components, 2,
         "person-tiny's two blind pieces"
+    );
+    assert_eq!(
+        count(Class::SeesOnlyFarBones),
+        3,
+        "person-tiny: 3 vertices see only bones past 10 % of the height beyond their closest (spec §16)"
     );
     let seen = check_visibility_pictures(&scene, MESH_TINY, MOTION, &dir, (2400, 1800));
     // The camera sees person-tiny from behind: the eyebrows are hidden in the solid picture
@@ -71,6 +77,29 @@ fn person_tiny_visibility_pictures_colour_its_blind_pieces_and_nothing_else() {
     assert!(
         4 * no_bone.shown.len() >= 3 * no_bone.in_sight,
         "most vertices that see no bone show their colour in the wire frame (lines nearer the eye may cover a few): {no_bone:?}"
+    );
+    let far = wire(Class::SeesOnlyFarBones);
+    assert!(
+        far.in_sight > 0 && !far.shown.is_empty(),
+        "the vertices that see only far bones show their colour in the wire frame: {far:?}"
+    );
+}
+
+#[test]
+fn person_small_has_16_vertices_that_see_only_far_bones_and_the_title_says_so() {
+    let scene = load(MESH_SMALL, MOTION);
+    let v = scene.mesh.positions.len();
+    let far = (0..v)
+        .filter(|&i| class_of(&scene, i) == Class::SeesOnlyFarBones)
+        .count();
+    assert_eq!(
+        far, 16,
+        "person-small: the 16 vertices --weights visible warns of"
+    );
+    let title = VisibilityCounts::of(&scene.rig).describe();
+    assert!(
+        title.ends_with("; 16 see only far bones"),
+        "the V view's title counts them: {title}"
     );
 }
 

@@ -11,7 +11,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3, Vec4};
 use personviewer::app::camera::Camera;
 use personviewer::app::colour_bar::ColourBar;
-use personviewer::app::colouring::{viridis, FALLBACK_PIECE, SEES_NO_BONE};
+use personviewer::app::colouring::{viridis, FALLBACK_PIECE, SEES_NO_BONE, SEES_ONLY_FAR_BONES};
 use personviewer::app::headless::initial_camera;
 use personviewer::app::pose::Poser;
 use personviewer::app::scene::{load_scene, Reporter, Scene};
@@ -318,31 +318,66 @@ pub enum Class {
     SeesABone,
     SeesNoBone,
     Fallback,
+    /// Sees a bone, but none within 10 % of the height beyond its closest (spec §16).
+    SeesOnlyFarBones,
 }
+
+/// The classes the visibility view gives a colour of their own.
+pub const COLOURED: [Class; 3] = [Class::SeesNoBone, Class::Fallback, Class::SeesOnlyFarBones];
 
 pub fn class_of(scene: &Scene, i: usize) -> Class {
     if scene.rig.fallback[i] {
         Class::Fallback
     } else if scene.rig.heat[i] == 0.0 {
         Class::SeesNoBone
+    } else if scene.rig.far_visible[i] {
+        Class::SeesOnlyFarBones
     } else {
         Class::SeesABone
     }
 }
 
+/// The hue of a colour, in degrees (0..360).
+fn hue([r, g, b]: [u8; 3]) -> f64 {
+    let [r, g, b] = [r, g, b].map(f64::from);
+    let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+    let d = max - min;
+    if d == 0.0 {
+        return 0.0;
+    }
+    let h = if max == r {
+        (g - b) / d
+    } else if max == g {
+        2.0 + (b - r) / d
+    } else {
+        4.0 + (r - g) / d
+    };
+    (h * 60.0).rem_euclid(360.0)
+}
+
 /// The class a pixel's colour says (grey and black: [`Class::SeesABone`]; a grey is exact
 /// within rounding). Lighting scales a colour, dark or bright, and interpolation towards grey
-/// keeps its hue: orange has more red than blue, sky blue more blue than red.
+/// keeps its hue: the class whose colour's hue is nearest (orange 41°, sky blue 202°, reddish
+/// purple 327°).
 pub fn class_shown(pixel: [u8; 3]) -> Class {
     let [r, g, b] = pixel.map(i32::from);
     let (max, min) = (r.max(g).max(b), r.min(g).min(b));
     if max - min < 4 || f64::from(max - min) < 0.15 * f64::from(max) {
-        Class::SeesABone
-    } else if r > b {
-        Class::SeesNoBone
-    } else {
-        Class::Fallback
+        return Class::SeesABone;
     }
+    let h = hue(pixel);
+    let apart = |c: [u8; 3]| {
+        let d = (h - hue(c)).abs();
+        d.min(360.0 - d)
+    };
+    [
+        (Class::SeesNoBone, SEES_NO_BONE),
+        (Class::Fallback, FALLBACK_PIECE),
+        (Class::SeesOnlyFarBones, SEES_ONLY_FAR_BONES),
+    ]
+    .into_iter()
+    .min_by(|a, b| apart(a.1).total_cmp(&apart(b.1)))
+    .map_or(Class::SeesABone, |(class, _)| class)
 }
 
 /// What one visibility picture showed of one class: how many of its vertices are in sight,
@@ -358,7 +393,8 @@ pub struct Seen {
 /// The visibility checks of §11 on `scene` (read from `mesh` and `motion`), in the solid and
 /// the wire picture of the rest pose: every coloured pixel lies on (within 1.5 pixels of) a
 /// triangle — an edge, in the wire frame — that has a vertex of that colour's class, and in
-/// the solid picture every such vertex in sight (nothing in front of it) shows its colour.
+/// the solid picture every such vertex in sight (nothing in front of it) shows its colour (or,
+/// beside a vertex of another coloured class, the blend of the two).
 /// Returns what each picture showed of each class, for the caller's own checks (in the wire
 /// frame lines nearer the eye may cover a vertex).
 pub fn check_visibility_pictures(
@@ -429,7 +465,7 @@ pub fn check_visibility_pictures(
                         t.iter().map(|&k| projected[k as usize]).collect();
                     let corners = corners.unwrap_or_default();
                     let mut found = Vec::new();
-                    for class in [Class::SeesNoBone, Class::Fallback] {
+                    for class in COLOURED {
                         if t.iter().any(|&k| classes[k as usize] == class) && corners.len() == 3 {
                             found.push((class, corners.clone()));
                         }
@@ -446,7 +482,7 @@ pub fn check_visibility_pictures(
                         e.iter().map(|&k| projected[k as usize]).collect();
                     let ends = ends.unwrap_or_default();
                     let mut found = Vec::new();
-                    for class in [Class::SeesNoBone, Class::Fallback] {
+                    for class in COLOURED {
                         if e.iter().any(|&k| classes[k as usize] == class) && ends.len() == 2 {
                             found.push((class, ends.clone()));
                         }
@@ -486,7 +522,7 @@ pub fn check_visibility_pictures(
         // picture, next to the vertex inside one of its triangles that is in sight; in the
         // wire frame, within a pixel of the vertex (lines nearer the eye may cover it: the
         // caller says how many must show).
-        for class in [Class::SeesNoBone, Class::Fallback] {
+        for class in COLOURED {
             let mut in_sight = 0;
             let mut shown = Vec::new();
             // (vertex number, pixel, its colour) of those that do not show it.
@@ -546,7 +582,17 @@ pub fn check_visibility_pictures(
                         continue;
                     };
                     in_sight += 1;
-                    if class_shown(picture.pixel(px, py)) == class {
+                    // A pixel inside a triangle blends its corners' colours: where another
+                    // corner has another class's colour (orange beside reddish purple), the
+                    // blend may read as that class.
+                    let pixel_class = class_shown(picture.pixel(px, py));
+                    let blended = pixel_class != Class::SeesABone
+                        && incident[i].iter().any(|&t| {
+                            scene.triangles[t]
+                                .iter()
+                                .any(|&k| classes[k as usize] == pixel_class)
+                        });
+                    if pixel_class == class || blended {
                         shown.push(i);
                     } else {
                         missing.push((i + 1, (px, py), picture.pixel(px, py)));
@@ -591,6 +637,7 @@ fn describe_colour(class: Class) -> String {
     match class {
         Class::SeesNoBone => format!("orange {SEES_NO_BONE:?}"),
         Class::Fallback => format!("sky blue {FALLBACK_PIECE:?}"),
+        Class::SeesOnlyFarBones => format!("reddish purple {SEES_ONLY_FAR_BONES:?}"),
         Class::SeesABone => "grey".into(),
     }
 }
