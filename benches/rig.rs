@@ -13,7 +13,9 @@
 //! OBJ, to time `--write` on; `--split MESH.obj MOTION.bvh [RUNS]` the `--write` row, with its
 //! split and the graph's time beside the visibility, for any mesh, e.g. the subdivided figures
 //! of scripts/blender_compare.py); `--fit` the fitting of spec §13 beside the rig, on the main
-//! input and on it subdivided to either side of 100 000 vertices).
+//! input and on it subdivided to either side of 100 000 vertices; `--robust` `--weights robust`
+//! beside §4, the rig alone, on the main input, on the character of pieces of
+//! `personviewer::figure::pieces` and on both subdivided to either side of 100 000 vertices).
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -28,7 +30,7 @@ use personviewer::io::obj::read_obj;
 use personviewer::model::mesh::ObjMesh;
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::occlusion::{Occluders, TestCounts};
-use personviewer::rig::{closest_point_on_segment, rig, Rig};
+use personviewer::rig::{closest_point_on_segment, rig, rig_beside_with, Attachment, Rig};
 
 mod data;
 
@@ -366,6 +368,79 @@ fn fit_bench(input: &Input) {
     }
 }
 
+/// `--weights robust` beside §4 (`visible`): the rig alone, as `--write` runs it (the mesh's
+/// triangles and edges made inside), the two taking turns run by run; per mesh the medians and
+/// the median of the runs' ratios, and robust's split. Returns the median totals (visible,
+/// robust) in ms.
+fn robust_beside_visible(
+    mesh: &ObjMesh,
+    skeleton: &Skeleton,
+    label: &str,
+    runs: usize,
+) -> (f64, f64) {
+    let time = |attachment| {
+        let t0 = Instant::now();
+        let (r, ()) =
+            rig_beside_with(mesh, skeleton, attachment, &mut |_| {}, |_| ()).expect("rig");
+        (t0.elapsed(), r)
+    };
+    let (mut visible, mut robust, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let mut split: [Vec<Duration>; 3] = Default::default();
+    for _ in 0..runs {
+        let (v, _) = time(Attachment::Visible);
+        let (r, rig) = time(Attachment::Robust);
+        ratios.push(r.as_secs_f64() / v.as_secs_f64());
+        visible.push(v);
+        robust.push(r);
+        split[0].push(rig.timings.visibility);
+        split[1].push(rig.timings.factorisation);
+        split[2].push(rig.timings.solves);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let (v, r) = (ms(median(visible)), ms(median(robust)));
+    let [visibility, factorisation, solves] = split.map(|s| ms(median(s)));
+    println!(
+        "| {label} ({} vertices) | {runs} | {v:.1} | {r:.1} | {:.2} | {visibility:.1} | {factorisation:.1} | {solves:.1} |",
+        mesh.vertex_count(),
+        ratios[ratios.len() / 2],
+    );
+    (v, r)
+}
+
+/// `--robust`: [`robust_beside_visible`] on the main input and the character of pieces, and on
+/// each subdivided to either side of 100 000 vertices, with both read off the line at 100 000.
+fn robust_bench(small: &ObjMesh, skeleton: &Skeleton, name: &str) {
+    use personviewer::figure::pieces::{character, Pieces};
+    let (pieces, pieces_bvh, _) = character(Pieces::ALL);
+    let pieces_skeleton = Skeleton::new(&pieces_bvh);
+    println!("| mesh | runs | §4 (visible) median ms | robust median ms | robust / §4 (median of the runs' ratios) | robust: visibility ms | factorisation ms | solves ms |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut lines = Vec::new();
+    for (mesh, skeleton, label) in [
+        (small, skeleton, name.to_string()),
+        (&pieces, &pieces_skeleton, "figure of pieces".to_string()),
+    ] {
+        robust_beside_visible(mesh, skeleton, &label, 15);
+        let (lo, hi) = splits_around(mesh.vertex_count(), 1e5);
+        let (a, b) = (subdivide(mesh, lo), subdivide(mesh, hi));
+        let ta = robust_beside_visible(&a, skeleton, &format!("{label} ×{}", lo * lo), 7);
+        let tb = robust_beside_visible(&b, skeleton, &format!("{label} ×{}", hi * hi), 7);
+        let (va, vb) = (a.vertex_count() as f64, b.vertex_count() as f64);
+        let at = |x: f64, y: f64| x + (100_000.0 - va) / (vb - va) * (y - x);
+        lines.push(format!(
+            "{label}: 100 000 vertices, on the line between ×{} and ×{}: §4 {:.1} ms, robust {:.1} ms",
+            lo * lo,
+            hi * hi,
+            at(ta.0, tb.0),
+            at(ta.1, tb.1)
+        ));
+    }
+    println!();
+    for line in lines {
+        println!("{line}");
+    }
+}
+
 fn main() {
     if !std::env::args().any(|a| a == "--write-subdivided") {
         println!("{}", data::describe());
@@ -413,6 +488,11 @@ fn main() {
     }
     if std::env::args().any(|a| a == "--fit") {
         fit_bench(&input);
+        return;
+    }
+    if std::env::args().any(|a| a == "--robust") {
+        let (small, skeleton) = load();
+        robust_bench(&small, &skeleton, name);
         return;
     }
     if std::env::args().any(|a| a == "--visibility") {

@@ -222,8 +222,18 @@ struct MeshGraph {
 impl MeshGraph {
     fn new(vertex_count: usize, edges: &[[u32; 2]]) -> MeshGraph {
         let started = Instant::now();
-        let laplacian = Laplacian::from_edges(vertex_count, edges);
         let component = connected_components(vertex_count, edges);
+        MeshGraph::with_pieces(vertex_count, edges, component, started)
+    }
+
+    /// [`MeshGraph::new`] with each vertex's piece already known.
+    fn with_pieces(
+        vertex_count: usize,
+        edges: &[[u32; 2]],
+        component: Vec<u32>,
+        started: Instant,
+    ) -> MeshGraph {
+        let laplacian = Laplacian::from_edges(vertex_count, edges);
         let pattern = Pattern::of_every_vertex(&laplacian);
         MeshGraph {
             laplacian,
@@ -249,12 +259,24 @@ fn attach_and_order(
 ) -> (Attachments, MeshGraph, Duration) {
     let started = Instant::now();
     if attachment == Attachment::Robust {
-        // The pieces first: the visibility of §16 is tested within each.
+        // The pieces first (a union–find over the edges): the visibility of §16 is tested
+        // within each; L and the system's ordering are made beside it, as for §4.
         let triangles = triangles.map_or_else(|| Cow::Owned(mesh.triangles()), Cow::Borrowed);
         let edges = edges.map_or_else(|| Cow::Owned(mesh.edges()), Cow::Borrowed);
-        let graph = MeshGraph::new(mesh.vertex_count(), &edges);
+        let graph_started = Instant::now();
+        let component = connected_components(mesh.vertex_count(), &edges);
         let cap = FAR_VISIBLE * height;
-        let attachments = attach_robust(mesh, &triangles, skeleton, &graph.component, cap);
+        let (attachments, graph) = rayon::join(
+            || attach_robust(mesh, &triangles, skeleton, &component, cap),
+            || {
+                MeshGraph::with_pieces(
+                    mesh.vertex_count(),
+                    &edges,
+                    component.clone(),
+                    graph_started,
+                )
+            },
+        );
         return (attachments, graph, started.elapsed());
     }
     let (attachments, graph) = rayon::join(
