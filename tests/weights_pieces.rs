@@ -1,7 +1,7 @@
 //! `--weights visible` and `robust` (spec §16) on a character of pieces and layers made from
 //! the default figure (`personviewer::figure::pieces`): a closed sphere hidden inside each knee
 //! and elbow (beside the bone, not round it), two eyes half sunk into the head and a jacket
-//! over the torso and upper arms, written as one OBJ of 8 pieces and rigged as a user rigs it
+//! over the torso and upper arms, written as one OBJ of 12 pieces and rigged as a user rigs it
 //! (`--write`, W.out read back). The truth it is measured against: the body's own weights (the
 //! default figure alone, `assets/figure.obj`, rigged by §4) for the body, and for a piece's
 //! vertex the row of the body vertex nearest to it — a rigger weights a kneecap as the skin
@@ -272,4 +272,44 @@ fn under_robust_the_hidden_pieces_follow_their_own_limb_and_under_visible_the_ca
             );
         }
     }
+}
+
+#[test]
+fn make_figure_pieces_writes_the_character_of_12_separate_pieces() {
+    let dir = TempDir::new("weights-pieces-make-figure");
+    let output = Command::new(env!("CARGO_BIN_EXE_make-figure"))
+        .arg("--pieces")
+        .arg(&dir.0)
+        .output()
+        .expect("runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let path = dir.0.join("figure-pieces.obj");
+    assert_eq!(
+        String::from_utf8_lossy(&output.stdout).trim_end(),
+        path.display().to_string(),
+        "it says what it wrote"
+    );
+    let (mesh, _, pieces) = character(Pieces::ALL);
+    let written = std::fs::read_to_string(&path).expect("the file is there");
+    assert_eq!(
+        written,
+        write_obj_text(&mesh),
+        "the character of the docs' pictures"
+    );
+    let component = personviewer::rig::connected_components(mesh.vertex_count(), &mesh.edges());
+    let count = component.iter().map(|&c| c as usize + 1).max();
+    assert_eq!(
+        count,
+        Some(12),
+        "body, 4 balls, 4 caps, 2 eyes and a jacket"
+    );
+    assert_eq!(
+        pieces.jacket.end,
+        mesh.vertex_count(),
+        "the jacket comes last"
+    );
 }

@@ -2,7 +2,7 @@
 //! closed skin whose every vertex sees a bone near it) it is §4 to the bit; a piece that §4
 //! leaves blind, or that is hidden by the body around it, is bound to the bones near it; every
 //! row sums to 1. (`visible`'s warning of far-visible vertices is checked on person-small, in
-//! the course suite: no mesh of the project's own has such vertices yet.)
+//! the course suite, and on the figure of pieces in `tests/weights_pieces.rs`.)
 
 mod character_check;
 mod common;
