@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Compares personviewer's rig of a skinned glTF character with the artist's own rig.
 
-    python3 scripts/character_compare.py CHARACTER.glb FOREIGN.bvh [FOREIGN2.bvh ...]
+    python3 scripts/character_compare.py CHARACTER.glb [FOREIGN.bvh ...]
         [--poses 8] [--seed 1] [--program target/release/personviewer]
+        [--weights visible [robust]] [--blender BPY_PYTHON [--blender-import joined|split|both]]
+        [--time-runs 3] [--deforming-only]
 
 Needs numpy, no bpy (`python3 -m venv VENV && VENV/bin/pip install numpy`; run with VENV/bin/python).
 The glTF is read here: GLB chunks, accessors, node TRS/matrices, the first skin (joints,
@@ -32,7 +34,41 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    of the animation, both skinnings move meshout.obj's rest vertices with the same joint motions
    D_j = G_j(t) G_j(rest)^-1: the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours
    (spec §3, §7 `b`, W.out's full rows) v' = sum_b W_b D_parent(b) v. Printed: the mean and max
-   distance between the two, as fractions of the height, and W.out's all-zero rows.
+   distance between the two, as fractions of the height, and W.out's all-zero rows. A vertex
+   without weight stays where it is, in every skinning compared (the artist's, ours, Blender's).
+
+Options for part 2 (issue 23's table):
+- `--weights MODE [MODE ...]` (visible, robust; default visible): the program's `--weights`,
+  passed to every run; part 2 is done once per mode. Part 1 (placement) does not depend on the
+  weights and is done with the first mode only.
+- `--time-runs N` (default 3): the artist-skeleton `--write` run of each mode is run N times and
+  its median wall clock (Python's time.perf_counter around the whole process: reading the
+  glTF, the rig, the seven files written) is printed as the rig time.
+- `--blender PYTHON`: a Python with Blender as a module (bpy). scripts/blender_auto_weights.py
+  (see its docstring) imports the character into Blender, removes the artist's vertex groups,
+  parents the meshes to the artist's armature with automatic weights (bone heat,
+  parent_set ARMATURE_AUTO, timed alone) and maps Blender's per-vertex weights onto
+  meshout.obj's vertices by position (within 1e-5 of the height; of several Blender vertices at
+  one position the one of our index, else the nearest). Blender's bones are the artist's joints
+  by name (the glTF importer names a bone after its node), else by head position (within 1e-4
+  of the height); a bone moves with its joint, v' = sum_j w_j D_j v, and Blender's unweighted
+  vertices stay. `--blender-import` (default both): `joined` merges each mesh by distance in
+  Blender first (the seams the glTF splits joined, as personviewer's rig joins them); `split`
+  leaves the importer's vertices as they are (its default, what a user gets from import and
+  Ctrl-P); `both` measures the two.
+- `--deforming-only`: the candidate bones are only the artist's deforming skeleton: the skin
+  joints that carry some of the artist's weight and their ancestors. Skins exported from
+  Maya or Blender list control and helper joints too (IK targets, foot-roll controls, pole
+  targets, the `_end` leaves of Blender's FBX exporter) that the artist's weights never use;
+  left in, the program and bone heat bind vertices to them and the random poses turn them.
+  The artist's BVH then holds the deforming joints only (a joint left without children gets its
+  End Site at the farthest of its leaf children left out, the `_end` null that marks where its
+  bone ends, else half its parent's bone as any leaf), and in Blender the other bones get
+  use_deform = False (bone heat weighs deform bones only). The artist's skinning is the same
+  either way (the joints left out carry none of its weight, and none of the joints kept hangs
+  below them).
+At the end, a markdown row per weighting: character, vertices, weighting, animation mean / max,
+random poses mean / max (fractions of the height), unweighted vertices, rig time.
 """
 
 import argparse
@@ -40,6 +76,7 @@ import base64
 import json
 import os
 import re
+import shutil
 import struct
 import subprocess
 import sys
@@ -211,10 +248,14 @@ def animation_frames(gl, count=30, times=None):
 
 
 # ---------------------------------------------------------------- the program and its files
-def run_program(program, mesh, bvh, out, *extra):
-    """personviewer MESH BVH --write --out-dir OUT --quiet: None, or its exit status and error line."""
+def run_program(program, mesh, bvh, out, *extra, timing=None):
+    """personviewer MESH BVH --write --out-dir OUT --quiet: None, or its exit status and error line.
+    `timing` (a list) gets the run's wall clock in seconds appended."""
+    started = time.perf_counter()
     r = subprocess.run([program, mesh, bvh, "--write", "--out-dir", out, "--quiet", *extra],
                        capture_output=True, text=True)
+    if timing is not None:
+        timing.append(time.perf_counter() - started)
     lines = (r.stderr or r.stdout).strip().splitlines()
     if r.returncode == 0:
         return None
@@ -257,8 +298,9 @@ def read_bvh(path):
     return [names[j] for j in keep], [renumber.get(parents[j], -1) for j in keep], np.array(pos)[keep]
 
 
-def write_artist_bvh(path, rig, height):
-    """The artist's skeleton as a BVH; returns, per bone in §2's order, the joint it moves with."""
+def write_artist_bvh(path, rig, height, ends=None):
+    """The artist's skeleton as a BVH; returns, per bone in §2's order, the joint it moves with.
+    `ends` (joint -> position) places the End Site of those leaves."""
     names, parents, pos = rig["names"], rig["parents"], rig["positions"]
     kids = [[c for c in range(len(names)) if parents[c] == j] for j in range(len(names))]
     seen, lines, bone_joint = {}, ["HIERARCHY"], []
@@ -278,6 +320,7 @@ def write_artist_bvh(path, rig, height):
             node(c, tab + "\t")
         if not kids[j]:
             d = 0.5 * (pos[j] - pos[p]) if p >= 0 else np.zeros(3)
+            d = ends[j] - pos[j] if ends and j in ends else d
             d = d if np.linalg.norm(d) > 0 else np.array([0, 0.05 * height, 0])
             lines.extend([f"{tab}\tEnd Site", f"{tab}\t{{", f"{tab}\t\tOFFSET {xyz(d)}", f"{tab}\t}}"])
             bone_joint.append(j)
@@ -436,62 +479,186 @@ def skin(weights, motions, rest):
     return np.einsum("vj,jva->va", weights, moved)
 
 
-def deformation(args, gl, rig, rest, height, out, error, bone_joint):
-    """Part 2, from the program's run on the artist's skeleton in `out`."""
-    print(f"\n-- deformation: personviewer {args.character} {out}/artist.bvh --write "
-          f"(the artist's skeleton: {len(rig['names'])} joints, {len(bone_joint)} bones)")
-    if error:
-        print(f"   the program failed: {error}")
-        return
-    w = np.loadtxt(os.path.join(out, "W.out"), ndmin=2)[:, 1:]
-    ours = np.zeros((len(w), len(rig["names"])))
-    np.add.at(ours.T, bone_joint, w.T)                      # bone p -> c moves with joint p
+def measure(args, gl, rig, rest, height, weights):
+    """Deformation of `weights` (vertices x the artist's joints; a zero row stays) against the
+    artist's: per animation frame and per random pose, each vertex's distance / height."""
     stay = ~rig["weights"].any(1)
-    print(f"   W.out: {len(w)} rows of {w.shape[1]} bones; all-zero rows (unweighted): "
-          f"{int((~w.any(1)).sum())}; vertices the artist leaves unweighted: {int(stay.sum())}")
+    still = ~weights.any(1)
 
     def compare(motions):
         artist = np.where(stay[:, None], rest, skin(rig["weights"], motions, rest))
-        return np.linalg.norm(artist - skin(ours, motions, rest), axis=1) / height
+        return np.linalg.norm(artist - np.where(still[:, None], rest, skin(weights, motions, rest)),
+                              axis=1) / height
 
     inverse = [np.linalg.inv(m) for m in rig["rest_world"]]
     anim = [compare(np.array([world[n] @ i for n, i in zip(rig["nodes"], inverse)]))
             for world in (gl.world(rig["order"], rig["parent"], trs) for trs in animation_frames(gl))]
     rng = np.random.default_rng(args.seed)
     poses = [compare(random_pose(rig["parents"], rig["positions"], rng)) for _ in range(args.poses)]
-    for what, d in ((f"animation ({len(anim)} frames)", anim), (f"random poses ({len(poses)})", poses)):
+    result = {}
+    for key, what, d in (("anim", f"animation ({len(anim)} frames)", anim),
+                         ("poses", f"random poses ({len(poses)})", poses)):
         d = np.array(d)
+        result[key] = (d.mean(), d.max()) if len(d) else None
         print(f"   {what:<24} " + (f"mean {d.mean():.5f}  max {d.max():.5f}  (worst frame's mean "
                                     f"{d.mean(1).max():.5f}) of the height" if len(d) else "none"))
+    return result
+
+
+def deformation(args, gl, rig, rest, height, out, error, bone_joint, mode, seconds):
+    """Part 2, from the program's run on the artist's skeleton in `out`."""
+    print(f"\n-- deformation, --weights {mode}: personviewer {args.character} {out}/artist.bvh --write "
+          f"--weights {mode} (the artist's skeleton: {len(rig['names'])} joints, {len(bone_joint)} "
+          f"bones); rig time (whole --write, median of {len(seconds)}) {np.median(seconds):.3f} s")
+    if error:
+        print(f"   the program failed: {error}")
+        return None
+    w = np.loadtxt(os.path.join(out, "W.out"), ndmin=2)[:, 1:]
+    ours = np.zeros((len(w), len(rig["names"])))
+    np.add.at(ours.T, bone_joint, w.T)                      # bone p -> c moves with joint p
+    unweighted = int((~w.any(1)).sum())
+    print(f"   W.out: {len(w)} rows of {w.shape[1]} bones; all-zero rows (unweighted): "
+          f"{unweighted}; vertices the artist leaves unweighted: {int((~rig['weights'].any(1)).sum())}")
+    return dict(label=mode, unweighted=unweighted, seconds=float(np.median(seconds)),
+                **measure(args, gl, rig, rest, height, ours))
+
+
+def blender(args, gl, rig, rest, height, rest_obj, tmp, how):
+    """Part 2 for Blender's automatic weights (scripts/blender_auto_weights.py)."""
+    out = os.path.join(tmp, f"blender-{how}.npz")
+    cmd = [args.blender, os.path.join(REPO, "scripts", "blender_auto_weights.py"), args.character,
+           rest_obj, out] + (["--merge"] if how == "joined" else [])
+    if args.deforming_only:
+        keep = os.path.join(tmp, "deform-bones.txt")
+        open(keep, "w").write("".join(rig["names"][j] + "\n" for j in deforming_joints(rig)))
+        cmd += ["--deform-bones", keep]
+    print(f"\n-- deformation, Blender's automatic weights ({how}): {' '.join(cmd)}")
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    said = [line for line in (r.stdout + r.stderr).splitlines()
+            if line.startswith("blender_auto_weights:") or re.search(r"heat|fail|error", line, re.I)]
+    for line in said:
+        print(f"   {line}")
+    if r.returncode != 0 or not os.path.exists(out):
+        print(f"   Blender failed (exit {r.returncode}): {(r.stderr or r.stdout).strip()[-400:]}")
+        return None
+    b = np.load(out)
+    column = {name: j for j, name in enumerate(rig["names"])}
+    weights = np.zeros((len(rest), len(rig["names"])))
+    by_position = []
+    for k, (name, head) in enumerate(zip(b["bones"], b["heads"])):
+        j = column.get(str(name))
+        if j is None:
+            d = np.linalg.norm(rig["positions"] - head, axis=1)
+            j = int(np.argmin(d)) if d.min() < 1e-4 * height else None
+            by_position.append(f"{name}->{rig['names'][j] if j is not None else '?'}")
+        if j is None:
+            print(f"   Blender's bone {name} is no joint of the artist's: its weights left out")
+            continue
+        weights[:, j] += b["weights"][:, k]
+    if by_position:
+        print(f"   bones matched by head position: {', '.join(by_position)}")
+    unweighted = int((~weights.any(1)).sum())
+    print(f"   our vertices without Blender's weight (they stay): {unweighted}; Blender's unweighted "
+          f"vertices: {int(b['blender_unweighted'])} of {int(b['blender_vertices'])}; our vertices "
+          f"unmapped: {int(b['unmapped'])}")
+    return dict(label=f"Blender, {how}", unweighted=unweighted, seconds=float(b["seconds"]),
+                unmapped=int(b["unmapped"]), **measure(args, gl, rig, rest, height, weights))
+
+
+def deforming_joints(rig):
+    """The joints carrying some of the artist's weight and their ancestors, in rig order."""
+    keep = set()
+    for j in np.where(rig["weights"].any(0))[0]:
+        while j >= 0 and j not in keep:
+            keep.add(int(j))
+            j = rig["parents"][j]
+    return sorted(keep)
+
+
+def deforming_rig(rig):
+    """`rig` with only deforming_joints(rig) (names, parents renumbered, positions), the kept
+    joints' original indices, and the End Sites (new index -> position) of the kept joints that
+    lose all their children: at the farthest of their children that are leaves (the `_end` null
+    of an FBX exporter marks where the bone ends), else none (half the parent's bone, as any leaf)."""
+    keep = deforming_joints(rig)
+    renumber = {j: k for k, j in enumerate(keep)}
+    parents, pos = rig["parents"], rig["positions"]
+    kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
+    ends = {}
+    for j in keep:
+        if kids[j] and not any(c in renumber for c in kids[j]):
+            leaves = [c for c in kids[j] if not kids[c] and np.linalg.norm(pos[c] - pos[j]) > 0]
+            if leaves:
+                ends[renumber[j]] = pos[max(leaves, key=lambda c: np.linalg.norm(pos[c] - pos[j]))]
+    return dict(names=[rig["names"][j] for j in keep],
+                parents=[renumber[parents[j]] if parents[j] >= 0 else -1 for j in keep],
+                positions=pos[keep]), np.array(keep), ends
+
+
+def table(args, vertices, rows):
+    print("\n| character | vertices | weights | animation mean | animation max | random poses mean "
+          "| random poses max | unweighted | rig time (s) |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|")
+    pair = lambda v: ("–", "–") if v is None else (f"{v[0]:.5f}", f"{v[1]:.5f}")
+    for r in rows:
+        if r is None:
+            continue
+        print(f"| {os.path.basename(args.character)} | {vertices} | {r['label']} | "
+              f"{' | '.join(pair(r['anim']))} | {' | '.join(pair(r['poses']))} | {r['unweighted']} | "
+              f"{r['seconds']:.3f} |")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("character")
-    ap.add_argument("bvh", nargs="+")
+    ap.add_argument("bvh", nargs="*")
     ap.add_argument("--poses", type=int, default=8)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--program", default=os.path.join(REPO, "target", "release", "personviewer"))
+    ap.add_argument("--weights", nargs="+", choices=["visible", "robust"], default=["visible"])
+    ap.add_argument("--time-runs", type=int, default=3)
+    ap.add_argument("--blender", metavar="PYTHON")
+    ap.add_argument("--blender-import", choices=["joined", "split", "both"], default="both")
+    ap.add_argument("--deforming-only", action="store_true")
     args = ap.parse_args()
+    first = ["--weights", args.weights[0]]
     gl = Gltf(args.character)
     rig = artist_rig(gl)
     built = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(os.path.getmtime(args.program)))
     with tempfile.TemporaryDirectory() as tmp:
         artist_dir = tempfile.mkdtemp(dir=tmp)
         bvh = os.path.join(artist_dir, "artist.bvh")
-        bone_joint = write_artist_bvh(bvh, rig, np.ptp(rig["rest"][:, 1]))
-        artist_error = run_program(args.program, args.character, bvh, artist_dir)
+        if args.deforming_only:
+            sub, keep, ends = deforming_rig(rig)
+            bone_joint = keep[write_artist_bvh(bvh, sub, np.ptp(rig["rest"][:, 1]), ends)]
+            print(f"deforming skeleton only: {len(keep)} of the {len(rig['names'])} skin joints "
+                  f"(left out: {', '.join(n for j, n in enumerate(rig['names']) if j not in keep) or 'none'})")
+        else:
+            bone_joint = write_artist_bvh(bvh, rig, np.ptp(rig["rest"][:, 1]))
+        artist = {}
+        for k, mode in enumerate(args.weights):
+            out = artist_dir if k == 0 else tempfile.mkdtemp(dir=tmp)
+            if k:
+                shutil.copy(bvh, out)
+            seconds = []
+            error = run_program(args.program, args.character, os.path.join(out, "artist.bvh"), out,
+                                "--weights", mode, timing=seconds)
+            for _ in range(args.time_runs - 1 if error is None else 0):
+                run_program(args.program, args.character, os.path.join(out, "artist.bvh"), out,
+                            "--weights", mode, timing=seconds)
+            artist[mode] = (out, error, seconds)
+        artist_error = artist[args.weights[0]][1]
         fits = []
         for foreign in args.bvh:
             out = tempfile.mkdtemp(dir=tmp)
-            fits.append((out, run_program(args.program, args.character, foreign, out, "--fit")))
+            fits.append((out, run_program(args.program, args.character, foreign, out, "--fit", *first)))
         ran = [d for d, e in [(artist_dir, artist_error)] + fits if e is None]
         if not ran:
             sys.exit(f"{args.character}: the program failed on every run ({artist_error})")
         rest_obj = os.path.join(ran[0], "meshout.obj")
         for foreign in args.bvh:
             out = tempfile.mkdtemp(dir=tmp)
-            fits.append((out, run_program(args.program, rest_obj, foreign, out, "--fit")))
+            fits.append((out, run_program(args.program, rest_obj, foreign, out, "--fit", *first)))
         rest, triangles = read_obj(rest_obj)
         height = np.ptp(rest[:, 1])
         print(f"== {args.character}: {len(rest)} vertices, {len(triangles)} triangles, height "
@@ -500,8 +667,14 @@ def main():
             sys.exit(f"meshout.obj has {len(rest)} vertices, the glTF {len(rig['rest'])}")
         print(f"reader check: the artist's skinning at rest against meshout.obj, max "
               f"{np.abs(rig['rest'] - rest).max() / height:.2e} of the height")
-        joint_placement(args, rig, rest, triangles, height, fits)
-        deformation(args, gl, rig, rest, height, artist_dir, artist_error, bone_joint)
+        if args.bvh:
+            joint_placement(args, rig, rest, triangles, height, fits)
+        rows = [deformation(args, gl, rig, rest, height, out, error, bone_joint, mode, seconds)
+                for mode, (out, error, seconds) in artist.items()]
+        if args.blender:
+            for how in (["joined", "split"] if args.blender_import == "both" else [args.blender_import]):
+                rows.append(blender(args, gl, rig, rest, height, rest_obj, tmp, how))
+        table(args, len(rest), rows)
 
 
 if __name__ == "__main__":
