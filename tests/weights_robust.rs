@@ -219,3 +219,83 @@ fn robust_gives_an_obj_seam_one_row_and_visible_keeps_the_obj_as_written() {
         "§4 rigs an OBJ as written: the two sides of its seam are rigged apart"
     );
 }
+
+/// The default figure cut across its waist into two pieces that share no vertex, the upper
+/// one lifted by a thousandth of the height: the two borders face each other, touching.
+fn figure_cut_at_the_waist() -> (ObjMesh, usize) {
+    let (mesh, _) = figure(Variant::default());
+    let pieces = character_check::split(&mesh, &[0.58]);
+    assert_eq!(pieces.len(), 2, "the cut makes two pieces");
+    let (lo, hi) = character_check::bounds(&mesh.positions);
+    let lift = DVec3::Y * 1e-3 * (hi - lo).max_element();
+    let mut cut = ObjMesh::default();
+    let mut lower_count = 0;
+    for (k, piece) in pieces.iter().enumerate() {
+        let first = cut.positions.len() as u32;
+        for &v in &piece.vertices {
+            let p = mesh.positions[v as usize];
+            cut.positions.push(if k == 1 { p + lift } else { p });
+        }
+        for t in &piece.triangles {
+            for &c in t {
+                cut.corners.push(Corner {
+                    v: first + c,
+                    vt: None,
+                    vn: None,
+                });
+            }
+            cut.face_start.push(cut.corners.len() as u32 - 3);
+        }
+        if k == 0 {
+            lower_count = cut.positions.len();
+        }
+    }
+    cut.face_start.push(cut.corners.len() as u32);
+    (cut, lower_count)
+}
+
+/// §16: the weights are continuous where pieces touch. Across the waist cut, each vertex of
+/// the lower border against its own copy in the upper piece, a thousandth of the height
+/// above (the sum of the rows' differences; one vertex in the uncut figure, so 0 there):
+/// §4 solves each piece alone and the two sides meet with different weights; robust joins
+/// the borders in the mesh graph, and they meet.
+#[test]
+fn where_pieces_touch_robust_weights_run_on_across() {
+    let (mesh, lower) = figure_cut_at_the_waist();
+    let bvh = figure(Variant::default()).1;
+    let skeleton = Skeleton::new(&bvh);
+    let (visible, robust) = rig_both(&mesh, &skeleton);
+    assert_rows_sum_to_one(&robust, "robust, cut figure");
+    let (lo, hi) = character_check::bounds(&mesh.positions);
+    let height = (hi - lo).max_element();
+    // The lower piece's vertices at the cut: within a hundredth of the height of the upper
+    // piece.
+    let jump = |rig: &Rig| {
+        let mut jumps = Vec::new();
+        for a in 0..lower {
+            let pa = mesh.positions[a];
+            let (b, d) = (lower..mesh.vertex_count())
+                .map(|b| (b, mesh.positions[b].distance(pa)))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap();
+            if d < 0.002 * height {
+                let (ra, rb) = (rig.weight_row(a), rig.weight_row(b));
+                jumps.push(ra.iter().zip(&rb).map(|(x, y)| (x - y).abs()).sum::<f64>());
+            }
+        }
+        assert!(jumps.len() > 20, "vertices at the cut: {}", jumps.len());
+        let mean = jumps.iter().sum::<f64>() / jumps.len() as f64;
+        (mean, jumps.iter().cloned().fold(0.0, f64::max))
+    };
+    let (visible_mean, visible_max) = jump(&visible);
+    let (robust_mean, robust_max) = jump(&robust);
+    println!(
+        "jump across the cut: §4 mean {visible_mean:.4}, max {visible_max:.4}; robust mean \
+         {robust_mean:.4}, max {robust_max:.4}"
+    );
+    assert!(
+        robust_mean < 0.15 * visible_mean && robust_max < 0.3,
+        "robust's rows meet across the cut: mean jump {robust_mean:.4} (§4: {visible_mean:.4}), \
+         max {robust_max:.4} (§4: {visible_max:.4}), expected under 0.15 of §4's and 0.3"
+    );
+}

@@ -295,6 +295,11 @@ impl<'a> SolveInput<'a> {
 /// gap from which `visible` warns.
 pub const FAR_VISIBLE: f64 = 0.1;
 
+/// How near another piece's border a piece's open border must come, as a fraction of the
+/// figure's height, to be joined to it in `--weights robust`'s mesh graph (spec §16: the
+/// weights are continuous where pieces touch): 3 %, a few edges of a character's mesh.
+pub const TOUCHING: f64 = 0.03;
+
 /// The figure's height for [`FAR_VISIBLE`]: the largest side of the mesh's bounding box.
 pub fn height(positions: &[DVec3]) -> f64 {
     let (min, max) = positions.iter().fold(

@@ -16,6 +16,7 @@ mod laplacian;
 pub mod occlusion;
 mod seams;
 mod solve;
+mod touching;
 
 use std::borrow::Cow;
 use std::time::{Duration, Instant};
@@ -26,7 +27,9 @@ use crate::model::skeleton::Skeleton;
 use attachment::{attach_all, attach_robust, far_visible, height, Attachments, SolveInput};
 use solve::{solve_weights, Pattern};
 
-pub use attachment::{closest_point_on_segment, distance, BoneSets, FAR_VISIBLE, TIE_TOLERANCE};
+pub use attachment::{
+    closest_point_on_segment, distance, BoneSets, FAR_VISIBLE, TIE_TOLERANCE, TOUCHING,
+};
 
 /// Which attachment the rig computes (`--weights`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -269,9 +272,14 @@ fn attach_and_order(
         let (attachments, graph) = rayon::join(
             || attach_robust(mesh, &triangles, skeleton, &component, cap),
             || {
+                // L runs on across the borders where pieces touch (the pieces themselves,
+                // for visibility and the blind-piece rule, stay as the mesh has them).
+                let reach = TOUCHING * height;
+                let touching =
+                    touching::touching_edges(&mesh.positions, &triangles, &component, reach);
                 MeshGraph::with_pieces(
                     mesh.vertex_count(),
-                    &edges,
+                    &touching::merged(&edges, &touching),
                     component.clone(),
                     graph_started,
                 )
