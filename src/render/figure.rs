@@ -172,13 +172,5 @@ impl FigureBuffers {
 /// A host-visible index buffer, written once at creation.
 fn upload_indices(device: &Arc<Device>, name: &str, indices: &[u32]) -> Result<GpuBuffer> {
     let bytes: &[u8] = bytemuck::cast_slice(indices);
-    let mut buffer = GpuBuffer::new(
-        device,
-        name,
-        bytes.len() as u64,
-        vk::BufferUsageFlags::INDEX_BUFFER,
-        MemoryLocation::CpuToGpu,
-    )?;
-    buffer.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
-    Ok(buffer)
+    GpuBuffer::with_bytes(device, name, bytes, vk::BufferUsageFlags::INDEX_BUFFER)
 }

@@ -10,7 +10,6 @@ use std::ops::Range;
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use super::owned::Owned;
@@ -79,7 +78,8 @@ pub struct DrawnPart {
 /// The textured look on the GPU; its fields drop in the order declared: the sets with their
 /// pool, the set layout, the samplers, the textures, the buffers.
 pub struct Looks {
-    pool: Owned<vk::DescriptorPool>,
+    /// The material sets are allocated from it and freed with it.
+    _pool: Owned<vk::DescriptorPool>,
     _set_layout: Owned<vk::DescriptorSetLayout>,
     _samplers: Vec<Owned<vk::Sampler>>,
     _textures: Vec<Texture>,
@@ -100,7 +100,7 @@ impl Looks {
         check(desc, slice_len);
         let mut uv_data = desc.uvs.clone();
         uv_data.resize(slice_len, [0.0, 0.0]);
-        let uvs = host_buffer(
+        let uvs = GpuBuffer::with_bytes(
             device,
             "texture coordinates",
             bytemuck::cast_slice(&uv_data),
@@ -130,7 +130,7 @@ impl Looks {
                 block
             })
             .collect();
-        let materials = host_buffer(
+        let materials = GpuBuffer::with_bytes(
             device,
             "material uniforms",
             &uniforms,
@@ -193,7 +193,7 @@ impl Looks {
             if blend { &mut blended } else { &mut opaque }.push(drawn);
         }
         Ok(Looks {
-            pool,
+            _pool: pool,
             _set_layout: set_layout,
             _samplers: samplers,
             levels: textures.iter().map(Texture::levels).collect(),
@@ -208,11 +208,6 @@ impl Looks {
     /// The static texture coordinates (vertex binding 2).
     pub fn uv_buffer(&self) -> vk::Buffer {
         self.uvs.handle()
-    }
-
-    /// The pool the material sets come from (kept so that they live as long as it).
-    pub fn pool(&self) -> vk::DescriptorPool {
-        self.pool.handle()
     }
 
     /// The blended runs, farthest from `eye` first (by their rest centres).
@@ -283,24 +278,6 @@ fn uniform_alignment(device: &Device) -> usize {
     let size = std::mem::size_of::<MaterialUniform>();
     let align = (limits.min_uniform_buffer_offset_alignment as usize).max(1);
     size.div_ceil(align) * align
-}
-
-/// A host-visible buffer holding `bytes`, written once here.
-fn host_buffer(
-    device: &Arc<Device>,
-    name: &str,
-    bytes: &[u8],
-    usage: vk::BufferUsageFlags,
-) -> Result<GpuBuffer> {
-    let mut buffer = GpuBuffer::new(
-        device,
-        name,
-        bytes.len() as u64,
-        usage,
-        MemoryLocation::CpuToGpu,
-    )?;
-    buffer.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
-    Ok(buffer)
 }
 
 /// A pool for `count` material sets.

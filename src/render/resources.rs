@@ -63,6 +63,25 @@ impl GpuBuffer {
         })
     }
 
+    /// A host-visible buffer holding `bytes`, written once here (index buffers, texture
+    /// coordinates, uniform blocks: data that does not change).
+    pub fn with_bytes(
+        device: &Arc<Device>,
+        name: &str,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<GpuBuffer> {
+        let mut buffer = GpuBuffer::new(
+            device,
+            name,
+            bytes.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
+        buffer.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
+        Ok(buffer)
+    }
+
     pub fn handle(&self) -> vk::Buffer {
         self.buffer.handle()
     }
