@@ -12,7 +12,7 @@ use common::{one_line_failure, TempDir, CORPUS};
 use fit_check::{accuracy, foreign, motion_error, Change, Foreign, TARGET};
 use glam::DVec3;
 use personviewer::figure;
-use personviewer::figure::variants::{bvh_text, obj_text, TextStyle};
+use personviewer::figure::variants::{box_head_figure, bvh_text, obj_text, TextStyle};
 use personviewer::fit::{fit, fit_into, mesh_shape, GRID_CELLS};
 use personviewer::io::bvh::read_bvh;
 use personviewer::model::motion::Bvh;
@@ -65,6 +65,36 @@ fn every_foreign_skeleton_fits_into_the_figure_where_its_own_skeleton_is() {
             .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
         let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
         eprintln!("{}", a.table_row(&format!("{what} | figure")));
+        if !a.meets_target() {
+            failures.push(format!("{what}: {a:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{TARGET}:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
+    // A box for a head, as game characters have (CesiumMan's disc, RiggedFigure's box): the
+    // body's deepest point is in the head. The medial tree rooted there gave the head no
+    // branch, and the neck went into a hand or a thigh (42–48 % of the height off).
+    use Change::*;
+    let (mesh, truth) = box_head_figure();
+    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
+    let mut failures = Vec::new();
+    for (what, changes) in [
+        ("itself", vec![]),
+        ("fingers, renamed", vec![Fingers, Renamed]),
+        (
+            "arms down 60°, facing +X",
+            vec![ArmsDown(60.0), Facing(90.0)],
+        ),
+        ("0.01×, legs +25 %", vec![Scale(0.01), Limbs(1.25, 0.75)]),
+    ] {
+        let source = foreign(&truth, &changes);
+        let fitted = fit_into(&shape, &source.bvh)
+            .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
+        let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
+        eprintln!("{}", a.table_row(&format!("{what} | box head")));
         if !a.meets_target() {
             failures.push(format!("{what}: {a:?}"));
         }

@@ -72,6 +72,24 @@ pub fn figure(variant: Variant) -> (ObjMesh, Bvh) {
     (mesh, bvh)
 }
 
+/// The default figure with its head in a closed box deeper than the torso, on the figure's
+/// thin neck — as game characters have a disc or a box for a head: the body's deepest point is
+/// then in the head, not in the torso (spec §13's fitting must still find the head). The box
+/// is the last [`HEAD_BOX_VERTICES`] vertices; the ellipsoid head stays inside it.
+pub fn box_head_figure() -> (ObjMesh, Bvh) {
+    let (mut mesh, bvh) = figure(Variant::default());
+    let head = Skeleton::new(&bvh).rest_positions()[node(&bvh, "Head")];
+    add_box(
+        &mut mesh,
+        head + DVec3::new(0.0, 1.05, 0.1),
+        DVec3::new(1.5, 1.35, 1.5),
+    );
+    (mesh, bvh)
+}
+
+/// Vertices of the box of [`box_head_figure`].
+pub const HEAD_BOX_VERTICES: usize = 8;
+
 /// The index of the node named `name`.
 fn node(bvh: &Bvh, name: &str) -> usize {
     bvh.nodes
@@ -136,6 +154,11 @@ fn add_blind_cube(mesh: &mut ObjMesh) {
         max = max.max(p);
     }
     let (half, centre) = (0.3, DVec3::new(max.x + 1.0, min.y + 0.3, 0.0));
+    add_box(mesh, centre, DVec3::splat(half));
+}
+
+/// A closed box round `centre`, `half` its half sides along x, y, z, outward normals.
+fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: DVec3) {
     let first = mesh.positions.len() as u32;
     for k in 0..8 {
         let corner = DVec3::new(

@@ -3,7 +3,9 @@
 //! the thickest point of the body. Built as TEASAR builds a skeleton of a voxel shape (Sato et
 //! al., "TEASAR: Tree-structure Extraction Algorithm for Accurate and Robust Skeletons", 2000):
 //!
-//! 1. The root is the cell deepest inside.
+//! 1. The root is the deepest cell of the body's middle (the cells whose farthest cell along
+//!    the body is nearly the nearest): a head thicker than the torso is an extremity, not the
+//!    root.
 //! 2. Shortest paths from the root through the interior, once plainly (how far along the body
 //!    each cell is) and once with every step made dear near the surface (`1 + 5000 (1 − d/dₘₐₓ)¹⁶`
 //!    times its length, d the distance to the surface): those paths keep to the middle.
@@ -54,10 +56,11 @@ const COVER_CELLS: f64 = 1.5;
 pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
     let cells = Cells::new(interior);
     let depth: Vec<f64> = cells.cell.iter().map(|&c| field.at(c)).collect();
-    let deepest = (0..depth.len())
+    let deepest_anywhere = (0..depth.len())
         .max_by(|&a, &b| depth[a].total_cmp(&depth[b]))
         .expect("an interior has a cell");
-    let max_depth = depth[deepest].max(1e-12);
+    let max_depth = depth[deepest_anywhere].max(1e-12);
+    let deepest = central_root(&cells, &depth, deepest_anywhere);
     let along = cells.shortest_paths(deepest, |_| 1.0).0;
     let (_, parent) = cells.shortest_paths(deepest, |to| {
         1.0 + 5000.0 * (1.0 - (depth[to] / max_depth).clamp(0.0, 1.0)).powi(16)
@@ -95,6 +98,36 @@ pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
     }
     MedialTree { branches }
 }
+
+/// The root of the tree: the deepest cell of the body's middle, where the body's middle is
+/// the cells whose farthest cell along the body (their eccentricity, from the two ends of the
+/// body's longest path: exact on a tree) is within [`CENTRE_MARGIN`] of the least. The deepest
+/// cell anywhere may lie in an extremity thicker than the torso (a disc or a box of a head on
+/// a thin neck): rooted there, that extremity has no branch of its own.
+fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> usize {
+    let farthest = |d: &[f64]| {
+        (0..d.len())
+            .filter(|&c| d[c].is_finite())
+            .max_by(|&a, &b| d[a].total_cmp(&d[b]))
+            .expect("the source is reached")
+    };
+    let from_deepest = cells.shortest_paths(deepest, |_| 1.0).0;
+    let a = farthest(&from_deepest);
+    let from_a = cells.shortest_paths(a, |_| 1.0).0;
+    let b = farthest(&from_a);
+    let from_b = cells.shortest_paths(b, |_| 1.0).0;
+    let eccentricity: Vec<f64> = (0..depth.len()).map(|c| from_a[c].max(from_b[c])).collect();
+    let least = eccentricity.iter().copied().fold(f64::INFINITY, f64::min);
+    (0..depth.len())
+        .filter(|&c| eccentricity[c] <= least * (1.0 + CENTRE_MARGIN))
+        .max_by(|&p, &q| depth[p].total_cmp(&depth[q]))
+        .unwrap_or(deepest)
+}
+
+/// How far the root's eccentricity may exceed the least, as a share of the least. A person's
+/// least is half the path from a toe to the far fingertips; the chest's is about 1.3 times
+/// that (the course meshes' deepest cells, kept as their roots), the head's 1.5–1.6 times.
+const CENTRE_MARGIN: f64 = 0.4;
 
 /// The dear path from `start` back to the first cell already on the tree (included).
 fn trace(start: usize, parent: &[u32], on_tree: &[Option<(u32, u32)>]) -> Vec<usize> {
