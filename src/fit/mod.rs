@@ -75,6 +75,9 @@ pub struct Fitted {
 
 /// The mesh's shape as the fitting sees it.
 pub struct MeshShape {
+    /// The mesh's vertices and triangles, for cuts finer than the grid.
+    pub positions: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
     pub interior: Interior,
     pub field: DistanceField,
     pub limbs: Vec<body::MeshLimb>,
@@ -92,6 +95,8 @@ pub fn mesh_shape(mesh: &ObjMesh, cells: usize) -> Result<MeshShape, FitError> {
     let (low, high) = vertical_extent(&interior);
     let limbs = mesh_limbs(&tree, high - low);
     Ok(MeshShape {
+        positions: mesh.positions.clone(),
+        triangles,
         interior,
         field,
         limbs,
@@ -150,6 +155,8 @@ fn fit_pinned(
         person: &person,
         limbs: &shape.limbs,
         mesh: &mesh,
+        positions: &shape.positions,
+        triangles: &shape.triangles,
         interior: &shape.interior,
         field: &shape.field,
         low: shape.low,

@@ -3,9 +3,11 @@
 //! plainly is read from it; what it does not show (the knee of a straight leg, the elbow of a
 //! straight arm) comes from the skeleton's own proportions between the points that it does:
 //!
-//! - each ankle where the leg's medial path turns from the foot up into the leg;
-//! - each hip on the line of the leg's upper part, [`HIP_ABOVE_CROTCH`] thigh radii above the
-//!   crotch (where the two legs' cross-sections join);
+//! - each ankle a leg's radius up from where the leg's medial path turns from the foot up into
+//!   the leg;
+//! - each hip on the line of the leg's upper part, as high as the bottom of the buttocks'
+//!   fullest part (the pelvis's depth from front to back, cut exactly between the thighs above
+//!   the crotch), in the middle of the pelvis from front to back;
 //! - the torso's scale from the height of the shoulders above the hips, the shoulders where each
 //!   arm's path is as far from the body's middle as the skeleton's shoulders are (scaled);
 //! - the knee and every joint between hip and ankle along the leg in the skeleton's proportions,
@@ -37,6 +39,9 @@ pub struct Scene<'a> {
     pub person: &'a SkeletonPerson,
     pub limbs: &'a [MeshLimb],
     pub mesh: &'a MeshPerson,
+    /// The mesh's surface.
+    pub positions: &'a [DVec3],
+    pub triangles: &'a [[u32; 3]],
     pub interior: &'a Interior,
     pub field: &'a DistanceField,
     /// Vertical extent of the mesh's interior.
@@ -66,7 +71,11 @@ pub fn place(scene: &Scene) -> Placement {
     let src = scene.source;
     let person = scene.person;
     let mut targets: Vec<Option<DVec3>> = vec![None; src.rest.len()];
-    let legs = [0, 1].map(|side| mesh_leg(scene, &scene.limbs[scene.mesh.legs[side]]));
+    let leg_limbs = [0, 1].map(|side| &scene.limbs[scene.mesh.legs[side]]);
+    let arcs = leg_limbs.map(|limb| ankle_and_crotch(scene, limb));
+    let crotches = [0, 1].map(|side| leg_limbs[side].at(arcs[side].1));
+    let pelvis = pelvis_cut(scene, crotches);
+    let legs = [0, 1].map(|side| mesh_leg(scene, leg_limbs[side], arcs[side], pelvis));
     let leg_scale = [0, 1].map(|side| {
         let leg = &person.legs[side];
         let from_hip = src.path_down(leg.hip, leg.ankle).expect("hip above ankle");
@@ -107,11 +116,14 @@ pub fn place(scene: &Scene) -> Placement {
     }
 }
 
-/// The ankle, the crotch and the hip of one leg, and the curve between hip and ankle.
-fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
+/// Where along a leg's path its ankle and its crotch are (arc lengths from the toes).
+fn ankle_and_crotch(scene: &Scene, limb: &MeshLimb) -> (f64, f64) {
     let height = scene.high - scene.low;
     let cell = scene.interior.grid.cell;
-    let ankle_arc = foot_turn(limb, cell, DVec3::Y).unwrap_or(0.0);
+    // The path turns up in the middle of the foot's height; the ankle is a radius of the leg
+    // there above it.
+    let turn = foot_turn(limb, cell, DVec3::Y).unwrap_or(0.0);
+    let ankle_arc = turn + scene.field.sample(limb.at(turn)).max(0.0);
     let crotch_arc = junction(
         scene.interior,
         limb,
@@ -119,9 +131,25 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
         limb.length(),
     )
     .unwrap_or_else(|| arc_at_height(limb, scene.low + 0.45 * height));
+    (ankle_arc, crotch_arc)
+}
+
+/// The ankle, the crotch and the hip of one leg, and the curve between hip and ankle. The hip is
+/// at the `pelvis`'s height on the line of the thigh, moved to the pelvis's middle from front to
+/// back (both from [`pelvis_cut`]; where it shows none, [`HIP_ABOVE_CROTCH`] thigh radii above the
+/// crotch, on the line).
+fn mesh_leg(
+    scene: &Scene,
+    limb: &MeshLimb,
+    arcs: (f64, f64),
+    pelvis: Option<(f64, f64)>,
+) -> MeshLeg {
+    let hip_height = pelvis.map(|p| p.0);
+    let cell = scene.interior.grid.cell;
+    let (ankle_arc, crotch_arc) = arcs;
     let crotch = limb.at(crotch_arc);
     let thigh = scene.field.sample(crotch).max(cell);
-    let hip_height = crotch.y + HIP_ABOVE_CROTCH * thigh;
+    let hip_height = hip_height.unwrap_or(crotch.y + HIP_ABOVE_CROTCH * thigh);
     // The leg's upper three quarters as a line, followed up to the hip's height.
     let from = ankle_arc + 0.25 * (crotch_arc - ankle_arc);
     let points: Vec<DVec3> = (0..limb.points.len())
@@ -134,6 +162,12 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
         }
         _ => DVec3::new(crotch.x, hip_height, crotch.z),
     };
+    // From front to back, in the middle of the pelvis at that height.
+    let forward = horizontal(scene.mesh.forward).normalize_or_zero();
+    let hip = match pelvis {
+        Some((_, middle)) => hip + forward * (middle - hip.dot(forward)),
+        None => hip,
+    };
     let mut curve = vec![hip];
     curve.extend(
         (0..limb.points.len())
@@ -145,6 +179,67 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
     curve.push(ankle);
     MeshLeg { hip, ankle, curve }
 }
+
+/// The height of the hip joints and the middle of the pelvis there from front to back (along
+/// the mesh's forward): where the pelvis, between the thighs' axes at the crotch,
+/// first comes within [`FULL_DEPTH`] of its greatest depth from front to back — the bottom of
+/// the buttocks' fullest part, level with the ball of the femur (the crotch's corner lies
+/// below it by anything from nothing to a thigh's thickness). Searched from [`PELVIS_BELOW`]
+/// below the crotch to [`PELVIS_ABOVE`] above it (shares of the height) on exact cuts of the
+/// mesh's surface, every [`PELVIS_STEP`] of the height; `None` where the cuts find no pelvis.
+fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
+    let height = scene.high - scene.low;
+    let forward = horizontal(scene.mesh.forward).normalize_or_zero();
+    let side = DVec3::Y.cross(forward).normalize_or_zero();
+    let middle = (crotches[0] + crotches[1]) / 2.0;
+    let half_width = crotches
+        .iter()
+        .map(|c| (*c - middle).dot(side).abs())
+        .fold(0.0, f64::max);
+    let (bottom, step) = (middle.y - PELVIS_BELOW * height, PELVIS_STEP * height);
+    let levels = ((PELVIS_BELOW + PELVIS_ABOVE) / PELVIS_STEP).round() as usize + 1;
+    if !(step > 0.0) || half_width <= 0.0 || forward == DVec3::ZERO {
+        return None;
+    }
+    // The front-most and back-most crossing of the surface with each level's plane.
+    let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); levels];
+    for t in scene.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
+            let (low, high) = (p.y.min(q.y), p.y.max(q.y));
+            if !(high > low) {
+                continue;
+            }
+            let first = ((low - bottom) / step).ceil().max(0.0) as usize;
+            let last = ((high - bottom) / step).floor();
+            if last < 0.0 {
+                continue;
+            }
+            for k in first..=(last as usize).min(levels - 1) {
+                let y = bottom + k as f64 * step;
+                let at = p.lerp(q, (y - p.y) / (q.y - p.y));
+                if (at - middle).dot(side).abs() <= half_width {
+                    let along = at.dot(forward);
+                    extent[k] = (extent[k].0.min(along), extent[k].1.max(along));
+                }
+            }
+        }
+    }
+    let depth: Vec<f64> = extent.iter().map(|&(a, b)| (b - a).max(0.0)).collect();
+    let deepest = depth.iter().copied().fold(0.0, f64::max);
+    if deepest <= 0.0 {
+        return None;
+    }
+    let k = depth.iter().position(|&d| d >= FULL_DEPTH * deepest)?;
+    Some((bottom + k as f64 * step, (extent[k].0 + extent[k].1) / 2.0))
+}
+
+/// How near its greatest depth the pelvis is at the hips' height.
+const FULL_DEPTH: f64 = 0.98;
+/// The range and step of [`pelvis_cut`]'s cuts, as shares of the height.
+const PELVIS_BELOW: f64 = 0.05;
+const PELVIS_ABOVE: f64 = 0.15;
+const PELVIS_STEP: f64 = 0.0025;
 
 /// How far along `limb` it first comes down (from its root end) to height `y`.
 fn arc_at_height(limb: &MeshLimb, y: f64) -> f64 {
