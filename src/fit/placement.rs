@@ -9,7 +9,8 @@
 //!   fullest part (the pelvis's depth from front to back, cut exactly between the thighs above
 //!   the crotch), in the middle of the pelvis from front to back;
 //! - the torso's scale from the height of the shoulders above the hips, the shoulders where each
-//!   arm's path is as far from the body's middle as the skeleton's shoulders are (scaled);
+//!   arm's path is as far from the body's middle as the skeleton's shoulders are, scaled by the
+//!   hips' spacing;
 //! - the knee and every joint between hip and ankle along the leg in the skeleton's proportions,
 //!   the elbow and wrist along the arm's path out to the fingertips in the arm's proportions;
 //! - the pelvis and the chest from the hips and the shoulders as the skeleton has them, the
@@ -292,10 +293,12 @@ fn along(points: &[DVec3], s: f64) -> DVec3 {
 }
 
 /// The shoulders in the mesh, how far along each arm's path from the fingertips they lie, and
-/// the torso's scale. The scale is the mesh's height of the shoulders above the hips over the
-/// skeleton's; each shoulder is where its arm's path comes as near the body's middle as the
-/// skeleton's shoulder is, scaled — found in turn from each other, starting from the legs'
-/// scale.
+/// the torso's scale. Each shoulder is where its arm's path comes as near the body's middle as
+/// the skeleton's shoulder is, scaled by the body's breadth (the hips' spacing in the mesh over
+/// the skeleton's: a stocky character's shoulders are narrow for its height); the scale is the
+/// mesh's height of the shoulders above the hips over the skeleton's. Where the skeleton's hips
+/// are not apart, the shoulders' spacing is scaled by the torso's scale instead, the two found
+/// in turn from each other, starting from the legs' scale.
 fn shoulders(scene: &Scene, hips: [DVec3; 2], leg_scale: [f64; 2]) -> ([DVec3; 2], [f64; 2], f64) {
     let src = scene.source;
     let person = scene.person;
@@ -305,10 +308,15 @@ fn shoulders(scene: &Scene, hips: [DVec3; 2], leg_scale: [f64; 2]) -> ([DVec3; 2
     let src_half_width = horizontal(src_shoulders[0] - src_shoulders[1]).length() / 2.0;
     let middle = horizontal(hips[0] + hips[1]) / 2.0;
     let side = DVec3::Y.cross(scene.mesh.forward).normalize_or_zero();
+    // The body's breadth: the hips' spacing in the mesh over the skeleton's.
+    let src_hip_width = horizontal(src_hips[0] - src_hips[1]).length();
+    let hip_width = horizontal(hips[0] - hips[1]).length();
+    let breadth = (src_hip_width > 1e-9 * src_half_width.max(src_rise.abs()) && hip_width > 0.0)
+        .then(|| hip_width / src_hip_width);
     let mut scale = (leg_scale[0] + leg_scale[1]) / 2.0;
     let mut arcs = [0.0; 2];
     for _ in 0..6 {
-        let reach = scale * src_half_width;
+        let reach = breadth.unwrap_or(scale) * src_half_width;
         for (k, arc) in arcs.iter_mut().enumerate() {
             let limb = &scene.limbs[scene.mesh.arms[k]];
             *arc = arc_at_side_distance(limb, middle, side, reach);
