@@ -60,8 +60,12 @@ pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
         .max_by(|&a, &b| depth[a].total_cmp(&depth[b]))
         .expect("an interior has a cell");
     let max_depth = depth[deepest_anywhere].max(1e-12);
-    let deepest = central_root(&cells, &depth, deepest_anywhere);
-    let along = cells.shortest_paths(deepest, |_| 1.0).0;
+    let (deepest, from_deepest) = central_root(&cells, &depth, deepest_anywhere);
+    let along = if deepest == deepest_anywhere {
+        from_deepest
+    } else {
+        cells.shortest_paths(deepest, |_| 1.0).0
+    };
     let (_, parent) = cells.shortest_paths(deepest, |to| {
         1.0 + 5000.0 * (1.0 - (depth[to] / max_depth).clamp(0.0, 1.0)).powi(16)
     });
@@ -104,7 +108,8 @@ pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
 /// body's longest path: exact on a tree) is within [`CENTRE_MARGIN`] of the least. The deepest
 /// cell anywhere may lie in an extremity thicker than the torso (a disc or a box of a head on
 /// a thin neck): rooted there, that extremity has no branch of its own.
-fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> usize {
+/// Returns the root and the plain path lengths from `deepest`.
+fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> (usize, Vec<f64>) {
     let farthest = |d: &[f64]| {
         (0..d.len())
             .filter(|&c| d[c].is_finite())
@@ -118,10 +123,11 @@ fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> usize {
     let from_b = cells.shortest_paths(b, |_| 1.0).0;
     let eccentricity: Vec<f64> = (0..depth.len()).map(|c| from_a[c].max(from_b[c])).collect();
     let least = eccentricity.iter().copied().fold(f64::INFINITY, f64::min);
-    (0..depth.len())
+    let root = (0..depth.len())
         .filter(|&c| eccentricity[c] <= least * (1.0 + CENTRE_MARGIN))
         .max_by(|&p, &q| depth[p].total_cmp(&depth[q]))
-        .unwrap_or(deepest)
+        .unwrap_or(deepest);
+    (root, from_deepest)
 }
 
 /// How far the root's eccentricity may exceed the least, as a share of the least. A person's
