@@ -199,16 +199,16 @@ fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
         .fold(0.0, f64::max);
     let (bottom, step) = (middle.y - PELVIS_BELOW * height, PELVIS_STEP * height);
     let levels = ((PELVIS_BELOW + PELVIS_ABOVE) / PELVIS_STEP).round() as usize + 1;
-    if !(step > 0.0) || half_width <= 0.0 || forward == DVec3::ZERO {
+    if step.is_nan() || step <= 0.0 || half_width <= 0.0 || forward == DVec3::ZERO {
         return None;
     }
-    // The front-most and back-most crossing of the surface with each level's plane.
+    // The back-most and front-most crossing of the surface with each level's plane.
     let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); levels];
     for t in scene.triangles {
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
             let (low, high) = (p.y.min(q.y), p.y.max(q.y));
-            if !(high > low) {
+            if high <= low {
                 continue;
             }
             let first = ((low - bottom) / step).ceil().max(0.0) as usize;
@@ -216,12 +216,17 @@ fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
             if last < 0.0 {
                 continue;
             }
-            for k in first..=(last as usize).min(levels - 1) {
+            let crossed = extent
+                .iter_mut()
+                .enumerate()
+                .take((last as usize).saturating_add(1))
+                .skip(first);
+            for (k, (least, most)) in crossed {
                 let y = bottom + k as f64 * step;
                 let at = p.lerp(q, (y - p.y) / (q.y - p.y));
                 if (at - middle).dot(side).abs() <= half_width {
                     let along = at.dot(forward);
-                    extent[k] = (extent[k].0.min(along), extent[k].1.max(along));
+                    (*least, *most) = (least.min(along), most.max(along));
                 }
             }
         }
