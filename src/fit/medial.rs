@@ -105,10 +105,12 @@ pub fn medial_tree(interior: &Interior, field: &DistanceField) -> MedialTree {
 
 /// The root of the tree: the deepest cell of the body's middle, where the body's middle is
 /// the cells whose farthest cell along the body (their eccentricity, from the two ends of the
-/// body's longest path: exact on a tree) is within [`CENTRE_MARGIN`] of the least. The deepest
-/// cell anywhere may lie in an extremity thicker than the torso (a disc or a box of a head on
-/// a thin neck): rooted there, that extremity has no branch of its own.
-/// Returns the root and the plain path lengths from `deepest`.
+/// body's longest path: exact on a tree) is within [`CENTRE_MARGIN`] of half that path (the
+/// least eccentricity, on a tree). The deepest cell anywhere may lie in an extremity thicker
+/// than the torso (a disc or a box of a head on a thin neck): rooted there, that extremity has
+/// no branch of its own. The deepest cell's own eccentricity is its farthest cell's distance,
+/// so the two other passes are only made when it is not central. Returns the root and the
+/// plain path lengths from `deepest`.
 fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> (usize, Vec<f64>) {
     let farthest = |d: &[f64]| {
         (0..d.len())
@@ -120,11 +122,13 @@ fn central_root(cells: &Cells, depth: &[f64], deepest: usize) -> (usize, Vec<f64
     let a = farthest(&from_deepest);
     let from_a = cells.shortest_paths(a, |_| 1.0).0;
     let b = farthest(&from_a);
+    let limit = (1.0 + CENTRE_MARGIN) * from_a[b] / 2.0;
+    if from_deepest[a] <= limit {
+        return (deepest, from_deepest);
+    }
     let from_b = cells.shortest_paths(b, |_| 1.0).0;
-    let eccentricity: Vec<f64> = (0..depth.len()).map(|c| from_a[c].max(from_b[c])).collect();
-    let least = eccentricity.iter().copied().fold(f64::INFINITY, f64::min);
     let root = (0..depth.len())
-        .filter(|&c| eccentricity[c] <= least * (1.0 + CENTRE_MARGIN))
+        .filter(|&c| from_a[c].max(from_b[c]) <= limit)
         .max_by(|&p, &q| depth[p].total_cmp(&depth[q]))
         .unwrap_or(deepest);
     (root, from_deepest)
