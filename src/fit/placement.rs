@@ -3,11 +3,14 @@
 //! plainly is read from it; what it does not show (the knee of a straight leg, the elbow of a
 //! straight arm) comes from the skeleton's own proportions between the points that it does:
 //!
-//! - each ankle where the leg's medial path turns from the foot up into the leg;
-//! - each hip on the line of the leg's upper part, [`HIP_ABOVE_CROTCH`] thigh radii above the
-//!   crotch (where the two legs' cross-sections join);
+//! - each ankle a leg's radius up from where the leg's medial path turns from the foot up into
+//!   the leg;
+//! - each hip on the line of the leg's upper part, as high as the bottom of the buttocks'
+//!   fullest part (the pelvis's depth from front to back, cut exactly between the thighs above
+//!   the crotch), in the middle of the pelvis from front to back;
 //! - the torso's scale from the height of the shoulders above the hips, the shoulders where each
-//!   arm's path is as far from the body's middle as the skeleton's shoulders are (scaled);
+//!   arm's path is as far from the body's middle as the skeleton's shoulders are, scaled by the
+//!   hips' spacing;
 //! - the knee and every joint between hip and ankle along the leg in the skeleton's proportions,
 //!   the elbow and wrist along the arm's path out to the fingertips in the arm's proportions;
 //! - the pelvis and the chest from the hips and the shoulders as the skeleton has them, the
@@ -37,6 +40,9 @@ pub struct Scene<'a> {
     pub person: &'a SkeletonPerson,
     pub limbs: &'a [MeshLimb],
     pub mesh: &'a MeshPerson,
+    /// The mesh's surface.
+    pub positions: &'a [DVec3],
+    pub triangles: &'a [[u32; 3]],
     pub interior: &'a Interior,
     pub field: &'a DistanceField,
     /// Vertical extent of the mesh's interior.
@@ -66,7 +72,11 @@ pub fn place(scene: &Scene) -> Placement {
     let src = scene.source;
     let person = scene.person;
     let mut targets: Vec<Option<DVec3>> = vec![None; src.rest.len()];
-    let legs = [0, 1].map(|side| mesh_leg(scene, &scene.limbs[scene.mesh.legs[side]]));
+    let leg_limbs = [0, 1].map(|side| &scene.limbs[scene.mesh.legs[side]]);
+    let arcs = leg_limbs.map(|limb| ankle_and_crotch(scene, limb));
+    let crotches = [0, 1].map(|side| leg_limbs[side].at(arcs[side].1));
+    let pelvis = pelvis_cut(scene, crotches);
+    let legs = [0, 1].map(|side| mesh_leg(scene, leg_limbs[side], arcs[side], pelvis));
     let leg_scale = [0, 1].map(|side| {
         let leg = &person.legs[side];
         let from_hip = src.path_down(leg.hip, leg.ankle).expect("hip above ankle");
@@ -107,11 +117,14 @@ pub fn place(scene: &Scene) -> Placement {
     }
 }
 
-/// The ankle, the crotch and the hip of one leg, and the curve between hip and ankle.
-fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
+/// Where along a leg's path its ankle and its crotch are (arc lengths from the toes).
+fn ankle_and_crotch(scene: &Scene, limb: &MeshLimb) -> (f64, f64) {
     let height = scene.high - scene.low;
     let cell = scene.interior.grid.cell;
-    let ankle_arc = foot_turn(limb, cell, DVec3::Y).unwrap_or(0.0);
+    // The path turns up in the middle of the foot's height; the ankle is a radius of the leg
+    // there above it.
+    let turn = foot_turn(limb, cell, DVec3::Y).unwrap_or(0.0);
+    let ankle_arc = turn + scene.field.sample(limb.at(turn)).max(0.0);
     let crotch_arc = junction(
         scene.interior,
         limb,
@@ -119,9 +132,25 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
         limb.length(),
     )
     .unwrap_or_else(|| arc_at_height(limb, scene.low + 0.45 * height));
+    (ankle_arc, crotch_arc)
+}
+
+/// The ankle, the crotch and the hip of one leg, and the curve between hip and ankle. The hip is
+/// at the `pelvis`'s height on the line of the thigh, moved to the pelvis's middle from front to
+/// back (both from [`pelvis_cut`]; where it shows none, [`HIP_ABOVE_CROTCH`] thigh radii above the
+/// crotch, on the line).
+fn mesh_leg(
+    scene: &Scene,
+    limb: &MeshLimb,
+    arcs: (f64, f64),
+    pelvis: Option<(f64, f64)>,
+) -> MeshLeg {
+    let hip_height = pelvis.map(|p| p.0);
+    let cell = scene.interior.grid.cell;
+    let (ankle_arc, crotch_arc) = arcs;
     let crotch = limb.at(crotch_arc);
     let thigh = scene.field.sample(crotch).max(cell);
-    let hip_height = crotch.y + HIP_ABOVE_CROTCH * thigh;
+    let hip_height = hip_height.unwrap_or(crotch.y + HIP_ABOVE_CROTCH * thigh);
     // The leg's upper three quarters as a line, followed up to the hip's height.
     let from = ankle_arc + 0.25 * (crotch_arc - ankle_arc);
     let points: Vec<DVec3> = (0..limb.points.len())
@@ -134,6 +163,12 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
         }
         _ => DVec3::new(crotch.x, hip_height, crotch.z),
     };
+    // From front to back, in the middle of the pelvis at that height.
+    let forward = horizontal(scene.mesh.forward).normalize_or_zero();
+    let hip = match pelvis {
+        Some((_, middle)) => hip + forward * (middle - hip.dot(forward)),
+        None => hip,
+    };
     let mut curve = vec![hip];
     curve.extend(
         (0..limb.points.len())
@@ -145,6 +180,72 @@ fn mesh_leg(scene: &Scene, limb: &MeshLimb) -> MeshLeg {
     curve.push(ankle);
     MeshLeg { hip, ankle, curve }
 }
+
+/// The height of the hip joints and the middle of the pelvis there from front to back (along
+/// the mesh's forward): where the pelvis, between the thighs' axes at the crotch,
+/// first comes within [`FULL_DEPTH`] of its greatest depth from front to back — the bottom of
+/// the buttocks' fullest part, level with the ball of the femur (the crotch's corner lies
+/// below it by anything from nothing to a thigh's thickness). Searched from [`PELVIS_BELOW`]
+/// below the crotch to [`PELVIS_ABOVE`] above it (shares of the height) on exact cuts of the
+/// mesh's surface, every [`PELVIS_STEP`] of the height; `None` where the cuts find no pelvis.
+fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
+    let height = scene.high - scene.low;
+    let forward = horizontal(scene.mesh.forward).normalize_or_zero();
+    let side = DVec3::Y.cross(forward).normalize_or_zero();
+    let middle = (crotches[0] + crotches[1]) / 2.0;
+    let half_width = crotches
+        .iter()
+        .map(|c| (*c - middle).dot(side).abs())
+        .fold(0.0, f64::max);
+    let (bottom, step) = (middle.y - PELVIS_BELOW * height, PELVIS_STEP * height);
+    let levels = ((PELVIS_BELOW + PELVIS_ABOVE) / PELVIS_STEP).round() as usize + 1;
+    if step.is_nan() || step <= 0.0 || half_width <= 0.0 || forward == DVec3::ZERO {
+        return None;
+    }
+    // The back-most and front-most crossing of the surface with each level's plane.
+    let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); levels];
+    for t in scene.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
+            let (low, high) = (p.y.min(q.y), p.y.max(q.y));
+            if high <= low {
+                continue;
+            }
+            let first = ((low - bottom) / step).ceil().max(0.0) as usize;
+            let last = ((high - bottom) / step).floor();
+            if last < 0.0 {
+                continue;
+            }
+            let crossed = extent
+                .iter_mut()
+                .enumerate()
+                .take((last as usize).saturating_add(1))
+                .skip(first);
+            for (k, (least, most)) in crossed {
+                let y = bottom + k as f64 * step;
+                let at = p.lerp(q, (y - p.y) / (q.y - p.y));
+                if (at - middle).dot(side).abs() <= half_width {
+                    let along = at.dot(forward);
+                    (*least, *most) = (least.min(along), most.max(along));
+                }
+            }
+        }
+    }
+    let depth: Vec<f64> = extent.iter().map(|&(a, b)| (b - a).max(0.0)).collect();
+    let deepest = depth.iter().copied().fold(0.0, f64::max);
+    if deepest <= 0.0 {
+        return None;
+    }
+    let k = depth.iter().position(|&d| d >= FULL_DEPTH * deepest)?;
+    Some((bottom + k as f64 * step, (extent[k].0 + extent[k].1) / 2.0))
+}
+
+/// How near its greatest depth the pelvis is at the hips' height.
+const FULL_DEPTH: f64 = 0.98;
+/// The range and step of [`pelvis_cut`]'s cuts, as shares of the height.
+const PELVIS_BELOW: f64 = 0.05;
+const PELVIS_ABOVE: f64 = 0.15;
+const PELVIS_STEP: f64 = 0.0025;
 
 /// How far along `limb` it first comes down (from its root end) to height `y`.
 fn arc_at_height(limb: &MeshLimb, y: f64) -> f64 {
@@ -197,10 +298,12 @@ fn along(points: &[DVec3], s: f64) -> DVec3 {
 }
 
 /// The shoulders in the mesh, how far along each arm's path from the fingertips they lie, and
-/// the torso's scale. The scale is the mesh's height of the shoulders above the hips over the
-/// skeleton's; each shoulder is where its arm's path comes as near the body's middle as the
-/// skeleton's shoulder is, scaled — found in turn from each other, starting from the legs'
-/// scale.
+/// the torso's scale. Each shoulder is where its arm's path comes as near the body's middle as
+/// the skeleton's shoulder is, scaled by the body's breadth (the hips' spacing in the mesh over
+/// the skeleton's: a stocky character's shoulders are narrow for its height); the scale is the
+/// mesh's height of the shoulders above the hips over the skeleton's. Where the skeleton's hips
+/// are not apart, the shoulders' spacing is scaled by the torso's scale instead, the two found
+/// in turn from each other, starting from the legs' scale.
 fn shoulders(scene: &Scene, hips: [DVec3; 2], leg_scale: [f64; 2]) -> ([DVec3; 2], [f64; 2], f64) {
     let src = scene.source;
     let person = scene.person;
@@ -210,10 +313,15 @@ fn shoulders(scene: &Scene, hips: [DVec3; 2], leg_scale: [f64; 2]) -> ([DVec3; 2
     let src_half_width = horizontal(src_shoulders[0] - src_shoulders[1]).length() / 2.0;
     let middle = horizontal(hips[0] + hips[1]) / 2.0;
     let side = DVec3::Y.cross(scene.mesh.forward).normalize_or_zero();
+    // The body's breadth: the hips' spacing in the mesh over the skeleton's.
+    let src_hip_width = horizontal(src_hips[0] - src_hips[1]).length();
+    let hip_width = horizontal(hips[0] - hips[1]).length();
+    let breadth = (src_hip_width > 1e-9 * src_half_width.max(src_rise.abs()) && hip_width > 0.0)
+        .then(|| hip_width / src_hip_width);
     let mut scale = (leg_scale[0] + leg_scale[1]) / 2.0;
     let mut arcs = [0.0; 2];
     for _ in 0..6 {
-        let reach = scale * src_half_width;
+        let reach = breadth.unwrap_or(scale) * src_half_width;
         for (k, arc) in arcs.iter_mut().enumerate() {
             let limb = &scene.limbs[scene.mesh.arms[k]];
             *arc = arc_at_side_distance(limb, middle, side, reach);
