@@ -71,6 +71,34 @@ fn foreign_skeletons_land_on_the_characters_own_joints() {
                 "{name}: a bone {bone_angle:.2}° off its source's direction"
             ));
         }
+        // The collarbones (not among the 13) lie where the artist's do, between the chest and
+        // the shoulders: left to the shape they sat above the neck on CesiumMan.
+        let height = fit_check::mesh_height(&mesh);
+        let (true_rest, fitted_rest) = (
+            personviewer::model::skeleton::Skeleton::new(&truth).rest_positions(),
+            personviewer::model::skeleton::Skeleton::new(&pinned.bvh).rest_positions(),
+        );
+        for collarbone in ["LeftShoulder", "RightShoulder"] {
+            let Some(node) = foreign
+                .origin
+                .iter()
+                .position(|o| o.as_deref() == Some(collarbone))
+            else {
+                continue;
+            };
+            let truth_node = truth
+                .nodes
+                .iter()
+                .position(|n| n.name == collarbone)
+                .unwrap();
+            let off = fitted_rest[node].distance(true_rest[truth_node]) / height;
+            if off > 0.005 {
+                failures.push(format!(
+                    "{name}: {collarbone} {:.3} % of the height from the artist's",
+                    100.0 * off
+                ));
+            }
+        }
         if on_own.worst > 0.005 || !on_own.left_on_left {
             failures.push(format!(
                 "{name}: worst {:.3} % at {} (left on left: {})",
@@ -82,8 +110,8 @@ fn foreign_skeletons_land_on_the_characters_own_joints() {
     }
     assert!(
         failures.is_empty(),
-        "§13: with the character's own skeleton the 13 humanoid joints should land within \
-         0.5 % of the height of the artist's:\n{}",
+        "§13: with the character's own skeleton the 13 humanoid joints and the collarbones \
+         should land within 0.5 % of the height of the artist's:\n{}",
         failures.join("\n")
     );
 }

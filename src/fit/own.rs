@@ -3,7 +3,8 @@
 //! BVH's is ([`super::person`]: legs, arms, neck and head by their chains and extremities, the
 //! names only as hints), and the BVH's joints on the chains that both have are pinned to the
 //! artist's: the hips, ankles, shoulders, wrists, pelvis, chest and the head's first joint to
-//! their counterparts, and the joints between them (knees, elbows, the spine, the neck) to the
+//! their counterparts, and the joints between them (knees, elbows, the spine, the
+//! collarbones between the chest and the shoulders, the neck) to the
 //! artist's joints between the same two, in order, where the two chains have as many; where
 //! they do not, at the same share of the chain's length along the artist's chain. Everything
 //! else (feet, hands, fingers, the head's end) is placed from the shape as without a
@@ -119,6 +120,14 @@ pub fn pins(
             &mut pins,
             &path(source, arm.shoulder, arm.wrist),
             &path(own, own_arm.shoulder, own_arm.wrist),
+        );
+        // The collarbone: from the chest out to the shoulder, as the artist's chain goes
+        // there (left to the shape, it was as far from the artist's as the shape fit puts
+        // it, above the neck on CesiumMan).
+        pin_chain(
+            &mut pins,
+            &path(source, person.chest, arm.shoulder),
+            &path(own, own_person.chest, own_arm.shoulder),
         );
     }
     pin_chain(
