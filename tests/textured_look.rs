@@ -480,7 +480,8 @@ fn the_mip_chain_averages_a_minified_texture_and_level_zero_does_not() {
 }
 
 /// The window: a character starts textured in the solid figure (the title says so), `M`
-/// turns it plain (grey, no colour left) and back, under the validation layer.
+/// turns it plain (grey, no colour left) and back, and `m` (a new pass) keeps it textured,
+/// under the validation layer.
 #[test]
 fn m_turns_the_look_plain_and_back_in_the_window() {
     let display = xvfb::Display::start();
@@ -520,6 +521,15 @@ fn m_turns_the_look_plain_and_back_in_the_window() {
     viewer.title_with("solid textured");
     let again = viewer.settled();
     assert_eq!(again, textured, "M again: the textured look as before");
+    // A new sample count makes a new pass and its textured pipelines; the looks' sets stay.
+    viewer.key("m", 1);
+    viewer.title_with("4× msaa");
+    let multisampled = viewer.settled();
+    assert!(
+        coloured(&multisampled) > 1000,
+        "textured with 4× multisampling too ({} coloured pixels)",
+        coloured(&multisampled)
+    );
     viewer.quit_cleanly();
 }
 
