@@ -87,6 +87,7 @@ impl DrawAttachments {
                 usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
                     | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
                 aspect: vk::ImageAspectFlags::DEPTH,
+                mip_levels: 1,
             },
         )?;
         let multisampled_colour = if samples == vk::SampleCountFlags::TYPE_1 {
@@ -102,6 +103,7 @@ impl DrawAttachments {
                     usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
                         | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
                     aspect: vk::ImageAspectFlags::COLOR,
+                    mip_levels: 1,
                 },
             )?)
         };

@@ -50,6 +50,7 @@ impl OffscreenTarget {
                 samples: vk::SampleCountFlags::TYPE_1,
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 aspect: vk::ImageAspectFlags::COLOR,
+                mip_levels: 1,
             },
         )?;
         let attachments =

@@ -100,7 +100,7 @@ impl GpuBuffer {
     }
 }
 
-/// What a 2D image is made as: one mip level, one layer, optimal tiling, memory on the GPU.
+/// What a 2D image is made as: one layer, optimal tiling, memory on the GPU.
 pub struct ImageDesc<'a> {
     /// The allocation's name.
     pub name: &'a str,
@@ -110,6 +110,8 @@ pub struct ImageDesc<'a> {
     pub usage: vk::ImageUsageFlags,
     /// What the view sees (colour or depth).
     pub aspect: vk::ImageAspectFlags,
+    /// Mip levels: 1 for the attachments, a texture's whole chain.
+    pub mip_levels: u32,
 }
 
 /// An image, a view of all of it, and its memory; dropped in that order.
@@ -129,7 +131,7 @@ impl GpuImage {
                 height: desc.extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(desc.mip_levels)
             .array_layers(1)
             .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -157,7 +159,11 @@ impl GpuImage {
                     .map_err(Error::vulkan("binding image memory"))
             },
         )?;
-        let view = create_view(device, image.handle(), desc.format, desc.aspect)?;
+        let range = vk::ImageSubresourceRange {
+            level_count: desc.mip_levels,
+            ..subresource_range(desc.aspect)
+        };
+        let view = create_view_of(device, image.handle(), desc.format, range)?;
         Ok(GpuImage {
             view,
             image,
@@ -174,18 +180,28 @@ impl GpuImage {
     }
 }
 
-/// A 2D view of all of `image` (also a swapchain's, which the swapchain owns).
+/// A 2D view of all of `image`, one mip level (also a swapchain's, which the swapchain owns).
 pub fn create_view(
     device: &Arc<Device>,
     image: vk::Image,
     format: vk::Format,
     aspect: vk::ImageAspectFlags,
 ) -> Result<Owned<vk::ImageView>> {
+    create_view_of(device, image, format, subresource_range(aspect))
+}
+
+/// A 2D view of `range` of `image`.
+fn create_view_of(
+    device: &Arc<Device>,
+    image: vk::Image,
+    format: vk::Format,
+    range: vk::ImageSubresourceRange,
+) -> Result<Owned<vk::ImageView>> {
     let info = vk::ImageViewCreateInfo::default()
         .image(image)
         .view_type(vk::ImageViewType::TYPE_2D)
         .format(format)
-        .subresource_range(subresource_range(aspect));
+        .subresource_range(range);
     // SAFETY: plain Vulkan call, made from `device`.
     unsafe {
         Owned::create(device, "creating an image view", |raw| {
@@ -197,7 +213,7 @@ pub fn create_view(
 /// Memory named `name` for an object of `requirements` in `location`, bound to it by `bind`
 /// (given the memory and the offset in it). `linear`: for a buffer, not for an image of
 /// optimal tiling.
-pub(super) fn bound_memory(
+fn bound_memory(
     device: &Arc<Device>,
     name: &str,
     requirements: vk::MemoryRequirements,

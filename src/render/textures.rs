@@ -11,8 +11,8 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
-use super::owned::{Memory, Owned};
-use super::resources::{bound_memory, GpuBuffer};
+use super::owned::Owned;
+use super::resources::{GpuBuffer, GpuImage, ImageDesc};
 use crate::error::{Error, Result};
 
 /// What the textures are sampled as: sRGB texels, decoded to linear light by the sampler.
@@ -66,17 +66,15 @@ impl Default for SamplerDesc {
     }
 }
 
-/// An image with its mip chain, a view of every level, and its memory, dropped in that order.
+/// An image with its mip chain and a view of every level.
 pub struct Texture {
-    view: Owned<vk::ImageView>,
-    image: Owned<vk::Image>,
-    _memory: Memory,
+    image: GpuImage,
     levels: u32,
 }
 
 impl Texture {
     pub fn view(&self) -> vk::ImageView {
-        self.view.handle()
+        self.image.view()
     }
 
     /// How many mip levels it has (1 + ⌊log₂ of its longer side⌋, or 1 when the device cannot
@@ -124,62 +122,24 @@ fn level_layers(level: u32) -> vk::ImageSubresourceLayers {
 
 /// A device-local image of `texels`' size with `levels` mip levels, uninitialised.
 fn create_texture(device: &Arc<Device>, texels: &TexelImage, levels: u32) -> Result<Texture> {
-    let info = vk::ImageCreateInfo::default()
-        .image_type(vk::ImageType::TYPE_2D)
-        .format(TEXTURE_FORMAT)
-        .extent(vk::Extent3D {
-            width: texels.width,
-            height: texels.height,
-            depth: 1,
-        })
-        .mip_levels(levels)
-        .array_layers(1)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .tiling(vk::ImageTiling::OPTIMAL)
-        .usage(
-            vk::ImageUsageFlags::SAMPLED
+    let image = GpuImage::new(
+        device,
+        &ImageDesc {
+            name: "texture",
+            extent: vk::Extent2D {
+                width: texels.width,
+                height: texels.height,
+            },
+            format: TEXTURE_FORMAT,
+            samples: vk::SampleCountFlags::TYPE_1,
+            usage: vk::ImageUsageFlags::SAMPLED
                 | vk::ImageUsageFlags::TRANSFER_DST
                 | vk::ImageUsageFlags::TRANSFER_SRC,
-        )
-        .sharing_mode(vk::SharingMode::EXCLUSIVE)
-        .initial_layout(vk::ImageLayout::UNDEFINED);
-    // SAFETY: plain Vulkan call, made from `device`.
-    let image = unsafe {
-        Owned::create(device, "creating a texture image", |raw| {
-            raw.create_image(&info, None)
-        })
-    }?;
-    // SAFETY: plain Vulkan query on the image just made.
-    let requirements = unsafe { device.raw.get_image_memory_requirements(image.handle()) };
-    let memory = bound_memory(
-        device,
-        "texture",
-        requirements,
-        MemoryLocation::GpuOnly,
-        false,
-        |memory, offset| {
-            // SAFETY: plain Vulkan call; the memory outlives the image (declared after it).
-            unsafe { device.raw.bind_image_memory(image.handle(), memory, offset) }
-                .map_err(Error::vulkan("binding image memory"))
+            aspect: vk::ImageAspectFlags::COLOR,
+            mip_levels: levels,
         },
     )?;
-    let view_info = vk::ImageViewCreateInfo::default()
-        .image(image.handle())
-        .view_type(vk::ImageViewType::TYPE_2D)
-        .format(TEXTURE_FORMAT)
-        .subresource_range(full_range(levels));
-    // SAFETY: plain Vulkan call, made from `device`.
-    let view = unsafe {
-        Owned::create(device, "creating a texture view", |raw| {
-            raw.create_image_view(&view_info, None)
-        })
-    }?;
-    Ok(Texture {
-        view,
-        image,
-        _memory: memory,
-        levels,
-    })
+    Ok(Texture { image, levels })
 }
 
 /// The mip levels a `width × height` image has down to 1×1.
@@ -241,7 +201,7 @@ unsafe fn cmd_upload(
     offset: u64,
 ) {
     let raw = &device.raw;
-    let image = texture.image.handle();
+    let image = texture.image.image();
     let barrier = |levels: std::ops::Range<u32>,
                    (old, new): (vk::ImageLayout, vk::ImageLayout),
                    (src, dst): (vk::AccessFlags, vk::AccessFlags)| {
