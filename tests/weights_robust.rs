@@ -82,37 +82,11 @@ fn a_piece_that_sees_no_bone_is_weighted_by_the_bones_near_it() {
 }
 
 /// A closed box of `half` half-sides centred at `centre`, appended to `mesh` as a piece of
-/// its own (counter-clockwise seen from outside); returns its vertices.
+/// its own (the figure's own boxes); returns its vertices.
 fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: f64) -> std::ops::Range<usize> {
-    let first = mesh.positions.len() as u32;
-    for k in 0..8 {
-        let corner = DVec3::new(
-            if k & 1 == 0 { -1.0 } else { 1.0 },
-            if k & 2 == 0 { -1.0 } else { 1.0 },
-            if k & 4 == 0 { -1.0 } else { 1.0 },
-        );
-        mesh.positions.push(centre + half * corner);
-    }
-    for [a, b, c, d] in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        for t in [[a, b, c], [a, c, d]] {
-            for v in t {
-                mesh.corners.push(Corner {
-                    v: first + v,
-                    vt: None,
-                    vn: None,
-                });
-            }
-            mesh.face_start.push(mesh.corners.len() as u32);
-        }
-    }
-    first as usize..mesh.positions.len()
+    let first = mesh.positions.len();
+    personviewer::figure::variants::add_box(mesh, centre, DVec3::splat(half));
+    first..mesh.positions.len()
 }
 
 #[test]

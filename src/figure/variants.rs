@@ -157,8 +157,9 @@ fn add_blind_cube(mesh: &mut ObjMesh) {
     add_box(mesh, centre, DVec3::splat(half));
 }
 
-/// A closed box round `centre`, `half` its half sides along x, y, z, outward normals.
-fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: DVec3) {
+/// A closed box round `centre`, `half` its half sides along x, y, z, outward normals,
+/// appended to `mesh` as a piece of its own (the tests add such pieces to figures too).
+pub fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: DVec3) {
     let first = mesh.positions.len() as u32;
     for k in 0..8 {
         let corner = DVec3::new(

@@ -11,6 +11,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
+use super::frames::Frame;
 use super::owned::Owned;
 use super::resources::{GpuBuffer, GpuImage, ImageDesc};
 use crate::error::{Error, Result};
@@ -324,49 +325,29 @@ unsafe fn cmd_upload(
     }
 }
 
-/// Records `record` into a command buffer of its own, submits it and waits for it.
+/// Records `record` into a command buffer of its own (a [`Frame`]'s: its pool, buffer and
+/// fence), submits it and waits for it.
 fn submit_once(device: &Arc<Device>, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
-    let pool_info = vk::CommandPoolCreateInfo::default()
-        .queue_family_index(device.queue_family)
-        .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-    // SAFETY: plain Vulkan calls, made from `device`; the pool (and its buffer) and the fence
-    // drop after the wait, when the submission is done.
+    let frame = Frame::new(device)?;
+    let (cb, fence) = (frame.command_buffer, frame.fence.handle());
+    let begin =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    let cbs = [cb];
+    let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
+    // SAFETY: plain Vulkan calls on the frame's objects; it drops after the wait, when the
+    // submission is done. Its fence is made signalled: reset before the submission.
     unsafe {
-        let pool = Owned::create(device, "creating a command pool", |raw| {
-            raw.create_command_pool(&pool_info, None)
-        })?;
-        let fence = Owned::create(device, "creating a fence", |raw| {
-            raw.create_fence(&vk::FenceCreateInfo::default(), None)
-        })?;
-        let cb = device
-            .raw
-            .allocate_command_buffers(
-                &vk::CommandBufferAllocateInfo::default()
-                    .command_pool(pool.handle())
-                    .level(vk::CommandBufferLevel::PRIMARY)
-                    .command_buffer_count(1),
-            )
-            .map_err(Error::vulkan("allocating a command buffer"))?[0];
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        device
-            .raw
-            .begin_command_buffer(cb, &begin)
+        let raw = &device.raw;
+        raw.begin_command_buffer(cb, &begin)
             .map_err(Error::vulkan("beginning a command buffer"))?;
         record(cb);
-        device
-            .raw
-            .end_command_buffer(cb)
+        raw.end_command_buffer(cb)
             .map_err(Error::vulkan("ending a command buffer"))?;
-        let cbs = [cb];
-        let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
-        device
-            .raw
-            .queue_submit(device.queue, &submit, fence.handle())
+        raw.reset_fences(&[fence])
+            .map_err(Error::vulkan("resetting a fence"))?;
+        raw.queue_submit(device.queue, &submit, fence)
             .map_err(Error::vulkan("submitting the texture upload"))?;
-        device
-            .raw
-            .wait_for_fences(&[fence.handle()], true, u64::MAX)
+        raw.wait_for_fences(&[fence], true, u64::MAX)
             .map_err(Error::vulkan("waiting for the texture upload"))
     }
 }
