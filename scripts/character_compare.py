@@ -4,7 +4,7 @@
     python3 scripts/character_compare.py CHARACTER.glb [FOREIGN.bvh ...]
         [--poses 8] [--seed 1] [--program target/release/personviewer]
         [--weights visible [robust]] [--blender BPY_PYTHON [--blender-import joined|split|both]]
-        [--time-runs 3] [--deforming-only]
+        [--time-runs 3] [--deforming-only] [--worst K]
 
 Needs numpy, no bpy (`python3 -m venv VENV && VENV/bin/pip install numpy`; run with VENV/bin/python).
 The glTF is read here: GLB chunks, accessors, node TRS/matrices, the first skin (joints,
@@ -67,6 +67,9 @@ Options for part 2 (issue 23's table):
   use_deform = False (bone heat weighs deform bones only). The artist's skinning is the same
   either way (the joints left out carry none of its weight, and none of the joints kept hangs
   below them).
+`--worst K` lists, under each measure, the K vertices that move farthest from the artist's
+skinning (in any frame): the rest position over the height, the artist's three heaviest joints
+and ours.
 At the end, a markdown row per weighting: character, vertices, weighting, animation mean / max,
 random poses mean / max (fractions of the height), unweighted vertices, rig time.
 """
@@ -167,12 +170,15 @@ class Gltf:
 
 
 def artist_rig(gl):
-    """The first skin's joints (scene order), parents (nearest joint ancestor), rest positions
-    and rest world transforms; per vertex of the program's mesh its weights and rest position."""
+    """The skins' joints (all skins' together, scene order), parents (nearest joint ancestor),
+    rest positions and rest world transforms; per vertex of the program's mesh its weights and
+    rest position. A skinned primitive's weights are its JOINTS_n/WEIGHTS_n through its node's
+    skin; a mesh node that is not skinned but hangs below a joint moves rigidly with the
+    nearest joint above it (weight 1, as every glTF viewer moves it); any other stays."""
     order, parent = gl.scene_order()
     world = gl.world(order, parent)
-    skin = gl.json["skins"][0]
-    joints = sorted(skin["joints"], key=order.index)
+    skins = gl.json["skins"]
+    joints = sorted({n for skin in skins for n in skin["joints"]}, key=order.index)
     index = {n: k for k, n in enumerate(joints)}
     parents = []
     for n in joints:
@@ -180,27 +186,41 @@ def artist_rig(gl):
         while a >= 0 and a not in index:
             a = parent[a]
         parents.append(index.get(a, -1))
-    slot = np.array([index[n] for n in skin["joints"]])
-    ibm = (gl.accessor(skin["inverseBindMatrices"]) if "inverseBindMatrices" in skin
-           else np.tile(np.eye(4), (len(joints), 1, 1)))
-    rest_skin = np.zeros((len(joints), 4, 4))
-    rest_skin[slot] = [world[n] @ m for n, m in zip(skin["joints"], ibm)]
+    slots, rest_skins = [], []
+    for skin in skins:
+        slot = np.array([index[n] for n in skin["joints"]])
+        ibm = (gl.accessor(skin["inverseBindMatrices"]) if "inverseBindMatrices" in skin
+               else np.tile(np.eye(4), (len(skin["joints"]), 1, 1)))
+        rest_skin = np.tile(np.eye(4), (len(joints), 1, 1))
+        rest_skin[slot] = [world[n] @ m for n, m in zip(skin["joints"], ibm)]
+        slots.append(slot)
+        rest_skins.append(rest_skin)
     weights, rest = [], []
     for n in (n for n in order if "mesh" in gl.nodes[n]):
+        k_skin = gl.nodes[n].get("skin")
+        holder = parent[n]
+        while holder >= 0 and holder not in index:
+            holder = parent[holder]
         for prim in gl.json["meshes"][gl.nodes[n]["mesh"]]["primitives"]:
             if prim.get("mode", 4) not in (4, 5, 6):       # the program reads triangles only
                 continue
             pos = gl.accessor(prim["attributes"]["POSITION"])
             w, s = np.zeros((len(pos), len(joints))), 0
-            while gl.nodes[n].get("skin") == 0 and f"JOINTS_{s}" in prim["attributes"]:
+            while k_skin is not None and f"JOINTS_{s}" in prim["attributes"]:
                 jj = gl.accessor(prim["attributes"][f"JOINTS_{s}"]).astype(int)
                 ww = gl.accessor(prim["attributes"][f"WEIGHTS_{s}"])
                 for k in range(4):
-                    np.add.at(w, (np.arange(len(pos)), slot[jj[:, k]]), ww[:, k])
+                    np.add.at(w, (np.arange(len(pos)), slots[k_skin][jj[:, k]]), ww[:, k])
                 s += 1
             total = w.sum(1, keepdims=True)
             w = w / np.where(total > 0, total, 1)
-            m = np.where(total[:, :, None] > 0, np.einsum("vj,jab->vab", w, rest_skin), world[n])
+            if k_skin is not None:
+                m = np.where(total[:, :, None] > 0, np.einsum("vj,jab->vab", w, rest_skins[k_skin]),
+                             world[n])
+            else:
+                m = np.tile(world[n], (len(pos), 1, 1))
+                if holder >= 0:
+                    w[:, index[holder]] = 1.0
             rest.append(np.einsum("vab,vb->va", m, np.c_[pos, np.ones(len(pos))])[:, :3])
             weights.append(w)
     return dict(nodes=joints, names=[gl.nodes[n].get("name") or f"node{n}" for n in joints],
@@ -298,11 +318,32 @@ def read_bvh(path):
     return [names[j] for j in keep], [renumber.get(parents[j], -1) for j in keep], np.array(pos)[keep]
 
 
-def write_artist_bvh(path, rig, height, ends=None):
+def mesh_ends(pos, parents, rest):
+    """End Sites of the leaf joints where the mesh they move lies (`--leaf-ends mesh`): a leaf's
+    End Site at the mean of the rest vertices nearer to it than to any other joint and past it
+    along its bone (its parent's side left out), where there are at least 3; a leaf joint of
+    a skin marks where its part of the mesh starts (a toe, a head, a hand), and the bone to its
+    End Site is the one that moves with it (spec §3)."""
+    near = np.argmin(((rest[:, None, :] - pos[None, :, :]) ** 2).sum(2), axis=1)
+    ends = {}
+    for j, p in enumerate(parents):
+        if p < 0 or any(q == j for q in parents):
+            continue
+        mine = rest[near == j]
+        mine = mine[(mine - pos[j]) @ (pos[j] - pos[p]) > 0]
+        if len(mine) >= 3:
+            ends[j] = mine.mean(0)
+    return ends
+
+
+def write_artist_bvh(path, rig, height, ends=None, leaf_ends="mesh"):
     """The artist's skeleton as a BVH; returns, per bone in §2's order, the joint it moves with.
-    `ends` (joint -> position) places the End Site of those leaves."""
+    `ends` (joint -> position) places the End Site of those leaves; the other leaves' by
+    `leaf_ends`: `mesh` (mesh_ends) or `half` (half their bone on along it)."""
     names, parents, pos = rig["names"], rig["parents"], rig["positions"]
     kids = [[c for c in range(len(names)) if parents[c] == j] for j in range(len(names))]
+    if leaf_ends == "mesh":
+        ends = {**mesh_ends(pos, parents, rig["rest"]), **(ends or {})}
     seen, lines, bone_joint = {}, ["HIERARCHY"], []
     xyz = lambda v: " ".join(repr(float(x)) for x in v)
 
@@ -499,6 +540,14 @@ def measure(args, gl, rig, rest, height, weights):
     for key, what, d in (("anim", f"animation ({len(anim)} frames)", anim),
                          ("poses", f"random poses ({len(poses)})", poses)):
         d = np.array(d)
+        if len(d) and args.worst:
+            top = np.argsort(d.max(0))[::-1][:args.worst]
+            for v in top:
+                def joints(row):
+                    order = np.argsort(row)[::-1][:3]
+                    return ", ".join(f"{rig['names'][j]} {row[j]:.2f}" for j in order if row[j] > 0.005)
+                print(f"      vertex {v} at {np.round(rest[v] / height, 3)} off {d[:, v].max():.4f}: "
+                      f"artist {joints(rig['weights'][v])}; ours {joints(weights[v])}")
         result[key] = (d.mean(), d.max()) if len(d) else None
         print(f"   {what:<24} " + (f"mean {d.mean():.5f}  max {d.max():.5f}  (worst frame's mean "
                                     f"{d.mean(1).max():.5f}) of the height" if len(d) else "none"))
@@ -620,6 +669,8 @@ def main():
     ap.add_argument("--blender", metavar="PYTHON")
     ap.add_argument("--blender-import", choices=["joined", "split", "both"], default="both")
     ap.add_argument("--deforming-only", action="store_true")
+    ap.add_argument("--worst", type=int, default=0, metavar="K")
+    ap.add_argument("--leaf-ends", choices=["mesh", "half"], default="mesh")
     args = ap.parse_args()
     first = ["--weights", args.weights[0]]
     gl = Gltf(args.character)
@@ -630,11 +681,12 @@ def main():
         bvh = os.path.join(artist_dir, "artist.bvh")
         if args.deforming_only:
             sub, keep, ends = deforming_rig(rig)
-            bone_joint = keep[write_artist_bvh(bvh, sub, np.ptp(rig["rest"][:, 1]), ends)]
+            bone_joint = keep[write_artist_bvh(bvh, {**sub, "rest": rig["rest"]}, np.ptp(rig["rest"][:, 1]),
+                                                ends, args.leaf_ends)]
             print(f"deforming skeleton only: {len(keep)} of the {len(rig['names'])} skin joints "
                   f"(left out: {', '.join(n for j, n in enumerate(rig['names']) if j not in keep) or 'none'})")
         else:
-            bone_joint = write_artist_bvh(bvh, rig, np.ptp(rig["rest"][:, 1]))
+            bone_joint = write_artist_bvh(bvh, rig, np.ptp(rig["rest"][:, 1]), None, args.leaf_ends)
         artist = {}
         for k, mode in enumerate(args.weights):
             out = artist_dir if k == 0 else tempfile.mkdtemp(dir=tmp)
