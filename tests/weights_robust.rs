@@ -1,7 +1,7 @@
 //! `--weights robust` (spec §16) on the project's own figures: on the default figure (one
-//! closed skin whose every vertex sees a bone near it) it is §4 to the bit; a piece that §4
-//! leaves blind, or that is hidden by the body around it, is bound to the bones near it; every
-//! row sums to 1. (`visible`'s warning of far-visible vertices is checked on person-small, in
+//! closed skin whose every vertex sees a bone near it) it is §4 to the bit; a piece with no
+//! bone inside it is carried by the surface nearest it, a piece hidden by the body around it
+//! is bound to the bones inside it; every row sums to 1. (`visible`'s warning of far-visible vertices is checked on person-small, in
 //! the course suite, and on the figure of pieces in `tests/weights_pieces.rs`.)
 
 mod character_check;
@@ -57,7 +57,7 @@ fn on_the_default_figure_robust_is_section_4_to_the_bit() {
 }
 
 #[test]
-fn a_piece_that_sees_no_bone_is_weighted_by_the_bones_near_it() {
+fn a_piece_with_no_bone_inside_is_carried_by_the_surface_nearest_it() {
     let variant = Variant {
         blind_piece: true,
         ..Variant::default()
@@ -71,12 +71,32 @@ fn a_piece_that_sees_no_bone_is_weighted_by_the_bones_near_it() {
         "§16: no piece is left to the fallback"
     );
     assert_rows_sum_to_one(&robust, "robust");
-    let cube = mesh.vertex_count() - BLIND_CUBE_VERTICES..mesh.vertex_count();
-    for v in cube {
+    let body = 0..mesh.vertex_count() - BLIND_CUBE_VERTICES;
+    let dominant = |v: usize| {
+        let row = robust.weight_row(v);
+        (0..row.len())
+            .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+            .expect("bones")
+    };
+    for v in body.end..mesh.vertex_count() {
         assert!(
-            !robust.visible.row(v).is_empty(),
-            "§16: cube vertex {} is bound to bones",
+            robust.visible.row(v).is_empty(),
+            "§16: cube vertex {} has no bone of its own (C empty)",
             v + 1
+        );
+        let p = mesh.positions[v];
+        let nearest = body
+            .clone()
+            .min_by(|&a, &b| {
+                (mesh.positions[a].distance(p)).total_cmp(&mesh.positions[b].distance(p))
+            })
+            .expect("a body");
+        assert_eq!(
+            dominant(v),
+            dominant(nearest),
+            "§16: cube vertex {} moves with the body's surface nearest it (vertex {})",
+            v + 1,
+            nearest + 1
         );
     }
 }
@@ -87,6 +107,48 @@ fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: f64) -> std::ops::Range<usiz
     let first = mesh.positions.len();
     personviewer::figure::variants::add_box(mesh, centre, DVec3::splat(half));
     first..mesh.positions.len()
+}
+
+/// Two pieces side by side, each round a bone of its own: a box and, 0.5 beside it, a thin
+/// slab whose bone is nearer to the box's facing corners than the box's own bone is (2.24
+/// against 2.83). Seen past the slab's surface alone (as robust's own-piece visibility sees),
+/// the slab's bone is the corners' closest visible bone; but it is not inside the box, so
+/// under robust the box keeps its own bone — as a shin keeps its own beside a hanging hand.
+#[test]
+fn under_robust_a_piece_takes_only_the_bones_inside_it_however_near_another_is() {
+    let mut mesh = ObjMesh::default();
+    let boxed = add_box(&mut mesh, DVec3::new(2.0, 5.0, 2.0), 2.0);
+    let slab = mesh.positions.len()..mesh.positions.len() + 8;
+    personviewer::figure::variants::add_box(
+        &mut mesh,
+        DVec3::new(5.0, 5.0, 2.0),
+        DVec3::new(0.5, 5.0, 2.0),
+    );
+    let bvh = personviewer::io::bvh::parse_bvh(
+        std::path::Path::new("two.bvh"),
+        "HIERARCHY\nROOT box\n{\nOFFSET 2 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nROOT slab\n{\nOFFSET 5 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n",
+    )
+    .expect("two bones");
+    let skeleton = Skeleton::new(&bvh);
+    let own = |v: usize| {
+        let x = if boxed.contains(&v) { 2.0 } else { 5.0 };
+        skeleton
+            .bones
+            .iter()
+            .position(|b| b.head.x == x)
+            .expect("a bone in each piece")
+    };
+    let (_, robust) = rig_both(&mesh, &skeleton);
+    assert_rows_sum_to_one(&robust, "robust");
+    for v in boxed.clone().chain(slab) {
+        assert!(
+            robust.weight(v, own(v)) > 0.99,
+            "§16: vertex {} at {:?} should follow the bone inside its own piece, has {:.3} on it",
+            v + 1,
+            mesh.positions[v],
+            robust.weight(v, own(v))
+        );
+    }
 }
 
 #[test]

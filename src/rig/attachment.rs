@@ -75,6 +75,10 @@ pub(super) struct Attachments {
     pub visible: BoneSets,
     pub closest_distance: Vec<f64>,
     pub visible_distance: Vec<Option<f64>>,
+    /// `--weights robust`: per vertex, whether it lies on a piece with no bone inside it,
+    /// whose rows of W are carried over from the surface it sits on ([`super::carried`]);
+    /// empty for §4.
+    pub carried: Vec<bool>,
 }
 
 impl Attachments {
@@ -92,6 +96,7 @@ impl Attachments {
             visible: sets(),
             closest_distance: Vec::with_capacity(vertices),
             visible_distance: Vec::with_capacity(vertices),
+            carried: Vec::new(),
         }
     }
 
@@ -119,12 +124,15 @@ impl Attachments {
 
 /// Appends S, C and the distances of one vertex to `out`: bones in order of distance,
 /// visibility tested from the nearest outwards until the first visible bone and the bones
-/// tied with it are known.
+/// tied with it are known. Only the bones `admitted` (all of them when `None`, as in §4)
+/// count for C.
+#[allow(clippy::too_many_arguments)]
 fn attach_vertex(
     vertex: u32,
     p: DVec3,
     skeleton: &Skeleton,
     occluders: &Occluders,
+    admitted: Option<&[bool]>,
     order: &mut Vec<(f64, u32, DVec3)>,
     answers: &mut Vec<([u64; 3], bool)>,
     out: &mut Attachments,
@@ -166,6 +174,10 @@ fn attach_vertex(
         // same closest point, the joint: the same segment, whose answer is known (a quarter
         // of person-small's queries). Compared bit for bit, so that the answer reused is the
         // one the query would give.
+        if admitted.is_some_and(|a| !a[j as usize]) {
+            order[k].0 = f64::INFINITY;
+            continue;
+        }
         let key = q.to_array().map(f64::to_bits);
         let seen = answers.iter().find(|a| a.0 == key).map(|a| a.1);
         let visible = d == 0.0
@@ -211,6 +223,7 @@ pub(super) fn attach_all(
                     p,
                     skeleton,
                     &occluders,
+                    None,
                     &mut order,
                     &mut answers,
                     &mut out,
@@ -309,15 +322,24 @@ pub fn height(positions: &[DVec3]) -> f64 {
     (max - min).max_element().max(0.0)
 }
 
-/// S, C and the distances for `--weights robust` (spec §16): visibility tested against the
-/// vertex's own piece only (the triangles of its connected piece, `component`), so another
-/// piece — a boot over a foot, a jacket over an arm, the body round a joint's sphere — hides
-/// nothing; and a visible bone counts only when it is at most `cap` farther than the closest
-/// bone and at most twice as far, else the vertex is bound to its closest bones (S as C,
-/// h = 1/d² of the closest), so every vertex is weighted by the bones near it. (The cap alone
-/// lets a piece hidden in one knee take the other leg, 2.1 units away, when its own knee's
-/// bones are behind it: within 10 % of a 16.5-unit figure's height of the closest bone at
-/// 0.3; twice the closest distance does not.) One occlusion tree for each piece, over that
+/// S, C and the distances for `--weights robust` (spec §16). Each vertex takes its bones
+/// from the bones of its own piece (the connected piece of the mesh it lies on, `component`):
+///
+/// - a piece's bones are those that pass inside it ([`bones_inside`]): the fingers of a hand
+///   that hangs beside a shin are not the shin's, nor is the shoulder under a robot's head
+///   the head's, however near they are;
+/// - visibility is tested against the vertex's piece's triangles only, so another piece — a
+///   boot over a foot, a jacket over an arm, the body round a joint's sphere — hides nothing;
+/// - a visible bone counts only when it is at most `cap` farther than the piece's closest
+///   bone and at most twice as far, else the vertex is bound to its closest bones of the
+///   piece (as C, h = 1/d² of the closest). (The cap alone lets a piece hidden in one knee
+///   take the other leg, 2.1 units away, when its own knee's bones are behind it: within 10 %
+///   of a 16.5-unit figure's height of the closest bone at 0.3; twice the closest distance
+///   does not.)
+///
+/// A piece with no bone inside it (an eye, a bolt, a button, a cap over a joint) is marked
+/// `carried`: after the solve its rows are carried over from the surface it sits on; for the
+/// solve it is one of §4's blind pieces (no C). One occlusion tree for each piece, over that
 /// piece's vertices alone.
 pub(super) fn attach_robust(
     mesh: &ObjMesh,
@@ -335,7 +357,7 @@ pub(super) fn attach_robust(
     for t in triangles {
         piece_triangles[component[t[0] as usize] as usize].push(*t);
     }
-    let per_piece: Vec<(Vec<u32>, Attachments)> = vertices
+    let per_piece: Vec<(Vec<u32>, Attachments, Vec<bool>)> = vertices
         .into_par_iter()
         .zip(piece_triangles.into_par_iter())
         .map(|(vertices, triangles)| {
@@ -348,48 +370,132 @@ pub(super) fn attach_robust(
                 .iter()
                 .map(|t| t.map(|v| vertices.binary_search(&v).expect("in its piece") as u32))
                 .collect();
+            let inside = bones_inside(&positions, &local_triangles, skeleton);
             let occluders = Occluders::new(&positions, &local_triangles);
             let mut out = Attachments::with_capacity(positions.len());
             let mut order = Vec::with_capacity(skeleton.bones.len());
             let mut answers = Vec::with_capacity(skeleton.bones.len());
+            let boned = inside.contains(&true);
             for (k, &p) in positions.iter().enumerate() {
                 attach_vertex(
                     k as u32,
                     p,
                     skeleton,
                     &occluders,
+                    boned.then_some(inside.as_slice()),
                     &mut order,
                     &mut answers,
                     &mut out,
                 );
             }
-            (vertices, out)
+            (vertices, out, inside)
         })
         .collect();
     let mut row_of = vec![(0usize, 0usize); mesh.vertex_count()];
-    for (piece, (vertices, _)) in per_piece.iter().enumerate() {
+    for (piece, (vertices, _, _)) in per_piece.iter().enumerate() {
         for (k, &v) in vertices.iter().enumerate() {
             row_of[v as usize] = (piece, k);
         }
     }
     let mut all = Attachments::with_capacity(mesh.vertex_count());
-    for &(piece, k) in &row_of {
-        let a = &per_piece[piece].1;
-        let d = a.closest_distance[k];
-        let near = a.visible_distance[k].filter(|&dv| dv - d <= cap.min(d));
+    all.carried = Vec::with_capacity(mesh.vertex_count());
+    for (v, &(piece, k)) in row_of.iter().enumerate() {
+        let (_, a, inside) = &per_piece[piece];
         all.closest.bones.extend_from_slice(a.closest.row(k));
         all.closest.start.push(all.closest.bones.len() as u32);
-        let visible = if near.is_some() {
-            a.visible.row(k)
-        } else {
-            a.closest.row(k)
-        };
-        all.visible.bones.extend_from_slice(visible);
+        all.closest_distance.push(a.closest_distance[k]);
+        let boned = inside.contains(&true);
+        all.carried.push(!boned);
+        if !boned {
+            all.visible.start.push(all.visible.bones.len() as u32);
+            all.visible_distance.push(None);
+            continue;
+        }
+        // The piece's closest bones and their distance.
+        let p = mesh.positions[v];
+        let distances: Vec<f64> = skeleton
+            .bones
+            .iter()
+            .map(|b| distance(p, closest_point_on_segment(p, b.head, b.tail)))
+            .collect();
+        let d = distances
+            .iter()
+            .zip(inside)
+            .filter(|(_, &i)| i)
+            .map(|(&d, _)| d)
+            .fold(f64::INFINITY, f64::min);
+        match a.visible_distance[k].filter(|&dv| dv - d <= cap.min(d)) {
+            Some(dv) => {
+                all.visible.bones.extend_from_slice(a.visible.row(k));
+                all.visible_distance.push(Some(dv));
+            }
+            None => {
+                all.visible.bones.extend(
+                    (0..distances.len())
+                        .filter(|&j| inside[j] && ties(d, distances[j]))
+                        .map(|j| j as u32),
+                );
+                all.visible_distance.push(Some(d));
+            }
+        }
         all.visible.start.push(all.visible.bones.len() as u32);
-        all.closest_distance.push(d);
-        all.visible_distance.push(Some(near.unwrap_or(d)));
     }
     all
+}
+
+/// Which bones pass inside the piece of `triangles`: those with a point (one of 9 along the
+/// bone, ends included) that one of three rays from it, along +x, +y and +z, finds inside —
+/// crossing the piece's surface an odd number of times. On a closed piece the three agree;
+/// an open one (a jacket's sleeve, a head with an open neck) encloses a bone where its
+/// surface lies round it on some side. (Rays, not exact predicates: which piece a bone
+/// belongs to, not §4's visibility.)
+fn bones_inside(positions: &[DVec3], triangles: &[[u32; 3]], skeleton: &Skeleton) -> Vec<bool> {
+    let (min, max) = triangles.iter().flatten().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &v| (lo.min(positions[v as usize]), hi.max(positions[v as usize])),
+    );
+    // Off the round numbers meshes are made of, so that no ray runs along an edge.
+    let nudge = (max - min) * DVec3::new(1.37e-7, 2.91e-7, 4.19e-7);
+    skeleton
+        .bones
+        .iter()
+        .map(|bone| {
+            (0..=8).any(|s| {
+                let x = bone.head.lerp(bone.tail, s as f64 / 8.0) + nudge;
+                x.cmpge(min).all()
+                    && x.cmple(max).all()
+                    && (0..3).any(|axis| crossings(positions, triangles, x, axis) % 2 == 1)
+            })
+        })
+        .collect()
+}
+
+/// How many triangles the ray from `x` along +axis crosses.
+fn crossings(positions: &[DVec3], triangles: &[[u32; 3]], x: DVec3, axis: usize) -> usize {
+    let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+    triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            if a[axis].max(b[axis]).max(c[axis]) < x[axis] {
+                return false;
+            }
+            // Where (x_u, x_w) lies in the triangle's shadow on the u–w plane.
+            let edge =
+                |p: DVec3, q: DVec3| (q[u] - p[u]) * (x[w] - p[w]) - (q[w] - p[w]) * (x[u] - p[u]);
+            let (e0, e1, e2) = (edge(a, b), edge(b, c), edge(c, a));
+            let inside = (e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || (e0 < 0.0 && e1 < 0.0 && e2 < 0.0);
+            if !inside {
+                return false;
+            }
+            // The plane's point above (x_u, x_w), ahead of x along the axis.
+            let n = (b - a).cross(c - a);
+            n[axis] != 0.0 && {
+                let t = (n.dot(a) - n[u] * x[u] - n[w] * x[w]) / n[axis];
+                t > x[axis]
+            }
+        })
+        .count()
 }
 
 /// The vertices of §4 whose closest visible bone is farther than their closest bone by more

@@ -8,9 +8,13 @@
 //! [`solve`] (`(L + Δ(h)) W = Δ(h) C`, β = 1, for all B bones with one sparse Cholesky
 //! factorisation and B solves). Pieces of the mesh from which no bone is visible take the
 //! fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only. [`seams`] rigs
-//! a glTF's or FBX's vertices that share a position as one point (§15).
+//! a glTF's or FBX's vertices that share a position as one point (§15). `--weights robust`
+//! (§16) attaches each piece to the bones inside it ([`attachment`]), joins the borders where
+//! pieces touch ([`touching`]) and carries the pieces with no bone inside on the surface
+//! nearest them ([`carried`]).
 
 mod attachment;
+mod carried;
 pub mod exact;
 mod laplacian;
 pub mod occlusion;
@@ -37,9 +41,11 @@ pub enum Attachment {
     /// §4 exactly: the closest bones a vertex can see past every triangle of the mesh.
     #[default]
     Visible,
-    /// §16: visibility against the vertex's own piece only, and a visible bone only when not
-    /// more than [`FAR_VISIBLE`] of the height farther than the closest and not more than
-    /// twice as far (else the closest bones): for characters of several pieces and layers.
+    /// §16: each vertex bound to the bones inside its own piece of the mesh, visibility
+    /// tested against that piece only, and a visible bone only when not more than
+    /// [`FAR_VISIBLE`] of the height farther than the piece's closest and not more than twice
+    /// as far (else the piece's closest bones); a piece with no bone inside is carried by the
+    /// surface nearest it: for characters of several pieces and layers.
     Robust,
 }
 pub use laplacian::{connected_components, Laplacian};
@@ -327,7 +333,11 @@ fn rig_from_parts<R: Send>(
     let height = height(&mesh.positions);
     let (attachments, graph, visibility) =
         attach_and_order(mesh, triangles, edges, skeleton, attachment, height);
-    let far_visible = far_visible(&attachments, height);
+    // Robust binds such vertices to the bones of their own piece: nothing to warn of.
+    let far_visible = match attachment {
+        Attachment::Visible => far_visible(&attachments, height),
+        Attachment::Robust => vec![false; vertex_count],
+    };
     let heat = attachments.heat();
     let started = Instant::now();
     if large {
@@ -358,14 +368,37 @@ fn rig_from_parts<R: Send>(
         );
         (solved, input)
     });
-    let solved = solved?;
+    let mut solved = solved?;
     let beside_result = beside_result.expect("the scope waited for `beside`");
     let SolveInput {
-        blind,
-        blind_pieces,
-        blind_vertices,
+        mut blind,
+        mut blind_pieces,
+        mut blind_vertices,
         ..
     } = input;
+    if attachments.carried.contains(&true) {
+        // Robust's pieces with no bone inside are carried by the surface they sit on (§16),
+        // not weighted by §4's fallback. (Timed with the solves: it lays out W too.)
+        let carrying = Instant::now();
+        carried::carry(
+            &mut solved.weights,
+            &mesh.positions,
+            &attachments.carried,
+            height,
+        );
+        solved.solves += carrying.elapsed();
+        for (b, &c) in blind.iter_mut().zip(&attachments.carried) {
+            *b &= !c;
+        }
+        blind_vertices = blind.iter().filter(|&&b| b).count();
+        let mut pieces: Vec<u32> = (graph.component.iter().zip(&blind))
+            .filter(|(_, &b)| b)
+            .map(|(&c, _)| c)
+            .collect();
+        pieces.sort_unstable();
+        pieces.dedup();
+        blind_pieces = pieces.len();
+    }
     let rig = Rig {
         vertex_count,
         bone_count,
