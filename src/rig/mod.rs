@@ -376,9 +376,11 @@ fn rig_from_parts<R: Send>(
         mut blind_vertices,
         ..
     } = input;
-    if attachments.carried.contains(&true) {
+    if attachments.carried.contains(&true) && attachments.carried.contains(&false) {
         // Robust's pieces with no bone inside are carried by the surface they sit on (§16),
-        // not weighted by §4's fallback. (Timed with the solves: it lays out W too.)
+        // not weighted by §4's fallback. (Timed with the solves: it lays out W too.) When no
+        // piece has a bone inside (a skeleton beside the mesh), there is no surface to carry
+        // them: they keep the fallback, and say so.
         let carrying = Instant::now();
         carried::carry(
             &mut solved.weights,
