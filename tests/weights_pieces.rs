@@ -3,7 +3,7 @@
 //! and elbow (beside the bone, not round it), two eyes half sunk into the head and a jacket
 //! over the torso and upper arms, written as one OBJ of 12 pieces and rigged as a user rigs it
 //! (`--write`, W.out read back). The truth it is measured against: the body's own weights (the
-//! default figure alone, `assets/figure.obj`, rigged by §4) for the body, and for a piece's
+//! default figure alone, `assets/figure.obj`, rigged the same way) for the body, and for a piece's
 //! vertex the row of the body vertex nearest to it — a rigger weights a kneecap as the skin
 //! round it. Posed by the figure's march (linear blend skinning, every weight), the
 //! deformation against that truth is a fraction of the height. Under `robust` every hidden
@@ -137,7 +137,10 @@ fn under_robust_the_hidden_pieces_follow_their_own_limb_and_under_visible_the_ca
     let (robust, robust_stderr) = weights(&mesh, "robust", &dir.0);
     let (visible, visible_stderr) = weights(&mesh, "visible", &dir.0);
     let figure = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/figure.obj"));
+    // Each mode against the body alone rigged the same way (robust's h is scaled by the
+    // edge lengths, so its body's rows are not §4's).
     let (body_alone, _) = weights(figure, "visible", &dir.0.join("figure"));
+    let (body_alone_robust, _) = weights(figure, "robust", &dir.0.join("figure-robust"));
     assert_eq!(robust.len(), rest.len(), "a W row a vertex");
     assert_eq!(
         body_alone.len(),
@@ -161,31 +164,38 @@ fn under_robust_the_hidden_pieces_follow_their_own_limb_and_under_visible_the_ca
         "visible warns of the caps' far bones, naming --weights robust: {visible_stderr}"
     );
     // The truth: the body's own rows, and for a piece's vertex its nearest body vertex's.
-    let mut truth = body_alone.clone();
     let mut all: Vec<&Range<usize>> = (pieces.balls.iter().chain(&pieces.caps))
         .chain(&pieces.eyes)
         .chain([&pieces.jacket])
         .collect();
     all.sort_by_key(|r| r.start);
-    for piece in all {
-        for b in nearest_body(&rest, &pieces.body, piece) {
-            truth.push(body_alone[b].clone());
-        }
-    }
-    assert_eq!(
-        truth.len(),
-        rest.len(),
-        "the pieces follow the body in order"
-    );
+    let nearest: Vec<usize> = all
+        .iter()
+        .flat_map(|piece| nearest_body(&rest, &pieces.body, piece))
+        .collect();
+    let truth_of = |body: &[Vec<f64>]| {
+        let mut truth = body.to_vec();
+        truth.extend(nearest.iter().map(|&b| body[b].clone()));
+        assert_eq!(
+            truth.len(),
+            rest.len(),
+            "the pieces follow the body in order"
+        );
+        truth
+    };
+    let (truth_visible, truth_robust) = (truth_of(&body_alone), truth_of(&body_alone_robust));
     let poses: Vec<Vec<glam::DMat4>> = FRAMES
         .iter()
         .map(|&f| skeleton.bone_transforms_at(&bvh, Some(f)))
         .collect();
-    let worst = |rows: &[Vec<f64>], vertices: &Range<usize>| {
-        deformation(&rest, &poses, rows, &truth, vertices.clone(), height)
+    let worst = |rows: &[Vec<f64>], truth: &[Vec<f64>], vertices: &Range<usize>| {
+        deformation(&rest, &poses, rows, truth, vertices.clone(), height)
     };
 
-    let body = (worst(&robust, &pieces.body), worst(&visible, &pieces.body));
+    let body = (
+        worst(&robust, &truth_robust, &pieces.body),
+        worst(&visible, &truth_visible, &pieces.body),
+    );
     println!(
         "body: {} vertices; worst deformation against its own weights: visible {:.2} %, robust {:.2} % of the height",
         pieces.body.len(),
@@ -239,7 +249,10 @@ fn under_robust_the_hidden_pieces_follow_their_own_limb_and_under_visible_the_ca
                 .filter(|&v| !own.contains(&dominant(&rows[v])))
                 .count()
         };
-        let (robust_worst, visible_worst) = (worst(&robust, piece), worst(&visible, piece));
+        let (robust_worst, visible_worst) = (
+            worst(&robust, &truth_robust, piece),
+            worst(&visible, &truth_visible, piece),
+        );
         println!(
             "{what}: {} vertices; dominant bone off its limb: visible {}, robust {}; \
              worst deformation: visible {:.2} %, robust {:.2} % of the height",

@@ -1,5 +1,6 @@
 //! `--weights robust` (spec §16) on the project's own figures: on the default figure (one
-//! closed skin whose every vertex sees a bone near it) it is §4 to the bit; a piece with no
+//! closed skin whose every vertex sees a bone near it) it binds §4's bones, its h scaled to be
+//! the same in any unit; a piece with no
 //! bone inside it is carried by the surface nearest it, a piece hidden by the body around it
 //! is bound to the bones inside it; every row sums to 1. (`visible`'s warning of far-visible vertices is checked on person-small, in
 //! the course suite, and on the figure of pieces in `tests/weights_pieces.rs`.)
@@ -35,8 +36,17 @@ fn assert_rows_sum_to_one(rig: &Rig, what: &str) {
     }
 }
 
+/// The largest difference of one weight between two rigs of the same mesh.
+fn largest_difference(a: &Rig, b: &Rig) -> f64 {
+    a.weights
+        .iter()
+        .zip(&b.weights)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 #[test]
-fn on_the_default_figure_robust_is_section_4_to_the_bit() {
+fn on_the_default_figure_robust_binds_section_4s_bones_and_is_the_same_in_any_unit() {
     let (mesh, bvh) = figure(Variant::default());
     let skeleton = Skeleton::new(&bvh);
     let (visible, robust) = rig_both(&mesh, &skeleton);
@@ -44,15 +54,55 @@ fn on_the_default_figure_robust_is_section_4_to_the_bit() {
         visible.far_visible.iter().all(|&f| !f),
         "every vertex of the figure sees a bone near it"
     );
-    assert_eq!(visible.visible, robust.visible, "the same C");
-    assert_eq!(visible.heat, robust.heat, "the same h");
+    assert_eq!(visible.closest, robust.closest, "the same S");
+    assert_eq!(
+        visible.visible, robust.visible,
+        "§16: on one closed skin with every bone inside, robust binds each vertex to §4's C"
+    );
+    assert_rows_sum_to_one(&robust, "robust");
+    // The same figure in centimetres (×100): §4's h = 1/d² shrinks 10 000 times against L and
+    // its weights blur; robust's h = 10 (e/d)² does not change.
+    let scale = |m: &ObjMesh| {
+        let mut m = m.clone();
+        for p in &mut m.positions {
+            *p *= 100.0;
+        }
+        m
+    };
+    let mut big_bvh = bvh.clone();
+    for node in &mut big_bvh.nodes {
+        node.offset *= 100.0;
+    }
+    let big_skeleton = Skeleton::new(&big_bvh);
+    let (big_visible, big_robust) = rig_both(&scale(&mesh), &big_skeleton);
+    let (robust_change, visible_change) = (
+        largest_difference(&robust, &big_robust),
+        largest_difference(&visible, &big_visible),
+    );
+    let dominant_changes = (0..robust.vertex_count)
+        .filter(|&v| {
+            let (a, b) = (visible.weight_row(v), robust.weight_row(v));
+            let top = |r: &[f64]| (0..r.len()).max_by(|&x, &y| r[x].total_cmp(&r[y]));
+            top(&a) != top(&b)
+        })
+        .count();
+    println!(
+        "largest weight change at ×100: robust {robust_change:.2e}, §4 {visible_change:.3}; \
+         largest robust − §4 {:.3}; vertices whose heaviest bone differs {dominant_changes}",
+        largest_difference(&visible, &robust)
+    );
     assert!(
-        visible
-            .weights
-            .iter()
-            .zip(&robust.weights)
-            .all(|(a, b)| a.to_bits() == b.to_bits()),
-        "§16: on a single closed skin whose vertices see a bone near them, robust is §4"
+        robust_change < 1e-9,
+        "robust's weights do not depend on the unit (changed by {robust_change:.2e} at ×100)"
+    );
+    assert!(
+        visible_change > 0.1,
+        "§4's do (h = 1/d² against a unitless L): {visible_change:.3} at ×100"
+    );
+    assert!(
+        50 * dominant_changes < robust.vertex_count,
+        "§16: robust agrees with §4 closely on one closed skin: {dominant_changes} vertices' \
+         heaviest bone differs (under 2 % expected)"
     );
 }
 

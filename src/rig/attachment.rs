@@ -79,6 +79,9 @@ pub(super) struct Attachments {
     /// whose rows of W are carried over from the surface it sits on ([`super::carried`]);
     /// empty for §4.
     pub carried: Vec<bool>,
+    /// `--weights robust`: per vertex, what its h is multiplied by ([`HEAT_SCALE`] times its
+    /// mean edge length squared); empty for §4.
+    pub heat_scale: Vec<f64>,
 }
 
 impl Attachments {
@@ -97,6 +100,7 @@ impl Attachments {
             closest_distance: Vec::with_capacity(vertices),
             visible_distance: Vec::with_capacity(vertices),
             carried: Vec::new(),
+            heat_scale: Vec::new(),
         }
     }
 
@@ -238,12 +242,14 @@ pub(super) fn attach_all(
 }
 
 impl Attachments {
-    /// h of §4: `1/d²` of the closest visible bone (∞ on a bone), 0 when none is visible.
+    /// h of §4: `1/d²` of the closest visible bone (∞ on a bone), 0 when none is visible;
+    /// under robust times the vertex's [`Attachments::heat_scale`].
     pub fn heat(&self) -> Vec<f64> {
         self.visible_distance
             .iter()
-            .map(|a| match a {
-                Some(d) => 1.0 / (d * d),
+            .enumerate()
+            .map(|(i, a)| match a {
+                Some(d) => self.heat_scale.get(i).map_or(1.0, |&s| s) / (d * d),
                 None => 0.0,
             })
             .collect()
@@ -302,6 +308,12 @@ impl<'a> SolveInput<'a> {
         }
     }
 }
+
+/// Robust's h is this many times (edge length / d)² (see [`heat_scale`]): measured on the
+/// rigged characters of docs/weights-measured.md, 5 to 20 all beat 1/d² in units and 10
+/// is the middle (CesiumMan's worst 5.4 % → 4.5 % of the height, the mannequin's 7.1 % →
+/// 2.7 %).
+pub const HEAT_SCALE: f64 = 10.0;
 
 /// What a visible bone must not be farther than, beyond the closest bone, for `--weights
 /// robust` (spec §16) to bind a vertex to it, as a fraction of the figure's height; also the
@@ -399,6 +411,7 @@ pub(super) fn attach_robust(
     }
     let mut all = Attachments::with_capacity(mesh.vertex_count());
     all.carried = Vec::with_capacity(mesh.vertex_count());
+    all.heat_scale = heat_scale(&mesh.positions, triangles);
     for (v, &(piece, k)) in row_of.iter().enumerate() {
         let (_, a, inside) = &per_piece[piece];
         all.closest.bones.extend_from_slice(a.closest.row(k));
@@ -441,6 +454,39 @@ pub(super) fn attach_robust(
         all.visible.start.push(all.visible.bones.len() as u32);
     }
     all
+}
+
+/// What robust multiplies h by: [`HEAT_SCALE`] times the square of the mean length of the
+/// edges of the vertex's triangles (1 for a vertex in none). §4's h = 1/d² has the units of
+/// 1/length², L none, so §4's weights depend on the mesh's unit and resolution: a character in
+/// metres (d about 0.05) is bound almost to one bone a vertex, the same one in centimetres
+/// blurred across the body. e²/d² is the same in any unit and at any resolution, as the
+/// area-normalised Laplacian of Baran and Popović's bone heat makes it (the combinatorial L is
+/// about 1.5 e² times that Laplacian on an even mesh).
+fn heat_scale(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut sum = vec![0.0; positions.len()];
+    let mut count = vec![0u32; positions.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let length = positions[a].distance(positions[b]);
+            for v in [a, b] {
+                sum[v] += length;
+                count[v] += 1;
+            }
+        }
+    }
+    sum.iter()
+        .zip(&count)
+        .map(|(&s, &n)| {
+            let e = s / f64::from(n.max(1));
+            if n > 0 && e > 0.0 {
+                HEAT_SCALE * e * e
+            } else {
+                1.0
+            }
+        })
+        .collect()
 }
 
 /// Which bones pass inside the piece of `triangles`: those with a point (one of 9 along the
