@@ -337,6 +337,10 @@ fn the_character_is_given_back_whole_valid_and_read_back_the_same() {
             21,
             "the figure's joints that move a bone"
         );
+        assert!(
+            skeleton.joints.iter().all(|j| j.weighted),
+            "§15: every joint of the export's skin has weight on some vertex (read as weighted)"
+        );
     }
 }
 

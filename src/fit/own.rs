@@ -19,17 +19,39 @@ use crate::model::motion::{Bvh, Channel, Node, NodeKind};
 
 /// The character's skeleton as a BVH of one frame at rest (the fitting's reading of a
 /// skeleton): every joint a JOINT (a ROOT where it has no parent) with rotation channels, its
-/// offset from its parent's position, and below each joint without children an End Site half
-/// its bone's length on along the bone (a glTF skin or FBX deformers have no End Sites, and
-/// the head's extremity must start at the head, not below it).
+/// offset from its parent's position; a leaf that carries no weight and is its parent's only
+/// child is the parent's End Site (an exporter's end marker: Mixamo's `HeadTop_End`, so the
+/// head is the `Head` joint, not the top of the skull); below each other joint without
+/// children an End Site half its bone's length on along the bone (a glTF skin or FBX deformers
+/// have no End Sites, and the head's extremity must start at the head, not below it).
 pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     let count = own.joints.len();
-    let mut has_child = vec![false; count];
+    let mut children_of = vec![0usize; count];
     for joint in &own.joints {
         if let Some(p) = joint.parent {
-            has_child[p] = true;
+            children_of[p] += 1;
         }
     }
+    // The end markers, and for each joint the one it ends at.
+    let marker: Vec<bool> = own
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            !joint.weighted
+                && children_of[j] == 0
+                && joint.parent.is_some_and(|p| children_of[p] == 1)
+        })
+        .collect();
+    let mut end_at = vec![None; count];
+    for (j, joint) in own.joints.iter().enumerate() {
+        if marker[j] {
+            end_at[joint.parent.expect("a marker has a parent")] = Some(j);
+        }
+    }
+    let has_child: Vec<bool> = (0..count)
+        .map(|j| children_of[j] > 0 && end_at[j].is_none())
+        .collect();
     // Children in the joints' order (parents come first), so a depth-first walk from each
     // root gives the BVH's node order.
     let mut children = vec![Vec::new(); count];
@@ -44,6 +66,9 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     let mut first_channel = 0;
     let mut stack: Vec<(usize, Option<usize>)> = roots.iter().rev().map(|&r| (r, None)).collect();
     while let Some((j, parent_node)) = stack.pop() {
+        if marker[j] {
+            continue;
+        }
         let joint = &own.joints[j];
         let parent_position = joint.parent.map_or(DVec3::ZERO, |p| own.joints[p].position);
         nodes.push(Node {
@@ -69,7 +94,7 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
                 kind: NodeKind::EndSite,
                 name: String::new(),
                 parent: Some(node),
-                offset: 0.5 * bone,
+                offset: end_at[j].map_or(0.5 * bone, |e| own.joints[e].position - joint.position),
                 first_channel,
                 channels: Vec::new(),
                 line: 0,
@@ -279,4 +304,64 @@ fn chain_places(
         places.push((node, place));
     }
     places
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::character::OwnJoint;
+
+    fn joint(name: &str, parent: Option<usize>, y: f64, weighted: bool) -> OwnJoint {
+        OwnJoint {
+            name: name.to_string(),
+            parent,
+            position: DVec3::new(0.0, y, 0.0),
+            weighted,
+        }
+    }
+
+    #[test]
+    fn an_unweighted_only_child_leaf_is_its_parents_end_site_and_other_leaves_get_half_a_bone() {
+        // Hips → Neck → Head → HeadTop_End (no weight: Mixamo's end marker), and Hips → Tail
+        // (weighted leaf) and Neck → Eye, Neck → Ear (unweighted, but not an only child).
+        let own = OwnSkeleton {
+            joints: vec![
+                joint("Hips", None, 1.0, true),
+                joint("Neck", Some(0), 1.5, true),
+                joint("Head", Some(1), 1.6, true),
+                joint("HeadTop_End", Some(2), 1.8, false),
+                joint("Tail", Some(0), 0.8, true),
+                joint("Eye", Some(1), 1.65, false),
+                joint("Ear", Some(1), 1.62, false),
+            ],
+        };
+        let bvh = own_bvh(&own);
+        let named = |name: &str| bvh.nodes.iter().position(|n| n.name == name);
+        assert_eq!(named("HeadTop_End"), None, "the marker is not a joint");
+        let head = named("Head").expect("Head is a joint");
+        let end = bvh
+            .nodes
+            .iter()
+            .position(|n| n.parent == Some(head))
+            .expect("Head has a child");
+        assert_eq!(bvh.nodes[end].kind, NodeKind::EndSite);
+        assert!(
+            (bvh.nodes[end].offset - DVec3::new(0.0, 0.2, 0.0)).length() < 1e-12,
+            "the Head's End Site is where HeadTop_End was: {:?}",
+            bvh.nodes[end].offset
+        );
+        let tail = named("Tail").expect("a weighted leaf stays a joint");
+        let tail_end = bvh
+            .nodes
+            .iter()
+            .find(|n| n.parent == Some(tail))
+            .expect("its End Site");
+        assert!((tail_end.offset - DVec3::new(0.0, -0.1, 0.0)).length() < 1e-12);
+        for name in ["Eye", "Ear"] {
+            assert!(
+                named(name).is_some(),
+                "{name}: a leaf with siblings stays a joint"
+            );
+        }
+    }
 }

@@ -357,12 +357,15 @@ impl Reader<'_> {
 /// nearest ancestor among them, its position its origin at the bind pose.
 fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
     let mut bind: HashMap<u32, DVec3> = HashMap::new();
+    let mut weighted: HashMap<u32, bool> = HashMap::new();
     for skin in scene.skin_deformers.iter() {
         for cluster in skin.clusters.iter() {
             if let Some(bone) = &cluster.bone_node {
                 let m = &cluster.bind_to_world;
                 bind.entry(bone.element.element_id)
                     .or_insert(DVec3::new(m.m03, m.m13, m.m23));
+                *weighted.entry(bone.element.element_id).or_default() |=
+                    cluster.weights.iter().any(|&w| w > 0.0);
             }
         }
     }
@@ -391,6 +394,7 @@ fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
             name: node.element.name.to_string(),
             parent,
             position,
+            weighted: weighted.get(&id).copied().unwrap_or(false),
         });
     }
     (!joints.is_empty()).then_some(OwnSkeleton { joints })

@@ -160,4 +160,7 @@ pub struct OwnJoint {
     pub parent: Option<usize>,
     /// Its origin in world space at rest (metres, +Y up: the mesh's frame).
     pub position: DVec3,
+    /// Whether the file's skin gives it weight on some vertex. Exporters add leaf joints that
+    /// carry none, only to say where a bone ends (Mixamo's `HeadTop_End`, Blender's `_end`).
+    pub weighted: bool,
 }

@@ -113,7 +113,7 @@ impl Reader<'_> {
             }
         }
         self.builder.character.mesh_count = meshes;
-        self.builder.character.skeleton = own_skeleton(document, &order, &world);
+        self.builder.character.skeleton = own_skeleton(document, self.buffers, &order, &world);
         Ok(())
     }
 
@@ -422,15 +422,37 @@ fn skinned(
 /// its nearest ancestor among them, its position its world origin at rest.
 fn own_skeleton(
     document: &::gltf::Document,
+    buffers: &[Vec<u8>],
     order: &[usize],
     world: &[Option<DMat4>],
 ) -> Option<OwnSkeleton> {
     let mut is_joint = vec![false; document.nodes().len()];
+    let mut weighted = vec![false; document.nodes().len()];
     for &n in order {
         let node = document.nodes().nth(n)?;
-        if let (Some(skin), Some(_)) = (node.skin(), node.mesh()) {
-            for joint in skin.joints() {
-                is_joint[joint.index()] = true;
+        if let (Some(skin), Some(mesh)) = (node.skin(), node.mesh()) {
+            let nodes: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+            for &joint in &nodes {
+                is_joint[joint] = true;
+            }
+            // The joints some vertex has weight on (the file was checked as it was read).
+            for primitive in mesh.primitives() {
+                let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+                for set in 0.. {
+                    let (Some(j), Some(w)) = (reader.read_joints(set), reader.read_weights(set))
+                    else {
+                        break;
+                    };
+                    for (j, w) in j.into_u16().zip(w.into_f32()) {
+                        for (&slot, &weight) in j.iter().zip(&w) {
+                            if weight > 0.0 {
+                                if let Some(&joint) = nodes.get(usize::from(slot)) {
+                                    weighted[joint] = true;
+                                }
+                            }
+                        }
+                    }
+                }
             }
         }
     }
@@ -458,6 +480,7 @@ fn own_skeleton(
                 .map_or_else(|| format!("node{n}"), str::to_string),
             parent: ancestor.and_then(|a| number.get(&a).copied()),
             position: world[n]?.transform_point3(DVec3::ZERO),
+            weighted: weighted[n],
         });
     }
     (!joints.is_empty()).then_some(OwnSkeleton { joints })
