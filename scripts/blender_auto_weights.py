@@ -17,7 +17,8 @@ What it does, with Blender 5 as a Python module (bpy; numpy comes with it):
    merge_vertices option was tried first: it joins only vertices equal in every attribute,
    RiggedFigure's 370 became 320, not its 130 positions.) The armature with the
    most bones is the artist's skeleton; the mesh objects are those it deforms (an Armature
-   modifier on it or it as parent), the importer's bone shapes left out.
+   modifier on it, or it among their parents: a mesh may hang from a bone through an empty),
+   the importer's bone shapes left out.
 2. The artist's weights are removed: every vertex group of those meshes, their Armature
    modifiers, and the parenting (parent_clear KEEP_TRANSFORM). The armature is set to its rest
    position (pose_position REST), its animation left alone. With --deform-bones (a file of
@@ -99,8 +100,16 @@ def main():
         sys.exit(f"{path}: no armature")
     arm = max(armatures, key=lambda a: len(a.data.bones))
     shapes = {b.custom_shape for a in armatures for b in a.pose.bones}
+    def below(o, a):
+        """Whether `a` is among `o`'s parents (a mesh under an empty that hangs from a bone)."""
+        while o.parent is not None:
+            if o.parent == a:
+                return True
+            o = o.parent
+        return False
+
     meshes = [o for o in objects if o.type == "MESH" and o not in shapes and (
-        o.parent == arm or any(m.type == "ARMATURE" and m.object == arm for m in o.modifiers))]
+        below(o, arm) or any(m.type == "ARMATURE" and m.object == arm for m in o.modifiers))]
     if not meshes:
         sys.exit(f"{path}: no mesh deformed by {arm.name}")
 
