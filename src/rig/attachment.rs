@@ -489,9 +489,16 @@ fn heat_scale(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<f64> {
         .collect()
 }
 
-/// Which bones pass inside the piece of `triangles`: those with a point (one of 9 along the
-/// bone, ends included) that one of three rays from it, along +x, +y and +z, finds inside —
-/// crossing the piece's surface an odd number of times. On a closed piece the three agree;
+/// How many of the 9 points along a bone must lie inside a piece for the bone to be the
+/// piece's: a third of it. A bone that only touches a piece at one end (an IK rig's bone from
+/// the root on the floor to a foot, which runs through the air between the feet) is not the
+/// foot's: on Quaternius' Male_Casual one point let it take the heels (40 % of the height in
+/// random poses), three do not (24 %).
+const INSIDE_POINTS: usize = 3;
+
+/// Which bones pass inside the piece of `triangles`: those with [`INSIDE_POINTS`] of 9 points
+/// along the bone (its ends included) that one of three rays from them, along +x, +y and +z,
+/// finds inside — crossing the piece's surface an odd number of times. On a closed piece the three agree;
 /// an open one (a jacket's sleeve, a head with an open neck) encloses a bone where its
 /// surface lies round it on some side. (Rays, not exact predicates: which piece a bone
 /// belongs to, not §4's visibility.)
@@ -502,28 +509,47 @@ fn bones_inside(positions: &[DVec3], triangles: &[[u32; 3]], skeleton: &Skeleton
     );
     // Off the round numbers meshes are made of, so that no ray runs along an edge.
     let nudge = (max - min) * DVec3::new(1.37e-7, 2.91e-7, 4.19e-7);
+    let corners: Vec<[DVec3; 3]> = triangles
+        .iter()
+        .map(|t| t.map(|v| positions[v as usize]))
+        .collect();
+    let boxes: Vec<(DVec3, DVec3)> = corners
+        .iter()
+        .map(|&[a, b, c]| (a.min(b).min(c), a.max(b).max(c)))
+        .collect();
     skeleton
         .bones
         .iter()
         .map(|bone| {
-            (0..=8).any(|s| {
+            let inside = |s: usize| {
                 let x = bone.head.lerp(bone.tail, s as f64 / 8.0) + nudge;
                 x.cmpge(min).all()
                     && x.cmple(max).all()
-                    && (0..3).any(|axis| crossings(positions, triangles, x, axis) % 2 == 1)
-            })
+                    && (0..3).any(|axis| crossings(&corners, &boxes, x, axis) % 2 == 1)
+            };
+            // Counted until the answer is known either way, the middle of the bone first.
+            let (mut found, mut left) = (0, 9);
+            for s in [4, 2, 6, 1, 3, 5, 7, 0, 8] {
+                left -= 1;
+                found += usize::from(inside(s));
+                if found >= INSIDE_POINTS || found + left < INSIDE_POINTS {
+                    break;
+                }
+            }
+            found >= INSIDE_POINTS
         })
         .collect()
 }
 
-/// How many triangles the ray from `x` along +axis crosses.
-fn crossings(positions: &[DVec3], triangles: &[[u32; 3]], x: DVec3, axis: usize) -> usize {
+/// How many triangles (their `corners`, and `boxes` round them) the ray from `x` along +axis
+/// crosses.
+fn crossings(corners: &[[DVec3; 3]], boxes: &[(DVec3, DVec3)], x: DVec3, axis: usize) -> usize {
     let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
-    triangles
+    corners
         .iter()
-        .filter(|t| {
-            let [a, b, c] = t.map(|v| positions[v as usize]);
-            if a[axis].max(b[axis]).max(c[axis]) < x[axis] {
+        .zip(boxes)
+        .filter(|&(&[a, b, c], &(lo, hi))| {
+            if hi[axis] < x[axis] || x[u] < lo[u] || x[u] > hi[u] || x[w] < lo[w] || x[w] > hi[w] {
                 return false;
             }
             // Where (x_u, x_w) lies in the triangle's shadow on the u–w plane.

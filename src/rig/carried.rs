@@ -4,9 +4,8 @@
 //! takes the rows of W of the [`NEAREST`] nearest vertices of those pieces, averaged with
 //! weights 1/d², so its rows sum to 1 as theirs do and vary smoothly over it.
 
-use std::collections::HashMap;
-
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// How many vertices of the pieces with bones a carried vertex takes its weights from.
 pub const NEAREST: usize = 8;
@@ -20,78 +19,92 @@ pub fn carry(weights: &mut [f64], positions: &[DVec3], carried: &[bool], height:
         return;
     }
     let bone_count = weights.len() / vertex_count;
-    // Cells of about two vertex spacings of a surface of N vertices (its area about the
-    // height squared), so that a cell holds a few of them.
-    let sources = carried.iter().filter(|&&c| !c).count() as f64;
-    let cell = if height > 0.0 && height.is_finite() {
-        2.0 * height / sources.sqrt()
-    } else {
-        1.0
-    };
-    let key = |p: DVec3| {
-        let c = (p / cell).floor();
-        [c.x as i64, c.y as i64, c.z as i64]
-    };
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-    for (v, &p) in positions.iter().enumerate() {
-        if !carried[v] && p.is_finite() {
-            grid.entry(key(p)).or_default().push(v as u32);
+    let sources: Vec<u32> = (0..vertex_count as u32)
+        .filter(|&v| !carried[v as usize] && positions[v as usize].is_finite())
+        .collect();
+    let tree = Tree::new(positions, sources);
+    let floor = (1e-9 * height.max(f64::MIN_POSITIVE)).powi(2);
+    // Each carried vertex's sources and their shares (summing to 1), found on all cores; then
+    // W filled a column at a time (column-major: a column's reads stay near each other). The
+    // sources are not carried, so the columns can be written as they are read.
+    let carried_vertices: Vec<usize> = (0..vertex_count)
+        .filter(|&v| carried[v] && positions[v].is_finite())
+        .collect();
+    let shares: Vec<Vec<(u32, f64)>> = carried_vertices
+        .par_iter()
+        .map(|&v| {
+            let mut near = Vec::with_capacity(NEAREST + 1);
+            tree.nearest(positions[v], 0, tree.order.len(), 0, &mut near);
+            let total: f64 = near.iter().map(|&(d2, _)| 1.0 / (d2 + floor)).sum();
+            near.iter()
+                .map(|&(d2, w)| (w, 1.0 / (d2 + floor) / total))
+                .collect()
+        })
+        .collect();
+    weights
+        .par_chunks_mut(vertex_count)
+        .take(bone_count)
+        .for_each(|column| {
+            for (&v, sources) in carried_vertices.iter().zip(&shares) {
+                column[v] = sources
+                    .iter()
+                    .map(|&(w, share)| share * column[w as usize])
+                    .sum();
+            }
+        });
+}
+
+/// A k-d tree over the source vertices: `order` holds them so that each range's middle
+/// element splits it on the range's axis (x, y, z by depth), nearer ones before it.
+struct Tree<'a> {
+    positions: &'a [DVec3],
+    order: Vec<u32>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(positions: &'a [DVec3], mut order: Vec<u32>) -> Tree<'a> {
+        fn build(positions: &[DVec3], order: &mut [u32], depth: usize) {
+            if order.len() <= 1 {
+                return;
+            }
+            let axis = depth % 3;
+            let middle = order.len() / 2;
+            order.select_nth_unstable_by(middle, |&a, &b| {
+                positions[a as usize][axis].total_cmp(&positions[b as usize][axis])
+            });
+            let (low, high) = order.split_at_mut(middle);
+            build(positions, low, depth + 1);
+            build(positions, &mut high[1..], depth + 1);
         }
+        build(positions, &mut order, 0);
+        Tree { positions, order }
     }
-    let occupied = grid.len();
-    let floor = (1e-9 * cell).powi(2);
-    let mut rows = Vec::new();
-    for (v, &p) in positions.iter().enumerate() {
-        if !carried[v] || !p.is_finite() {
-            continue;
+
+    /// Adds to `near` (kept sorted, squared distance and vertex, at most [`NEAREST`]) the
+    /// nearest sources to `p` in `order[from..to]`, split at depth `depth`.
+    fn nearest(&self, p: DVec3, from: usize, to: usize, depth: usize, near: &mut Vec<(f64, u32)>) {
+        if from >= to {
+            return;
         }
-        // Shells of cells round p, until NEAREST are found and no nearer one can lie beyond
-        // (a vertex in shell r + 1 is at least r cells away), or every cell was seen.
-        let centre = key(p);
-        let mut near: Vec<(f64, u32)> = Vec::new();
-        let mut seen = 0;
-        for r in 0i64.. {
-            for x in -r..=r {
-                for y in -r..=r {
-                    for z in -r..=r {
-                        if x.abs().max(y.abs()).max(z.abs()) != r {
-                            continue;
-                        }
-                        if let Some(list) = grid.get(&[centre[0] + x, centre[1] + y, centre[2] + z])
-                        {
-                            seen += 1;
-                            near.extend(
-                                list.iter().map(|&w| (positions[w as usize].distance(p), w)),
-                            );
-                        }
-                    }
-                }
-            }
-            let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-            if near.len() > NEAREST {
-                near.select_nth_unstable_by(NEAREST - 1, order);
-                near.truncate(NEAREST);
-            }
-            near.sort_by(order);
-            let complete = near.len() == NEAREST && near[NEAREST - 1].0 <= r as f64 * cell;
-            if complete || seen == occupied {
-                break;
-            }
+        let middle = from + (to - from) / 2;
+        let v = self.order[middle];
+        let q = self.positions[v as usize];
+        let d2 = q.distance_squared(p);
+        if near.len() < NEAREST || d2 < near[near.len() - 1].0 {
+            let at = near.partition_point(|&(e, w)| (e, w) < (d2, v));
+            near.insert(at, (d2, v));
+            near.truncate(NEAREST);
         }
-        let mut row = vec![0.0; bone_count];
-        let mut total = 0.0;
-        for &(d, w) in &near {
-            let share = 1.0 / (d * d + floor);
-            total += share;
-            for (j, value) in row.iter_mut().enumerate() {
-                *value += share * weights[j * vertex_count + w as usize];
-            }
-        }
-        rows.push((v, row.into_iter().map(|x| x / total).collect::<Vec<f64>>()));
-    }
-    for (v, row) in rows {
-        for (j, value) in row.into_iter().enumerate() {
-            weights[j * vertex_count + v] = value;
+        let axis = depth % 3;
+        let offset = p[axis] - q[axis];
+        let (first, second) = if offset < 0.0 {
+            ((from, middle), (middle + 1, to))
+        } else {
+            ((middle + 1, to), (from, middle))
+        };
+        self.nearest(p, first.0, first.1, depth + 1, near);
+        if near.len() < NEAREST || offset * offset < near[near.len() - 1].0 {
+            self.nearest(p, second.0, second.1, depth + 1, near);
         }
     }
 }

@@ -389,6 +389,9 @@ fn rig_from_parts<R: Send>(
             height,
         );
         solved.solves += carrying.elapsed();
+        if std::env::var("PV_TIME").is_ok() {
+            eprintln!("carry {:?}", carrying.elapsed());
+        }
         for (b, &c) in blind.iter_mut().zip(&attachments.carried) {
             *b &= !c;
         }
