@@ -381,3 +381,74 @@ fn a_mesh_with_no_inside_and_a_skeleton_with_no_person_are_one_line_exit_2_nothi
         );
     }
 }
+
+/// A body without a head (an open neck: a character whose head is another file) cannot be
+/// fitted from its shape alone — a person has five extremities — but onto its own skeleton it
+/// can: the artist's head stands in for the missing one, and the pinned joints land on the
+/// artist's.
+#[test]
+fn a_headless_body_fits_onto_its_own_skeleton() {
+    use personviewer::fit::fit_to_own;
+    use personviewer::model::character::{OwnJoint, OwnSkeleton};
+    let (mesh, bvh) = figure::generate();
+    let skeleton = Skeleton::new(&bvh);
+    let rest = skeleton.rest_positions();
+    let neck = bvh
+        .nodes
+        .iter()
+        .position(|n| n.name == "Neck")
+        .expect("the figure's neck");
+    // Every face with a corner above the neck joint left out: an open neck.
+    let cut = rest[neck].y;
+    let mut headless = mesh.clone();
+    headless.corners.clear();
+    headless.face_start = vec![0];
+    for face in mesh.faces() {
+        if face.iter().all(|c| mesh.positions[c.v as usize].y < cut) {
+            headless.corners.extend_from_slice(face);
+            headless.face_start.push(headless.corners.len() as u32);
+        }
+    }
+    assert!(
+        headless.face_count() < mesh.face_count(),
+        "the head was cut off"
+    );
+    let shape_alone = fit(&headless, &bvh);
+    assert!(
+        shape_alone.is_err(),
+        "from the shape alone a headless body is refused (a person has a head)"
+    );
+    // The figure's own skeleton as a skin's joints: every BVH joint at its rest place.
+    let mut number = vec![None; bvh.nodes.len()];
+    let mut joints = Vec::new();
+    for (n, node) in bvh.nodes.iter().enumerate() {
+        if node.kind == personviewer::model::motion::NodeKind::EndSite {
+            continue;
+        }
+        number[n] = Some(joints.len());
+        joints.push(OwnJoint {
+            name: node.name.clone(),
+            parent: node.parent.and_then(|p| number[p]),
+            position: rest[n],
+            weighted: true,
+        });
+    }
+    let own = OwnSkeleton { joints };
+    let fitted = fit_to_own(&headless, &bvh, &own)
+        .unwrap_or_else(|e| panic!("onto its own skeleton a headless body fits: {e:?}"));
+    let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+    let height = rest.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
+        - rest.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+    for name in ["Head", "Neck", "LeftArm", "RightUpLeg", "LeftFoot"] {
+        let n = bvh
+            .nodes
+            .iter()
+            .position(|node| node.name == name)
+            .expect("a joint of the figure");
+        let off = fitted_rest[n].distance(rest[n]) / height;
+        assert!(
+            off < 1e-6,
+            "{name}: pinned on the artist's joint, {off:.2e} of the height off"
+        );
+    }
+}

@@ -118,26 +118,71 @@ pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted
     let shape = mesh_shape(mesh, GRID_CELLS)?;
     let own_bvh = own::own_bvh(own);
     let own_source = SourceSkeleton::new(&own_bvh);
-    match skeleton_person(&own_source, &own_bvh) {
-        Ok(own_person) => fit_pinned(&shape, bvh, Some((&own_source, &own_person))),
-        Err(_) => fit_into(&shape, bvh),
+    let Ok(own_person) = skeleton_person(&own_source, &own_bvh) else {
+        return fit_into(&shape, bvh);
+    };
+    let own = Some((&own_source, &own_person));
+    match fit_pinned(&shape, &shape.limbs, bvh, own) {
+        Err(FitError::Mesh(why)) => {
+            // A body without a head (an open neck, a head kept as another file): the artist's
+            // head stands in for the extremity the mesh lacks.
+            let Some(head) = head_limb(&own_source, &own_person, &shape) else {
+                return Err(FitError::Mesh(why));
+            };
+            let mut limbs = shape.limbs.clone();
+            limbs.push(head);
+            fit_pinned(&shape, &limbs, bvh, own).map_err(|_| FitError::Mesh(why))
+        }
+        fitted => fitted,
     }
+}
+
+/// A path for a head the mesh does not have, from the top of the character's own head (the
+/// highest node of its head's extremity) straight down to the root of the mesh's medial tree,
+/// a point a cell.
+fn head_limb(
+    own: &SourceSkeleton,
+    person: &person::SkeletonPerson,
+    shape: &MeshShape,
+) -> Option<body::MeshLimb> {
+    let root = *shape.limbs.first()?.points.last()?;
+    let top = person
+        .head
+        .iter()
+        .map(|&n| own.rest[n])
+        .max_by(|a, b| a.y.total_cmp(&b.y))?;
+    let steps = (top.distance(root) / shape.interior.grid.cell)
+        .ceil()
+        .max(1.0) as usize;
+    let points: Vec<DVec3> = (0..=steps)
+        .map(|k| top.lerp(root, k as f64 / steps as f64))
+        .collect();
+    let arc = points
+        .iter()
+        .scan((0.0, top), |(length, last), &p| {
+            *length += p.distance(*last);
+            *last = p;
+            Some(*length)
+        })
+        .collect();
+    Some(body::MeshLimb { points, arc })
 }
 
 /// [`fit`] into a shape already found.
 pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
-    fit_pinned(shape, bvh, None)
+    fit_pinned(shape, &shape.limbs, bvh, None)
 }
 
 /// [`fit_into`], with the joints that correspond to a character's own skeleton (`own`, in the
 /// mesh's frame) pinned to it.
 fn fit_pinned(
     shape: &MeshShape,
+    limbs: &[body::MeshLimb],
     bvh: &Bvh,
     own: Option<(&SourceSkeleton, &person::SkeletonPerson)>,
 ) -> Result<Fitted, FitError> {
     let cell = shape.interior.grid.cell;
-    let mesh = mesh_person(&shape.limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
+    let mesh = mesh_person(limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
     let mut source = SourceSkeleton::new(bvh);
     if source.height.is_nan() || source.height <= 0.0 {
         return Err(FitError::Skeleton(
@@ -153,7 +198,7 @@ fn fit_pinned(
     let scene = Scene {
         source: &source,
         person: &person,
-        limbs: &shape.limbs,
+        limbs,
         mesh: &mesh,
         positions: &shape.positions,
         triangles: &shape.triangles,

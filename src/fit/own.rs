@@ -19,9 +19,10 @@ use crate::model::motion::{Bvh, Channel, Node, NodeKind};
 
 /// The character's skeleton as a BVH of one frame at rest (the fitting's reading of a
 /// skeleton): every joint a JOINT (a ROOT where it has no parent) with rotation channels, its
-/// offset from its parent's position; a leaf that carries no weight and is its parent's only
-/// child is the parent's End Site (an exporter's end marker: Mixamo's `HeadTop_End`, so the
-/// head is the `Head` joint, not the top of the skull); below each other joint without
+/// offset from its parent's position; leaves that carry no weight under a joint with no other
+/// children are end markers (an exporter's: Mixamo's `HeadTop_End`, and the eye joints of a
+/// character without eyes beside it): the farthest is the joint's End Site, so the head is
+/// the `Head` joint, not the top of the skull; below each other joint without
 /// children an End Site half its bone's length on along the bone (a glTF skin or FBX deformers
 /// have no End Sites, and the head's extremity must start at the head, not below it).
 pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
@@ -32,21 +33,29 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
             children_of[p] += 1;
         }
     }
-    // The end markers, and for each joint the one it ends at.
-    let marker: Vec<bool> = own
-        .joints
-        .iter()
-        .enumerate()
-        .map(|(j, joint)| {
-            !joint.weighted
-                && children_of[j] == 0
-                && joint.parent.is_some_and(|p| children_of[p] == 1)
-        })
+    // The end markers: leaves without weight whose parent has no other kind of child. Of a
+    // parent's markers the one farthest from it is its End Site (Mixamo's head ends at
+    // HeadTop_End, not at the eye joints beside it); the others are left out.
+    let unweighted_leaf: Vec<bool> = (0..count)
+        .map(|j| !own.joints[j].weighted && children_of[j] == 0 && own.joints[j].parent.is_some())
         .collect();
-    let mut end_at = vec![None; count];
+    let mut other_children = vec![0usize; count];
+    for (j, joint) in own.joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            other_children[p] += usize::from(!unweighted_leaf[j]);
+        }
+    }
+    let marker: Vec<bool> = (0..count)
+        .map(|j| unweighted_leaf[j] && own.joints[j].parent.is_some_and(|p| other_children[p] == 0))
+        .collect();
+    let mut end_at: Vec<Option<usize>> = vec![None; count];
     for (j, joint) in own.joints.iter().enumerate() {
         if marker[j] {
-            end_at[joint.parent.expect("a marker has a parent")] = Some(j);
+            let p = joint.parent.expect("a marker has a parent");
+            let reach = |k: usize| own.joints[k].position.distance(own.joints[p].position);
+            if end_at[p].is_none_or(|e| reach(j) > reach(e)) {
+                end_at[p] = Some(j);
+            }
         }
     }
     let has_child: Vec<bool> = (0..count)
@@ -360,8 +369,33 @@ mod tests {
         for name in ["Eye", "Ear"] {
             assert!(
                 named(name).is_some(),
-                "{name}: a leaf with siblings stays a joint"
+                "{name}: an unweighted leaf beside a weighted joint stays a joint"
             );
         }
+    }
+
+    #[test]
+    fn of_several_unweighted_leaves_the_farthest_is_the_end_site() {
+        // Neck → Head, and under Head only unweighted leaves: HeadTop_End (0.2 up) and two eye
+        // joints (0.05 forward): Mixamo's Ely, whose eyes have no mesh.
+        let mut own = OwnSkeleton {
+            joints: vec![
+                joint("Neck", None, 1.5, true),
+                joint("Head", Some(0), 1.6, true),
+                joint("HeadTop_End", Some(1), 1.8, false),
+                joint("LeftEye", Some(1), 1.65, false),
+                joint("RightEye", Some(1), 1.65, false),
+            ],
+        };
+        own.joints[3].position.z = 0.05;
+        own.joints[4].position.z = 0.05;
+        let bvh = own_bvh(&own);
+        let names: Vec<&str> = bvh.nodes.iter().map(|n| n.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["Neck", "Head", ""],
+            "the eyes and the marker are not joints"
+        );
+        assert!((bvh.nodes[2].offset - DVec3::new(0.0, 0.2, 0.0)).length() < 1e-12);
     }
 }
