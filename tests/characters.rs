@@ -491,3 +491,120 @@ fn render_and_influences_work_on_a_character() {
         }
     }
 }
+
+/// A skin joint that no vertex has weight on (an exporter's end marker, as Mixamo's
+/// `HeadTop_End`) is read as unweighted, and the fitting's reading of the skeleton makes it
+/// its parent's End Site: the export of the figure, with the node of its head's End Site added
+/// to the skin.
+#[test]
+fn an_unweighted_end_joint_of_a_skin_is_read_so_and_becomes_its_parents_end_site() {
+    let dir = TempDir::new("characters-end-marker");
+    let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
+    let export = dir.0.join("back.glb");
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--gltf",
+        export.to_str().unwrap(),
+        "--quiet",
+    ]);
+    succeeded(&output, "--gltf of the split figure");
+    let (mut json, mut bin) = character_check::glb_parts(&std::fs::read(&export).expect("read"));
+    let marker = json["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .position(|n| n["name"] == "Head_end")
+        .expect("the export names the head's End Site Head_end");
+    // The skin's inverse bind matrices again, one more (identity: no vertex uses it).
+    let ibm = json["skins"][0]["inverseBindMatrices"]
+        .as_u64()
+        .expect("IBMs") as usize;
+    let view = json["accessors"][ibm]["bufferView"]
+        .as_u64()
+        .expect("a view") as usize;
+    let start = json["bufferViews"][view]["byteOffset"]
+        .as_u64()
+        .unwrap_or(0) as usize
+        + json["accessors"][ibm]["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let count = json["accessors"][ibm]["count"].as_u64().expect("a count") as usize;
+    while bin.len() % 16 != 0 {
+        bin.push(0);
+    }
+    let offset = bin.len();
+    let old = bin[start..start + 64 * count].to_vec();
+    bin.extend_from_slice(&old);
+    for k in 0..16 {
+        let one: f32 = if k % 5 == 0 { 1.0 } else { 0.0 };
+        bin.extend_from_slice(&one.to_le_bytes());
+    }
+    json["buffers"][0]["byteLength"] = serde_json::json!(bin.len());
+    let views = json["bufferViews"].as_array_mut().expect("views");
+    views.push(
+        serde_json::json!({"buffer": 0, "byteOffset": offset, "byteLength": 64 * (count + 1)}),
+    );
+    let new_view = views.len() - 1;
+    let accessors = json["accessors"].as_array_mut().expect("accessors");
+    accessors.push(serde_json::json!({
+        "bufferView": new_view, "componentType": 5126, "count": count + 1, "type": "MAT4"
+    }));
+    json["skins"][0]["inverseBindMatrices"] = serde_json::json!(accessors.len() - 1);
+    json["skins"][0]["joints"]
+        .as_array_mut()
+        .expect("joints")
+        .push(serde_json::json!(marker));
+    let edited = dir.0.join("marker.glb");
+    std::fs::write(
+        &edited,
+        character_check::glb(&serde_json::to_vec(&json).unwrap(), &bin),
+    )
+    .expect("write");
+    let (_, character) = read_gltf(&edited).expect("the edited export reads");
+    let skeleton = character.skeleton.expect("its skin is its own skeleton");
+    assert_eq!(
+        skeleton.joints.len(),
+        22,
+        "the figure's 21 joints and the marker"
+    );
+    for joint in &skeleton.joints {
+        assert_eq!(
+            joint.weighted,
+            joint.name != "Head_end",
+            "{}: weighted exactly when some vertex has weight on it",
+            joint.name
+        );
+    }
+    let own = personviewer::fit::own::own_bvh(&skeleton);
+    assert!(
+        own.nodes.iter().all(|n| n.name != "Head_end"),
+        "the marker is not a joint of the fitting's reading"
+    );
+    let head = own
+        .nodes
+        .iter()
+        .position(|n| n.name == "Head")
+        .expect("the head");
+    let end = own
+        .nodes
+        .iter()
+        .find(|n| n.parent == Some(head))
+        .expect("the head's End Site");
+    let at = skeleton
+        .joints
+        .iter()
+        .find(|j| j.name == "Head_end")
+        .map(|j| j.position)
+        .expect("the marker");
+    let head_at = skeleton
+        .joints
+        .iter()
+        .find(|j| j.name == "Head")
+        .map(|j| j.position)
+        .expect("the head joint");
+    assert!(
+        (end.offset - (at - head_at)).length() < 1e-9,
+        "the head's End Site is where the marker is: {:?} against {:?}",
+        end.offset,
+        at - head_at
+    );
+}

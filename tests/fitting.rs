@@ -57,14 +57,25 @@ fn variants() -> Vec<(&'static str, Vec<Change>)> {
 #[test]
 fn every_foreign_skeleton_fits_into_the_figure_where_its_own_skeleton_is() {
     let (mesh, truth) = figure::generate();
-    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
+    assert_every_fit_meets_the_target(&mesh, &truth, variants(), "figure");
+}
+
+/// Fits each foreign variant of `truth` into `mesh` from its shape alone and asserts that
+/// every one meets the fitting's target (printing a table row each, labelled `label`).
+fn assert_every_fit_meets_the_target(
+    mesh: &personviewer::model::mesh::ObjMesh,
+    truth: &Bvh,
+    variants: Vec<(&str, Vec<Change>)>,
+    label: &str,
+) {
+    let shape = mesh_shape(mesh, GRID_CELLS).expect("the figure has an inside");
     let mut failures = Vec::new();
-    for (what, changes) in variants() {
-        let source = foreign(&truth, &changes);
+    for (what, changes) in variants {
+        let source = foreign(truth, &changes);
         let fitted = fit_into(&shape, &source.bvh)
             .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
-        let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
-        eprintln!("{}", a.table_row(&format!("{what} | figure")));
+        let a = accuracy(mesh, truth, &source, &fitted.bvh);
+        eprintln!("{}", a.table_row(&format!("{what} | {label}")));
         if !a.meets_target() {
             failures.push(format!("{what}: {a:?}"));
         }
@@ -79,9 +90,7 @@ fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
     // branch, and the neck went into a hand or a thigh (42–48 % of the height off).
     use Change::*;
     let (mesh, truth) = box_head_figure();
-    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
-    let mut failures = Vec::new();
-    for (what, changes) in [
+    let variants = vec![
         ("itself", vec![]),
         ("fingers, renamed", vec![Fingers, Renamed]),
         (
@@ -89,17 +98,8 @@ fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
             vec![ArmsDown(60.0), Facing(90.0)],
         ),
         ("0.01×, legs +25 %", vec![Scale(0.01), Limbs(1.25, 0.75)]),
-    ] {
-        let source = foreign(&truth, &changes);
-        let fitted = fit_into(&shape, &source.bvh)
-            .unwrap_or_else(|e| panic!("{what}: expected a fit, got {e:?}"));
-        let a = accuracy(&mesh, &truth, &source, &fitted.bvh);
-        eprintln!("{}", a.table_row(&format!("{what} | box head")));
-        if !a.meets_target() {
-            failures.push(format!("{what}: {a:?}"));
-        }
-    }
-    assert!(failures.is_empty(), "{TARGET}:\n{}", failures.join("\n"));
+    ];
+    assert_every_fit_meets_the_target(&mesh, &truth, variants, "box head");
 }
 
 #[test]
@@ -393,11 +393,13 @@ fn a_headless_body_fits_onto_its_own_skeleton() {
     let (mesh, bvh) = figure::generate();
     let skeleton = Skeleton::new(&bvh);
     let rest = skeleton.rest_positions();
-    let neck = bvh
-        .nodes
-        .iter()
-        .position(|n| n.name == "Neck")
-        .expect("the figure's neck");
+    let node = |name: &str| {
+        bvh.nodes
+            .iter()
+            .position(|n| n.name == name)
+            .unwrap_or_else(|| panic!("the figure has a joint {name}"))
+    };
+    let neck = node("Neck");
     // Every face with a corner above the neck joint left out: an open neck.
     let cut = rest[neck].y;
     let mut headless = mesh.clone();
@@ -437,14 +439,9 @@ fn a_headless_body_fits_onto_its_own_skeleton() {
     let fitted = fit_to_own(&headless, &bvh, &own)
         .unwrap_or_else(|e| panic!("onto its own skeleton a headless body fits: {e:?}"));
     let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
-    let height = rest.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
-        - rest.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+    let height = fit_check::mesh_height(&mesh);
     for name in ["Head", "Neck", "LeftArm", "RightUpLeg", "LeftFoot"] {
-        let n = bvh
-            .nodes
-            .iter()
-            .position(|node| node.name == name)
-            .expect("a joint of the figure");
+        let n = node(name);
         let off = fitted_rest[n].distance(rest[n]) / height;
         assert!(
             off < 1e-6,

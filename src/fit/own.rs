@@ -320,6 +320,17 @@ mod tests {
     use super::*;
     use crate::model::character::OwnJoint;
 
+    /// The End Site below node `node` of `bvh`.
+    fn end_site(bvh: &Bvh, node: usize) -> &Node {
+        let end = bvh
+            .nodes
+            .iter()
+            .find(|n| n.parent == Some(node))
+            .expect("the node has a child");
+        assert_eq!(end.kind, NodeKind::EndSite, "its child is an End Site");
+        end
+    }
+
     fn joint(name: &str, parent: Option<usize>, y: f64, weighted: bool) -> OwnJoint {
         OwnJoint {
             name: name.to_string(),
@@ -347,25 +358,18 @@ mod tests {
         let bvh = own_bvh(&own);
         let named = |name: &str| bvh.nodes.iter().position(|n| n.name == name);
         assert_eq!(named("HeadTop_End"), None, "the marker is not a joint");
-        let head = named("Head").expect("Head is a joint");
-        let end = bvh
-            .nodes
-            .iter()
-            .position(|n| n.parent == Some(head))
-            .expect("Head has a child");
-        assert_eq!(bvh.nodes[end].kind, NodeKind::EndSite);
+        let head_end = end_site(&bvh, named("Head").expect("Head is a joint"));
         assert!(
-            (bvh.nodes[end].offset - DVec3::new(0.0, 0.2, 0.0)).length() < 1e-12,
+            (head_end.offset - DVec3::new(0.0, 0.2, 0.0)).length() < 1e-12,
             "the Head's End Site is where HeadTop_End was: {:?}",
-            bvh.nodes[end].offset
+            head_end.offset
         );
-        let tail = named("Tail").expect("a weighted leaf stays a joint");
-        let tail_end = bvh
-            .nodes
-            .iter()
-            .find(|n| n.parent == Some(tail))
-            .expect("its End Site");
-        assert!((tail_end.offset - DVec3::new(0.0, -0.1, 0.0)).length() < 1e-12);
+        let tail_end = end_site(&bvh, named("Tail").expect("a weighted leaf stays a joint"));
+        assert!(
+            (tail_end.offset - DVec3::new(0.0, -0.1, 0.0)).length() < 1e-12,
+            "a weighted leaf's End Site half its bone on: {:?}",
+            tail_end.offset
+        );
         for name in ["Eye", "Ear"] {
             assert!(
                 named(name).is_some(),

@@ -259,17 +259,21 @@ impl Attachments {
 /// The h and the bones (C) the solve uses. They are the spec's, except in a connected piece of
 /// the mesh in which no vertex sees a bone: that would make the system singular, so there (for
 /// the solve only; h.out and C.out keep the spec's values) S stands in for C and `1/d²` of the
-/// closest bone for h (§4).
+/// closest bone for h (§4). Robust's carried pieces (no bone inside) are solved so too, but
+/// their rows are replaced after the solve, so they are not reported as the fallback's —
+/// unless every piece is carried, when nothing can carry them.
 pub(super) struct SolveInput<'a> {
     attachments: &'a Attachments,
-    /// Whether each vertex lies in a piece that sees no bone (kept by the rig as
-    /// [`super::Rig::fallback`]).
-    pub blind: Vec<bool>,
+    /// Whether each vertex lies in a piece that sees no bone: S and `1/d²` in the solve.
+    blind: Vec<bool>,
+    /// Of those, the vertices whose rows the fallback gives (kept by the rig as
+    /// [`super::Rig::fallback`]): all but the carried ones.
+    pub fallback: Vec<bool>,
     /// h as the solve uses it.
     pub heat: Vec<f64>,
     /// How many pieces, and vertices in them, took the fallback.
-    pub blind_pieces: usize,
-    pub blind_vertices: usize,
+    pub fallback_pieces: usize,
+    pub fallback_vertices: usize,
 }
 
 impl<'a> SolveInput<'a> {
@@ -284,18 +288,26 @@ impl<'a> SolveInput<'a> {
         }
         let blind: Vec<bool> = component.iter().map(|&c| !piece_sees[c as usize]).collect();
         let mut heat = heat.to_vec();
-        let mut blind_vertices = 0;
         for (i, _) in blind.iter().enumerate().filter(|(_, &b)| b) {
-            blind_vertices += 1;
             let d = attachments.closest_distance[i];
             heat[i] = 1.0 / (d * d);
+        }
+        let carried = &attachments.carried;
+        let carrying = carried.contains(&true) && carried.contains(&false);
+        let fallback: Vec<bool> = (0..blind.len())
+            .map(|i| blind[i] && !(carrying && carried[i]))
+            .collect();
+        let mut fallback_piece = vec![false; component_count];
+        for (i, _) in fallback.iter().enumerate().filter(|(_, &f)| f) {
+            fallback_piece[component[i] as usize] = true;
         }
         SolveInput {
             attachments,
             blind,
+            fallback_vertices: fallback.iter().filter(|&&f| f).count(),
+            fallback,
             heat,
-            blind_pieces: piece_sees.iter().filter(|&&s| !s).count(),
-            blind_vertices,
+            fallback_pieces: fallback_piece.iter().filter(|&&f| f).count(),
         }
     }
 
@@ -369,7 +381,7 @@ pub(super) fn attach_robust(
     for t in triangles {
         piece_triangles[component[t[0] as usize] as usize].push(*t);
     }
-    let per_piece: Vec<(Vec<u32>, Attachments, Vec<bool>)> = vertices
+    let per_piece: Vec<(Vec<u32>, Attachments)> = vertices
         .into_par_iter()
         .zip(piece_triangles.into_par_iter())
         .map(|(vertices, triangles)| {
@@ -383,11 +395,14 @@ pub(super) fn attach_robust(
                 .map(|t| t.map(|v| vertices.binary_search(&v).expect("in its piece") as u32))
                 .collect();
             let inside = bones_inside(&positions, &local_triangles, skeleton);
+            let boned = inside.contains(&true);
             let occluders = Occluders::new(&positions, &local_triangles);
+            let mut seen = Attachments::with_capacity(positions.len());
             let mut out = Attachments::with_capacity(positions.len());
+            out.carried = vec![!boned; positions.len()];
             let mut order = Vec::with_capacity(skeleton.bones.len());
             let mut answers = Vec::with_capacity(skeleton.bones.len());
-            let boned = inside.contains(&true);
+            let mut distances = vec![0.0; skeleton.bones.len()];
             for (k, &p) in positions.iter().enumerate() {
                 attach_vertex(
                     k as u32,
@@ -397,14 +412,47 @@ pub(super) fn attach_robust(
                     boned.then_some(inside.as_slice()),
                     &mut order,
                     &mut answers,
-                    &mut out,
+                    &mut seen,
                 );
+                out.closest.bones.extend_from_slice(seen.closest.row(k));
+                out.closest.start.push(out.closest.bones.len() as u32);
+                out.closest_distance.push(seen.closest_distance[k]);
+                // C: the visible bones of the piece within the caps of its closest bone, else
+                // the piece's closest bones; none on a carried piece.
+                let chosen = if !boned {
+                    None
+                } else {
+                    for (d, b) in distances.iter_mut().zip(&skeleton.bones) {
+                        *d = distance(p, closest_point_on_segment(p, b.head, b.tail));
+                    }
+                    let d = (0..distances.len())
+                        .filter(|&j| inside[j])
+                        .map(|j| distances[j])
+                        .fold(f64::INFINITY, f64::min);
+                    match seen.visible_distance[k].filter(|&dv| dv - d <= cap.min(d)) {
+                        Some(dv) => {
+                            out.visible.bones.extend_from_slice(seen.visible.row(k));
+                            Some(dv)
+                        }
+                        None => {
+                            out.visible.bones.extend(
+                                (0..distances.len())
+                                    .filter(|&j| inside[j] && ties(d, distances[j]))
+                                    .map(|j| j as u32),
+                            );
+                            Some(d)
+                        }
+                    }
+                };
+                out.visible.start.push(out.visible.bones.len() as u32);
+                out.visible_distance.push(chosen);
             }
-            (vertices, out, inside)
+            (vertices, out)
         })
         .collect();
+    // Back into the mesh's order.
     let mut row_of = vec![(0usize, 0usize); mesh.vertex_count()];
-    for (piece, (vertices, _, _)) in per_piece.iter().enumerate() {
+    for (piece, (vertices, _)) in per_piece.iter().enumerate() {
         for (k, &v) in vertices.iter().enumerate() {
             row_of[v as usize] = (piece, k);
         }
@@ -412,46 +460,18 @@ pub(super) fn attach_robust(
     let mut all = Attachments::with_capacity(mesh.vertex_count());
     all.carried = Vec::with_capacity(mesh.vertex_count());
     all.heat_scale = heat_scale(&mesh.positions, triangles);
-    for (v, &(piece, k)) in row_of.iter().enumerate() {
-        let (_, a, inside) = &per_piece[piece];
-        all.closest.bones.extend_from_slice(a.closest.row(k));
-        all.closest.start.push(all.closest.bones.len() as u32);
+    for &(piece, k) in &row_of {
+        let a = &per_piece[piece].1;
+        for (sets, part) in [
+            (&mut all.closest, &a.closest),
+            (&mut all.visible, &a.visible),
+        ] {
+            sets.bones.extend_from_slice(part.row(k));
+            sets.start.push(sets.bones.len() as u32);
+        }
         all.closest_distance.push(a.closest_distance[k]);
-        let boned = inside.contains(&true);
-        all.carried.push(!boned);
-        if !boned {
-            all.visible.start.push(all.visible.bones.len() as u32);
-            all.visible_distance.push(None);
-            continue;
-        }
-        // The piece's closest bones and their distance.
-        let p = mesh.positions[v];
-        let distances: Vec<f64> = skeleton
-            .bones
-            .iter()
-            .map(|b| distance(p, closest_point_on_segment(p, b.head, b.tail)))
-            .collect();
-        let d = distances
-            .iter()
-            .zip(inside)
-            .filter(|(_, &i)| i)
-            .map(|(&d, _)| d)
-            .fold(f64::INFINITY, f64::min);
-        match a.visible_distance[k].filter(|&dv| dv - d <= cap.min(d)) {
-            Some(dv) => {
-                all.visible.bones.extend_from_slice(a.visible.row(k));
-                all.visible_distance.push(Some(dv));
-            }
-            None => {
-                all.visible.bones.extend(
-                    (0..distances.len())
-                        .filter(|&j| inside[j] && ties(d, distances[j]))
-                        .map(|j| j as u32),
-                );
-                all.visible_distance.push(Some(d));
-            }
-        }
-        all.visible.start.push(all.visible.bones.len() as u32);
+        all.visible_distance.push(a.visible_distance[k]);
+        all.carried.push(a.carried[k]);
     }
     all
 }
@@ -498,10 +518,10 @@ const INSIDE_POINTS: usize = 3;
 
 /// Which bones pass inside the piece of `triangles`: those with [`INSIDE_POINTS`] of 9 points
 /// along the bone (its ends included) that one of three rays from them, along +x, +y and +z,
-/// finds inside — crossing the piece's surface an odd number of times. On a closed piece the three agree;
-/// an open one (a jacket's sleeve, a head with an open neck) encloses a bone where its
-/// surface lies round it on some side. (Rays, not exact predicates: which piece a bone
-/// belongs to, not §4's visibility.)
+/// finds inside — crossing the piece's surface an odd number of times. On a closed piece the
+/// three agree; an open one (a jacket's sleeve, a head with an open neck) encloses a bone
+/// where its surface lies round it on some side. (Rays, not exact predicates: which piece a
+/// bone belongs to, not §4's visibility.)
 fn bones_inside(positions: &[DVec3], triangles: &[[u32; 3]], skeleton: &Skeleton) -> Vec<bool> {
     let (min, max) = triangles.iter().flatten().fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),

@@ -370,40 +370,22 @@ fn rig_from_parts<R: Send>(
     });
     let mut solved = solved?;
     let beside_result = beside_result.expect("the scope waited for `beside`");
+    // Robust's pieces with no bone inside are carried by the surface they sit on (§16), not
+    // weighted by §4's fallback (timed with the solves: it lays out W too).
+    let carrying = Instant::now();
+    carried::carry(
+        &mut solved.weights,
+        &mesh.positions,
+        &attachments.carried,
+        height,
+    );
+    solved.solves += carrying.elapsed();
     let SolveInput {
-        mut blind,
-        mut blind_pieces,
-        mut blind_vertices,
+        fallback,
+        fallback_pieces,
+        fallback_vertices,
         ..
     } = input;
-    if attachments.carried.contains(&true) && attachments.carried.contains(&false) {
-        // Robust's pieces with no bone inside are carried by the surface they sit on (§16),
-        // not weighted by §4's fallback. (Timed with the solves: it lays out W too.) When no
-        // piece has a bone inside (a skeleton beside the mesh), there is no surface to carry
-        // them: they keep the fallback, and say so.
-        let carrying = Instant::now();
-        carried::carry(
-            &mut solved.weights,
-            &mesh.positions,
-            &attachments.carried,
-            height,
-        );
-        solved.solves += carrying.elapsed();
-        if std::env::var("PV_TIME").is_ok() {
-            eprintln!("carry {:?}", carrying.elapsed());
-        }
-        for (b, &c) in blind.iter_mut().zip(&attachments.carried) {
-            *b &= !c;
-        }
-        blind_vertices = blind.iter().filter(|&&b| b).count();
-        let mut pieces: Vec<u32> = (graph.component.iter().zip(&blind))
-            .filter(|(_, &b)| b)
-            .map(|(&c, _)| c)
-            .collect();
-        pieces.sort_unstable();
-        pieces.dedup();
-        blind_pieces = pieces.len();
-    }
     let rig = Rig {
         vertex_count,
         bone_count,
@@ -412,9 +394,9 @@ fn rig_from_parts<R: Send>(
         heat,
         laplacian: graph.laplacian,
         weights: solved.weights,
-        fallback_components: blind_pieces,
-        fallback_vertices: blind_vertices,
-        fallback: blind,
+        fallback_components: fallback_pieces,
+        fallback_vertices,
+        fallback,
         far_visible,
         timings: RigTimings {
             visibility,

@@ -84,6 +84,7 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
         textures: HashMap::new(),
         samplers: HashMap::new(),
         images: HashMap::new(),
+        weighted: vec![false; document.nodes().len()],
     };
     reader.read_looks()?;
     reader.read_scene()?;

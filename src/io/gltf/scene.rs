@@ -37,6 +37,8 @@ pub(super) struct Reader<'a> {
     pub(super) textures: HashMap<usize, Option<u32>>,
     pub(super) samplers: HashMap<usize, u32>,
     pub(super) images: HashMap<usize, Option<u32>>,
+    /// Per node: whether some vertex read so far has weight on it as a skin's joint.
+    pub(super) weighted: Vec<bool>,
 }
 
 /// A node's local transform in f64 (`T · R · S`, or its matrix).
@@ -113,7 +115,7 @@ impl Reader<'_> {
             }
         }
         self.builder.character.mesh_count = meshes;
-        self.builder.character.skeleton = own_skeleton(document, self.buffers, &order, &world);
+        self.builder.character.skeleton = own_skeleton(document, &self.weighted, &order, &world);
         Ok(())
     }
 
@@ -126,8 +128,11 @@ impl Reader<'_> {
         let node_world = world[node.index()].expect("the node is in the scene");
         // A skinned mesh: each joint's jointWorld · inverseBind (its node's transform is not
         // used, as glTF says).
-        let skin_matrices = match node.skin() {
-            Some(skin) => Some(self.skin_matrices(&skin, world)?),
+        let skin = match node.skin() {
+            Some(skin) => Some((
+                self.skin_matrices(&skin, world)?,
+                skin.joints().map(|j| j.index()).collect::<Vec<usize>>(),
+            )),
             None => None,
         };
         for primitive in mesh.primitives() {
@@ -144,8 +149,8 @@ impl Reader<'_> {
                 ));
                 continue;
             }
-            let data =
-                self.read_primitive(node, mesh, &primitive, node_world, skin_matrices.as_deref())?;
+            let skin = skin.as_ref().map(|(m, n)| (m.as_slice(), n.as_slice()));
+            let data = self.read_primitive(node, mesh, &primitive, node_world, skin)?;
             self.builder.push(data);
         }
         Ok(())
@@ -194,7 +199,7 @@ impl Reader<'_> {
         mesh: &::gltf::Mesh,
         primitive: &::gltf::Primitive,
         node_world: DMat4,
-        skin: Option<&[DMat4]>,
+        skin: Option<(&[DMat4], &[usize])>,
     ) -> Result<PrimitiveData> {
         let buffers = self.buffers;
         let which = format!("mesh {} primitive {}", mesh.index(), primitive.index());
@@ -209,7 +214,7 @@ impl Reader<'_> {
         let mut triangles = assemble(&indices, primitive.mode());
         // The transform of each vertex at rest, and its normals' (inverse transpose).
         let (positions, normals) = match skin {
-            Some(joints) => {
+            Some((joints, joint_nodes)) => {
                 let mut sets = Vec::new();
                 for set in 0.. {
                     let (Some(j), Some(w)) = (reader.read_joints(set), reader.read_weights(set))
@@ -219,6 +224,11 @@ impl Reader<'_> {
                     sets.push((j.into_u16().collect(), w.into_f32().collect()));
                 }
                 let blend = self.vertex_blends(sets, joints.len(), count, &which)?;
+                for &(slot, weight) in blend.iter().flatten() {
+                    if weight > 0.0 {
+                        self.weighted[joint_nodes[usize::from(slot)]] = true;
+                    }
+                }
                 skinned(positions, normals, joints, &blend, node_world)
             }
             None => {
@@ -419,40 +429,20 @@ fn skinned(
 }
 
 /// The joints of the skins that the scene's meshes use, as one skeleton: each joint's parent
-/// its nearest ancestor among them, its position its world origin at rest.
+/// its nearest ancestor among them, its position its world origin at rest, `weighted` as the
+/// primitives' JOINTS/WEIGHTS said while they were read.
 fn own_skeleton(
     document: &::gltf::Document,
-    buffers: &[Vec<u8>],
+    weighted: &[bool],
     order: &[usize],
     world: &[Option<DMat4>],
 ) -> Option<OwnSkeleton> {
     let mut is_joint = vec![false; document.nodes().len()];
-    let mut weighted = vec![false; document.nodes().len()];
     for &n in order {
         let node = document.nodes().nth(n)?;
-        if let (Some(skin), Some(mesh)) = (node.skin(), node.mesh()) {
-            let nodes: Vec<usize> = skin.joints().map(|j| j.index()).collect();
-            for &joint in &nodes {
-                is_joint[joint] = true;
-            }
-            // The joints some vertex has weight on (the file was checked as it was read).
-            for primitive in mesh.primitives() {
-                let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
-                for set in 0.. {
-                    let (Some(j), Some(w)) = (reader.read_joints(set), reader.read_weights(set))
-                    else {
-                        break;
-                    };
-                    for (j, w) in j.into_u16().zip(w.into_f32()) {
-                        for (&slot, &weight) in j.iter().zip(&w) {
-                            if weight > 0.0 {
-                                if let Some(&joint) = nodes.get(usize::from(slot)) {
-                                    weighted[joint] = true;
-                                }
-                            }
-                        }
-                    }
-                }
+        if let (Some(skin), Some(_)) = (node.skin(), node.mesh()) {
+            for joint in skin.joints() {
+                is_joint[joint.index()] = true;
             }
         }
     }
