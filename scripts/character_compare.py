@@ -439,22 +439,48 @@ def humanoid(names, parents, pos, height):
     return found
 
 
+def pieces(vertices, triangles):
+    """The connected pieces of the mesh (vertices at one position joined, as the rig joins
+    seams): a piece number per triangle."""
+    _, same = np.unique(vertices, axis=0, return_inverse=True)
+    parent = np.arange(same.max() + 1)
+
+    def root(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for t in same.reshape(-1)[triangles]:
+        a, b, c = root(t[0]), root(t[1]), root(t[2])
+        parent[b] = a
+        parent[root(c)] = a
+    return np.array([root(same.reshape(-1)[t[0]]) for t in triangles])
+
+
 def outside(points, vertices, triangles):
-    """Which points lie outside the mesh: most of 3 rays cross its surface an even number of times."""
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    e1, e2 = b - a, c - a
-    votes = np.zeros(len(points), int)
-    for d in np.array([[0.31, 0.93, 0.17], [-0.72, 0.11, 0.68], [0.23, -0.57, -0.79]]):
-        # Moller-Trumbore, every point against every triangle
-        h = np.cross(d, e2)
-        det = np.einsum("tk,tk->t", e1, h)
-        det = np.where(np.abs(det) < 1e-300, np.nan, det)
-        s = points[:, None, :] - a[None]
-        q = np.cross(s, e1[None])
-        u, v = np.einsum("ptk,tk->pt", s, h) / det, np.einsum("k,ptk->pt", d, q) / det
-        hits = (u >= 0) & (v >= 0) & (u + v <= 1) & (np.einsum("tk,ptk->pt", e2, q) / det > 0)
-        votes += hits.sum(1) % 2 == 0
-    return votes >= 2
+    """Which points lie outside the mesh: outside every one of its pieces (a joint inside a
+    robot's sphere that sits inside its body's shell is inside), a point outside a piece when
+    most of 3 rays cross that piece's surface an even number of times."""
+    piece = pieces(vertices, triangles)
+    inside = np.zeros(len(points), bool)
+    for k in np.unique(piece):
+        tris = triangles[piece == k]
+        a, b, c = (vertices[tris[:, j]] for j in range(3))
+        e1, e2 = b - a, c - a
+        votes = np.zeros(len(points), int)
+        for d in np.array([[0.31, 0.93, 0.17], [-0.72, 0.11, 0.68], [0.23, -0.57, -0.79]]):
+            # Moller-Trumbore, every point against every triangle of the piece
+            h = np.cross(d, e2)
+            det = np.einsum("tk,tk->t", e1, h)
+            det = np.where(np.abs(det) < 1e-300, np.nan, det)
+            s = points[:, None, :] - a[None]
+            q = np.cross(s, e1[None])
+            u, v = np.einsum("ptk,tk->pt", s, h) / det, np.einsum("k,ptk->pt", d, q) / det
+            hits = (u >= 0) & (v >= 0) & (u + v <= 1) & (np.einsum("tk,ptk->pt", e2, q) / det > 0)
+            votes += hits.sum(1) % 2 == 1
+        inside |= votes >= 2
+    return ~inside
 
 
 def joint_placement(args, rig, rest, triangles, height, fits):
