@@ -183,6 +183,15 @@ pub fn pins(
 /// do not say.)
 fn to_head(skeleton: &SourceSkeleton, neck: &[usize]) -> Vec<usize> {
     let mut chain = neck.to_vec();
+    // A head longer than an extremity's 15 % of the height (Kenney's) starts its extremity at
+    // the End Site on its top: the chain stops at the joint below it, not on the crown.
+    while chain.len() > 1
+        && chain
+            .last()
+            .is_some_and(|&n| skeleton.children[n].is_empty())
+    {
+        chain.pop();
+    }
     let reach = |n: usize| -> f64 {
         let from = skeleton.rest[n];
         skeleton
