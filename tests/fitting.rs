@@ -84,6 +84,47 @@ fn assert_every_fit_meets_the_target(
 }
 
 #[test]
+fn knees_elbows_and_the_head_go_where_the_mesh_has_them_whatever_the_skeletons_proportions() {
+    // A motion's skeleton has its performer's proportions (the CMU run's elbow lies at 0.46 of
+    // its arm, the figure's at 0.53; its head joint stands higher above the shoulders): the
+    // fitted joints are the mesh's, the same for every one of them.
+    use Change::*;
+    let (mesh, truth) = figure::generate();
+    let height = fit_check::mesh_height(&mesh);
+    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
+    let joints = ["LeftLeg", "RightLeg", "LeftForeArm", "RightForeArm", "Head"];
+    let fitted = |changes: &[Change]| {
+        let source = foreign(&truth, changes);
+        let bvh = fit_into(&shape, &source.bvh).expect("a fit").bvh;
+        let rest = Skeleton::new(&bvh).rest_positions();
+        joints.map(|name| rest[source.node(name)])
+    };
+    let own = fitted(&[]);
+    let mut failures = Vec::new();
+    for changes in [
+        vec![Bends(0.40)],
+        vec![Bends(0.62)],
+        vec![Neck(1.6)],
+        vec![Neck(0.6)],
+        vec![Bends(0.45), Neck(1.4), Limbs(1.2, 0.8)],
+    ] {
+        let other = fitted(&changes);
+        for (k, name) in joints.iter().enumerate() {
+            let off = own[k].distance(other[k]) / height;
+            if off > 0.005 {
+                failures.push(format!("{changes:?}: {name} {:.2} %", 100.0 * off));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "expected every knee, elbow and head within 0.5 % of the height of where the figure's \
+         own proportions put them; off:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
 fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
     // A box for a head, as game characters have (CesiumMan's disc, RiggedFigure's box): the
     // body's deepest point is in the head. The medial tree rooted there gave the head no
@@ -389,7 +430,6 @@ fn a_mesh_with_no_inside_and_a_skeleton_with_no_person_are_one_line_exit_2_nothi
 #[test]
 fn a_headless_body_fits_onto_its_own_skeleton() {
     use personviewer::fit::fit_to_own;
-    use personviewer::model::character::{OwnJoint, OwnSkeleton};
     let (mesh, bvh) = figure::generate();
     let skeleton = Skeleton::new(&bvh);
     let rest = skeleton.rest_positions();
@@ -420,7 +460,26 @@ fn a_headless_body_fits_onto_its_own_skeleton() {
         shape_alone.is_err(),
         "from the shape alone a headless body is refused (a person has a head)"
     );
-    // The figure's own skeleton as a skin's joints: every BVH joint at its rest place.
+    let own = own_skeleton(&bvh);
+    let fitted = fit_to_own(&headless, &bvh, &own)
+        .unwrap_or_else(|e| panic!("onto its own skeleton a headless body fits: {e:?}"));
+    let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+    let height = fit_check::mesh_height(&mesh);
+    for name in ["Head", "Neck", "LeftArm", "RightUpLeg", "LeftFoot"] {
+        let n = node(name);
+        let off = fitted_rest[n].distance(rest[n]) / height;
+        assert!(
+            off < 1e-6,
+            "{name}: pinned on the artist's joint, {off:.2e} of the height off"
+        );
+    }
+}
+
+/// `bvh`'s skeleton as a skin's joints: every joint (not the End Sites) at its rest place, all
+/// weighted.
+fn own_skeleton(bvh: &Bvh) -> personviewer::model::character::OwnSkeleton {
+    use personviewer::model::character::{OwnJoint, OwnSkeleton};
+    let rest = Skeleton::new(bvh).rest_positions();
     let mut number = vec![None; bvh.nodes.len()];
     let mut joints = Vec::new();
     for (n, node) in bvh.nodes.iter().enumerate() {
@@ -435,17 +494,42 @@ fn a_headless_body_fits_onto_its_own_skeleton() {
             weighted: true,
         });
     }
-    let own = OwnSkeleton { joints };
-    let fitted = fit_to_own(&headless, &bvh, &own)
-        .unwrap_or_else(|e| panic!("onto its own skeleton a headless body fits: {e:?}"));
-    let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+    OwnSkeleton { joints }
+}
+
+/// A character whose head joint lies far below its crown (Kenney's big head: the end marker a
+/// quarter of the height above the head joint, so the skeleton's head extremity is only that
+/// marker): a foreign skeleton's head is pinned on the artist's head joint, not on the crown
+/// (it was, 27 % of the height above it).
+#[test]
+fn a_head_joint_far_below_its_crown_is_pinned_on_the_head_joint() {
+    use personviewer::fit::fit_to_own;
+    use personviewer::model::character::OwnJoint;
+    let (mesh, bvh) = figure::generate();
+    let rest = Skeleton::new(&bvh).rest_positions();
     let height = fit_check::mesh_height(&mesh);
-    for name in ["Head", "Neck", "LeftArm", "RightUpLeg", "LeftFoot"] {
-        let n = node(name);
+    let mut own = own_skeleton(&bvh);
+    let head = own
+        .joints
+        .iter()
+        .position(|j| j.name == "Head")
+        .expect("the figure has a Head");
+    let crown = own.joints[head].position + DVec3::new(0.0, 0.25 * height, 0.0);
+    own.joints.push(OwnJoint {
+        name: "HeadTop_End".to_string(),
+        parent: Some(head),
+        position: crown,
+        weighted: false,
+    });
+    let fitted = fit_to_own(&mesh, &bvh, &own).expect("fits onto its own skeleton");
+    let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+    for name in ["Head", "Neck"] {
+        let n = bvh.nodes.iter().position(|x| x.name == name).expect(name);
         let off = fitted_rest[n].distance(rest[n]) / height;
         assert!(
             off < 1e-6,
-            "{name}: pinned on the artist's joint, {off:.2e} of the height off"
+            "{name}: expected on the artist's {name}, {:.2} % of the height off",
+            100.0 * off
         );
     }
 }

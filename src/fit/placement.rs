@@ -373,14 +373,10 @@ fn place_leg(scene: &Scene, side: usize, leg: &MeshLeg, scale: f64, targets: &mu
     let from_hip = src
         .path_down(chain.hip, chain.ankle)
         .expect("hip above ankle");
-    let total = src.length(&from_hip).max(1e-300);
     let curve_length = polyline_length(&leg.curve);
-    let mut covered = 0.0;
-    for (k, &n) in from_hip.iter().enumerate() {
-        if k > 0 {
-            covered += src.rest[n].distance(src.rest[from_hip[k - 1]]);
-        }
-        targets[n] = Some(along(&leg.curve, covered / total * curve_length));
+    let shares = shares_along(src, &from_hip, None, KNEE_SHARE);
+    for (&n, share) in from_hip.iter().zip(shares) {
+        targets[n] = Some(along(&leg.curve, share * curve_length));
     }
     let limb = &scene.limbs[scene.mesh.legs[side]];
     let foot: Vec<usize> = src.subtree(chain.ankle).into_iter().skip(1).collect();
@@ -403,6 +399,59 @@ fn place_leg(scene: &Scene, side: usize, leg: &MeshLeg, scale: f64, targets: &mu
     for n in foot {
         targets[n] = Some(leg.ankle + scale * (turn * (src.rest[n] - ankle)));
     }
+}
+
+/// Where the knee lies between hip and ankle, and the elbow between shoulder and wrist, as a
+/// share of the limb's length from its top. A straight limb's mesh shows no crease (the cuts
+/// across the legs and arms of the characters measured in docs/fitting.md narrow steadily from
+/// top to bottom), and a motion's skeleton has its performer's proportions, not the mesh's
+/// (the CMU run's elbow lies at 0.46 of its arm, the default figure's at 0.53): so the middle
+/// of what riggers do. The seven rigged characters measured put the knee at 0.46–0.52 of the
+/// leg and the elbow at 0.45–0.57 of the arm.
+pub const KNEE_SHARE: f64 = 0.5;
+pub const ELBOW_SHARE: f64 = 0.52;
+
+/// How far along `path` (a chain of the skeleton) each of its nodes lies, as shares of the
+/// chain's length, with its middle joint (`middle`, else the inner node nearest half the
+/// length) moved to `share` and the nodes on either side of it in the skeleton's proportions.
+fn shares_along(
+    src: &SourceSkeleton,
+    path: &[usize],
+    middle: Option<usize>,
+    share: f64,
+) -> Vec<f64> {
+    let total = src.length(path).max(1e-300);
+    let mut covered = 0.0;
+    let mut own: Vec<f64> = Vec::with_capacity(path.len());
+    for (k, &n) in path.iter().enumerate() {
+        if k > 0 {
+            covered += src.rest[n].distance(src.rest[path[k - 1]]);
+        }
+        own.push(covered / total);
+    }
+    if !(share > 0.0 && share < 1.0) || path.len() < 3 {
+        return own;
+    }
+    let inner = 1..path.len() - 1;
+    let m = match middle.and_then(|m| path.iter().position(|&n| n == m)) {
+        Some(m) if inner.contains(&m) => m,
+        _ => inner
+            .min_by(|&a, &b| (own[a] - 0.5).abs().total_cmp(&(own[b] - 0.5).abs()))
+            .expect("an inner node"),
+    };
+    let at = own[m];
+    if !(at > 0.0 && at < 1.0) {
+        return own;
+    }
+    own.iter()
+        .map(|&x| {
+            if x <= at {
+                x / at * share
+            } else {
+                share + (x - at) / (1.0 - at) * (1.0 - share)
+            }
+        })
+        .collect()
 }
 
 /// Of `nodes`, the one farthest from `from`.
@@ -435,12 +484,13 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
         Some(wrist_arc) => (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
         None => shoulder_arc / (arm_length + hand_length).max(1e-300),
     };
-    let mut covered = 0.0;
-    for (k, &n) in to_wrist.iter().enumerate() {
-        if k > 0 {
-            covered += src.rest[n].distance(src.rest[to_wrist[k - 1]]);
-        }
-        targets[n] = Some(limb.at(shoulder_arc - scale * covered));
+    let elbow = to_wrist
+        .iter()
+        .rposition(|&n| n != chain.wrist && src.rest[n].distance(wrist) > 1e-9 * src.height)
+        .map(|k| to_wrist[k]);
+    let shares = shares_along(src, &to_wrist, elbow, ELBOW_SHARE);
+    for (&n, share) in to_wrist.iter().zip(shares) {
+        targets[n] = Some(limb.at(shoulder_arc - scale * share * arm_length));
     }
     let wrist_at = targets[chain.wrist].expect("placed above");
     let turn = match fingertip {
@@ -540,8 +590,33 @@ fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
                 .filter(|&n| !src.children[n].is_empty()),
         );
     }
+    // The skull's base at the top of the mesh's neck: the joint that the skeleton's own
+    // proportions put nearest it goes there, the joints between it and the shoulders in the
+    // skeleton's proportions, those above it as the skeleton has them, scaled.
+    let own_height = |n: usize| mesh_level + scale * (src.rest[n].y - src_level);
+    let snapped = neck_top(scene, limb, mesh_level).and_then(|y| {
+        let n = chain
+            .iter()
+            .copied()
+            .skip(1)
+            .filter(|&n| src.rest[n].y > src_level)
+            .min_by(|&a, &b| {
+                (own_height(a) - y)
+                    .abs()
+                    .total_cmp(&(own_height(b) - y).abs())
+            })?;
+        (y > mesh_level).then_some((src.rest[n].y, y))
+    });
     for &n in chain.iter().skip(1) {
-        let y = mesh_level + scale * (src.rest[n].y - src_level);
+        let y = match snapped {
+            Some((src_head, mesh_head)) if src.rest[n].y <= src_head => {
+                mesh_level
+                    + (src.rest[n].y - src_level) * (mesh_head - mesh_level)
+                        / (src_head - src_level)
+            }
+            Some((src_head, mesh_head)) => mesh_head + scale * (src.rest[n].y - src_head),
+            None => own_height(n),
+        };
         targets[n] = Some(limb.at(arc_down_to(limb, y)));
     }
     for &n in &person.head {
@@ -552,6 +627,71 @@ fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
         }
     }
 }
+
+/// How much wider than the neck at its narrowest a cut must be to be the head's.
+const NECK_GROWTH: f64 = 1.15;
+
+/// The height of the top of the mesh's neck: going up the head's path from the shoulders'
+/// `level`, the first level cut of the surface that is [`NECK_GROWTH`] times as wide as the
+/// neck's narrowest (the narrowest in the lower 70 % between the shoulders and the top, a
+/// cut's width the median distance of its crossings from the path, within [`NECK_REACH`] of
+/// the height). `None` where the cuts show no neck.
+fn neck_top(scene: &Scene, limb: &MeshLimb, level: f64) -> Option<f64> {
+    let height = scene.high - scene.low;
+    let step = PELVIS_STEP * height;
+    let span = scene.high - level;
+    if !(step > 0.0 && span > 4.0 * step) {
+        return None;
+    }
+    let levels = (span / step) as usize;
+    let centres: Vec<DVec3> = (0..levels)
+        .map(|k| limb.at(arc_down_to(limb, level + k as f64 * step)))
+        .collect();
+    let reach = NECK_REACH * height;
+    let mut distances: Vec<Vec<f64>> = vec![Vec::new(); levels];
+    for t in scene.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
+            // Each edge once, from its lower end.
+            if p.y >= q.y {
+                continue;
+            }
+            let first = ((p.y - level) / step).ceil().max(0.0) as usize;
+            let last = ((q.y - level) / step).floor();
+            if last < 0.0 {
+                continue;
+            }
+            for k in first..=(last as usize).min(levels - 1) {
+                let y = level + k as f64 * step;
+                let at = p.lerp(q, (y - p.y) / (q.y - p.y));
+                let d = horizontal(at - centres[k]).length();
+                if d <= reach {
+                    distances[k].push(d);
+                }
+            }
+        }
+    }
+    let widths: Vec<Option<f64>> = distances
+        .iter_mut()
+        .map(|d| {
+            (d.len() >= 3).then(|| {
+                d.sort_by(f64::total_cmp);
+                d[d.len() / 2]
+            })
+        })
+        .collect();
+    let lower = (0.7 * levels as f64) as usize;
+    let (narrowest, least) = (0..lower)
+        .filter_map(|k| widths[k].map(|w| (k, w)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    (narrowest + 1..levels)
+        .find(|&k| widths[k].is_some_and(|w| w > NECK_GROWTH * least))
+        .map(|k| level + k as f64 * step)
+}
+
+/// How far from the head's path a crossing of a level cut may lie to count in [`neck_top`], as
+/// a share of the height.
+const NECK_REACH: f64 = 0.12;
 
 /// How far along `limb` from its extremity it first comes down to height `y`.
 fn arc_down_to(limb: &MeshLimb, y: f64) -> f64 {

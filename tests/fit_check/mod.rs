@@ -48,6 +48,11 @@ pub enum Change {
     Fingers,
     /// Hip joints, collars and all but one spine and neck joint taken out.
     Fewer,
+    /// Each knee and elbow moved along its limb to this share of the limb's length from the
+    /// hip or shoulder (each limb as long as before): a performer's proportions.
+    Bends(f64),
+    /// The head's joint this many times as far above the neck's.
+    Neck(f64),
 }
 
 /// A foreign skeleton: its motion and, for each node, the name it had in the mesh's skeleton.
@@ -82,6 +87,11 @@ pub fn foreign(truth: &Bvh, changes: &[Change]) -> Foreign {
             Change::Renamed => rename(&mut f.bvh),
             Change::Fingers => f = fingers(&f),
             Change::Fewer => f = fewer(&f),
+            Change::Bends(share) => bends(&mut f, share),
+            Change::Neck(k) => {
+                let head = f.node("Head");
+                f.bvh.nodes[head].offset *= k;
+            }
         }
     }
     f
@@ -153,6 +163,21 @@ fn limbs(f: &mut Foreign, legs: f64, arms: f64) {
             }
             n = p;
         }
+    }
+}
+
+fn bends(f: &mut Foreign, share: f64) {
+    for (middle, end) in [
+        ("LeftLeg", "LeftFoot"),
+        ("RightLeg", "RightFoot"),
+        ("LeftForeArm", "LeftHand"),
+        ("RightForeArm", "RightHand"),
+    ] {
+        let (m, e) = (f.node(middle), f.node(end));
+        let (upper, lower) = (f.bvh.nodes[m].offset, f.bvh.nodes[e].offset);
+        let length = upper.length() + lower.length();
+        f.bvh.nodes[m].offset = upper.normalize() * share * length;
+        f.bvh.nodes[e].offset = lower.normalize() * (1.0 - share) * length;
     }
 }
 
