@@ -423,24 +423,16 @@ fn a_mesh_with_no_inside_and_a_skeleton_with_no_person_are_one_line_exit_2_nothi
     }
 }
 
-/// A body without a head (an open neck: a character whose head is another file) cannot be
-/// fitted from its shape alone — a person has five extremities — but onto its own skeleton it
-/// can: the artist's head stands in for the missing one, and the pinned joints land on the
-/// artist's.
-#[test]
-fn a_headless_body_fits_onto_its_own_skeleton() {
-    use personviewer::fit::fit_to_own;
+/// The default figure with every face that has a corner above its neck joint left out (an
+/// open neck: a character whose head is another file), its skeleton, and the cut's height.
+fn headless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, f64) {
     let (mesh, bvh) = figure::generate();
-    let skeleton = Skeleton::new(&bvh);
-    let rest = skeleton.rest_positions();
-    let node = |name: &str| {
-        bvh.nodes
-            .iter()
-            .position(|n| n.name == name)
-            .unwrap_or_else(|| panic!("the figure has a joint {name}"))
-    };
-    let neck = node("Neck");
-    // Every face with a corner above the neck joint left out: an open neck.
+    let rest = Skeleton::new(&bvh).rest_positions();
+    let neck = bvh
+        .nodes
+        .iter()
+        .position(|n| n.name == "Neck")
+        .expect("a Neck");
     let cut = rest[neck].y;
     let mut headless = mesh.clone();
     headless.corners.clear();
@@ -455,24 +447,75 @@ fn a_headless_body_fits_onto_its_own_skeleton() {
         headless.face_count() < mesh.face_count(),
         "the head was cut off"
     );
-    let shape_alone = fit(&headless, &bvh);
-    assert!(
-        shape_alone.is_err(),
-        "from the shape alone a headless body is refused (a person has a head)"
-    );
+    (headless, bvh, cut)
+}
+
+/// Onto its own skeleton a body without a head fits: the artist's head stands in for the
+/// missing extremity, and the pinned joints land on the artist's.
+#[test]
+fn a_headless_body_fits_onto_its_own_skeleton() {
+    use personviewer::fit::fit_to_own;
+    let (headless, bvh, _) = headless_figure();
+    let rest = Skeleton::new(&bvh).rest_positions();
     let own = own_skeleton(&bvh);
     let fitted = fit_to_own(&headless, &bvh, &own)
         .unwrap_or_else(|e| panic!("onto its own skeleton a headless body fits: {e:?}"));
     let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
-    let height = fit_check::mesh_height(&mesh);
+    let height = fit_check::mesh_height(&figure::generate().0);
     for name in ["Head", "Neck", "LeftArm", "RightUpLeg", "LeftFoot"] {
-        let n = node(name);
+        let n = bvh.nodes.iter().position(|x| x.name == name).expect(name);
         let off = fitted_rest[n].distance(rest[n]) / height;
         assert!(
             off < 1e-6,
             "{name}: pinned on the artist's joint, {off:.2e} of the height off"
         );
     }
+}
+
+/// From its shape alone a body without a head (four extremities: two legs, two arms and an
+/// open neck) fits too (it was refused: "the mesh has 4 extremities"): a head stands in for the
+/// missing one straight up from the body's middle, the skeleton's head above the open neck as
+/// the skeleton's proportions put it, the other joints where they would be with the head on.
+#[test]
+fn a_headless_body_fits_from_its_shape_alone_with_its_head_above_the_neck() {
+    let (mesh, _) = figure::generate();
+    let (headless, bvh, cut) = headless_figure();
+    let height = fit_check::mesh_height(&mesh);
+    let whole =
+        Skeleton::new(&fit(&mesh, &bvh).expect("the whole figure fits").bvh).rest_positions();
+    let fitted = fit(&headless, &bvh)
+        .unwrap_or_else(|e| panic!("from its shape alone a headless body fits: {e:?}"));
+    let rest = Skeleton::new(&fitted.bvh).rest_positions();
+    let truth = Skeleton::new(&bvh).rest_positions();
+    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
+    let mut failures = Vec::new();
+    for name in fit_check::HUMANOID.iter().filter(|&&n| n != "Head") {
+        let n = node(name);
+        let off = rest[n].distance(whole[n]) / height;
+        if off > 0.01 {
+            failures.push(format!(
+                "{name}: {:.2} % from the whole figure's fit",
+                100.0 * off
+            ));
+        }
+    }
+    let head = rest[node("Head")];
+    if head.y <= cut {
+        failures.push(format!(
+            "Head at {:.3}, not above the cut at {cut:.3}",
+            head.y
+        ));
+    }
+    let off = head.distance(truth[node("Head")]) / height;
+    if off > 0.04 {
+        failures.push(format!("Head {:.2} % from the figure's own", 100.0 * off));
+    }
+    assert!(
+        failures.is_empty(),
+        "expected the 12 other humanoid joints within 1 % of the height of the whole figure's \
+         fit and the head above the neck within 4 % of the figure's own:\n{}",
+        failures.join("\n")
+    );
 }
 
 /// `bvh`'s skeleton as a skin's joints: every joint (not the End Sites) at its rest place, all

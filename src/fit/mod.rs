@@ -122,7 +122,7 @@ pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted
         return fit_into(&shape, bvh);
     };
     let own = Some((&own_source, &own_person));
-    match fit_pinned(&shape, &shape.limbs, bvh, own) {
+    match fit_pinned(&shape, &shape.limbs, bvh, own, false) {
         Err(FitError::Mesh(why)) => {
             // A body without a head (an open neck, a head kept as another file): the artist's
             // head stands in for the extremity the mesh lacks.
@@ -131,26 +131,38 @@ pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted
             };
             let mut limbs = shape.limbs.clone();
             limbs.push(head);
-            fit_pinned(&shape, &limbs, bvh, own).map_err(|_| FitError::Mesh(why))
+            fit_pinned(&shape, &limbs, bvh, own, true).map_err(|_| FitError::Mesh(why))
         }
         fitted => fitted,
     }
 }
 
 /// A path for a head the mesh does not have, from the top of the character's own head (the
-/// highest node of its head's extremity) straight down to the root of the mesh's medial tree,
-/// a point a cell.
+/// highest node of its head's extremity) straight down to the root of the mesh's medial tree.
 fn head_limb(
     own: &SourceSkeleton,
     person: &person::SkeletonPerson,
     shape: &MeshShape,
 ) -> Option<body::MeshLimb> {
-    let root = *shape.limbs.first()?.points.last()?;
     let top = person
         .head
         .iter()
         .map(|&n| own.rest[n])
         .max_by(|a, b| a.y.total_cmp(&b.y))?;
+    straight_limb(top, shape)
+}
+
+/// A path for a head the mesh does not have, when only its shape is known: straight up from
+/// the root of the medial tree to the body's top (the placement carries it on up, above the
+/// open neck, as far as the skeleton's head reaches).
+fn shape_head_limb(shape: &MeshShape) -> Option<body::MeshLimb> {
+    let root = *shape.limbs.first()?.points.last()?;
+    straight_limb(DVec3::new(root.x, shape.high, root.z), shape)
+}
+
+/// The straight path from `top` down to the root of the mesh's medial tree, a point a cell.
+fn straight_limb(top: DVec3, shape: &MeshShape) -> Option<body::MeshLimb> {
+    let root = *shape.limbs.first()?.points.last()?;
     let steps = (top.distance(root) / shape.interior.grid.cell)
         .ceil()
         .max(1.0) as usize;
@@ -168,9 +180,24 @@ fn head_limb(
     Some(body::MeshLimb { points, arc })
 }
 
-/// [`fit`] into a shape already found.
+/// [`fit`] into a shape already found. A body of four extremities — two legs, two arms and an
+/// open neck — gets a head that stands in for the one it lacks, straight up from the body's
+/// middle ([`shape_head_limb`]), and the skeleton's head is placed on it above the neck as the
+/// skeleton's proportions have it.
 pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
-    fit_pinned(shape, &shape.limbs, bvh, None)
+    match fit_pinned(shape, &shape.limbs, bvh, None, false) {
+        Err(FitError::Mesh(why))
+            if person::extremities(&shape.limbs, shape.high - shape.low).len() == 4 =>
+        {
+            let Some(head) = shape_head_limb(shape) else {
+                return Err(FitError::Mesh(why));
+            };
+            let mut limbs = shape.limbs.clone();
+            limbs.push(head);
+            fit_pinned(shape, &limbs, bvh, None, true).map_err(|_| FitError::Mesh(why))
+        }
+        fitted => fitted,
+    }
 }
 
 /// [`fit_into`], with the joints that correspond to a character's own skeleton (`own`, in the
@@ -180,6 +207,7 @@ fn fit_pinned(
     limbs: &[body::MeshLimb],
     bvh: &Bvh,
     own: Option<(&SourceSkeleton, &person::SkeletonPerson)>,
+    open_neck: bool,
 ) -> Result<Fitted, FitError> {
     let cell = shape.interior.grid.cell;
     let mesh = mesh_person(limbs, shape.low, shape.high, cell).map_err(FitError::Mesh)?;
@@ -206,6 +234,7 @@ fn fit_pinned(
         field: &shape.field,
         low: shape.low,
         high: shape.high,
+        open_neck,
     };
     let placement = place(&scene);
     let mut embedding = refine::refine(&scene, bvh, placement.targets);

@@ -196,7 +196,7 @@ pub const MESH_EXTREMITY_REACH: f64 = 0.3;
 /// The extremities of the body, as the limbs whose tips lie within [`MESH_EXTREMITY_REACH`] of
 /// each other along the medial tree, the one reaching farthest first — as the skeleton's
 /// extremities join the leaves close to each other.
-fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<Vec<usize>> {
+pub fn extremities(limbs: &[MeshLimb], height: f64) -> Vec<Vec<usize>> {
     let reach = MESH_EXTREMITY_REACH * height;
     let mut group: Vec<usize> = (0..limbs.len()).collect();
     fn find(group: &mut [usize], mut a: usize) -> usize {

@@ -48,6 +48,9 @@ pub struct Scene<'a> {
     /// Vertical extent of the mesh's interior.
     pub low: f64,
     pub high: f64,
+    /// The mesh has no head (the last of `limbs` stands in for it): the head's joints lie
+    /// above the body, outside it.
+    pub open_neck: bool,
 }
 
 /// The places found, and the scales they were found with.
@@ -617,7 +620,13 @@ fn place_neck(scene: &Scene, scale: f64, targets: &mut [Option<DVec3>]) {
             Some((src_head, mesh_head)) => mesh_head + scale * (src.rest[n].y - src_head),
             None => own_height(n),
         };
-        targets[n] = Some(limb.at(arc_down_to(limb, y)));
+        // Above a body without a head, straight on up from the path's top.
+        let tip = limb.tip();
+        targets[n] = Some(if scene.open_neck && y > tip.y {
+            tip + DVec3::Y * (y - tip.y)
+        } else {
+            limb.at(arc_down_to(limb, y))
+        });
     }
     for &n in &person.head {
         if targets[n].is_none() {

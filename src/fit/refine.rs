@@ -28,10 +28,17 @@ pub fn refine(scene: &Scene, bvh: &Bvh, mut targets: Vec<DVec3>) -> Embedding {
     let cell = scene.interior.grid.cell;
     let margin = MARGIN_CELLS * cell;
     let mut embedding = embed(bvh, scene.source, &targets);
+    // A body without a head: the head's joints stay above it, where the placement put them.
+    let mut outside_body = vec![false; bvh.nodes.len()];
+    if scene.open_neck {
+        for &n in &scene.person.head {
+            outside_body[n] = true;
+        }
+    }
     for _ in 0..ROUNDS {
         let mut moved = false;
         for (n, node) in bvh.nodes.iter().enumerate() {
-            if node.kind == NodeKind::EndSite {
+            if node.kind == NodeKind::EndSite || outside_body[n] {
                 continue;
             }
             let at = embedding.positions[n];
