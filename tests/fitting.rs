@@ -86,8 +86,9 @@ fn assert_every_fit_meets_the_target(
 #[test]
 fn knees_elbows_and_the_head_go_where_the_mesh_has_them_whatever_the_skeletons_proportions() {
     // A motion's skeleton has its performer's proportions (the CMU run's elbow lies at 0.46 of
-    // its arm, the figure's at 0.53; its head joint stands higher above the shoulders): the
-    // fitted joints are the mesh's, the same for every one of them.
+    // its arm, the figure's at 0.53; its head joint stands higher above the shoulders) and may
+    // have a twist joint in the thigh: the fitted joints are the mesh's, the same for every one
+    // of them.
     use Change::*;
     let (mesh, truth) = figure::generate();
     let height = fit_check::mesh_height(&mesh);
@@ -107,6 +108,7 @@ fn knees_elbows_and_the_head_go_where_the_mesh_has_them_whatever_the_skeletons_p
         vec![Neck(1.6)],
         vec![Neck(0.6)],
         vec![Bends(0.45), Neck(1.4), Limbs(1.2, 0.8)],
+        vec![ThighTwists],
     ] {
         let other = fitted(&changes);
         for (k, name) in joints.iter().enumerate() {

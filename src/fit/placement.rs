@@ -377,7 +377,7 @@ fn place_leg(scene: &Scene, side: usize, leg: &MeshLeg, scale: f64, targets: &mu
         .path_down(chain.hip, chain.ankle)
         .expect("hip above ankle");
     let curve_length = polyline_length(&leg.curve);
-    let shares = shares_along(src, &from_hip, None, KNEE_SHARE);
+    let shares = shares_along(src, &from_hip, KNEE_SHARE);
     for (&n, share) in from_hip.iter().zip(shares) {
         targets[n] = Some(along(&leg.curve, share * curve_length));
     }
@@ -415,14 +415,10 @@ pub const KNEE_SHARE: f64 = 0.5;
 pub const ELBOW_SHARE: f64 = 0.52;
 
 /// How far along `path` (a chain of the skeleton) each of its nodes lies, as shares of the
-/// chain's length, with its middle joint (`middle`, else the inner node nearest half the
-/// length) moved to `share` and the nodes on either side of it in the skeleton's proportions.
-fn shares_along(
-    src: &SourceSkeleton,
-    path: &[usize],
-    middle: Option<usize>,
-    share: f64,
-) -> Vec<f64> {
+/// chain's length, with its middle joint (the inner node nearest half the length: the knee,
+/// the elbow, whatever twist joints a rig has beside them) moved to `share` and the nodes on
+/// either side of it in the skeleton's proportions.
+fn shares_along(src: &SourceSkeleton, path: &[usize], share: f64) -> Vec<f64> {
     let total = src.length(path).max(1e-300);
     let mut covered = 0.0;
     let mut own: Vec<f64> = Vec::with_capacity(path.len());
@@ -432,17 +428,12 @@ fn shares_along(
         }
         own.push(covered / total);
     }
-    if !(share > 0.0 && share < 1.0) || path.len() < 3 {
+    let Some(middle) = (1..path.len().saturating_sub(1))
+        .min_by(|&a, &b| (own[a] - 0.5).abs().total_cmp(&(own[b] - 0.5).abs()))
+    else {
         return own;
-    }
-    let inner = 1..path.len() - 1;
-    let m = match middle.and_then(|m| path.iter().position(|&n| n == m)) {
-        Some(m) if inner.contains(&m) => m,
-        _ => inner
-            .min_by(|&a, &b| (own[a] - 0.5).abs().total_cmp(&(own[b] - 0.5).abs()))
-            .expect("an inner node"),
     };
-    let at = own[m];
+    let at = own[middle];
     if !(at > 0.0 && at < 1.0) {
         return own;
     }
@@ -487,11 +478,7 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
         Some(wrist_arc) => (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
         None => shoulder_arc / (arm_length + hand_length).max(1e-300),
     };
-    let elbow = to_wrist
-        .iter()
-        .rposition(|&n| n != chain.wrist && src.rest[n].distance(wrist) > 1e-9 * src.height)
-        .map(|k| to_wrist[k]);
-    let shares = shares_along(src, &to_wrist, elbow, ELBOW_SHARE);
+    let shares = shares_along(src, &to_wrist, ELBOW_SHARE);
     for (&n, share) in to_wrist.iter().zip(shares) {
         targets[n] = Some(limb.at(shoulder_arc - scale * share * arm_length));
     }

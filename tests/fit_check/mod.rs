@@ -53,6 +53,8 @@ pub enum Change {
     Bends(f64),
     /// The head's joint this many times as far above the neck's.
     Neck(f64),
+    /// A twist joint halfway along each thigh (as rigs have for skinning).
+    ThighTwists,
 }
 
 /// A foreign skeleton: its motion and, for each node, the name it had in the mesh's skeleton.
@@ -88,6 +90,7 @@ pub fn foreign(truth: &Bvh, changes: &[Change]) -> Foreign {
             Change::Fingers => f = fingers(&f),
             Change::Fewer => f = fewer(&f),
             Change::Bends(share) => bends(&mut f, share),
+            Change::ThighTwists => f = thigh_twists(&f),
             Change::Neck(k) => {
                 let head = f.node("Head");
                 f.bvh.nodes[head].offset *= k;
@@ -347,6 +350,36 @@ fn draft_of(bvh: &Bvh, n: usize, parent: Option<usize>) -> Draft {
         offset: node.offset,
         channels: node.channels.clone(),
     }
+}
+
+/// A twist joint halfway along each thigh (the bone to `LeftLeg` and `RightLeg`), still at
+/// rest in every frame. (One in a forearm would be read as the wrist: it lies within a hand's
+/// reach of the fingertips, docs/fitting.md.)
+fn thigh_twists(f: &Foreign) -> Foreign {
+    let bvh = &f.bvh;
+    let ends = ["LeftLeg", "RightLeg"].map(|name| f.node(name));
+    let mut drafts: Vec<Draft> = Vec::new();
+    let mut new_index = vec![0usize; bvh.nodes.len()];
+    for n in 0..bvh.nodes.len() {
+        let mut parent = bvh.nodes[n].parent.map(|p| new_index[p]);
+        let mut draft = draft_of(bvh, n, parent);
+        if ends.contains(&n) {
+            draft.offset = 0.5 * bvh.nodes[n].offset;
+            drafts.push(Draft {
+                from: None,
+                name: format!("{}Twist", bvh.nodes[n].name),
+                kind: NodeKind::Joint,
+                parent,
+                offset: draft.offset,
+                channels: vec![Channel::Zrotation, Channel::Yrotation, Channel::Xrotation],
+            });
+            parent = Some(drafts.len() - 1);
+            draft.parent = parent;
+        }
+        new_index[n] = drafts.len();
+        drafts.push(draft);
+    }
+    rebuild(f, drafts)
 }
 
 /// Five fingers of three bones each below both wrists, spread across the hand, before its
