@@ -518,6 +518,26 @@ fn a_headless_body_fits_from_its_shape_alone_with_its_head_above_the_neck() {
          fit and the head above the neck within 4 % of the figure's own:\n{}",
         failures.join("\n")
     );
+    // The program says so, and goes on.
+    let dir = TempDir::new("fit-headless");
+    let (mesh_path, motion_path) = (dir.0.join("headless.obj"), dir.0.join("motion.bvh"));
+    std::fs::write(&mesh_path, obj_text(&headless, TextStyle::default())).expect("write the mesh");
+    std::fs::write(&motion_path, bvh_text(&bvh, false)).expect("write the motion");
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let out = program(&[
+        &s(&mesh_path),
+        &s(&motion_path),
+        "--fit",
+        "--write",
+        "--out-dir",
+        &s(&dir.0),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && stderr.contains("headless.obj: the mesh has no head"),
+        "expected exit 0 and a line that the mesh has no head, got {:?}: {stderr}",
+        out.status
+    );
 }
 
 /// `bvh`'s skeleton as a skin's joints: every joint (not the End Sites) at its rest place, all

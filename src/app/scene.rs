@@ -329,7 +329,15 @@ fn fitted_motion(
         fitted
     });
     match fitted {
-        Ok(fitted) => Ok(fitted.bvh),
+        Ok(fitted) => {
+            if fitted.open_neck {
+                reporter.say(&format!(
+                    "{}: the mesh has no head (an open neck); the skeleton's head is placed above it (spec §13)",
+                    mesh_path.display()
+                ));
+            }
+            Ok(fitted.bvh)
+        }
         Err(FitError::Mesh(message)) => Err(Error::input(mesh_path, message)),
         Err(FitError::Skeleton(message)) => Err(Error::input(motion_path, message)),
     }

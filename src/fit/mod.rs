@@ -71,6 +71,8 @@ pub struct Fitted {
     pub turn: DQuat,
     /// Fitted over source leg length: the scale of the root's translation.
     pub translation_scale: f64,
+    /// The mesh has no head (an open neck): the skeleton's head stands above it, outside.
+    pub open_neck: bool,
 }
 
 /// The mesh's shape as the fitting sees it.
@@ -265,6 +267,7 @@ fn fit_pinned(
         bvh,
         turn,
         translation_scale,
+        open_neck,
     })
 }
 
