@@ -24,6 +24,18 @@ fn run(args: &[&str]) -> std::process::Output {
         .expect("the program runs")
 }
 
+/// `--gltf out` of the character at `path` played with the figure's motion, which must succeed.
+fn export_character(path: &Path, out: &Path) {
+    let output = run(&[
+        path.to_str().unwrap(),
+        FIGURE_BVH,
+        "--gltf",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    succeeded(&output, "--gltf of the split figure");
+}
+
 fn succeeded(output: &std::process::Output, what: &str) {
     assert!(
         output.status.success(),
@@ -289,14 +301,7 @@ fn the_character_is_given_back_whole_valid_and_read_back_the_same() {
     let (mesh, character) = read_gltf(&path).expect("reads");
     for name in ["back.glb", "back.gltf"] {
         let out = dir.0.join(name);
-        let output = run(&[
-            path.to_str().unwrap(),
-            FIGURE_BVH,
-            "--gltf",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
-        succeeded(&output, "--gltf of the split figure");
+        export_character(&path, &out);
         assert_valid(&out);
         let (back, back_character) = read_gltf(&out).expect("the export reads back");
         assert_eq!(
@@ -349,14 +354,7 @@ fn three_js_plays_the_character_export_as_the_program() {
     let dir = TempDir::new("characters-three");
     let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
     let out = dir.0.join("three.glb");
-    let output = run(&[
-        path.to_str().unwrap(),
-        FIGURE_BVH,
-        "--gltf",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    succeeded(&output, "--gltf of the split figure");
+    export_character(&path, &out);
     let mut scene = load_scene(&path, Path::new(FIGURE_BVH), &Reporter { quiet: true })
         .expect("the split figure rigs");
     let (same, full) = gltf_check::three_js_against_the_program(&mut scene, &out, &dir.0);
@@ -501,14 +499,7 @@ fn an_unweighted_end_joint_of_a_skin_is_read_so_and_becomes_its_parents_end_site
     let dir = TempDir::new("characters-end-marker");
     let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
     let export = dir.0.join("back.glb");
-    let output = run(&[
-        path.to_str().unwrap(),
-        FIGURE_BVH,
-        "--gltf",
-        export.to_str().unwrap(),
-        "--quiet",
-    ]);
-    succeeded(&output, "--gltf of the split figure");
+    export_character(&path, &export);
     let (mut json, mut bin) = character_check::glb_parts(&std::fs::read(&export).expect("read"));
     let marker = json["nodes"]
         .as_array()

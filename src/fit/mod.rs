@@ -123,51 +123,52 @@ pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted
     let Ok(own_person) = skeleton_person(&own_source, &own_bvh) else {
         return fit_into(&shape, bvh);
     };
-    let own = Some((&own_source, &own_person));
-    match fit_pinned(&shape, &shape.limbs, bvh, own, false) {
-        Err(FitError::Mesh(why)) => {
-            // A body without a head (an open neck, a head kept as another file): the artist's
-            // head stands in for the extremity the mesh lacks.
-            let Some(head) = head_limb(&own_source, &own_person, &shape) else {
+    fit_or_stand_in_head(&shape, bvh, Some((&own_source, &own_person)))
+}
+
+/// [`fit`] into a shape already found.
+pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
+    fit_or_stand_in_head(shape, bvh, None)
+}
+
+/// [`fit_pinned`]; and where the mesh is a body without a head (four extremities: two legs, two
+/// arms and an open neck, a head kept as another file), again with a head that stands in for
+/// the one it lacks: a straight path down to the root of the medial tree from the top of the
+/// character's own head (the highest node of its head's extremity), or, from the shape alone,
+/// from the body's top straight above the root (the placement carries the skeleton's head on
+/// up, above the open neck, as far as its proportions reach).
+fn fit_or_stand_in_head(
+    shape: &MeshShape,
+    bvh: &Bvh,
+    own: Option<(&SourceSkeleton, &person::SkeletonPerson)>,
+) -> Result<Fitted, FitError> {
+    match fit_pinned(shape, &shape.limbs, bvh, own, false) {
+        Err(FitError::Mesh(why))
+            if person::extremities(&shape.limbs, shape.high - shape.low).len() == 4 =>
+        {
+            let root = shape.limbs.first().and_then(|l| l.points.last()).copied();
+            let top = match own {
+                Some((skeleton, person)) => person
+                    .head
+                    .iter()
+                    .map(|&n| skeleton.rest[n])
+                    .max_by(|a, b| a.y.total_cmp(&b.y)),
+                None => root.map(|r| DVec3::new(r.x, shape.high, r.z)),
+            };
+            let (Some(root), Some(top)) = (root, top) else {
                 return Err(FitError::Mesh(why));
             };
             let mut limbs = shape.limbs.clone();
-            limbs.push(head);
-            fit_pinned(&shape, &limbs, bvh, own, true).map_err(|_| FitError::Mesh(why))
+            limbs.push(straight_limb(top, root, shape.interior.grid.cell));
+            fit_pinned(shape, &limbs, bvh, own, true).map_err(|_| FitError::Mesh(why))
         }
         fitted => fitted,
     }
 }
 
-/// A path for a head the mesh does not have, from the top of the character's own head (the
-/// highest node of its head's extremity) straight down to the root of the mesh's medial tree.
-fn head_limb(
-    own: &SourceSkeleton,
-    person: &person::SkeletonPerson,
-    shape: &MeshShape,
-) -> Option<body::MeshLimb> {
-    let top = person
-        .head
-        .iter()
-        .map(|&n| own.rest[n])
-        .max_by(|a, b| a.y.total_cmp(&b.y))?;
-    straight_limb(top, shape)
-}
-
-/// A path for a head the mesh does not have, when only its shape is known: straight up from
-/// the root of the medial tree to the body's top (the placement carries it on up, above the
-/// open neck, as far as the skeleton's head reaches).
-fn shape_head_limb(shape: &MeshShape) -> Option<body::MeshLimb> {
-    let root = *shape.limbs.first()?.points.last()?;
-    straight_limb(DVec3::new(root.x, shape.high, root.z), shape)
-}
-
-/// The straight path from `top` down to the root of the mesh's medial tree, a point a cell.
-fn straight_limb(top: DVec3, shape: &MeshShape) -> Option<body::MeshLimb> {
-    let root = *shape.limbs.first()?.points.last()?;
-    let steps = (top.distance(root) / shape.interior.grid.cell)
-        .ceil()
-        .max(1.0) as usize;
+/// The straight path from `top` down to `root`, a point a `cell`.
+fn straight_limb(top: DVec3, root: DVec3, cell: f64) -> body::MeshLimb {
+    let steps = (top.distance(root) / cell).ceil().max(1.0) as usize;
     let points: Vec<DVec3> = (0..=steps)
         .map(|k| top.lerp(root, k as f64 / steps as f64))
         .collect();
@@ -179,27 +180,7 @@ fn straight_limb(top: DVec3, shape: &MeshShape) -> Option<body::MeshLimb> {
             Some(*length)
         })
         .collect();
-    Some(body::MeshLimb { points, arc })
-}
-
-/// [`fit`] into a shape already found. A body of four extremities — two legs, two arms and an
-/// open neck — gets a head that stands in for the one it lacks, straight up from the body's
-/// middle ([`shape_head_limb`]), and the skeleton's head is placed on it above the neck as the
-/// skeleton's proportions have it.
-pub fn fit_into(shape: &MeshShape, bvh: &Bvh) -> Result<Fitted, FitError> {
-    match fit_pinned(shape, &shape.limbs, bvh, None, false) {
-        Err(FitError::Mesh(why))
-            if person::extremities(&shape.limbs, shape.high - shape.low).len() == 4 =>
-        {
-            let Some(head) = shape_head_limb(shape) else {
-                return Err(FitError::Mesh(why));
-            };
-            let mut limbs = shape.limbs.clone();
-            limbs.push(head);
-            fit_pinned(shape, &limbs, bvh, None, true).map_err(|_| FitError::Mesh(why))
-        }
-        fitted => fitted,
-    }
+    body::MeshLimb { points, arc }
 }
 
 /// [`fit_into`], with the joints that correspond to a character's own skeleton (`own`, in the

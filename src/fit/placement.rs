@@ -190,7 +190,7 @@ fn mesh_leg(
 /// the buttocks' fullest part, level with the ball of the femur (the crotch's corner lies
 /// below it by anything from nothing to a thigh's thickness). Searched from [`PELVIS_BELOW`]
 /// below the crotch to [`PELVIS_ABOVE`] above it (shares of the height) on exact cuts of the
-/// mesh's surface, every [`PELVIS_STEP`] of the height; `None` where the cuts find no pelvis.
+/// mesh's surface, every [`LEVEL_STEP`] of the height; `None` where the cuts find no pelvis.
 fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
     let height = scene.high - scene.low;
     let forward = horizontal(scene.mesh.forward).normalize_or_zero();
@@ -200,8 +200,8 @@ fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
         .iter()
         .map(|c| (*c - middle).dot(side).abs())
         .fold(0.0, f64::max);
-    let (bottom, step) = (middle.y - PELVIS_BELOW * height, PELVIS_STEP * height);
-    let levels = ((PELVIS_BELOW + PELVIS_ABOVE) / PELVIS_STEP).round() as usize + 1;
+    let (bottom, step) = (middle.y - PELVIS_BELOW * height, LEVEL_STEP * height);
+    let levels = ((PELVIS_BELOW + PELVIS_ABOVE) / LEVEL_STEP).round() as usize + 1;
     if step.is_nan() || step <= 0.0 || half_width <= 0.0 || forward == DVec3::ZERO {
         return None;
     }
@@ -245,10 +245,12 @@ fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
 
 /// How near its greatest depth the pelvis is at the hips' height.
 const FULL_DEPTH: f64 = 0.98;
-/// The range and step of [`pelvis_cut`]'s cuts, as shares of the height.
+/// The range of [`pelvis_cut`]'s cuts, as shares of the height.
 const PELVIS_BELOW: f64 = 0.05;
 const PELVIS_ABOVE: f64 = 0.15;
-const PELVIS_STEP: f64 = 0.0025;
+/// How far apart the level cuts of the surface are, of [`pelvis_cut`] and of [`neck_top`], as
+/// a share of the height.
+const LEVEL_STEP: f64 = 0.0025;
 
 /// How far along `limb` it first comes down (from its root end) to height `y`.
 fn arc_at_height(limb: &MeshLimb, y: f64) -> f64 {
@@ -634,7 +636,7 @@ const NECK_GROWTH: f64 = 1.15;
 /// the height). `None` where the cuts show no neck.
 fn neck_top(scene: &Scene, limb: &MeshLimb, level: f64) -> Option<f64> {
     let height = scene.high - scene.low;
-    let step = PELVIS_STEP * height;
+    let step = LEVEL_STEP * height;
     let span = scene.high - level;
     if !(step > 0.0 && span > 4.0 * step) {
         return None;

@@ -129,7 +129,7 @@ impl Attachments {
 /// Appends S, C and the distances of one vertex to `out`: bones in order of distance,
 /// visibility tested from the nearest outwards until the first visible bone and the bones
 /// tied with it are known. Only the bones `admitted` (all of them when `None`, as in §4)
-/// count for C.
+/// count for C. Returns the distance of the closest admitted bone (∞ when none is).
 #[allow(clippy::too_many_arguments)]
 fn attach_vertex(
     vertex: u32,
@@ -140,7 +140,7 @@ fn attach_vertex(
     order: &mut Vec<(f64, u32, DVec3)>,
     answers: &mut Vec<([u64; 3], bool)>,
     out: &mut Attachments,
-) {
+) -> f64 {
     order.clear();
     answers.clear();
     for (j, bone) in skeleton.bones.iter().enumerate() {
@@ -148,6 +148,14 @@ fn attach_vertex(
         order.push((distance(p, q), j as u32, q));
     }
     let d_min = order.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+    let d_admitted = match admitted {
+        None => d_min,
+        Some(a) => order
+            .iter()
+            .filter(|e| a[e.1 as usize])
+            .map(|e| e.0)
+            .fold(f64::INFINITY, f64::min),
+    };
     out.closest
         .bones
         .extend(order.iter().filter(|e| ties(d_min, e.0)).map(|e| e.1));
@@ -200,6 +208,7 @@ fn attach_vertex(
     out.visible.start.push(out.visible.bones.len() as u32);
     out.closest_distance.push(d_min);
     out.visible_distance.push(visible_distance);
+    d_admitted
 }
 
 /// S, C and the distances of every vertex: the visibility queries on all cores, in runs of
@@ -397,55 +406,46 @@ pub(super) fn attach_robust(
             let inside = bones_inside(&positions, &local_triangles, skeleton);
             let boned = inside.contains(&true);
             let occluders = Occluders::new(&positions, &local_triangles);
-            let mut seen = Attachments::with_capacity(positions.len());
             let mut out = Attachments::with_capacity(positions.len());
             out.carried = vec![!boned; positions.len()];
             let mut order = Vec::with_capacity(skeleton.bones.len());
             let mut answers = Vec::with_capacity(skeleton.bones.len());
-            let mut distances = vec![0.0; skeleton.bones.len()];
             for (k, &p) in positions.iter().enumerate() {
-                attach_vertex(
+                // Only the piece's own bones are tried for C: on a carried piece none, so no
+                // visibility query at all.
+                let d = attach_vertex(
                     k as u32,
                     p,
                     skeleton,
                     &occluders,
-                    boned.then_some(inside.as_slice()),
+                    Some(&inside),
                     &mut order,
                     &mut answers,
-                    &mut seen,
+                    &mut out,
                 );
-                out.closest.bones.extend_from_slice(seen.closest.row(k));
-                out.closest.start.push(out.closest.bones.len() as u32);
-                out.closest_distance.push(seen.closest_distance[k]);
                 // C: the visible bones of the piece within the caps of its closest bone, else
-                // the piece's closest bones; none on a carried piece.
-                let chosen = if !boned {
-                    None
-                } else {
-                    for (d, b) in distances.iter_mut().zip(&skeleton.bones) {
-                        *d = distance(p, closest_point_on_segment(p, b.head, b.tail));
-                    }
-                    let d = (0..distances.len())
-                        .filter(|&j| inside[j])
-                        .map(|j| distances[j])
-                        .fold(f64::INFINITY, f64::min);
-                    match seen.visible_distance[k].filter(|&dv| dv - d <= cap.min(d)) {
-                        Some(dv) => {
-                            out.visible.bones.extend_from_slice(seen.visible.row(k));
-                            Some(dv)
-                        }
-                        None => {
-                            out.visible.bones.extend(
-                                (0..distances.len())
-                                    .filter(|&j| inside[j] && ties(d, distances[j]))
-                                    .map(|j| j as u32),
-                            );
-                            Some(d)
-                        }
-                    }
-                };
-                out.visible.start.push(out.visible.bones.len() as u32);
-                out.visible_distance.push(chosen);
+                // the piece's closest bones.
+                let near = out.visible_distance[k].is_some_and(|dv| dv - d <= cap.min(d));
+                if boned && !near {
+                    let row = out.visible.start[k] as usize;
+                    out.visible.bones.truncate(row);
+                    out.visible.bones.extend(
+                        skeleton
+                            .bones
+                            .iter()
+                            .enumerate()
+                            .filter(|&(j, b)| {
+                                inside[j]
+                                    && ties(
+                                        d,
+                                        distance(p, closest_point_on_segment(p, b.head, b.tail)),
+                                    )
+                            })
+                            .map(|(j, _)| j as u32),
+                    );
+                    out.visible.start[k + 1] = out.visible.bones.len() as u32;
+                    out.visible_distance[k] = Some(d);
+                }
             }
             (vertices, out)
         })
