@@ -580,18 +580,15 @@ fn an_unweighted_end_joint_of_a_skin_is_read_so_and_becomes_its_parents_end_site
         .iter()
         .find(|n| n.parent == Some(head))
         .expect("the head's End Site");
-    let at = skeleton
-        .joints
-        .iter()
-        .find(|j| j.name == "Head_end")
-        .map(|j| j.position)
-        .expect("the marker");
-    let head_at = skeleton
-        .joints
-        .iter()
-        .find(|j| j.name == "Head")
-        .map(|j| j.position)
-        .expect("the head joint");
+    let joint_at = |name: &str| {
+        skeleton
+            .joints
+            .iter()
+            .find(|j| j.name == name)
+            .map(|j| j.position)
+            .unwrap_or_else(|| panic!("the skin has a joint {name}"))
+    };
+    let (at, head_at) = (joint_at("Head_end"), joint_at("Head"));
     assert!(
         (end.offset - (at - head_at)).length() < 1e-9,
         "the head's End Site is where the marker is: {:?} against {:?}",
