@@ -9,7 +9,7 @@ use glam::DVec3;
 
 use super::grid::Grid;
 use super::interior::Interior;
-use super::medial::MedialTree;
+use super::medial::{Branch, MedialTree};
 
 /// A path along the middle of the body from an extremity to the medial tree's root.
 #[derive(Clone, Debug)]
@@ -52,11 +52,41 @@ impl MeshLimb {
 /// Branches shorter than this share of the body's height are bumps, not extremities.
 const SHORTEST_BRANCH: f64 = 0.04;
 
-/// The paths from every extremity of `tree` to its root.
-pub fn mesh_limbs(tree: &MedialTree, height: f64) -> Vec<MeshLimb> {
+/// A branch that runs along cells next to the outside (half a cell deep: the part is at most
+/// two cells thick) over its first [`STRAND_REACH`] of the body's height is a strand (a strap, a
+/// cable, an antenna), not an extremity: on the fitting's grid (1/160 of the longest side) that
+/// is thinner than a finger, for longer than any finger (a middle finger is about 5 % of the
+/// height). Mixamo's Ely has a strap from each shoulder to its forearm whose free end lies
+/// farther along the body than the fingertips: taken for the hand, it turned the hand back to
+/// the shoulder. Every limb of seven rigged characters and the course meshes is at least 0.9
+/// cells deep there.
+const STRAND_REACH: f64 = 0.08;
+
+/// Whether `branch` is a strand (see [`STRAND_REACH`]) on a grid of cells of side `cell`. The
+/// depths the distance field gives are √k − ½ cells: below ¾ of a cell only the surface's
+/// own cells, half a cell deep.
+fn is_strand(branch: &Branch, height: f64, cell: f64) -> bool {
+    let mut along = 0.0;
+    for (k, &radius) in branch.radii.iter().enumerate() {
+        if radius >= 0.75 * cell {
+            return false;
+        }
+        if along >= STRAND_REACH * height {
+            return true;
+        }
+        if let Some(next) = branch.points.get(k + 1) {
+            along += branch.points[k].distance(*next);
+        }
+    }
+    false
+}
+
+/// The paths from every extremity of `tree` (on a grid of cells of side `cell`) to its root. A
+/// strand is no extremity, but the branches that meet it go on along it to the root.
+pub fn mesh_limbs(tree: &MedialTree, height: f64, cell: f64) -> Vec<MeshLimb> {
     let mut limbs = Vec::new();
     for (b, branch) in tree.branches.iter().enumerate() {
-        if branch.length() < SHORTEST_BRANCH * height {
+        if branch.length() < SHORTEST_BRANCH * height || is_strand(branch, height, cell) {
             continue;
         }
         let mut points = Vec::new();
@@ -249,3 +279,58 @@ pub fn wrist_arc(interior: &Interior, limb: &MeshLimb, height: f64) -> Option<f6
 
 /// How far from the fingertips (as a share of the body's height) the palm may lie.
 pub const HAND_REACH: f64 = 0.15;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::distance::DistanceField;
+    use crate::fit::interior::{interior, tests::cube};
+    use crate::fit::medial::medial_tree;
+
+    /// A plus sign of boxes (a long bar along x, a shorter one along y, a cube where they
+    /// cross) and a strap on the bar: a thin post up from the bar's +x end, then a thin strip
+    /// back along the bar towards the middle, whose free end lies farther along the body from
+    /// the cube than the bar's end.
+    fn plus_with_a_strap() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+        for (lo, hi) in [
+            (DVec3::new(-4.0, -0.4, -0.4), DVec3::new(4.0, 0.4, 0.4)),
+            (DVec3::new(-0.4, -2.5, -0.4), DVec3::new(0.4, 2.5, 0.4)),
+            (DVec3::splat(-1.0), DVec3::splat(1.0)),
+            (DVec3::new(2.9, 0.3, -0.08), DVec3::new(3.06, 1.3, 0.08)),
+            (DVec3::new(1.5, 1.14, -0.08), DVec3::new(3.06, 1.3, 0.08)),
+        ] {
+            let (p, t) = cube(lo, hi, false);
+            let first = positions.len() as u32;
+            positions.extend(p);
+            triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
+        }
+        (positions, triangles)
+    }
+
+    #[test]
+    fn a_strap_is_no_extremity_and_the_bar_under_it_keeps_its_own() {
+        let (positions, triangles) = plus_with_a_strap();
+        let inside = interior(&positions, &triangles, 80).expect("closed boxes");
+        let field = DistanceField::new(&inside);
+        let tree = medial_tree(&inside, &field);
+        let limbs = mesh_limbs(&tree, 5.0, inside.grid.cell);
+        let tips: Vec<DVec3> = limbs.iter().map(MeshLimb::tip).collect();
+        // The strap: above the bar, beside the cube.
+        assert!(
+            tips.iter().all(|t| t.y < 0.5 || t.x < 1.0),
+            "expected no extremity on the strap, found tips {tips:?}"
+        );
+        let bar_end = DVec3::new(4.0, 0.0, 0.0);
+        let bar = limbs
+            .iter()
+            .find(|l| l.tip().distance(bar_end) < 0.8)
+            .unwrap_or_else(|| panic!("expected an extremity at the bar's end, found {tips:?}"));
+        for p in bar.points.iter().filter(|p| p.x > 1.2) {
+            assert!(
+                p.y.abs() < 0.4 && p.z.abs() < 0.4,
+                "the bar's path leaves the bar at {p}"
+            );
+        }
+    }
+}

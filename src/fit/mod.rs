@@ -95,7 +95,7 @@ pub fn mesh_shape(mesh: &ObjMesh, cells: usize) -> Result<MeshShape, FitError> {
     let field = DistanceField::new(&interior);
     let tree = medial_tree(&interior, &field);
     let (low, high) = vertical_extent(&interior);
-    let limbs = mesh_limbs(&tree, high - low);
+    let limbs = mesh_limbs(&tree, high - low, interior.grid.cell);
     Ok(MeshShape {
         positions: mesh.positions.clone(),
         triangles,
