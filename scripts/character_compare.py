@@ -30,7 +30,9 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
 2. Deformation: the artist's skeleton as a BVH (a ROOT per root joint, a JOINT per skin joint,
    OFFSET = rest position minus the parent's, leaves continued by an End Site of half their bone,
    1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
-   position by a random axis and angle up to 45 degrees, seeded) and up to 30 evenly spaced times
+   position by a random axis and angle up to 45 degrees, seeded, after its parent; but a joint
+   hanging from a root at the end of another chain's leaf, an IK rig's foot at its leg's end, is
+   turned after that leaf, where the rig's IK keeps it: pose_parents) and up to 30 evenly spaced times
    of the animation, both skinnings move meshout.obj's rest vertices with the same joint motions
    D_j = G_j(t) G_j(rest)^-1: the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours
    (spec §3, §7 `b`, W.out's full rows) v' = sum_b W_b D_parent(b) v. Printed: the mean and max
@@ -525,10 +527,31 @@ def fit_runs(args):
 
 
 # ---------------------------------------------------------------- part 2: deformation
+def pose_parents(parents, pos, height):
+    """The joint each joint is posed from in the random poses: its parent, but for a joint that
+    hangs from a root and sits where a leaf of another chain ends (within 0.5 % of the height):
+    that leaf. An IK rig's foot hangs from the root on the floor, and its IK solver keeps it at
+    the end of its leg (Quaternius' `Foot.L` at `LowerLeg.L_end`); posed from the root, every
+    random pose would tear the artist's own foot from the leg, by up to the leg's length."""
+    kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
+    chain = lambda j: {j} | (chain(parents[j]) if parents[j] >= 0 else set())
+    out = list(parents)
+    for j, p in enumerate(parents):
+        if p < 0 or parents[p] >= 0:
+            continue
+        leaves = [k for k in range(len(parents)) if not kids[k] and k not in chain(j)
+                  and j not in chain(k) and np.linalg.norm(pos[k] - pos[j]) < 0.005 * height]
+        if leaves:
+            out[j] = min(leaves, key=lambda k: np.linalg.norm(pos[k] - pos[j]))
+    return out
+
+
 def random_pose(parents, pos, rng):
-    """D_j of every joint turned about its rest position by a random axis and angle up to 45 degrees."""
-    motions = []
-    for j, p in enumerate(parents):                         # parents come first
+    """D_j of every joint turned about its rest position by a random axis and angle up to 45
+    degrees, after the joint it is posed from (`parents`, from pose_parents). The turns are
+    drawn in joint order whatever that order."""
+    turns = []
+    for j in range(len(parents)):
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
         angle = np.radians(rng.uniform(0, 45))
@@ -536,8 +559,15 @@ def random_pose(parents, pos, rng):
         turn = np.eye(4)
         turn[:3, :3] = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
         turn[:3, 3] = pos[j] - turn[:3, :3] @ pos[j]
-        motions.append((motions[p] if p >= 0 else np.eye(4)) @ turn)
-    return np.array(motions)
+        turns.append(turn)
+    motions = [None] * len(parents)
+
+    def posed(j):
+        if motions[j] is None:
+            p = parents[j]
+            motions[j] = (posed(p) if p >= 0 else np.eye(4)) @ turns[j]
+        return motions[j]
+    return np.array([posed(j) for j in range(len(parents))])
 
 
 def skin(weights, motions, rest):
@@ -561,7 +591,8 @@ def measure(args, gl, rig, rest, height, weights):
     anim = [compare(np.array([world[n] @ i for n, i in zip(rig["nodes"], inverse)]))
             for world in (gl.world(rig["order"], rig["parent"], trs) for trs in animation_frames(gl))]
     rng = np.random.default_rng(args.seed)
-    poses = [compare(random_pose(rig["parents"], rig["positions"], rng)) for _ in range(args.poses)]
+    posed_from = pose_parents(rig["parents"], rig["positions"], height)
+    poses = [compare(random_pose(posed_from, rig["positions"], rng)) for _ in range(args.poses)]
     result = {}
     for key, what, d in (("anim", f"animation ({len(anim)} frames)", anim),
                          ("poses", f"random poses ({len(poses)})", poses)):
