@@ -4,7 +4,7 @@
     python3 scripts/character_compare.py CHARACTER.glb [FOREIGN.bvh ...]
         [--poses 8] [--seed 1] [--program target/release/personviewer]
         [--weights visible [robust]] [--blender BPY_PYTHON [--blender-import joined|split|both]]
-        [--time-runs 3] [--deforming-only] [--worst K]
+        [--time-runs 3] [--deforming-only] [--worst K] [--leaf-ends mesh|half]
 
 Needs numpy, no bpy (`python3 -m venv VENV && VENV/bin/pip install numpy`; run with VENV/bin/python).
 The glTF is read here: GLB chunks, accessors, node TRS/matrices, the first skin (joints,
@@ -28,8 +28,10 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    are listed. Printed: distances as fractions of the height (the rest mesh's bounding box), mean,
    worst, and the joints outside the mesh (most of 3 rays cross it an even number of times).
 2. Deformation: the artist's skeleton as a BVH (a ROOT per root joint, a JOINT per skin joint,
-   OFFSET = rest position minus the parent's, leaves continued by an End Site of half their bone,
-   1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
+   OFFSET = rest position minus the parent's, each leaf continued by an End Site at the mean of
+   the rest vertices nearer to it than to any other joint and past it along its bone, where
+   there are three, else half its bone on (`--leaf-ends half`: always half its bone; see
+   mesh_ends), 1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
    position by a random axis and angle up to 45 degrees, seeded, after its parent; but a joint
    hanging from a root at the end of another chain's leaf, an IK rig's foot at its leg's end, is
    turned after that leaf, where the rig's IK keeps it: pose_parents) and up to 30 evenly spaced times
