@@ -29,9 +29,9 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    worst, and the joints outside the mesh (most of 3 rays cross it an even number of times).
 2. Deformation: the artist's skeleton as a BVH (a ROOT per root joint, a JOINT per skin joint,
    OFFSET = rest position minus the parent's, each leaf continued by an End Site at the mean of
-   the rest vertices nearer to it than to any other joint and past it along its bone, where
-   there are three, else half its bone on (`--leaf-ends half`: always half its bone; see
-   mesh_ends), 1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
+   the rest vertices nearer to it than to any other joint, past it along its bone and on its
+   own piece, where there are three, else half its bone on (`--leaf-ends half`: always half
+   its bone; see mesh_ends), 1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
    position by a random axis and angle up to 45 degrees, seeded, after its parent; but a joint
    hanging from a root at the end of another chain's leaf, an IK rig's foot at its leg's end, is
    turned after that leaf, where the rig's IK keeps it: pose_parents) and up to 30 evenly spaced times
@@ -199,7 +199,7 @@ def artist_rig(gl):
         rest_skin[slot] = [world[n] @ m for n, m in zip(skin["joints"], ibm)]
         slots.append(slot)
         rest_skins.append(rest_skin)
-    weights, rest = [], []
+    weights, rest, triangles, offset = [], [], [], 0
     for n in (n for n in order if "mesh" in gl.nodes[n]):
         k_skin = gl.nodes[n].get("skin")
         holder = parent[n]
@@ -227,9 +227,22 @@ def artist_rig(gl):
                     w[:, index[holder]] = 1.0
             rest.append(np.einsum("vab,vb->va", m, np.c_[pos, np.ones(len(pos))])[:, :3])
             weights.append(w)
+            corners = (gl.accessor(prim["indices"]).astype(int).reshape(-1) if "indices" in prim
+                       else np.arange(len(pos)))
+            mode = prim.get("mode", 4)
+            if mode == 4:
+                tris = corners[:len(corners) // 3 * 3].reshape(-1, 3)
+            elif mode == 5:
+                tris = np.array([corners[[k, k + 1, k + 2]] if k % 2 == 0 else corners[[k + 1, k, k + 2]]
+                                 for k in range(len(corners) - 2)]).reshape(-1, 3)
+            else:
+                tris = np.array([corners[[0, k, k + 1]] for k in range(1, len(corners) - 1)]).reshape(-1, 3)
+            triangles.append(tris + offset)
+            offset += len(pos)
     return dict(nodes=joints, names=[gl.nodes[n].get("name") or f"node{n}" for n in joints],
                 parents=parents, positions=np.array([world[n][:3, 3] for n in joints]),
                 weights=np.vstack(weights), rest=np.vstack(rest), order=order, parent=parent,
+                triangles=np.vstack(triangles) if triangles else np.zeros((0, 3), int),
                 rest_world=[world[n] for n in joints])
 
 
@@ -322,18 +335,24 @@ def read_bvh(path):
     return [names[j] for j in keep], [renumber.get(parents[j], -1) for j in keep], np.array(pos)[keep]
 
 
-def mesh_ends(pos, parents, rest):
+def mesh_ends(pos, parents, rest, triangles):
     """End Sites of the leaf joints where the mesh they move lies (`--leaf-ends mesh`): a leaf's
-    End Site at the mean of the rest vertices nearer to it than to any other joint and past it
-    along its bone (its parent's side left out), where there are at least 3; a leaf joint of
-    a skin marks where its part of the mesh starts (a toe, a head, a hand), and the bone to its
-    End Site is the one that moves with it (spec §3)."""
+    End Site at the mean of the rest vertices nearer to it than to any other joint, past it
+    along its bone (its parent's side left out) and on the piece of the mesh nearest it, where
+    there are at least 3; a leaf joint of a skin marks where its part of the mesh starts (a
+    toe, a head, a hand), and the bone to its End Site is the one that moves with it (spec
+    §3). Only its own piece: the robot's finger hangs beside its shin, and the shin's vertices
+    nearer the fingertip than the knee took the finger's bone into the shin."""
     near = np.argmin(((rest[:, None, :] - pos[None, :, :]) ** 2).sum(2), axis=1)
+    piece = np.full(len(rest), -1)
+    if len(triangles):
+        piece[triangles.reshape(-1)] = np.repeat(pieces(rest, triangles), 3)
     ends = {}
     for j, p in enumerate(parents):
         if p < 0 or any(q == j for q in parents):
             continue
-        mine = rest[near == j]
+        own = piece[np.argmin(((rest - pos[j]) ** 2).sum(1))]
+        mine = rest[(near == j) & (piece == own)]
         mine = mine[(mine - pos[j]) @ (pos[j] - pos[p]) > 0]
         if len(mine) >= 3:
             ends[j] = mine.mean(0)
@@ -347,7 +366,7 @@ def write_artist_bvh(path, rig, height, ends=None, leaf_ends="mesh"):
     names, parents, pos = rig["names"], rig["parents"], rig["positions"]
     kids = [[c for c in range(len(names)) if parents[c] == j] for j in range(len(names))]
     if leaf_ends == "mesh":
-        ends = {**mesh_ends(pos, parents, rig["rest"]), **(ends or {})}
+        ends = {**mesh_ends(pos, parents, rig["rest"], rig["triangles"]), **(ends or {})}
     seen, lines, bone_joint = {}, ["HIERARCHY"], []
     xyz = lambda v: " ".join(repr(float(x)) for x in v)
 
@@ -740,7 +759,7 @@ def main():
         bvh = os.path.join(artist_dir, "artist.bvh")
         if args.deforming_only:
             sub, keep, ends = deforming_rig(rig)
-            bone_joint = keep[write_artist_bvh(bvh, {**sub, "rest": rig["rest"]}, np.ptp(rig["rest"][:, 1]),
+            bone_joint = keep[write_artist_bvh(bvh, {**sub, "rest": rig["rest"], "triangles": rig["triangles"]}, np.ptp(rig["rest"][:, 1]),
                                                 ends, args.leaf_ends)]
             print(f"deforming skeleton only: {len(keep)} of the {len(rig['names'])} skin joints "
                   f"(left out: {', '.join(n for j, n in enumerate(rig['names']) if j not in keep) or 'none'})")
