@@ -12,7 +12,7 @@ use common::{one_line_failure, TempDir, CORPUS};
 use fit_check::{accuracy, foreign, motion_error, Change, Foreign, TARGET};
 use glam::DVec3;
 use personviewer::figure;
-use personviewer::figure::variants::{box_head_figure, bvh_text, obj_text, TextStyle};
+use personviewer::figure::variants::{add_box, box_head_figure, bvh_text, obj_text, TextStyle};
 use personviewer::fit::{fit, fit_into, mesh_shape, GRID_CELLS};
 use personviewer::io::bvh::read_bvh;
 use personviewer::model::motion::Bvh;
@@ -597,4 +597,70 @@ fn a_head_joint_far_below_its_crown_is_pinned_on_the_head_joint() {
             100.0 * off
         );
     }
+}
+
+/// The default figure with its hands cut off at the wrists (faces wholly beyond each wrist
+/// joint along its forearm) and each forearm in a gauntlet (a box wider than the upper arm,
+/// from the cuff to just short of the elbow), as Mixamo's Ely has them; and the wrists' rest
+/// positions.
+fn handless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, [DVec3; 2]) {
+    let (mesh, bvh) = figure::generate();
+    let rest = Skeleton::new(&bvh).rest_positions();
+    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
+    let arms = [("LeftForeArm", "LeftHand"), ("RightForeArm", "RightHand")]
+        .map(|(elbow, wrist)| (rest[node(elbow)], rest[node(wrist)]));
+    let beyond = |p: DVec3| {
+        arms.iter()
+            .any(|&(elbow, wrist)| (p - wrist).dot(wrist - elbow) > 0.0)
+    };
+    let mut handless = mesh.clone();
+    handless.corners.clear();
+    handless.face_start = vec![0];
+    for face in mesh.faces() {
+        if !face.iter().all(|c| beyond(mesh.positions[c.v as usize])) {
+            handless.corners.extend_from_slice(face);
+            handless.face_start.push(handless.corners.len() as u32);
+        }
+    }
+    assert!(
+        handless.face_count() < mesh.face_count(),
+        "the hands were cut off"
+    );
+    for (elbow, wrist) in arms {
+        let from = elbow.lerp(wrist, 0.08);
+        add_box(
+            &mut handless,
+            0.5 * (from + wrist),
+            DVec3::new(0.5 * (wrist.x - from.x).abs(), 0.55, 0.55),
+        );
+    }
+    (handless, bvh, arms.map(|a| a.1))
+}
+
+/// From its shape alone a body without hands fits with its wrists near the cuffs: where the
+/// narrowing after a gauntlet would make a "hand" of more of the arm than a hand takes (the
+/// elbow read as the wrist: 14.7 % of the height inside the cuff), the arm keeps the
+/// skeleton's proportions.
+#[test]
+fn a_handless_body_fits_from_its_shape_alone_with_its_wrists_at_the_cuffs() {
+    let (mesh, _) = figure::generate();
+    let (handless, bvh, wrists) = handless_figure();
+    let height = fit_check::mesh_height(&mesh);
+    let fitted = fit(&handless, &bvh)
+        .unwrap_or_else(|e| panic!("from its shape alone a handless body fits: {e:?}"));
+    let rest = Skeleton::new(&fitted.bvh).rest_positions();
+    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
+    let mut failures = Vec::new();
+    for (name, cuff) in ["LeftHand", "RightHand"].into_iter().zip(wrists) {
+        let off = rest[node(name)].distance(cuff) / height;
+        if off > 0.05 {
+            failures.push(format!("{name}: {:.2} % from the cuff", 100.0 * off));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "expected each wrist within 5 % of the height of its cuff (the figure's own wrist; the \
+         skeleton's hand, 7 % of the height, scaled to the arm: 3.9 %), not at the elbow:\n{}",
+        failures.join("\n")
+    );
 }

@@ -463,6 +463,13 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
 /// is where the mesh's hand joins its forearm (or, where the mesh does not show it, so that the
 /// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the
 /// mesh's hand.
+/// The most of an arm's path, from the shoulder to the fingertips, that its hand may take: the
+/// wrist found by [`wrist_arc`] is taken only nearer the tip (the hands of nine meshes, cartoons
+/// included, take 0.20–0.36 of it; a human's about a quarter). Mixamo's Ely has no hands: its
+/// forearm's armour reads as a palm and its narrower elbow as the wrist, a "hand" of 0.48–0.54
+/// of the arm; the skeleton's proportions place its wrist instead.
+const HAND_SHARE_MAX: f64 = 0.42;
+
 fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) {
     let src = scene.source;
     let chain = &scene.person.arms[side];
@@ -476,7 +483,9 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     let hand_length = fingertip.map_or(0.0, |f| src.rest[f].distance(wrist));
     let arm_length = src.length(&to_wrist);
     let height = scene.high - scene.low;
-    let scale = match wrist_arc(scene.interior, limb, height).filter(|&w| w < shoulder_arc) {
+    let scale = match wrist_arc(scene.interior, limb, height)
+        .filter(|&w| w < HAND_SHARE_MAX * shoulder_arc)
+    {
         Some(wrist_arc) => (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
         None => shoulder_arc / (arm_length + hand_length).max(1e-300),
     };
