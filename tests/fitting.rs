@@ -425,6 +425,24 @@ fn a_mesh_with_no_inside_and_a_skeleton_with_no_person_are_one_line_exit_2_nothi
     }
 }
 
+/// `mesh` with only the faces whose corners' positions `keep` keeps.
+fn faces_kept(
+    mesh: &personviewer::model::mesh::ObjMesh,
+    keep: impl Fn(&[DVec3]) -> bool,
+) -> personviewer::model::mesh::ObjMesh {
+    let mut kept = mesh.clone();
+    kept.corners.clear();
+    kept.face_start = vec![0];
+    for face in mesh.faces() {
+        let corners: Vec<DVec3> = face.iter().map(|c| mesh.positions[c.v as usize]).collect();
+        if keep(&corners) {
+            kept.corners.extend_from_slice(face);
+            kept.face_start.push(kept.corners.len() as u32);
+        }
+    }
+    kept
+}
+
 /// The default figure with every face that has a corner above its neck joint left out (an
 /// open neck: a character whose head is another file), its skeleton, and the cut's height.
 fn headless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, f64) {
@@ -436,15 +454,7 @@ fn headless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, f64) {
         .position(|n| n.name == "Neck")
         .expect("a Neck");
     let cut = rest[neck].y;
-    let mut headless = mesh.clone();
-    headless.corners.clear();
-    headless.face_start = vec![0];
-    for face in mesh.faces() {
-        if face.iter().all(|c| mesh.positions[c.v as usize].y < cut) {
-            headless.corners.extend_from_slice(face);
-            headless.face_start.push(headless.corners.len() as u32);
-        }
-    }
+    let headless = faces_kept(&mesh, |corners| corners.iter().all(|p| p.y < cut));
     assert!(
         headless.face_count() < mesh.face_count(),
         "the head was cut off"
@@ -613,15 +623,7 @@ fn handless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, [DVec3; 2]) {
         arms.iter()
             .any(|&(elbow, wrist)| (p - wrist).dot(wrist - elbow) > 0.0)
     };
-    let mut handless = mesh.clone();
-    handless.corners.clear();
-    handless.face_start = vec![0];
-    for face in mesh.faces() {
-        if !face.iter().all(|c| beyond(mesh.positions[c.v as usize])) {
-            handless.corners.extend_from_slice(face);
-            handless.face_start.push(handless.corners.len() as u32);
-        }
-    }
+    let mut handless = faces_kept(&mesh, |corners| !corners.iter().all(|&p| beyond(p)));
     assert!(
         handless.face_count() < mesh.face_count(),
         "the hands were cut off"

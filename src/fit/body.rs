@@ -284,28 +284,20 @@ pub const HAND_REACH: f64 = 0.15;
 mod tests {
     use super::*;
     use crate::fit::distance::DistanceField;
-    use crate::fit::interior::{interior, tests::cube};
+    use crate::fit::interior::interior;
     use crate::fit::medial::medial_tree;
+    use crate::fit::medial::tests::{boxes, PLUS};
 
-    /// A plus sign of boxes (a long bar along x, a shorter one along y, a cube where they
-    /// cross) and a strap on the bar: a thin post up from the bar's +x end, then a thin strip
-    /// back along the bar towards the middle, whose free end lies farther along the body from
-    /// the cube than the bar's end.
+    /// A plus sign of boxes ([`PLUS`]) and a strap on its bar: a thin post up from the bar's +x
+    /// end, then a thin strip back along the bar towards the middle, whose free end lies farther
+    /// along the body from the cube than the bar's end.
     fn plus_with_a_strap() -> (Vec<DVec3>, Vec<[u32; 3]>) {
-        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-        for (lo, hi) in [
-            (DVec3::new(-4.0, -0.4, -0.4), DVec3::new(4.0, 0.4, 0.4)),
-            (DVec3::new(-0.4, -2.5, -0.4), DVec3::new(0.4, 2.5, 0.4)),
-            (DVec3::splat(-1.0), DVec3::splat(1.0)),
+        let mut list = PLUS.to_vec();
+        list.extend([
             (DVec3::new(2.9, 0.3, -0.08), DVec3::new(3.06, 1.3, 0.08)),
             (DVec3::new(1.5, 1.14, -0.08), DVec3::new(3.06, 1.3, 0.08)),
-        ] {
-            let (p, t) = cube(lo, hi, false);
-            let first = positions.len() as u32;
-            positions.extend(p);
-            triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
-        }
-        (positions, triangles)
+        ]);
+        boxes(&list)
     }
 
     #[test]

@@ -259,25 +259,32 @@ impl Ord for Visit {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::fit::interior::{interior, tests::cube};
 
-    /// A plus sign of three boxes: a long bar along x crossed by a shorter one along y, and a
+    /// The boxes of a plus sign: a long bar along x crossed by a shorter one along y, and a
     /// cube at the crossing, deeper than both, where the root is.
-    fn plus() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    pub(crate) const PLUS: [(DVec3, DVec3); 3] = [
+        (DVec3::new(-4.0, -0.4, -0.4), DVec3::new(4.0, 0.4, 0.4)),
+        (DVec3::new(-0.4, -2.5, -0.4), DVec3::new(0.4, 2.5, 0.4)),
+        (DVec3::splat(-1.0), DVec3::splat(1.0)),
+    ];
+
+    /// One mesh of closed boxes, each `(min, max)`.
+    pub(crate) fn boxes(list: &[(DVec3, DVec3)]) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-        for (lo, hi) in [
-            (DVec3::new(-4.0, -0.4, -0.4), DVec3::new(4.0, 0.4, 0.4)),
-            (DVec3::new(-0.4, -2.5, -0.4), DVec3::new(0.4, 2.5, 0.4)),
-            (DVec3::splat(-1.0), DVec3::splat(1.0)),
-        ] {
+        for &(lo, hi) in list {
             let (p, t) = cube(lo, hi, false);
             let first = positions.len() as u32;
             positions.extend(p);
             triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
         }
         (positions, triangles)
+    }
+
+    fn plus() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        boxes(&PLUS)
     }
 
     #[test]
