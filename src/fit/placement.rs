@@ -459,10 +459,6 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
     })
 }
 
-/// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the wrist
-/// is where the mesh's hand joins its forearm (or, where the mesh does not show it, so that the
-/// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the
-/// mesh's hand.
 /// The most of an arm's path, from the shoulder to the fingertips, that its hand may take: the
 /// wrist found by [`wrist_arc`] is taken only nearer the tip (the hands of nine meshes, cartoons
 /// included, take 0.20–0.36 of it; a human's about a quarter). Mixamo's Ely has no hands: its
@@ -470,6 +466,10 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
 /// of the arm; the skeleton's proportions place its wrist instead.
 const HAND_SHARE_MAX: f64 = 0.42;
 
+/// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the wrist
+/// is where the mesh's hand joins its forearm (or, where the mesh does not show it or shows a
+/// "hand" of more than [`HAND_SHARE_MAX`] of the arm, so that the skeleton's hand reaches the
+/// mesh's fingertips), and the hand turned to point along the mesh's hand.
 fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) {
     let src = scene.source;
     let chain = &scene.person.arms[side];
