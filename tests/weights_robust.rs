@@ -385,3 +385,48 @@ fn where_pieces_touch_robust_weights_run_on_across() {
          max {robust_max:.4} (§4: {visible_max:.4}), expected under 0.15 of §4's and 0.3"
     );
 }
+
+/// A piece with no bone inside that comes nearer to a bone than to any piece with bones (a
+/// robot's plate beside its forearm, with the boned pieces far off) takes the bone near it,
+/// not the weights of the far surface: a box round one bone, and a plate 0.5 beside a second
+/// bone 6 away, which no piece encloses.
+#[test]
+fn under_robust_a_plate_on_no_surface_follows_the_bone_beside_it() {
+    let mut mesh = ObjMesh::default();
+    let boxed = add_box(&mut mesh, DVec3::new(2.0, 5.0, 2.0), 2.0);
+    let plate = mesh.positions.len()..mesh.positions.len() + 8;
+    personviewer::figure::variants::add_box(
+        &mut mesh,
+        DVec3::new(8.6, 5.0, 2.0),
+        DVec3::new(0.1, 1.0, 0.5),
+    );
+    let bvh = personviewer::io::bvh::parse_bvh(
+        std::path::Path::new("two.bvh"),
+        "HIERARCHY\nROOT box\n{\nOFFSET 2 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nROOT bar\n{\nOFFSET 8 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n",
+    )
+    .expect("two bones");
+    let skeleton = Skeleton::new(&bvh);
+    let bone_at = |x: f64| {
+        skeleton
+            .bones
+            .iter()
+            .position(|b| b.head.x == x)
+            .expect("a bone there")
+    };
+    let (_, robust) = rig_both(&mesh, &skeleton);
+    assert_rows_sum_to_one(&robust, "robust");
+    for (vertices, bone, what) in [
+        (boxed, bone_at(2.0), "the box"),
+        (plate, bone_at(8.0), "the bar"),
+    ] {
+        for v in vertices {
+            assert!(
+                robust.weight(v, bone) > 0.99,
+                "§16: vertex {} at {:?} should follow {what}'s bone, has {:.3} on it",
+                v + 1,
+                mesh.positions[v],
+                robust.weight(v, bone)
+            );
+        }
+    }
+}

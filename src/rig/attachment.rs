@@ -7,6 +7,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::carried::distance_to_nearest;
 use super::occlusion::Occluders;
 use crate::model::mesh::ObjMesh;
 use crate::model::skeleton::Skeleton;
@@ -372,8 +373,9 @@ pub fn height(positions: &[DVec3]) -> f64 {
 ///
 /// A piece with no bone inside it (an eye, a bolt, a button, a cap over a joint) is marked
 /// `carried`: after the solve its rows are carried over from the surface it sits on; for the
-/// solve it is one of §4's blind pieces (no C). One occlusion tree for each piece, over that
-/// piece's vertices alone.
+/// solve it is one of §4's blind pieces (no C). But one that comes nearer to a bone than to
+/// any piece with bones takes every bone as its own ([`adopt_far_pieces`]). One occlusion tree
+/// for each piece, over that piece's vertices alone.
 pub(super) fn attach_robust(
     mesh: &ObjMesh,
     triangles: &[[u32; 3]],
@@ -390,7 +392,7 @@ pub(super) fn attach_robust(
     for t in triangles {
         piece_triangles[component[t[0] as usize] as usize].push(*t);
     }
-    let per_piece: Vec<(Vec<u32>, Attachments)> = vertices
+    let mut shapes: Vec<PieceShape> = vertices
         .into_par_iter()
         .zip(piece_triangles.into_par_iter())
         .map(|(vertices, triangles)| {
@@ -404,6 +406,24 @@ pub(super) fn attach_robust(
                 .map(|t| t.map(|v| vertices.binary_search(&v).expect("in its piece") as u32))
                 .collect();
             let inside = bones_inside(&positions, &local_triangles, skeleton);
+            PieceShape {
+                vertices,
+                positions,
+                triangles: local_triangles,
+                inside,
+            }
+        })
+        .collect();
+    adopt_far_pieces(mesh, skeleton, &mut shapes);
+    let per_piece: Vec<(Vec<u32>, Attachments)> = shapes
+        .into_par_iter()
+        .map(|shape| {
+            let PieceShape {
+                vertices,
+                positions,
+                triangles: local_triangles,
+                inside,
+            } = shape;
             let boned = inside.contains(&true);
             let occluders = Occluders::new(&positions, &local_triangles);
             let mut out = Attachments::with_capacity(positions.len());
@@ -474,6 +494,63 @@ pub(super) fn attach_robust(
         all.carried.push(a.carried[k]);
     }
     all
+}
+
+/// One piece of the mesh for [`attach_robust`]: its vertices (ascending), their positions, its
+/// triangles in those local numbers, and which bones are its own.
+struct PieceShape {
+    vertices: Vec<u32>,
+    positions: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    inside: Vec<bool>,
+}
+
+/// A piece with no bone inside that comes nearer to a bone than to every piece with bones
+/// takes every bone as its own instead of being carried: it sits on the skeleton, not on a
+/// surface. A robot's armour of small plates round each bone (BrainStem's: 147 of its 359
+/// pieces without a bone inside) has no boned surface near a plate, and carried by the
+/// nearest one a plate behind the elbow followed the fingers half an arm away; a ball round
+/// a joint that the joint's bones pierce is bound to those bones. An eye, a bolt or a cap
+/// inside a limb lies nearer to the skin round it than to any bone, and is carried.
+fn adopt_far_pieces(mesh: &ObjMesh, skeleton: &Skeleton, shapes: &mut [PieceShape]) {
+    if shapes.iter().all(|s| s.inside.contains(&true)) {
+        return;
+    }
+    let mut source = vec![false; mesh.vertex_count()];
+    for shape in shapes.iter().filter(|s| s.inside.contains(&true)) {
+        for &v in &shape.vertices {
+            source[v as usize] = true;
+        }
+    }
+    // One search over the vertices of every piece without bones, then each piece's nearest.
+    let boneless: Vec<usize> = (0..shapes.len())
+        .filter(|&k| !shapes[k].inside.contains(&true))
+        .collect();
+    let queries: Vec<DVec3> = boneless
+        .iter()
+        .flat_map(|&k| shapes[k].positions.iter().copied())
+        .collect();
+    let mut to_surface = distance_to_nearest(&mesh.positions, &source, &queries).into_iter();
+    for k in boneless {
+        let shape = &mut shapes[k];
+        let surface = to_surface
+            .by_ref()
+            .take(shape.positions.len())
+            .fold(f64::INFINITY, f64::min);
+        let bone = shape
+            .positions
+            .iter()
+            .flat_map(|&p| {
+                skeleton
+                    .bones
+                    .iter()
+                    .map(move |b| distance(p, closest_point_on_segment(p, b.head, b.tail)))
+            })
+            .fold(f64::INFINITY, f64::min);
+        if bone < surface {
+            shape.inside = vec![true; skeleton.bones.len()];
+        }
+    }
 }
 
 /// What robust multiplies h by: [`HEAT_SCALE`] times the square of the mean length of the

@@ -54,6 +54,26 @@ pub fn carry(weights: &mut [f64], positions: &[DVec3], carried: &[bool], height:
         });
 }
 
+/// For each of `queries`, the distance to the nearest vertex of `positions` where `source` is
+/// true (∞ when there is none).
+pub fn distance_to_nearest(positions: &[DVec3], source: &[bool], queries: &[DVec3]) -> Vec<f64> {
+    let sources: Vec<u32> = (0..positions.len() as u32)
+        .filter(|&v| source[v as usize] && positions[v as usize].is_finite())
+        .collect();
+    if sources.is_empty() {
+        return vec![f64::INFINITY; queries.len()];
+    }
+    let tree = Tree::new(positions, sources);
+    queries
+        .par_iter()
+        .map(|&p| {
+            let mut near = Vec::with_capacity(NEAREST + 1);
+            tree.nearest(p, 0, tree.order.len(), 0, &mut near);
+            near.first().map_or(f64::INFINITY, |&(d2, _)| d2.sqrt())
+        })
+        .collect()
+}
+
 /// A k-d tree over the source vertices: `order` holds them so that each range's middle
 /// element splits it on the range's axis (x, y, z by depth), nearer ones before it.
 struct Tree<'a> {
