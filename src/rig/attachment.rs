@@ -505,9 +505,10 @@ struct PieceShape {
     inside: Vec<bool>,
 }
 
-/// A piece with no bone inside that comes nearer to a bone than to every piece with bones
-/// takes every bone as its own instead of being carried: it sits on the skeleton, not on a
-/// surface. A robot's armour of small plates round each bone (BrainStem's: 147 of its 359
+/// A piece with no bone inside that comes nearer to a bone than to every vertex of the pieces
+/// with bones takes every bone as its own instead of being carried: it sits on the skeleton,
+/// not on a surface. (The vertices stand for the surface, as they do for the carry itself;
+/// the search keeps [`super::carried::NEAREST`] candidates and uses the first.) A robot's armour of small plates round each bone (BrainStem's: 147 of its 359
 /// pieces without a bone inside) has no boned surface near a plate, and carried by the
 /// nearest one a plate behind the elbow followed the fingers half an arm away; a ball round
 /// a joint that the joint's bones pierce is bound to those bones. An eye, a bolt or a cap
