@@ -31,12 +31,12 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    OFFSET = rest position minus the parent's, each leaf continued by an End Site at the mean of
    the rest vertices nearer to it than to any other joint, past it along its bone and on its
    own piece, where there are three, else half its bone on (`--leaf-ends half`: always half
-   its bone; see mesh_ends), 1 frame of zeros), rigged with `--write`. For P random poses (each joint turned about its rest
-   position by a random axis and angle up to 45 degrees, seeded, after its parent; but a joint
-   hanging from a root at the end of another chain's leaf, an IK rig's foot at its leg's end, is
-   turned after that leaf, where the rig's IK keeps it: pose_parents) and up to 30 evenly spaced times
-   of the animation, both skinnings move meshout.obj's rest vertices with the same joint motions
-   D_j = G_j(t) G_j(rest)^-1: the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours
+   its bone; see mesh_ends), 1 frame of zeros), rigged with `--write`. For P random poses
+   (each joint turned about its rest position by a random axis and angle up to 45 degrees,
+   seeded, after its parent; but a joint hanging from a root at the end of another chain's
+   leaf, an IK rig's foot at its leg's end, is turned after that leaf, where the rig's IK
+   keeps it: pose_parents) and up to 30 evenly spaced times of the animation, both skinnings
+   move meshout.obj's rest vertices with the same joint motions D_j = G_j(t) G_j(rest)^-1: the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours
    (spec §3, §7 `b`, W.out's full rows) v' = sum_b W_b D_parent(b) v. Printed: the mean and max
    distance between the two, as fractions of the height, and W.out's all-zero rows. A vertex
    without weight stays where it is, in every skinning compared (the artist's, ours, Blender's).

@@ -249,9 +249,18 @@ fn the_rig_of_a_fitted_skeleton_leaves_no_more_blind_pieces_than_the_true_one() 
 
 /// The figure's mesh and `bvh` written into `dir` as figure.obj and motion.bvh.
 fn write_inputs(dir: &Path, bvh: &Bvh) -> (std::path::PathBuf, std::path::PathBuf) {
-    let (mesh, _) = figure::generate();
-    let (mesh_path, motion_path) = (dir.join("figure.obj"), dir.join("motion.bvh"));
-    std::fs::write(&mesh_path, obj_text(&mesh, TextStyle::default())).expect("write the mesh");
+    write_mesh_and_motion(dir, "figure.obj", &figure::generate().0, bvh)
+}
+
+/// `mesh` as `dir/name` and `bvh` as `dir/motion.bvh`; their paths.
+fn write_mesh_and_motion(
+    dir: &Path,
+    name: &str,
+    mesh: &personviewer::model::mesh::ObjMesh,
+    bvh: &Bvh,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let (mesh_path, motion_path) = (dir.join(name), dir.join("motion.bvh"));
+    std::fs::write(&mesh_path, obj_text(mesh, TextStyle::default())).expect("write the mesh");
     std::fs::write(&motion_path, bvh_text(bvh, false)).expect("write the motion");
     (mesh_path, motion_path)
 }
@@ -530,9 +539,7 @@ fn a_headless_body_fits_from_its_shape_alone_with_its_head_above_the_neck() {
     );
     // The program says so, and goes on.
     let dir = TempDir::new("fit-headless");
-    let (mesh_path, motion_path) = (dir.0.join("headless.obj"), dir.0.join("motion.bvh"));
-    std::fs::write(&mesh_path, obj_text(&headless, TextStyle::default())).expect("write the mesh");
-    std::fs::write(&motion_path, bvh_text(&bvh, false)).expect("write the motion");
+    let (mesh_path, motion_path) = write_mesh_and_motion(&dir.0, "headless.obj", &headless, &bvh);
     let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
     let out = program(&[
         &s(&mesh_path),

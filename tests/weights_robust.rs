@@ -159,6 +159,24 @@ fn add_box(mesh: &mut ObjMesh, centre: DVec3, half: f64) -> std::ops::Range<usiz
     first..mesh.positions.len()
 }
 
+/// Two bones, each the root of its own skeleton: from (x, 1, 2) straight up to (x, 9, 2).
+fn upright_bones(roots: [(&str, f64); 2]) -> Skeleton {
+    let root = |(name, x): (&str, f64)| {
+        format!(
+            "ROOT {name}\n{{\nOFFSET {x} 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\n\
+             End Site\n{{\nOFFSET 0 8 0\n}}\n}}\n"
+        )
+    };
+    let text = format!(
+        "HIERARCHY\n{}{}MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n",
+        root(roots[0]),
+        root(roots[1])
+    );
+    let bvh = personviewer::io::bvh::parse_bvh(std::path::Path::new("two.bvh"), &text)
+        .expect("two bones");
+    Skeleton::new(&bvh)
+}
+
 /// Two pieces side by side, each round a bone of its own: a box and, 0.5 beside it, a thin
 /// slab whose bone is nearer to the box's facing corners than the box's own bone is (2.24
 /// against 2.83). Seen past the slab's surface alone (as robust's own-piece visibility sees),
@@ -174,12 +192,7 @@ fn under_robust_a_piece_takes_only_the_bones_inside_it_however_near_another_is()
         DVec3::new(5.0, 5.0, 2.0),
         DVec3::new(0.5, 5.0, 2.0),
     );
-    let bvh = personviewer::io::bvh::parse_bvh(
-        std::path::Path::new("two.bvh"),
-        "HIERARCHY\nROOT box\n{\nOFFSET 2 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nROOT slab\n{\nOFFSET 5 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n",
-    )
-    .expect("two bones");
-    let skeleton = Skeleton::new(&bvh);
+    let skeleton = upright_bones([("box", 2.0), ("slab", 5.0)]);
     let own = |v: usize| {
         let x = if boxed.contains(&v) { 2.0 } else { 5.0 };
         skeleton
@@ -400,12 +413,7 @@ fn under_robust_a_plate_on_no_surface_follows_the_bone_beside_it() {
         DVec3::new(8.6, 5.0, 2.0),
         DVec3::new(0.1, 1.0, 0.5),
     );
-    let bvh = personviewer::io::bvh::parse_bvh(
-        std::path::Path::new("two.bvh"),
-        "HIERARCHY\nROOT box\n{\nOFFSET 2 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nROOT bar\n{\nOFFSET 8 1 2\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 8 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n",
-    )
-    .expect("two bones");
-    let skeleton = Skeleton::new(&bvh);
+    let skeleton = upright_bones([("box", 2.0), ("bar", 8.0)]);
     let bone_at = |x: f64| {
         skeleton
             .bones

@@ -207,33 +207,13 @@ fn pelvis_cut(scene: &Scene, crotches: [DVec3; 2]) -> Option<(f64, f64)> {
     }
     // The back-most and front-most crossing of the surface with each level's plane.
     let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); levels];
-    for t in scene.triangles {
-        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
-            let (low, high) = (p.y.min(q.y), p.y.max(q.y));
-            if high <= low {
-                continue;
-            }
-            let first = ((low - bottom) / step).ceil().max(0.0) as usize;
-            let last = ((high - bottom) / step).floor();
-            if last < 0.0 {
-                continue;
-            }
-            let crossed = extent
-                .iter_mut()
-                .enumerate()
-                .take((last as usize).saturating_add(1))
-                .skip(first);
-            for (k, (least, most)) in crossed {
-                let y = bottom + k as f64 * step;
-                let at = p.lerp(q, (y - p.y) / (q.y - p.y));
-                if (at - middle).dot(side).abs() <= half_width {
-                    let along = at.dot(forward);
-                    (*least, *most) = (least.min(along), most.max(along));
-                }
-            }
+    level_crossings(scene, bottom, step, levels, |k, at, _| {
+        if (at - middle).dot(side).abs() <= half_width {
+            let along = at.dot(forward);
+            let (least, most) = &mut extent[k];
+            (*least, *most) = (least.min(along), most.max(along));
         }
-    }
+    });
     let depth: Vec<f64> = extent.iter().map(|&(a, b)| (b - a).max(0.0)).collect();
     let deepest = depth.iter().copied().fold(0.0, f64::max);
     if deepest <= 0.0 {
@@ -251,6 +231,36 @@ const PELVIS_ABOVE: f64 = 0.15;
 /// How far apart the level cuts of the surface are, of [`pelvis_cut`] and of [`neck_top`], as
 /// a share of the height.
 const LEVEL_STEP: f64 = 0.0025;
+
+/// Where the mesh's triangles' edges cross the `levels` horizontal planes `bottom + k step`:
+/// `visit(k, point, rising)` for each crossing of each triangle's edge, `rising` when the edge
+/// runs up from its first corner (an edge two triangles share rises in one of them only).
+fn level_crossings(
+    scene: &Scene,
+    bottom: f64,
+    step: f64,
+    levels: usize,
+    mut visit: impl FnMut(usize, DVec3, bool),
+) {
+    for t in scene.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
+            let (low, high) = (p.y.min(q.y), p.y.max(q.y));
+            if high <= low {
+                continue;
+            }
+            let first = ((low - bottom) / step).ceil().max(0.0) as usize;
+            let last = ((high - bottom) / step).floor();
+            if last < 0.0 {
+                continue;
+            }
+            for k in first..(last as usize).saturating_add(1).min(levels) {
+                let y = bottom + k as f64 * step;
+                visit(k, p.lerp(q, (y - p.y) / (q.y - p.y)), p.y < q.y);
+            }
+        }
+    }
+}
 
 /// How far along `limb` it first comes down (from its root end) to height `y`.
 fn arc_at_height(limb: &MeshLimb, y: f64) -> f64 {
@@ -656,28 +666,13 @@ fn neck_top(scene: &Scene, limb: &MeshLimb, level: f64) -> Option<f64> {
         .collect();
     let reach = NECK_REACH * height;
     let mut distances: Vec<Vec<f64>> = vec![Vec::new(); levels];
-    for t in scene.triangles {
-        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            let (p, q) = (scene.positions[a as usize], scene.positions[b as usize]);
-            // Each edge once, from its lower end.
-            if p.y >= q.y {
-                continue;
-            }
-            let first = ((p.y - level) / step).ceil().max(0.0) as usize;
-            let last = ((q.y - level) / step).floor();
-            if last < 0.0 {
-                continue;
-            }
-            for k in first..=(last as usize).min(levels - 1) {
-                let y = level + k as f64 * step;
-                let at = p.lerp(q, (y - p.y) / (q.y - p.y));
-                let d = horizontal(at - centres[k]).length();
-                if d <= reach {
-                    distances[k].push(d);
-                }
-            }
+    // Each edge once: where it rises.
+    level_crossings(scene, level, step, levels, |k, at, rising| {
+        let d = horizontal(at - centres[k]).length();
+        if rising && d <= reach {
+            distances[k].push(d);
         }
-    }
+    });
     let widths: Vec<Option<f64>> = distances
         .iter_mut()
         .map(|d| {

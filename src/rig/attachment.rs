@@ -507,26 +507,25 @@ struct PieceShape {
 
 /// A piece with no bone inside that comes nearer to a bone than to every vertex of the pieces
 /// with bones takes every bone as its own instead of being carried: it sits on the skeleton,
-/// not on a surface. (The vertices stand for the surface, as they do for the carry itself;
-/// the search keeps [`super::carried::NEAREST`] candidates and uses the first.) A robot's armour of small plates round each bone (BrainStem's: 147 of its 359
-/// pieces without a bone inside) has no boned surface near a plate, and carried by the
-/// nearest one a plate behind the elbow followed the fingers half an arm away; a ball round
-/// a joint that the joint's bones pierce is bound to those bones. An eye, a bolt or a cap
-/// inside a limb lies nearer to the skin round it than to any bone, and is carried.
+/// not on a surface. (The vertices stand for the surface, as they do for the carry itself.) A
+/// robot's armour of small plates round each bone (BrainStem's: 147 of its 359 pieces without
+/// a bone inside) has no boned surface near a plate, and carried by the nearest one a plate
+/// behind the elbow followed the fingers half an arm away; a ball round a joint that the
+/// joint's bones pierce is bound to those bones. An eye, a bolt or a cap inside a limb lies
+/// nearer to the skin round it than to any bone, and is carried.
 fn adopt_far_pieces(mesh: &ObjMesh, skeleton: &Skeleton, shapes: &mut [PieceShape]) {
-    if shapes.iter().all(|s| s.inside.contains(&true)) {
+    let boned: Vec<bool> = shapes.iter().map(|s| s.inside.contains(&true)).collect();
+    if !boned.contains(&false) {
         return;
     }
     let mut source = vec![false; mesh.vertex_count()];
-    for shape in shapes.iter().filter(|s| s.inside.contains(&true)) {
+    for (shape, _) in shapes.iter().zip(&boned).filter(|(_, &b)| b) {
         for &v in &shape.vertices {
             source[v as usize] = true;
         }
     }
     // One search over the vertices of every piece without bones, then each piece's nearest.
-    let boneless: Vec<usize> = (0..shapes.len())
-        .filter(|&k| !shapes[k].inside.contains(&true))
-        .collect();
+    let boneless: Vec<usize> = (0..shapes.len()).filter(|&k| !boned[k]).collect();
     let queries: Vec<DVec3> = boneless
         .iter()
         .flat_map(|&k| shapes[k].positions.iter().copied())
