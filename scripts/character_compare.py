@@ -36,8 +36,9 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    seeded, after its parent; but a joint hanging from a root at the end of another chain's
    leaf, an IK rig's foot at its leg's end, is turned after that leaf, where the rig's IK
    keeps it: pose_parents) and up to 30 evenly spaced times of the animation, both skinnings
-   move meshout.obj's rest vertices with the same joint motions D_j = G_j(t) G_j(rest)^-1: the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours
-   (spec §3, §7 `b`, W.out's full rows) v' = sum_b W_b D_parent(b) v. Printed: the mean and max
+   move meshout.obj's rest vertices with the same joint motions D_j = G_j(t) G_j(rest)^-1:
+   the artist's v' = sum_j w_j D_j v (unweighted vertices stay), ours (spec §3, §7 `b`,
+   W.out's full rows) v' = sum_b W_b D_parent(b) v. Printed: the mean and max
    distance between the two, as fractions of the height, and W.out's all-zero rows. A vertex
    without weight stays where it is, in every skinning compared (the artist's, ours, Blender's).
 
