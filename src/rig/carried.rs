@@ -1,19 +1,36 @@
 //! Pieces carried by the surface they sit on (spec §16, `--weights robust`): a piece with no
 //! bone inside it — an eye in its socket, a bolt on a robot's head, a button, a cap over a
-//! joint — moves as the nearest surface of the pieces with bones does. Each of its vertices
-//! takes the rows of W of the [`NEAREST`] nearest vertices of those pieces, averaged with
-//! weights 1/d², so its rows sum to 1 as theirs do and vary smoothly over it.
+//! joint — moves as the pieces with bones that it sits on do. Each of its vertices takes the
+//! rows of W of the [`NEAREST`] nearest vertices of those pieces, averaged with weights 1/d²,
+//! so its rows sum to 1 as theirs do and vary smoothly over it.
+
+use std::collections::{BTreeMap, BTreeSet};
 
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// How many vertices of the pieces with bones a carried vertex takes its weights from.
+/// How many vertices of the pieces it sits on a carried vertex takes its weights from.
 pub const NEAREST: usize = 8;
 
+/// The share of a carried piece's vertices that a piece with bones must be nearest to for the
+/// carried piece to sit on it: a piece nearest to fewer only passes by. RobotExpressive's right
+/// boot, a piece with no bone inside between its shin and its foot, has the fingers of the hand
+/// hanging beside it nearest to 4 of its 35 vertices (the shin to 13, the foot to 14): with
+/// each vertex's nearest vertices on any piece, the side of the boot followed the fingers.
+pub const SITS_ON: f64 = 0.25;
+
 /// Replaces the rows of W (column-major, a row per position) of the `carried` vertices by
-/// the 1/d²-weighted mean of the rows of their [`NEAREST`] nearest vertices that are not
-/// carried. Nothing changes when every vertex is carried, or none.
-pub fn carry(weights: &mut [f64], positions: &[DVec3], carried: &[bool], height: f64) {
+/// the 1/d²-weighted mean of the rows of their [`NEAREST`] nearest vertices on the pieces
+/// (`component`) that their piece sits on: of the pieces not carried, those that hold the
+/// nearest of them to at least [`SITS_ON`] of the piece's vertices (when none does, every
+/// piece). Nothing changes when every vertex is carried, or none.
+pub fn carry(
+    weights: &mut [f64],
+    positions: &[DVec3],
+    carried: &[bool],
+    component: &[u32],
+    height: f64,
+) {
     let vertex_count = positions.len();
     if vertex_count == 0 || !carried.contains(&true) || !carried.contains(&false) {
         return;
@@ -22,17 +39,77 @@ pub fn carry(weights: &mut [f64], positions: &[DVec3], carried: &[bool], height:
     let sources: Vec<u32> = (0..vertex_count as u32)
         .filter(|&v| !carried[v as usize] && positions[v as usize].is_finite())
         .collect();
-    let tree = Tree::new(positions, sources);
+    let carried_vertices: Vec<usize> = (0..vertex_count)
+        .filter(|&v| carried[v] && positions[v].is_finite())
+        .collect();
+    // What each carried piece sits on: the pieces of its vertices' nearest sources, counted.
+    let all = Tree::new(positions, sources.clone());
+    let nearest_piece: Vec<u32> = carried_vertices
+        .par_iter()
+        .map(|&v| {
+            let mut near = Vec::with_capacity(NEAREST + 1);
+            all.nearest(positions[v], 0, all.order.len(), 0, &mut near);
+            component[near[0].1 as usize]
+        })
+        .collect();
+    let mut carried_pieces: Vec<u32> = carried_vertices.iter().map(|&v| component[v]).collect();
+    carried_pieces.sort_unstable();
+    carried_pieces.dedup();
+    let slot = |piece: u32| {
+        carried_pieces
+            .binary_search(&piece)
+            .expect("a carried piece")
+    };
+    let mut votes: Vec<BTreeMap<u32, usize>> = vec![BTreeMap::new(); carried_pieces.len()];
+    for (&v, &piece) in carried_vertices.iter().zip(&nearest_piece) {
+        *votes[slot(component[v])].entry(piece).or_insert(0) += 1;
+    }
+    let sits_on: Vec<BTreeSet<u32>> = votes
+        .iter()
+        .map(|found| {
+            let total: usize = found.values().sum();
+            found
+                .iter()
+                .filter(|&(_, &n)| n as f64 >= SITS_ON * total as f64)
+                .map(|(&piece, _)| piece)
+                .collect()
+        })
+        .collect();
+    // A tree over the vertices of each set of pieces that some carried piece sits on (an
+    // empty set: every piece, `all`); many pieces, strands of hair say, sit on one body.
+    let pieces = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+    let mut of_piece: Vec<Vec<u32>> = vec![Vec::new(); pieces];
+    for &w in &sources {
+        of_piece[component[w as usize] as usize].push(w);
+    }
+    let mut sets: Vec<&BTreeSet<u32>> = sits_on.iter().filter(|set| !set.is_empty()).collect();
+    sets.sort_unstable();
+    sets.dedup();
+    let trees: Vec<Tree> = sets
+        .par_iter()
+        .map(|set| {
+            let own = set
+                .iter()
+                .flat_map(|&q| of_piece[q as usize].iter().copied())
+                .collect();
+            Tree::new(positions, own)
+        })
+        .collect();
+    let tree_of: Vec<&Tree> = sits_on
+        .iter()
+        .map(|set| match sets.binary_search(&set) {
+            Ok(k) => &trees[k],
+            Err(_) => &all,
+        })
+        .collect();
     let floor = (1e-9 * height.max(f64::MIN_POSITIVE)).powi(2);
     // Each carried vertex's sources and their shares (summing to 1), found on all cores; then
     // W filled a column at a time (column-major: a column's reads stay near each other). The
     // sources are not carried, so the columns can be written as they are read.
-    let carried_vertices: Vec<usize> = (0..vertex_count)
-        .filter(|&v| carried[v] && positions[v].is_finite())
-        .collect();
     let shares: Vec<Vec<(u32, f64)>> = carried_vertices
         .par_iter()
         .map(|&v| {
+            let tree = tree_of[slot(component[v])];
             let mut near = Vec::with_capacity(NEAREST + 1);
             tree.nearest(positions[v], 0, tree.order.len(), 0, &mut near);
             let total: f64 = near.iter().map(|&(d2, _)| 1.0 / (d2 + floor)).sum();
@@ -151,7 +228,7 @@ mod tests {
         let mut carried = vec![false; n];
         carried[9] = true;
         carried[10] = true;
-        carry(&mut weights, &positions, &carried, 10.0);
+        carry(&mut weights, &positions, &carried, &[0; 11], 10.0);
         assert!(
             (weights[9] - 0.25).abs() < 1e-3,
             "beside vertex 2 (0.25): {}",
@@ -169,5 +246,50 @@ mod tests {
             weights[10]
         );
         assert_eq!(weights[3], 3.0 / 8.0, "rows not carried stay");
+    }
+
+    #[test]
+    fn a_carried_piece_follows_what_it_sits_on_not_what_passes_by_its_edge() {
+        // Piece 0: 11 vertices along x (0..10) at y = 0 with rows (1, 0). Piece 1: 3 vertices
+        // at x = 10.5..11.5, y = 1.2 with rows (0, 1) — a hand passing by. Piece 2, carried:
+        // 12 vertices at x = 0..11, y = 1; the last two lie nearer to piece 1 than to piece 0
+        // (2 of 12: under a quarter).
+        let mut positions: Vec<DVec3> = (0..11).map(|x| DVec3::new(x as f64, 0.0, 0.0)).collect();
+        positions.extend((0..3).map(|k| DVec3::new(10.5 + 0.5 * k as f64, 1.2, 0.0)));
+        positions.extend((0..12).map(|x| DVec3::new(x as f64, 1.0, 0.0)));
+        let n = positions.len();
+        let component: Vec<u32> = (0..n)
+            .map(|v| [0, 1, 2][(v >= 11) as usize + (v >= 14) as usize])
+            .collect();
+        let carried: Vec<bool> = component.iter().map(|&c| c == 2).collect();
+        let mut weights = vec![0.0; 2 * n];
+        for v in 0..14 {
+            let hand = (component[v] == 1) as u32 as f64;
+            weights[v] = 1.0 - hand;
+            weights[n + v] = hand;
+        }
+        carry(&mut weights, &positions, &carried, &component, 12.0);
+        for v in 14..n {
+            assert!(
+                (weights[v] - 1.0).abs() < 1e-12 && weights[n + v].abs() < 1e-12,
+                "vertex {v} (x = {}) should move with the piece it sits on, rows (1, 0): ({}, {})",
+                positions[v].x,
+                weights[v],
+                weights[n + v]
+            );
+        }
+        // The same piece with half its vertices nearest the other piece sits on both.
+        for p in &mut positions[14..20] {
+            p.y = 1.5;
+        }
+        for k in 0..3 {
+            positions[11 + k] = DVec3::new(1.0 + 2.0 * k as f64, 2.0, 0.0);
+        }
+        carry(&mut weights, &positions, &carried, &component, 12.0);
+        assert!(
+            weights[n + 15] > 0.5,
+            "vertex 15, beside the other piece, should take its rows: {}",
+            weights[n + 15]
+        );
     }
 }

@@ -377,6 +377,7 @@ fn rig_from_parts<R: Send>(
         &mut solved.weights,
         &mesh.positions,
         &attachments.carried,
+        &graph.component,
         height,
     );
     solved.solves += carrying.elapsed();
