@@ -493,9 +493,9 @@ fn render_and_influences_work_on_a_character() {
 /// A skin joint that no vertex has weight on (an exporter's end marker, as Mixamo's
 /// `HeadTop_End`) is read as unweighted, and the fitting's reading of the skeleton makes it
 /// its parent's End Site: the export of the figure, with the node of its head's End Site added
-/// to the skin.
+/// to the skin; with a mesh node below it, the joint moves that mesh and is weighted.
 #[test]
-fn an_unweighted_end_joint_of_a_skin_is_read_so_and_becomes_its_parents_end_site() {
+fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_hangs_from_it() {
     let dir = TempDir::new("characters-end-marker");
     let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
     let export = dir.0.join("back.glb");
@@ -594,5 +594,32 @@ fn an_unweighted_end_joint_of_a_skin_is_read_so_and_becomes_its_parents_end_site
         "the head's End Site is where the marker is: {:?} against {:?}",
         end.offset,
         at - head_at
+    );
+    // A mesh node without a skin below the marker moves with it (glTF: a child node), so the
+    // marker carries that mesh: weighted, and a joint of the fitting's reading (a robot's rigid
+    // head or shin hangs from its joint so).
+    let nodes = json["nodes"].as_array_mut().expect("nodes");
+    nodes.push(serde_json::json!({"mesh": 0, "name": "hat"}));
+    let hat = nodes.len() - 1;
+    nodes[marker]["children"] = serde_json::json!([hat]);
+    let hatted = dir.0.join("hat.glb");
+    std::fs::write(
+        &hatted,
+        character_check::glb(&serde_json::to_vec(&json).unwrap(), &bin),
+    )
+    .expect("write");
+    let (_, character) = read_gltf(&hatted).expect("the export with a hat reads");
+    let skeleton = character.skeleton.expect("its skin is its own skeleton");
+    for joint in &skeleton.joints {
+        assert!(
+            joint.weighted,
+            "{}: weighted (Head_end moves the hat's mesh)",
+            joint.name
+        );
+    }
+    let own = personviewer::fit::own::own_bvh(&skeleton);
+    assert!(
+        own.nodes.iter().any(|n| n.name == "Head_end"),
+        "the joint that moves the hat is a joint of the fitting's reading"
     );
 }

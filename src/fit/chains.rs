@@ -60,6 +60,20 @@ impl SourceSkeleton {
         skeleton
     }
 
+    /// [`SourceSkeleton::new`] for a character's own skeleton, measured against the height of
+    /// its mesh where that is more: a head's mesh reaches above its joints, and a hand's
+    /// fingers are an extremity by the body's measure. (RobotExpressive's joints span 70 % of
+    /// its height, the top of its large head having no joint: by the joints' height each of its
+    /// long fingers was an extremity of its own, and its arms ended at a finger.)
+    pub fn with_height(bvh: &Bvh, height: f64) -> SourceSkeleton {
+        let mut skeleton = SourceSkeleton::new(bvh);
+        if height > skeleton.height {
+            skeleton.height = height;
+            skeleton.extremities = skeleton.find_extremities();
+        }
+        skeleton
+    }
+
     /// The subtree of `node` (itself first, then depth first).
     pub fn subtree(&self, node: usize) -> Vec<usize> {
         let mut nodes = vec![node];
@@ -263,6 +277,54 @@ pub(crate) mod tests {
             .find(|e| e.anchor == node(&bvh, "LeftFoot"))
             .expect("the left foot");
         assert_eq!(foot.nodes.len(), 3, "ankle, toe and the toe's End Site");
+    }
+
+    #[test]
+    fn long_fingers_are_one_hand_by_the_height_of_the_mesh_they_belong_to() {
+        // A root, an upper arm and a forearm, and a hand of two fingers 0.2 long from the
+        // wrist: by the joints' own height (0.8) each finger is an extremity of its own; by
+        // the mesh's (2.0: a large head above the joints) the hand is one, at the wrist.
+        let text = "HIERARCHY\nROOT Root\n{\n OFFSET 0 1 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n\
+            JOINT Arm\n {\n  OFFSET 0.1 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n\
+            JOINT Wrist\n  {\n   OFFSET 0 -0.6 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n\
+            JOINT FingerA\n   {\n    OFFSET 0.05 -0.1 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n\
+            End Site\n    {\n     OFFSET 0 -0.1 0\n    }\n   }\n\
+            JOINT FingerB\n   {\n    OFFSET -0.05 -0.1 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n\
+            End Site\n    {\n     OFFSET 0 -0.1 0\n    }\n   }\n  }\n }\n}\n\
+            MOTION\nFrames: 1\nFrame Time: 1\n0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n";
+        let bvh =
+            crate::io::bvh::parse_bvh(std::path::Path::new("hand.bvh"), text).expect("parses");
+        let anchors = |skeleton: &SourceSkeleton| -> Vec<String> {
+            let mut names: Vec<String> = skeleton
+                .extremities
+                .iter()
+                .map(|e| bvh.nodes[e.anchor].name.clone())
+                .collect();
+            names.sort();
+            names
+        };
+        let own = SourceSkeleton::new(&bvh);
+        assert!(
+            (own.height - 0.8).abs() < 1e-12,
+            "the joints span 0.8: {}",
+            own.height
+        );
+        assert_eq!(
+            anchors(&own),
+            ["FingerA", "FingerB"],
+            "by the joints' height"
+        );
+        let measured = SourceSkeleton::with_height(&bvh, 2.0);
+        assert_eq!(
+            anchors(&measured),
+            ["Wrist"],
+            "by the mesh's height, one hand"
+        );
+        let lower = SourceSkeleton::with_height(&bvh, 0.5);
+        assert_eq!(
+            lower.height, own.height,
+            "a lower mesh does not shrink the skeleton's measure"
+        );
     }
 
     #[test]

@@ -119,7 +119,7 @@ pub fn fit(mesh: &ObjMesh, bvh: &Bvh) -> Result<Fitted, FitError> {
 pub fn fit_to_own(mesh: &ObjMesh, bvh: &Bvh, own: &OwnSkeleton) -> Result<Fitted, FitError> {
     let shape = mesh_shape(mesh, GRID_CELLS)?;
     let own_bvh = own::own_bvh(own);
-    let own_source = SourceSkeleton::new(&own_bvh);
+    let own_source = SourceSkeleton::with_height(&own_bvh, shape.high - shape.low);
     let Ok(own_person) = skeleton_person(&own_source, &own_bvh) else {
         return fit_into(&shape, bvh);
     };

@@ -58,6 +58,21 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
             }
         }
     }
+    // A target hung from a root where a leaf's bone, carried on, ends (an IK rig's foot: the
+    // leg's chain stops at the knee, RobotExpressive's): the leaf's End Site, not a limb.
+    let target = ik_targets(own, &children_of, &marker);
+    let mut end_site: Vec<Option<DVec3>> = end_at
+        .iter()
+        .map(|e| e.map(|e| own.joints[e].position))
+        .collect();
+    for (leaf, &t) in target.iter().enumerate() {
+        if let Some(t) = t {
+            end_site[leaf] = Some(own.joints[t].position);
+        }
+    }
+    let skipped: Vec<bool> = (0..count)
+        .map(|j| marker[j] || target.contains(&Some(j)))
+        .collect();
     let has_child: Vec<bool> = (0..count)
         .map(|j| children_of[j] > 0 && end_at[j].is_none())
         .collect();
@@ -75,7 +90,7 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     let mut first_channel = 0;
     let mut stack: Vec<(usize, Option<usize>)> = roots.iter().rev().map(|&r| (r, None)).collect();
     while let Some((j, parent_node)) = stack.pop() {
-        if marker[j] {
+        if skipped[j] {
             continue;
         }
         let joint = &own.joints[j];
@@ -103,7 +118,7 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
                 kind: NodeKind::EndSite,
                 name: String::new(),
                 parent: Some(node),
-                offset: end_at[j].map_or(0.5 * bone, |e| own.joints[e].position - joint.position),
+                offset: end_site[j].map_or(0.5 * bone, |e| e - joint.position),
                 first_channel,
                 channels: Vec::new(),
                 line: 0,
@@ -121,6 +136,61 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
         frame_count: 1,
     }
 }
+
+/// For each leaf joint (no children but end markers), the IK target that ends it: a weighted
+/// joint without children hung from a root (not the leaf's own root's chain), that lies on
+/// the leaf's bone carried on beyond the leaf (within [`IK_TARGET_ANGLE`] of it, at most twice
+/// the bone's length on). RobotExpressive's thighs end at the knees, its feet hang from the
+/// root on the floor below them: read so, its legs were the root's two one-joint chains to
+/// the feet, its hips on the floor.
+fn ik_targets(own: &OwnSkeleton, children_of: &[usize], marker: &[bool]) -> Vec<Option<usize>> {
+    let count = own.joints.len();
+    let real_children: Vec<usize> = {
+        let mut n = vec![0usize; count];
+        for (j, joint) in own.joints.iter().enumerate() {
+            if let Some(p) = joint.parent {
+                n[p] += usize::from(!marker[j]);
+            }
+        }
+        n
+    };
+    let candidate = |t: usize| {
+        let joint = &own.joints[t];
+        joint.weighted
+            && children_of[t] == 0
+            && joint.parent.is_some_and(|p| own.joints[p].parent.is_none())
+    };
+    (0..count)
+        .map(|leaf| {
+            let joint = &own.joints[leaf];
+            let p = joint.parent?;
+            if real_children[leaf] > 0 || own.joints[p].parent.is_none() || candidate(leaf) {
+                return None;
+            }
+            let bone = joint.position - own.joints[p].position;
+            let length = bone.length();
+            if length <= 0.0 {
+                return None;
+            }
+            (0..count)
+                .filter(|&t| candidate(t))
+                .filter_map(|t| {
+                    let to = own.joints[t].position - joint.position;
+                    let along = to.dot(bone) / length;
+                    let off = (to - along / length * bone).length();
+                    (along > 0.0
+                        && along <= 2.0 * length
+                        && off <= along * IK_TARGET_ANGLE.to_radians().tan())
+                    .then_some((off, t))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, t)| t)
+        })
+        .collect()
+}
+
+/// How far from a leaf's bone, carried on, an IK target may lie (degrees, seen from the leaf).
+const IK_TARGET_ANGLE: f64 = 20.0;
 
 /// The pinned place of each BVH node (`None`: placed from the shape), given the BVH's person
 /// and the character's (both in the mesh's frame: the BVH's turned to face the mesh).
@@ -410,5 +480,45 @@ mod tests {
             "the eyes and the marker are not joints"
         );
         assert!((bvh.nodes[2].offset - DVec3::new(0.0, 0.2, 0.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn a_foot_hung_from_the_root_below_a_knee_is_the_legs_end_not_a_limb() {
+        // RobotExpressive's kind of rig: Root on the floor → Body → Thigh → Knee (a leaf: the
+        // leg's chain stops there), and Root → Foot on the floor below the knee (an IK target,
+        // moving the foot's mesh), Root → Pole in front of the knee (no weight).
+        let mut own = OwnSkeleton {
+            joints: vec![
+                joint("Root", None, 0.0, false),
+                joint("Body", Some(0), 1.4, true),
+                joint("Thigh", Some(1), 1.3, true),
+                joint("Knee", Some(2), 0.8, true),
+                joint("Foot", Some(0), 0.05, true),
+                joint("Pole", Some(0), 0.8, false),
+            ],
+        };
+        own.joints[2].position.x = 0.2;
+        own.joints[3].position.x = 0.22;
+        own.joints[4].position.x = 0.25;
+        own.joints[5].position.z = 1.0;
+        let bvh = own_bvh(&own);
+        let named = |name: &str| bvh.nodes.iter().position(|n| n.name == name);
+        assert_eq!(named("Foot"), None, "the IK foot is not a joint of its own");
+        assert!(
+            named("Pole").is_some(),
+            "the pole target, off the leg's line, stays"
+        );
+        let knee_end = end_site(&bvh, named("Knee").expect("the knee stays a joint"));
+        assert!(
+            (knee_end.offset - DVec3::new(0.03, -0.75, 0.0)).length() < 1e-12,
+            "the knee's End Site is at the foot: {:?}",
+            knee_end.offset
+        );
+        // A foot beside the leg's line (30° off it) is a limb of its own.
+        own.joints[4].position.x = 0.22 + 0.75 * 30f64.to_radians().tan();
+        assert!(
+            own_bvh(&own).nodes.iter().any(|n| n.name == "Foot"),
+            "a joint off the leg's line stays a joint"
+        );
     }
 }

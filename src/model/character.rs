@@ -160,7 +160,8 @@ pub struct OwnJoint {
     pub parent: Option<usize>,
     /// Its origin in world space at rest (metres, +Y up: the mesh's frame).
     pub position: DVec3,
-    /// Whether the file's skin gives it weight on some vertex. Exporters add leaf joints that
-    /// carry none, only to say where a bone ends (Mixamo's `HeadTop_End`, Blender's `_end`).
+    /// Whether it moves some of the mesh: the file's skin gives it weight on some vertex, or (glTF)
+    /// a mesh node without a skin hangs below it. Exporters add leaf joints that carry none, only
+    /// to say where a bone ends (Mixamo's `HeadTop_End`, Blender's `_end`).
     pub weighted: bool,
 }

@@ -430,7 +430,9 @@ fn skinned(
 
 /// The joints of the skins that the scene's meshes use, as one skeleton: each joint's parent
 /// its nearest ancestor among them, its position its world origin at rest, `weighted` as the
-/// primitives' JOINTS/WEIGHTS said while they were read.
+/// primitives' JOINTS/WEIGHTS said while they were read, or when a mesh node without a skin
+/// hangs below it with no joint between (the mesh moves with it: RobotExpressive's head, limbs
+/// and feet are such nodes, and read as unweighted its shins were no more than End Sites).
 fn own_skeleton(
     document: &::gltf::Document,
     weighted: &[bool],
@@ -452,6 +454,20 @@ fn own_skeleton(
             parent_of[child.index()] = Some(node.index());
         }
     }
+    let mut moves_mesh = weighted.to_vec();
+    for &n in order {
+        let node = document.nodes().nth(n)?;
+        if node.mesh().is_some() && node.skin().is_none() {
+            let mut ancestor = parent_of[n];
+            while let Some(a) = ancestor {
+                if is_joint[a] {
+                    moves_mesh[a] = true;
+                    break;
+                }
+                ancestor = parent_of[a];
+            }
+        }
+    }
     let mut number = HashMap::new();
     let mut joints = Vec::new();
     for &n in order.iter().filter(|&&n| is_joint[n]) {
@@ -470,7 +486,7 @@ fn own_skeleton(
                 .map_or_else(|| format!("node{n}"), str::to_string),
             parent: ancestor.and_then(|a| number.get(&a).copied()),
             position: world[n]?.transform_point3(DVec3::ZERO),
-            weighted: weighted[n],
+            weighted: moves_mesh[n],
         });
     }
     (!joints.is_empty()).then_some(OwnSkeleton { joints })
