@@ -401,10 +401,13 @@ def write_artist_bvh(path, rig, height, ends=None, leaf_ends="mesh"):
 
 
 # ---------------------------------------------------------------- part 1: joint placement
-def humanoid(names, parents, pos, height):
-    """Node index of each of ROLES, found by structure with names as hints (see the top)."""
-    kids = [[c for c in range(len(names)) if parents[c] == j] for j in range(len(names))]
-    leaves = [j for j in range(len(names)) if not kids[j]]
+def humanoid(names, parents, pos, height, keep=None):
+    """Node index of each of ROLES, found by structure with names as hints (see the top); with
+    `keep`, only those joints (a rig's deforming ones) count as its tree's leaves and branches."""
+    keep = set(range(len(names))) if keep is None else set(keep)
+    kids = [[c for c in range(len(names)) if parents[c] == j and c in keep]
+            for j in range(len(names))]
+    leaves = [j for j in range(len(names)) if not kids[j] and j in keep]
     path = lambda j: path(parents[j]) + [j] if j >= 0 else []
     flat = lambda v: np.array([v[0], 0.0, v[2]])
     below = lambda j: {j}.union(*[below(c) for c in kids[j]])
@@ -445,7 +448,14 @@ def humanoid(names, parents, pos, height):
     for hand in hands:
         chain = path(hand)[path(hand).index(lca(hands)):]
         arm = below(chain[1])
-        wrist = hint(chain[1:], "wrist", lca([j for j in leaves if j in arm]))
+        meet = lca([j for j in leaves if j in arm])
+        # Palms that branch from the forearm's joint and start together at the wrist, a thumb
+        # beside them (the robot's): the wrist is where they start.
+        step = next((c for c in kids[meet] if c in chain), None)
+        if step is not None and np.linalg.norm(pos[step] - pos[meet]) > 1e-4 * height and any(
+                c != step and np.linalg.norm(pos[c] - pos[step]) < 1e-4 * height for c in kids[meet]):
+            meet = step
+        wrist = hint(chain[1:], "wrist", meet)
         elbow, shoulder = two_above(chain, wrist)
         arms.append(dict(shoulder=hint(chain[1:], "shoulder", shoulder),
                          elbow=hint(chain[1:], "elbow", elbow), wrist=wrist))
@@ -461,6 +471,35 @@ def humanoid(names, parents, pos, height):
         for side, limb in zip(("left", "right"), pair):
             found.update({f"{side} {k}": v for k, v in limb.items()})
     return found
+
+
+def ik_parents(parents, pos, height):
+    """The artist's parents with each IK target re-hung where the rig's solver keeps it: a joint
+    that hangs from a root and lies where a leaf of another chain ends (within 0.5 % of the
+    height: Quaternius' `Foot.L` at `LowerLeg.L_end`) or on that leaf's bone carried on (within
+    20 degrees, at most twice the bone's length on: RobotExpressive's `FootL` below its
+    `LowerLegL`, where its leg's chain stops) hangs from that leaf."""
+    kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
+    chain = lambda j: {j} | (chain(parents[j]) if parents[j] >= 0 else set())
+    out = list(parents)
+    for j, p in enumerate(parents):
+        if p < 0 or parents[p] >= 0:
+            continue
+        found = []
+        for k in range(len(parents)):
+            if kids[k] or k in chain(j) or j in chain(k) or parents[k] < 0:
+                continue
+            to, bone = pos[j] - pos[k], pos[k] - pos[parents[k]]
+            length = np.linalg.norm(bone)
+            along = to @ bone / length if length > 0 else 0.0
+            off = np.linalg.norm(to - along * bone / length) if length > 0 else np.inf
+            if np.linalg.norm(to) < 0.005 * height:
+                found.append((0.0, k))
+            elif 0 < along <= 2 * length and off <= along * np.tan(np.radians(20)):
+                found.append((off, k))
+        if found:
+            out[j] = min(found)[1]
+    return out
 
 
 def pieces(vertices, triangles):
@@ -509,7 +548,15 @@ def outside(points, vertices, triangles):
 
 def joint_placement(args, rig, rest, triangles, height, fits):
     """Part 1; `fits` holds, per foreign BVH, its --fit run's folder and error (None when it ran)."""
-    artist = humanoid(rig["names"], rig["parents"], rig["positions"], height)
+    # The IK targets where the solver keeps them, and without the controls that hang from a
+    # root and move no vertex (the robot's knee pole targets, which read as hands).
+    parents = ik_parents(rig["parents"], rig["positions"], height)
+    moves = set(deforming_joints(dict(rig, parents=parents)))
+    roots = {j for j, p in enumerate(parents) if p < 0}
+    below = lambda j: {j}.union(*[below(c) for c, q in enumerate(parents) if q == j])
+    controls = set().union(*[below(j) for j, p in enumerate(parents) if p in roots and j not in moves])
+    artist = humanoid(rig["names"], parents, rig["positions"], height,
+                      keep=[j for j in range(len(parents)) if j not in controls])
     out13 = outside(rig["positions"][[artist[r] for r in ROLES]], rest, triangles)
     print(f"artist's 13 joints outside the mesh: {out13.sum()} "
           f"({', '.join(np.array(ROLES)[out13]) or 'none'})")
