@@ -616,6 +616,64 @@ fn a_head_joint_far_below_its_crown_is_pinned_on_the_head_joint() {
     }
 }
 
+/// An IK rig (RobotExpressive's, Quaternius'): the legs' chains stop at the knees and each
+/// foot is a target hung from the root on the floor below its knee. A foreign skeleton's hips,
+/// knees and ankles land on the artist's hips, knees and feet (before, its hips were pinned on
+/// the feet, as if the root's two one-joint chains to them were the legs).
+#[test]
+fn an_ik_rigs_feet_hung_from_the_root_end_its_legs() {
+    use personviewer::fit::fit_to_own;
+    use personviewer::model::character::{OwnJoint, OwnSkeleton};
+    let (mesh, bvh) = figure::generate();
+    let rest = Skeleton::new(&bvh).rest_positions();
+    let height = fit_check::mesh_height(&mesh);
+    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
+    let full = own_skeleton(&bvh);
+    // The root on the floor, the figure's joints above it but the feet and toes, and the two
+    // feet as IK targets hung from the root.
+    let floor = OwnJoint {
+        name: "Root".to_string(),
+        parent: None,
+        position: DVec3::new(rest[node("Hips")].x, 0.0, rest[node("Hips")].z),
+        weighted: false,
+    };
+    let mut joints = vec![floor];
+    let mut number = vec![None; full.joints.len()];
+    for (k, joint) in full.joints.iter().enumerate() {
+        if joint.name.contains("Foot") || joint.name.contains("Toe") {
+            continue;
+        }
+        number[k] = Some(joints.len());
+        joints.push(OwnJoint {
+            parent: Some(joint.parent.and_then(|p| number[p]).unwrap_or(0)),
+            ..joint.clone()
+        });
+    }
+    for side in ["Left", "Right"] {
+        joints.push(OwnJoint {
+            name: format!("{side}FootIK"),
+            parent: Some(0),
+            position: rest[node(&format!("{side}Foot"))],
+            weighted: true,
+        });
+    }
+    let own = OwnSkeleton { joints };
+    let fitted = fit_to_own(&mesh, &bvh, &own).expect("fits onto its own skeleton");
+    let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+    for side in ["Left", "Right"] {
+        for joint in ["UpLeg", "Leg", "Foot"] {
+            let name = format!("{side}{joint}");
+            let n = node(&name);
+            let off = fitted_rest[n].distance(rest[n]) / height;
+            assert!(
+                off < 1e-6,
+                "{name}: expected on the artist's (the foot: its IK target), {:.2} % of the height off",
+                100.0 * off
+            );
+        }
+    }
+}
+
 /// The default figure with its hands cut off at the wrists (faces wholly beyond each wrist
 /// joint along its forearm) and each forearm in a gauntlet (a box wider than the upper arm,
 /// from the cuff to just short of the elbow), as Mixamo's Ely has them; and the wrists' rest

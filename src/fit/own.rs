@@ -214,7 +214,16 @@ pub fn pins(
         );
         // Joint for joint from the hip down, as far as the shorter line goes (a skeleton
         // without toes leaves the other's toes to move with its foot).
-        let (ours, theirs) = (distinct(source, &ours), distinct(own, &theirs));
+        let (ours, mut theirs) = (distinct(source, &ours), distinct(own, &theirs));
+        // A leg whose chain stops at the knee (an IK rig's, its foot a target hung from the
+        // root) ends at its End Site: the ankle, where the target holds the foot.
+        if let [_, knee] = theirs[..] {
+            if let [end] = own.children[knee][..] {
+                if own.children[end].is_empty() {
+                    theirs.push(end);
+                }
+            }
+        }
         let n = ours.len().min(theirs.len());
         for (&node, &joint) in ours[..n].iter().zip(&theirs[..n]) {
             pins[node] = Some(own.rest[joint]);
