@@ -20,7 +20,10 @@ skinning at rest against the program's meshout.obj (the rest mesh, spec §15's v
    (on opposite sides) hands, the highest remaining leaf the head. On a leg (the chain below the
    joint both feet hang from) the ankle is the first joint under 15% of the height above the foot's
    lowest joint, knee and hip the two distinct joints above it; an arm's wrist is where its leaves
-   meet, elbow and shoulder (upper-arm joint) the two distinct joints above it. Left is up x
+   meet (or where palms that branch there start together), elbow and shoulder (upper-arm joint)
+   the two distinct joints above it. In the artist's skeleton an IK target hung from a root is
+   read below the leaf its leg ends at (`ik_parents`) and the controls that hang from a root and
+   move no vertex are left out (pole targets). Left is up x
    forward, forward where the toes point (+Z without toes). Names are hints: the one joint of a
    chain whose name fits a role ("UpLeg", "thigh", "ForeArm", ...) takes it. Joints are found in
    the artist's skeleton and in the foreign BVH as given (the fit keeps its nodes, spec §13), and
@@ -403,7 +406,8 @@ def write_artist_bvh(path, rig, height, ends=None, leaf_ends="mesh"):
 # ---------------------------------------------------------------- part 1: joint placement
 def humanoid(names, parents, pos, height, keep=None):
     """Node index of each of ROLES, found by structure with names as hints (see the top); with
-    `keep`, only those joints (a rig's deforming ones) count as its tree's leaves and branches."""
+    `keep`, only those joints (a rig without its controls) count as its tree's leaves and
+    branches."""
     keep = set(range(len(names))) if keep is None else set(keep)
     kids = [[c for c in range(len(names)) if parents[c] == j and c in keep]
             for j in range(len(names))]
@@ -478,7 +482,8 @@ def ik_parents(parents, pos, height):
     that hangs from a root and lies where a leaf of another chain ends (within 0.5 % of the
     height: Quaternius' `Foot.L` at `LowerLeg.L_end`) or on that leaf's bone carried on (within
     20 degrees, at most twice the bone's length on: RobotExpressive's `FootL` below its
-    `LowerLegL`, where its leg's chain stops) hangs from that leaf."""
+    `LowerLegL`, where its leg's chain stops) hangs from that leaf. (The random poses of part 2
+    use the first rule alone, `pose_parents`, as they were measured.)"""
     kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
     chain = lambda j: {j} | (chain(parents[j]) if parents[j] >= 0 else set())
     out = list(parents)

@@ -138,8 +138,8 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
 }
 
 /// For each leaf joint (no children but end markers), the IK target that ends it: a weighted
-/// joint without children hung from a root (not the leaf's own root's chain), that lies on
-/// the leaf's bone carried on beyond the leaf (within [`IK_TARGET_ANGLE`] of it, at most twice
+/// joint without children hung from a root, that lies on the leaf's bone carried on beyond
+/// the leaf (within [`IK_TARGET_ANGLE`] of it, at most twice
 /// the bone's length on). RobotExpressive's thighs end at the knees, its feet hang from the
 /// root on the floor below them: read so, its legs were the root's two one-joint chains to
 /// the feet, its hips on the floor.

@@ -42,6 +42,9 @@ pub fn carry(
     let carried_vertices: Vec<usize> = (0..vertex_count)
         .filter(|&v| carried[v] && positions[v].is_finite())
         .collect();
+    if sources.is_empty() {
+        return;
+    }
     // What each carried piece sits on: the pieces of its vertices' nearest sources, counted.
     let all = Tree::new(positions, sources.clone());
     let nearest_piece: Vec<u32> = carried_vertices
