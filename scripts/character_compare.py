@@ -477,13 +477,13 @@ def humanoid(names, parents, pos, height, keep=None):
     return found
 
 
-def ik_parents(parents, pos, height):
+def ik_parents(parents, pos, height, along_bone=True):
     """The artist's parents with each IK target re-hung where the rig's solver keeps it: a joint
     that hangs from a root and lies where a leaf of another chain ends (within 0.5 % of the
-    height: Quaternius' `Foot.L` at `LowerLeg.L_end`) or on that leaf's bone carried on (within
-    20 degrees, at most twice the bone's length on: RobotExpressive's `FootL` below its
-    `LowerLegL`, where its leg's chain stops) hangs from that leaf. (The random poses of part 2
-    use the first rule alone, `pose_parents`, as they were measured.)"""
+    height: Quaternius' `Foot.L` at `LowerLeg.L_end`) or, with `along_bone`, on that leaf's
+    bone carried on (within 20 degrees, at most twice the bone's length on: RobotExpressive's
+    `FootL` below its `LowerLegL`, where its leg's chain stops) hangs from that leaf, the
+    nearest such leaf first."""
     kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
     chain = lambda j: {j} | (chain(parents[j]) if parents[j] >= 0 else set())
     out = list(parents)
@@ -492,18 +492,20 @@ def ik_parents(parents, pos, height):
             continue
         found = []
         for k in range(len(parents)):
-            if kids[k] or k in chain(j) or j in chain(k) or parents[k] < 0:
+            if kids[k] or k in chain(j) or j in chain(k):
                 continue
-            to, bone = pos[j] - pos[k], pos[k] - pos[parents[k]]
-            length = np.linalg.norm(bone)
-            along = to @ bone / length if length > 0 else 0.0
-            off = np.linalg.norm(to - along * bone / length) if length > 0 else np.inf
+            to = pos[j] - pos[k]
             if np.linalg.norm(to) < 0.005 * height:
-                found.append((0.0, k))
-            elif 0 < along <= 2 * length and off <= along * np.tan(np.radians(20)):
-                found.append((off, k))
+                found.append((0, np.linalg.norm(to), k))
+            elif along_bone and parents[k] >= 0:
+                bone = pos[k] - pos[parents[k]]
+                length = np.linalg.norm(bone)
+                along = to @ bone / length if length > 0 else 0.0
+                off = np.linalg.norm(to - along * bone / length) if length > 0 else np.inf
+                if 0 < along <= 2 * length and off <= along * np.tan(np.radians(20)):
+                    found.append((1, off, k))
         if found:
-            out[j] = min(found)[1]
+            out[j] = min(found)[2]
     return out
 
 
@@ -604,20 +606,11 @@ def fit_runs(args):
 def pose_parents(parents, pos, height):
     """The joint each joint is posed from in the random poses: its parent, but for a joint that
     hangs from a root and sits where a leaf of another chain ends (within 0.5 % of the height):
-    that leaf. An IK rig's foot hangs from the root on the floor, and its IK solver keeps it at
-    the end of its leg (Quaternius' `Foot.L` at `LowerLeg.L_end`); posed from the root, every
-    random pose would tear the artist's own foot from the leg, by up to the leg's length."""
-    kids = [[c for c in range(len(parents)) if parents[c] == j] for j in range(len(parents))]
-    chain = lambda j: {j} | (chain(parents[j]) if parents[j] >= 0 else set())
-    out = list(parents)
-    for j, p in enumerate(parents):
-        if p < 0 or parents[p] >= 0:
-            continue
-        leaves = [k for k in range(len(parents)) if not kids[k] and k not in chain(j)
-                  and j not in chain(k) and np.linalg.norm(pos[k] - pos[j]) < 0.005 * height]
-        if leaves:
-            out[j] = min(leaves, key=lambda k: np.linalg.norm(pos[k] - pos[j]))
-    return out
+    that leaf (`ik_parents` without its second rule, as the poses were measured). An IK rig's
+    foot hangs from the root on the floor, and its IK solver keeps it at the end of its leg
+    (Quaternius' `Foot.L` at `LowerLeg.L_end`); posed from the root, every random pose would
+    tear the artist's own foot from the leg, by up to the leg's length."""
+    return ik_parents(parents, pos, height, along_bone=False)
 
 
 def random_pose(parents, pos, rng):
