@@ -544,14 +544,19 @@ fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_h
         .as_array_mut()
         .expect("joints")
         .push(serde_json::json!(marker));
-    let edited = dir.0.join("marker.glb");
-    std::fs::write(
-        &edited,
-        character_check::glb(&serde_json::to_vec(&json).unwrap(), &bin),
-    )
-    .expect("write");
-    let (_, character) = read_gltf(&edited).expect("the edited export reads");
-    let skeleton = character.skeleton.expect("its skin is its own skeleton");
+    // The edited GLB written as `name` and read back: its own skeleton.
+    let skeleton_of = |json: &serde_json::Value, name: &str| {
+        let edited = dir.0.join(name);
+        std::fs::write(
+            &edited,
+            character_check::glb(&serde_json::to_vec(json).unwrap(), &bin),
+        )
+        .expect("write");
+        let (_, character) =
+            read_gltf(&edited).unwrap_or_else(|e| panic!("the edited {name} reads: {e}"));
+        character.skeleton.expect("its skin is its own skeleton")
+    };
+    let skeleton = skeleton_of(&json, "marker.glb");
     assert_eq!(
         skeleton.joints.len(),
         22,
@@ -602,14 +607,7 @@ fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_h
     nodes.push(serde_json::json!({"mesh": 0, "name": "hat"}));
     let hat = nodes.len() - 1;
     nodes[marker]["children"] = serde_json::json!([hat]);
-    let hatted = dir.0.join("hat.glb");
-    std::fs::write(
-        &hatted,
-        character_check::glb(&serde_json::to_vec(&json).unwrap(), &bin),
-    )
-    .expect("write");
-    let (_, character) = read_gltf(&hatted).expect("the export with a hat reads");
-    let skeleton = character.skeleton.expect("its skin is its own skeleton");
+    let skeleton = skeleton_of(&json, "hat.glb");
     for joint in &skeleton.joints {
         assert!(
             joint.weighted,

@@ -37,6 +37,15 @@ pub struct SourceSkeleton {
 
 impl SourceSkeleton {
     pub fn new(bvh: &Bvh) -> SourceSkeleton {
+        SourceSkeleton::with_height(bvh, 0.0)
+    }
+
+    /// [`SourceSkeleton::new`] for a character's own skeleton, measured against the height of
+    /// its mesh where that is more: a head's mesh reaches above its joints, and a hand's
+    /// fingers are an extremity by the body's measure. (RobotExpressive's joints span 70 % of
+    /// its height, the top of its large head having no joint: by the joints' height each of its
+    /// long fingers was an extremity of its own, and its arms ended at a finger.)
+    pub fn with_height(bvh: &Bvh, height: f64) -> SourceSkeleton {
         let mut rest = vec![DVec3::ZERO; bvh.nodes.len()];
         for (i, node) in bvh.nodes.iter().enumerate() {
             rest[i] = node.offset + node.parent.map_or(DVec3::ZERO, |p| rest[p]);
@@ -46,7 +55,7 @@ impl SourceSkeleton {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                 (l.min(p.y), h.max(p.y))
             });
-        let height = (high - low).max(0.0);
+        let height = (high - low).max(0.0).max(height);
         let parent = bvh.nodes.iter().map(|n| n.parent).collect();
         let children = bvh.children();
         let mut skeleton = SourceSkeleton {
@@ -57,20 +66,6 @@ impl SourceSkeleton {
             extremities: Vec::new(),
         };
         skeleton.extremities = skeleton.find_extremities();
-        skeleton
-    }
-
-    /// [`SourceSkeleton::new`] for a character's own skeleton, measured against the height of
-    /// its mesh where that is more: a head's mesh reaches above its joints, and a hand's
-    /// fingers are an extremity by the body's measure. (RobotExpressive's joints span 70 % of
-    /// its height, the top of its large head having no joint: by the joints' height each of its
-    /// long fingers was an extremity of its own, and its arms ended at a finger.)
-    pub fn with_height(bvh: &Bvh, height: f64) -> SourceSkeleton {
-        let mut skeleton = SourceSkeleton::new(bvh);
-        if height > skeleton.height {
-            skeleton.height = height;
-            skeleton.extremities = skeleton.find_extremities();
-        }
         skeleton
     }
 

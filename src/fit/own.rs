@@ -58,9 +58,12 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
             }
         }
     }
+    let has_child: Vec<bool> = (0..count)
+        .map(|j| children_of[j] > 0 && end_at[j].is_none())
+        .collect();
     // A target hung from a root where a leaf's bone, carried on, ends (an IK rig's foot: the
     // leg's chain stops at the knee, RobotExpressive's): the leaf's End Site, not a limb.
-    let target = ik_targets(own, &children_of, &marker);
+    let target = ik_targets(own, &children_of, &has_child);
     let mut end_site: Vec<Option<DVec3>> = end_at
         .iter()
         .map(|e| e.map(|e| own.joints[e].position))
@@ -72,9 +75,6 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     }
     let skipped: Vec<bool> = (0..count)
         .map(|j| marker[j] || target.contains(&Some(j)))
-        .collect();
-    let has_child: Vec<bool> = (0..count)
-        .map(|j| children_of[j] > 0 && end_at[j].is_none())
         .collect();
     // Children in the joints' order (parents come first), so a depth-first walk from each
     // root gives the BVH's node order.
@@ -137,23 +137,14 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     }
 }
 
-/// For each leaf joint (no children but end markers), the IK target that ends it: a weighted
-/// joint without children hung from a root, that lies on the leaf's bone carried on beyond
-/// the leaf (within [`IK_TARGET_ANGLE`] of it, at most twice
-/// the bone's length on). RobotExpressive's thighs end at the knees, its feet hang from the
-/// root on the floor below them: read so, its legs were the root's two one-joint chains to
-/// the feet, its hips on the floor.
-fn ik_targets(own: &OwnSkeleton, children_of: &[usize], marker: &[bool]) -> Vec<Option<usize>> {
+/// For each leaf joint (no child but end markers: `has_child` false), the IK target that ends
+/// it: a weighted joint without children hung from a root, that lies on the leaf's bone
+/// carried on beyond the leaf (within [`IK_TARGET_ANGLE`] of it, at most twice the bone's
+/// length on). RobotExpressive's thighs end at the knees, its feet hang from the root on the
+/// floor below them: read so, its legs were the root's two one-joint chains to the feet, its
+/// hips on the floor.
+fn ik_targets(own: &OwnSkeleton, children_of: &[usize], has_child: &[bool]) -> Vec<Option<usize>> {
     let count = own.joints.len();
-    let real_children: Vec<usize> = {
-        let mut n = vec![0usize; count];
-        for (j, joint) in own.joints.iter().enumerate() {
-            if let Some(p) = joint.parent {
-                n[p] += usize::from(!marker[j]);
-            }
-        }
-        n
-    };
     let candidate = |t: usize| {
         let joint = &own.joints[t];
         joint.weighted
@@ -164,7 +155,7 @@ fn ik_targets(own: &OwnSkeleton, children_of: &[usize], marker: &[bool]) -> Vec<
         .map(|leaf| {
             let joint = &own.joints[leaf];
             let p = joint.parent?;
-            if real_children[leaf] > 0 || own.joints[p].parent.is_none() || candidate(leaf) {
+            if has_child[leaf] || own.joints[p].parent.is_none() || candidate(leaf) {
                 return None;
             }
             let bone = joint.position - own.joints[p].position;

@@ -36,36 +36,22 @@ pub fn carry(
         return;
     }
     let bone_count = weights.len() / vertex_count;
-    let sources: Vec<u32> = (0..vertex_count as u32)
-        .filter(|&v| !carried[v as usize] && positions[v as usize].is_finite())
-        .collect();
+    let Some(all) = Tree::over(positions, |v| !carried[v]) else {
+        return;
+    };
     let carried_vertices: Vec<usize> = (0..vertex_count)
         .filter(|&v| carried[v] && positions[v].is_finite())
         .collect();
-    if sources.is_empty() {
-        return;
-    }
-    // What each carried piece sits on: the pieces of its vertices' nearest sources, counted.
-    let all = Tree::new(positions, sources.clone());
+    // What each carried piece sits on: the pieces of its vertices' nearest sources, counted
+    // (indexed by piece; empty for the pieces not carried).
+    let pieces = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let nearest_piece: Vec<u32> = carried_vertices
         .par_iter()
-        .map(|&v| {
-            let mut near = Vec::with_capacity(NEAREST + 1);
-            all.nearest(positions[v], 0, all.order.len(), 0, &mut near);
-            component[near[0].1 as usize]
-        })
+        .map(|&v| component[all.nearest_to(positions[v])[0].1 as usize])
         .collect();
-    let mut carried_pieces: Vec<u32> = carried_vertices.iter().map(|&v| component[v]).collect();
-    carried_pieces.sort_unstable();
-    carried_pieces.dedup();
-    let slot = |piece: u32| {
-        carried_pieces
-            .binary_search(&piece)
-            .expect("a carried piece")
-    };
-    let mut votes: Vec<BTreeMap<u32, usize>> = vec![BTreeMap::new(); carried_pieces.len()];
+    let mut votes: Vec<BTreeMap<u32, usize>> = vec![BTreeMap::new(); pieces];
     for (&v, &piece) in carried_vertices.iter().zip(&nearest_piece) {
-        *votes[slot(component[v])].entry(piece).or_insert(0) += 1;
+        *votes[component[v] as usize].entry(piece).or_insert(0) += 1;
     }
     let sits_on: Vec<BTreeSet<u32>> = votes
         .iter()
@@ -80,31 +66,20 @@ pub fn carry(
         .collect();
     // A tree over the vertices of each set of pieces that some carried piece sits on (an
     // empty set: every piece, `all`); many pieces, strands of hair say, sit on one body.
-    let pieces = component.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
-    let mut of_piece: Vec<Vec<u32>> = vec![Vec::new(); pieces];
-    for &w in &sources {
-        of_piece[component[w as usize] as usize].push(w);
-    }
     let mut sets: Vec<&BTreeSet<u32>> = sits_on.iter().filter(|set| !set.is_empty()).collect();
     sets.sort_unstable();
     sets.dedup();
     let trees: Vec<Tree> = sets
         .par_iter()
         .map(|set| {
-            let own = set
-                .iter()
-                .flat_map(|&q| of_piece[q as usize].iter().copied())
-                .collect();
-            Tree::new(positions, own)
+            Tree::over(positions, |w| !carried[w] && set.contains(&component[w]))
+                .expect("a piece sat on has vertices")
         })
         .collect();
-    let tree_of: Vec<&Tree> = sits_on
-        .iter()
-        .map(|set| match sets.binary_search(&set) {
-            Ok(k) => &trees[k],
-            Err(_) => &all,
-        })
-        .collect();
+    let tree_of = |piece: u32| match sets.binary_search(&&sits_on[piece as usize]) {
+        Ok(k) => &trees[k],
+        Err(_) => &all,
+    };
     let floor = (1e-9 * height.max(f64::MIN_POSITIVE)).powi(2);
     // Each carried vertex's sources and their shares (summing to 1), found on all cores; then
     // W filled a column at a time (column-major: a column's reads stay near each other). The
@@ -112,9 +87,7 @@ pub fn carry(
     let shares: Vec<Vec<(u32, f64)>> = carried_vertices
         .par_iter()
         .map(|&v| {
-            let tree = tree_of[slot(component[v])];
-            let mut near = Vec::with_capacity(NEAREST + 1);
-            tree.nearest(positions[v], 0, tree.order.len(), 0, &mut near);
+            let near = tree_of(component[v]).nearest_to(positions[v]);
             let total: f64 = near.iter().map(|&(d2, _)| 1.0 / (d2 + floor)).sum();
             near.iter()
                 .map(|&(d2, w)| (w, 1.0 / (d2 + floor) / total))
@@ -137,20 +110,12 @@ pub fn carry(
 /// For each of `queries`, the distance to the nearest vertex of `positions` where `source` is
 /// true (∞ when there is none).
 pub fn distance_to_nearest(positions: &[DVec3], source: &[bool], queries: &[DVec3]) -> Vec<f64> {
-    let sources: Vec<u32> = (0..positions.len() as u32)
-        .filter(|&v| source[v as usize] && positions[v as usize].is_finite())
-        .collect();
-    if sources.is_empty() {
+    let Some(tree) = Tree::over(positions, |v| source[v]) else {
         return vec![f64::INFINITY; queries.len()];
-    }
-    let tree = Tree::new(positions, sources);
+    };
     queries
         .par_iter()
-        .map(|&p| {
-            let mut near = Vec::with_capacity(NEAREST + 1);
-            tree.nearest(p, 0, tree.order.len(), 0, &mut near);
-            near.first().map_or(f64::INFINITY, |&(d2, _)| d2.sqrt())
-        })
+        .map(|&p| tree.nearest_to(p)[0].0.sqrt())
         .collect()
 }
 
@@ -178,6 +143,23 @@ impl<'a> Tree<'a> {
         }
         build(positions, &mut order, 0);
         Tree { positions, order }
+    }
+
+    /// A tree over the vertices with finite positions that `keep` keeps; `None` when none is.
+    fn over(positions: &'a [DVec3], keep: impl Fn(usize) -> bool) -> Option<Tree<'a>> {
+        let order: Vec<u32> = (0..positions.len())
+            .filter(|&v| keep(v) && positions[v].is_finite())
+            .map(|v| v as u32)
+            .collect();
+        (!order.is_empty()).then(|| Tree::new(positions, order))
+    }
+
+    /// The [`NEAREST`] sources nearest to `p` (fewer when there are fewer), nearest first, as
+    /// squared distance and vertex.
+    fn nearest_to(&self, p: DVec3) -> Vec<(f64, u32)> {
+        let mut near = Vec::with_capacity(NEAREST + 1);
+        self.nearest(p, 0, self.order.len(), 0, &mut near);
+        near
     }
 
     /// Adds to `near` (kept sorted, squared distance and vertex, at most [`NEAREST`]) the

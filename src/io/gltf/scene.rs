@@ -454,31 +454,25 @@ fn own_skeleton(
             parent_of[child.index()] = Some(node.index());
         }
     }
+    let joint_above = |n: usize| {
+        let mut ancestor = parent_of[n];
+        while let Some(a) = ancestor.filter(|&a| !is_joint[a]) {
+            ancestor = parent_of[a];
+        }
+        ancestor
+    };
     let mut moves_mesh = weighted.to_vec();
     for &n in order {
         let node = document.nodes().nth(n)?;
-        if node.mesh().is_some() && node.skin().is_none() {
-            let mut ancestor = parent_of[n];
-            while let Some(a) = ancestor {
-                if is_joint[a] {
-                    moves_mesh[a] = true;
-                    break;
-                }
-                ancestor = parent_of[a];
-            }
+        if let (Some(_), None, Some(a)) = (node.mesh(), node.skin(), joint_above(n)) {
+            moves_mesh[a] = true;
         }
     }
     let mut number = HashMap::new();
     let mut joints = Vec::new();
     for &n in order.iter().filter(|&&n| is_joint[n]) {
         let node = document.nodes().nth(n)?;
-        let mut ancestor = parent_of[n];
-        while let Some(a) = ancestor {
-            if is_joint[a] {
-                break;
-            }
-            ancestor = parent_of[a];
-        }
+        let ancestor = joint_above(n);
         number.insert(n, joints.len());
         joints.push(OwnJoint {
             name: node
