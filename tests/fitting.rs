@@ -704,30 +704,40 @@ fn handless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, [DVec3; 2]) {
     (handless, bvh, arms.map(|a| a.1))
 }
 
-/// From its shape alone a body without hands fits with its wrists near the cuffs: where the
-/// narrowing after a gauntlet would make a "hand" of more of the arm than a hand takes (the
-/// elbow read as the wrist: 14.7 % of the height inside the cuff), the arm keeps the
-/// skeleton's proportions.
+/// From its shape alone a body without hands fits with its wrists at the cuffs and its elbows
+/// at the narrowing above the gauntlets, whatever the skeleton's proportions. The narrowing
+/// would make a "hand" of more of the arm than a hand takes (read as the wrist, the elbow lay
+/// 14.7 % of the height inside the cuff): what lies beyond it is a forearm, and the arm ends at
+/// the wrist. (Before, the skeleton's hand was scaled in from the cuff: 3.9 % of the height
+/// with the figure's hand, 6.3 % on Mixamo's Ely with the CMU run's longer one.)
 #[test]
 fn a_handless_body_fits_from_its_shape_alone_with_its_wrists_at_the_cuffs() {
-    let (mesh, _) = figure::generate();
+    let (mesh, truth) = figure::generate();
     let (handless, bvh, wrists) = handless_figure();
     let height = fit_check::mesh_height(&mesh);
-    let fitted = fit(&handless, &bvh)
-        .unwrap_or_else(|e| panic!("from its shape alone a handless body fits: {e:?}"));
-    let rest = Skeleton::new(&fitted.bvh).rest_positions();
-    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
+    let shape = mesh_shape(&handless, GRID_CELLS).expect("the handless figure has an inside");
+    let rest = Skeleton::new(&truth).rest_positions();
+    let node = |name: &str| truth.nodes.iter().position(|x| x.name == name).expect(name);
     let mut failures = Vec::new();
-    for (name, cuff) in ["LeftHand", "RightHand"].into_iter().zip(wrists) {
-        let off = rest[node(name)].distance(cuff) / height;
-        if off > 0.05 {
-            failures.push(format!("{name}: {:.2} % from the cuff", 100.0 * off));
+    for (what, changes) in variants() {
+        let source = foreign(&bvh, &changes);
+        let fitted = fit_into(&shape, &source.bvh)
+            .unwrap_or_else(|e| panic!("{what}: from its shape alone a handless body fits: {e:?}"));
+        let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+        let sides = [("LeftHand", "LeftForeArm"), ("RightHand", "RightForeArm")];
+        for ((wrist, elbow), cuff) in sides.into_iter().zip(wrists) {
+            for (name, truth) in [(wrist, cuff), (elbow, rest[node(elbow)])] {
+                let off = fitted_rest[source.node(name)].distance(truth) / height;
+                if off > 0.02 {
+                    failures.push(format!("{what}: {name} {:.2} %", 100.0 * off));
+                }
+            }
         }
     }
     assert!(
         failures.is_empty(),
-        "expected each wrist within 5 % of the height of its cuff (the figure's own wrist; the \
-         skeleton's hand, 7 % of the height, scaled to the arm: 3.9 %), not at the elbow:\n{}",
+        "expected each wrist within 2 % of the height of its cuff (the figure's own wrist) and \
+         each elbow of the figure's own, for every skeleton; off:\n{}",
         failures.join("\n")
     );
 }

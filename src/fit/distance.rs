@@ -11,6 +11,10 @@ use rayon::prelude::*;
 use super::grid::Grid;
 use super::interior::Interior;
 
+/// How deep inside the body every joint should be, in cells (the refinement moves a joint
+/// nearer the surface in; the placement of a handless wrist starts there).
+pub const MARGIN_CELLS: f64 = 0.75;
+
 /// Signed distance to the surface at every cell centre (world units; inside positive).
 #[derive(Clone, Debug)]
 pub struct DistanceField {

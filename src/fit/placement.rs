@@ -11,8 +11,10 @@
 //! - the torso's scale from the height of the shoulders above the hips, the shoulders where each
 //!   arm's path is as far from the body's middle as the skeleton's shoulders are, scaled by the
 //!   hips' spacing;
-//! - the knee and every joint between hip and ankle along the leg in the skeleton's proportions,
-//!   the elbow and wrist along the arm's path out to the fingertips in the arm's proportions;
+//! - the knee halfway along the leg's path from hip to ankle and the elbow at 0.52 of the arm's
+//!   from shoulder to wrist (riggers' shares), the joints between in the skeleton's proportions;
+//!   the wrist where the hand joins the forearm (an arm without a hand: the elbow at its
+//!   narrowing, the wrist at its end);
 //! - the pelvis and the chest from the hips and the shoulders as the skeleton has them, the
 //!   spine between them, the neck up the head's path;
 //! - feet, hands and head (each extremity) as the skeleton has them, scaled with their limb and
@@ -22,9 +24,9 @@
 
 use glam::{DQuat, DVec3};
 
-use super::body::{foot_turn, junction, wrist_arc, MeshLimb};
+use super::body::{foot_turn, junction, section, wrist_arc, MeshLimb};
 use super::chains::SourceSkeleton;
-use super::distance::DistanceField;
+use super::distance::{DistanceField, MARGIN_CELLS};
 use super::interior::Interior;
 use super::matching::horizontal;
 use super::person::{MeshPerson, SkeletonPerson};
@@ -470,16 +472,18 @@ fn farthest(src: &SourceSkeleton, from: DVec3, nodes: &[usize]) -> Option<usize>
 }
 
 /// The most of an arm's path, from the shoulder to the fingertips, that its hand may take: the
-/// wrist found by [`wrist_arc`] is taken only nearer the tip (the hands of nine meshes, cartoons
-/// included, take 0.20–0.36 of it; a human's about a quarter). Mixamo's Ely has no hands: its
-/// forearm's armour reads as a palm and its narrower elbow as the wrist, a "hand" of 0.48–0.54
-/// of the arm; the skeleton's proportions place its wrist instead.
+/// narrowing found by [`wrist_arc`] is the wrist only nearer the tip (the hands of nine meshes,
+/// cartoons included, take 0.20–0.36 of it; a human's about a quarter). Farther in it is the
+/// elbow of an arm without a hand: Mixamo's Ely has none, its forearm's armour reads as a palm
+/// and its narrower elbow as the wrist, a "hand" of 0.48–0.54 of the arm.
 const HAND_SHARE_MAX: f64 = 0.42;
 
 /// The arm's nodes from the shoulder to the wrist along the arm's path, scaled so that the wrist
-/// is where the mesh's hand joins its forearm (or, where the mesh does not show it or shows a
-/// "hand" of more than [`HAND_SHARE_MAX`] of the arm, so that the skeleton's hand reaches the
-/// mesh's fingertips), and the hand turned to point along the mesh's hand.
+/// is where the mesh's hand joins its forearm (where the mesh does not show it, so that the
+/// skeleton's hand reaches the mesh's fingertips), and the hand turned to point along the
+/// mesh's hand. An arm whose narrowing would leave its "hand" more than [`HAND_SHARE_MAX`] of
+/// it has no hand: its elbow is at the narrowing and its wrist in the middle of its end
+/// ([`cuff_centre`]).
 fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Option<DVec3>]) {
     let src = scene.source;
     let chain = &scene.person.arms[side];
@@ -493,15 +497,32 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     let hand_length = fingertip.map_or(0.0, |f| src.rest[f].distance(wrist));
     let arm_length = src.length(&to_wrist);
     let height = scene.high - scene.low;
-    let scale = match wrist_arc(scene.interior, limb, height)
-        .filter(|&w| w < HAND_SHARE_MAX * shoulder_arc)
-    {
-        Some(wrist_arc) => (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
-        None => shoulder_arc / (arm_length + hand_length).max(1e-300),
+    let narrowing = wrist_arc(scene.interior, limb, height);
+    // A "hand" longer than a hand is a forearm beyond the elbow: the arm has no hand.
+    let handless = narrowing.is_some_and(|w| w >= HAND_SHARE_MAX * shoulder_arc);
+    let (scale, elbow_share) = match narrowing {
+        Some(wrist_arc) if !handless => (
+            (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
+            ELBOW_SHARE,
+        ),
+        Some(elbow_arc) => (
+            shoulder_arc / arm_length.max(1e-300),
+            1.0 - elbow_arc / shoulder_arc,
+        ),
+        None => (
+            shoulder_arc / (arm_length + hand_length).max(1e-300),
+            ELBOW_SHARE,
+        ),
     };
-    let shares = shares_along(src, &to_wrist, ELBOW_SHARE);
+    let shares = shares_along(src, &to_wrist, elbow_share);
     for (&n, share) in to_wrist.iter().zip(shares) {
         targets[n] = Some(limb.at(shoulder_arc - scale * share * arm_length));
+    }
+    if handless {
+        let elbow_arc = shoulder_arc * (1.0 - elbow_share);
+        if let Some(centre) = cuff_centre(scene, limb, elbow_arc) {
+            targets[chain.wrist] = Some(centre);
+        }
     }
     let wrist_at = targets[chain.wrist].expect("placed above");
     let turn = match fingertip {
@@ -518,6 +539,34 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     for n in hand {
         targets[n] = Some(wrist_at + scale * (turn * (src.rest[n] - wrist)));
     }
+}
+
+/// The middle of a handless arm's end. The forearm's axis runs from the elbow at `elbow_arc`
+/// along `limb` through the path's point halfway to the end (its last cells may run off to a
+/// corner of the cuff); going back in from where that axis leaves the arm, the wrist is the
+/// centroid of the first cut across it that lies as deep inside as the refinement wants a
+/// joint to be.
+fn cuff_centre(scene: &Scene, limb: &MeshLimb, elbow_arc: f64) -> Option<DVec3> {
+    let interior = scene.interior;
+    let cell = interior.grid.cell;
+    let elbow = limb.at(elbow_arc);
+    let outward = (limb.at(elbow_arc / 2.0) - elbow).normalize_or_zero();
+    let inside = |p: DVec3| {
+        let coords = interior.grid.cell_of(p);
+        coords.is_some_and(|c| interior.inside[interior.grid.index(c)])
+    };
+    let mut end = 0.0;
+    while outward != DVec3::ZERO && end < 2.0 * elbow_arc && inside(elbow + (end + cell) * outward)
+    {
+        end += cell;
+    }
+    let depth = MARGIN_CELLS * cell;
+    (0..)
+        .map(|k| end - k as f64 * cell)
+        .take_while(|&t| t > end / 2.0)
+        .filter_map(|t| section(interior, elbow + t * outward, outward, f64::INFINITY))
+        .map(|cut| cut.centroid)
+        .find(|&c| scene.field.sample(c) >= depth)
 }
 
 /// The pelvis and chest from the hips and shoulders as the skeleton has them, the spine between

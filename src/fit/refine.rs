@@ -12,12 +12,10 @@
 use glam::DVec3;
 
 use super::body::section;
+use super::distance::MARGIN_CELLS;
 use super::embed::{embed, Embedding};
 use super::placement::Scene;
 use crate::model::motion::{Bvh, NodeKind};
-
-/// How deep inside the body every joint should be, in cells.
-pub const MARGIN_CELLS: f64 = 0.75;
 
 /// Rounds of push and embed at most.
 const ROUNDS: usize = 6;
