@@ -126,6 +126,91 @@ fn knees_elbows_and_the_head_go_where_the_mesh_has_them_whatever_the_skeletons_p
     );
 }
 
+/// A character modelled with its arms lowered (an A-pose, or nearly at its sides) fits from
+/// its shape alone as one in a T-pose does: the default figure posed with each arm turned
+/// down 45° and 70° at the shoulder, fitted with its own T-posed skeleton, has its 13 joints
+/// where the posed skeleton has them. The cuts across an arm at 70° to the grid's axes went up
+/// and down by 15–25 % from one cell to the next while they counted the cells within half a
+/// cell of the cut's plane, and a wrist landed at that noise: 7.2 % of the height off.
+#[test]
+fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
+    use personviewer::io::obj::read_obj;
+    use personviewer::model::skeleton::world_transforms;
+    let (mesh, truth) = figure::generate();
+    let height = fit_check::mesh_height(&mesh);
+    let node = |name: &str| truth.nodes.iter().position(|x| x.name == name).expect(name);
+    let mut failures = Vec::new();
+    for degrees in [45.0, 70.0] {
+        // One frame: the first frame's root, every joint at rest but the arms, turned down.
+        let mut lowered = truth.clone();
+        let mut row = truth.frame(0).to_vec();
+        for (n, joint) in truth.nodes.iter().enumerate() {
+            for (k, channel) in joint.channels.iter().enumerate() {
+                if channel.is_rotation() {
+                    row[joint.first_channel + k] = 0.0;
+                }
+            }
+            let down = match joint.name.as_str() {
+                "LeftArm" => -degrees,
+                "RightArm" => degrees,
+                _ => continue,
+            };
+            let z = joint
+                .channels
+                .iter()
+                .position(|c| c.name() == "Zrotation")
+                .expect("the figure's arms turn about z");
+            row[truth.nodes[n].first_channel + z] = down;
+        }
+        lowered.motion = row.clone();
+        lowered.frame_count = 1;
+        let dir = TempDir::new("fit-lowered-arms");
+        let (mesh_path, motion_path) = write_mesh_and_motion(&dir.0, "figure.obj", &mesh, &lowered);
+        let posed_path = dir.0.join("posed.obj");
+        let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+        let out = program(&[
+            &s(&mesh_path),
+            &s(&motion_path),
+            "--pose-out",
+            &s(&posed_path),
+            "--frame",
+            "0",
+        ]);
+        assert!(out.status.success(), "--pose-out: {out:?}");
+        let posed = read_obj(&posed_path).expect("the posed figure reads back");
+        let fitted = fit(&posed, &truth)
+            .unwrap_or_else(|e| panic!("arms down {degrees}°: expected a fit, got {e:?}"));
+        let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
+        let world = world_transforms(&lowered, Some(&row));
+        let offs: Vec<f64> = fit_check::HUMANOID
+            .iter()
+            .map(|name| {
+                let n = node(name);
+                fitted_rest[n].distance(world[n].w_axis.truncate()) / height
+            })
+            .collect();
+        let mean = offs.iter().sum::<f64>() / offs.len() as f64;
+        let (worst, name) = offs
+            .iter()
+            .zip(fit_check::HUMANOID)
+            .max_by(|a, b| a.0.total_cmp(b.0))
+            .expect("13 joints");
+        if mean > 0.02 || *worst > 0.04 {
+            failures.push(format!(
+                "arms down {degrees}°: mean {:.2} %, worst {:.2} % ({name})",
+                100.0 * mean,
+                100.0 * worst
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "expected the 13 joints within 2 % of the height on average and 4 % at worst of the \
+         posed skeleton's:\n{}",
+        failures.join("\n")
+    );
+}
+
 #[test]
 fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
     // A box for a head, as game characters have (CesiumMan's disc, RiggedFigure's box): the

@@ -139,51 +139,58 @@ pub struct Section {
 }
 
 /// The section of `interior` through `centre` across `normal`, out to `reach` from the centre;
-/// `None` when the centre is not inside.
+/// `None` when the centre is not inside (nor within a cell of an inside point of the plane).
+/// The plane is sampled on a square lattice of half a cell, whatever its tilt to the grid:
+/// the points whose cell is inside and that join the centre's through neighbours on the
+/// lattice. (Counting the cells within half a cell of a tilted plane, the area went up and
+/// down by 15–25 % from one cut to the next along a limb at 70° to the grid's axes.)
 pub fn section(interior: &Interior, centre: DVec3, normal: DVec3, reach: f64) -> Option<Section> {
     let grid = &interior.grid;
-    let start = nearest_inside(interior, centre)?;
-    let in_slab = |c: usize| {
-        let d = grid.centre_of(c) - centre;
-        let along = d.dot(normal);
-        along.abs() <= 0.5 * grid.cell && (d - along * normal).length_squared() <= reach * reach
+    let step = 0.5 * grid.cell;
+    let (u, v) = normal.normalize_or_zero().any_orthonormal_pair();
+    let point = |(i, j): (i32, i32)| centre + (f64::from(i) * u + f64::from(j) * v) * step;
+    let inside = |(i, j): (i32, i32)| {
+        let p = point((i, j));
+        f64::from(i * i + j * j) * step * step <= reach * reach
+            && grid
+                .cell_of(p)
+                .is_some_and(|c| interior.inside[grid.index(c)])
     };
-    let mut seen = std::collections::HashSet::new();
-    let mut stack = vec![start];
-    seen.insert(start);
-    let (mut count, mut sum) = (0usize, DVec3::ZERO);
-    while let Some(c) = stack.pop() {
-        let p = grid.centre_of(c);
-        count += 1;
-        sum += p;
-        for (n, _) in grid.neighbours(grid.coords(c)) {
-            if interior.inside[n] && in_slab(n) && seen.insert(n) {
-                stack.push(n);
+    let start = std::iter::once((0, 0))
+        .chain((-2..=2).flat_map(|i| (-2..=2).map(move |j| (i, j))))
+        .find(|&ij| inside(ij))?;
+    // The points seen, in a square of side 2 half + 1 about the centre, made twice as wide
+    // whenever the cut reaches its edge (a limb's cut fits the first; the grid bounds the last).
+    let most = 2 * grid.dims.iter().copied().max().unwrap_or(0) as i32;
+    let mut half = 32;
+    let (count, sum) = loop {
+        let side = (2 * half + 1) as usize;
+        let at = |(i, j): (i32, i32)| (i + half) as usize * side + (j + half) as usize;
+        let mut seen = vec![false; side * side];
+        let mut stack = vec![start];
+        seen[at(start)] = true;
+        let (mut count, mut sum, mut edge) = (0usize, DVec3::ZERO, false);
+        while let Some((i, j)) = stack.pop() {
+            count += 1;
+            sum += point((i, j));
+            for n in [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)] {
+                if n.0.abs() > half || n.1.abs() > half {
+                    edge = true;
+                } else if !seen[at(n)] && inside(n) {
+                    seen[at(n)] = true;
+                    stack.push(n);
+                }
             }
         }
-    }
+        if !edge || half >= most {
+            break (count, sum);
+        }
+        half *= 2;
+    };
     Some(Section {
-        area: count as f64 * grid.cell * grid.cell,
+        area: count as f64 * step * step,
         centroid: sum / count as f64,
     })
-}
-
-/// The inside cell nearest `p` within one cell's step, if any.
-fn nearest_inside(interior: &Interior, p: DVec3) -> Option<usize> {
-    let grid = &interior.grid;
-    let coords = grid.cell_of(p)?;
-    let here = grid.index(coords);
-    if interior.inside[here] {
-        return Some(here);
-    }
-    grid.neighbours(coords)
-        .filter(|&(n, _)| interior.inside[n])
-        .min_by(|a, b| {
-            grid.centre_of(a.0)
-                .distance_squared(p)
-                .total_cmp(&grid.centre_of(b.0).distance_squared(p))
-        })
-        .map(|(n, _)| n)
 }
 
 /// The vertical extent of the interior.
