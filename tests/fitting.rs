@@ -128,10 +128,11 @@ fn knees_elbows_and_the_head_go_where_the_mesh_has_them_whatever_the_skeletons_p
 
 /// A character modelled with its arms lowered (an A-pose, or nearly at its sides) fits from
 /// its shape alone as one in a T-pose does: the default figure posed with each arm turned
-/// down 45° and 70° at the shoulder, fitted with its own T-posed skeleton, has its 13 joints
+/// down 30°, 45° and 70° at the shoulder, fitted with its own T-posed skeleton, has its 13 joints
 /// where the posed skeleton has them. The cuts across an arm at 70° to the grid's axes went up
 /// and down by 15–25 % from one cell to the next while they counted the cells within half a
-/// cell of the cut's plane, and a wrist landed at that noise: 7.2 % of the height off.
+/// cell of the cut's plane, and a wrist landed at that noise: 7.9 % of the height off at 30°,
+/// 7.2 % at 70°.
 #[test]
 fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
     use personviewer::io::obj::read_obj;
@@ -140,7 +141,7 @@ fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
     let height = fit_check::mesh_height(&mesh);
     let node = |name: &str| truth.nodes.iter().position(|x| x.name == name).expect(name);
     let mut failures = Vec::new();
-    for degrees in [45.0, 70.0] {
+    for degrees in [30.0, 45.0, 70.0] {
         // One frame: the first frame's root, every joint at rest but the arms, turned down.
         let mut lowered = truth.clone();
         let mut row = truth.frame(0).to_vec();
