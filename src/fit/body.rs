@@ -156,12 +156,14 @@ pub fn section(interior: &Interior, centre: DVec3, normal: DVec3, reach: f64) ->
                 .cell_of(p)
                 .is_some_and(|c| interior.inside[grid.index(c)])
     };
-    let start = std::iter::once((0, 0))
-        .chain((-2..=2).flat_map(|i| (-2..=2).map(move |j| (i, j))))
-        .find(|&ij| inside(ij))?;
+    let start = (-2..=2)
+        .flat_map(|i| (-2..=2).map(move |j| (i, j)))
+        .filter(|&ij| inside(ij))
+        .min_by_key(|&(i, j)| i * i + j * j)?;
     // The points seen, in a square of side 2 half + 1 about the centre, made twice as wide
-    // whenever the cut reaches its edge (a limb's cut fits the first; the grid bounds the last).
-    let most = 2 * grid.dims.iter().copied().max().unwrap_or(0) as i32;
+    // whenever the cut reaches its edge (a limb's cut fits the first; one as wide as the
+    // grid's diagonal, √3 of its longest side, the last).
+    let most = 4 * grid.dims.iter().copied().max().unwrap_or(0) as i32;
     let mut half = 32;
     let (count, sum) = loop {
         let side = (2 * half + 1) as usize;
