@@ -212,6 +212,63 @@ fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
     );
 }
 
+/// A fit whose two arms or two legs come out unlike each other says so (the mesh was not read
+/// as a person with its limbs apart: RobotExpressive's hanging arms, BrainStem lying on its
+/// side), and no fit of the figure does: the figure with its left forearm cut off at the
+/// elbow and capped (as a mesh read wrongly puts an arm's end where no hand is) is named, the
+/// figure itself with every foreign skeleton is not.
+#[test]
+fn a_fit_with_a_pair_of_limbs_unlike_each_other_says_so() {
+    let (mesh, truth) = figure::generate();
+    let shape = mesh_shape(&mesh, GRID_CELLS).expect("the figure has an inside");
+    for (what, changes) in variants() {
+        let source = foreign(&truth, &changes);
+        let fitted = fit_into(&shape, &source.bvh).expect("a fit");
+        assert!(
+            fitted.lopsided.is_none(),
+            "{what}: expected no warning, got {:?}",
+            fitted.lopsided
+        );
+    }
+    let rest = Skeleton::new(&truth).rest_positions();
+    let node = |name: &str| truth.nodes.iter().position(|x| x.name == name).expect(name);
+    let elbow = rest[node("LeftForeArm")];
+    let mut one_armed = faces_kept(&mesh, |corners| corners.iter().all(|p| p.x < elbow.x));
+    add_box(
+        &mut one_armed,
+        elbow - DVec3::new(0.3, 0.0, 0.0),
+        DVec3::new(0.3, 0.45, 0.45),
+    );
+    let fitted = fit(&one_armed, &truth).expect("a fit");
+    let said = fitted.lopsided.unwrap_or_default();
+    assert!(
+        said.contains("left arm") && said.contains("a person's are alike"),
+        "expected the arms named as unlike each other, got {said:?}"
+    );
+    // The program says so on one line, and goes on.
+    let dir = TempDir::new("fit-lopsided");
+    let (mesh_path, motion_path) =
+        write_mesh_and_motion(&dir.0, "one-armed.obj", &one_armed, &truth);
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let out = program(&[
+        &s(&mesh_path),
+        &s(&motion_path),
+        "--fit",
+        "--write",
+        "--out-dir",
+        &s(&dir.0),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success()
+            && stderr
+                .lines()
+                .any(|l| l.starts_with("personviewer: warning: ") && l.contains("fitted left arm")),
+        "expected exit 0 and a warning line naming the fitted left arm, got {:?}: {stderr}",
+        out.status
+    );
+}
+
 #[test]
 fn a_head_deeper_than_the_torso_on_a_thin_neck_is_still_the_head() {
     // A box for a head, as game characters have (CesiumMan's disc, RiggedFigure's box): the

@@ -336,6 +336,9 @@ fn fitted_motion(
                     mesh_path.display()
                 ));
             }
+            if let Some(what) = &fitted.lopsided {
+                reporter.say(&format!("warning: {}: {what}", mesh_path.display()));
+            }
             Ok(fitted.bvh)
         }
         Err(FitError::Mesh(message)) => Err(Error::input(mesh_path, message)),

@@ -73,6 +73,35 @@ pub struct Fitted {
     pub translation_scale: f64,
     /// The mesh has no head (an open neck): the skeleton's head stands above it, outside.
     pub open_neck: bool,
+    /// A pair of fitted limbs whose lengths differ as no person's do: what they are (the mesh's
+    /// shape was not read as a person's, and the motion will tear it).
+    pub lopsided: Option<String>,
+}
+
+/// Fitted legs, or arms, one of which is more than this many times as long as the other: a
+/// person's are alike (the fits of every character and course mesh measured are within 1.1;
+/// RobotExpressive, whose hanging arms are not read, has one arm of no length).
+const LOPSIDED: f64 = 1.5;
+
+/// Which pair of `limbs` (name, [left, right] chains from top to end) lies at `positions` with
+/// one more than [`LOPSIDED`] times the other's length, said with both lengths as shares of
+/// `height`.
+fn lopsided(limbs: &[(&str, [Vec<usize>; 2])], positions: &[DVec3], height: f64) -> Option<String> {
+    limbs.iter().find_map(|(name, sides)| {
+        let [left, right] = sides.each_ref().map(|path| {
+            path.windows(2)
+                .map(|w| positions[w[0]].distance(positions[w[1]]))
+                .sum::<f64>()
+        });
+        let (short, long) = (left.min(right), left.max(right));
+        (long > LOPSIDED * short).then(|| {
+            format!(
+                "the fitted left {name} is {:.1} % of the mesh's height long and the right {:.1} % (a person's are alike): the mesh's shape was not read as a person standing with its limbs apart, and the motion will tear it; see the bones in the viewer (spec §13)",
+                100.0 * left / height,
+                100.0 * right / height
+            )
+        })
+    })
 }
 
 /// The mesh's shape as the fitting sees it.
@@ -243,12 +272,22 @@ fn fit_pinned(
     } else {
         placement.torso_scale
     };
+    let path = |top: usize, end: usize| source.path_down(top, end).unwrap_or_default();
+    let pairs = [
+        ("leg", person.legs.each_ref().map(|l| path(l.hip, l.ankle))),
+        (
+            "arm",
+            person.arms.each_ref().map(|a| path(a.shoulder, a.wrist)),
+        ),
+    ];
+    let lopsided = lopsided(&pairs, &embedding.positions, shape.high - shape.low);
     let bvh = retarget::retarget(bvh, &embedding, turn, translation_scale);
     Ok(Fitted {
         bvh,
         turn,
         translation_scale,
         open_neck,
+        lopsided,
     })
 }
 
