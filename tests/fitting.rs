@@ -246,19 +246,7 @@ fn a_fit_with_a_pair_of_limbs_unlike_each_other_says_so() {
         "expected the arms named as unlike each other, got {said:?}"
     );
     // The program says so on one line, and goes on.
-    let dir = TempDir::new("fit-lopsided");
-    let (mesh_path, motion_path) =
-        write_mesh_and_motion(&dir.0, "one-armed.obj", &one_armed, &truth);
-    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
-    let out = program(&[
-        &s(&mesh_path),
-        &s(&motion_path),
-        "--fit",
-        "--write",
-        "--out-dir",
-        &s(&dir.0),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let (out, stderr) = fit_and_write("one-armed.obj", &one_armed, &truth);
     assert!(
         out.status.success()
             && stderr
@@ -406,6 +394,28 @@ fn write_mesh_and_motion(
     std::fs::write(&mesh_path, obj_text(mesh, TextStyle::default())).expect("write the mesh");
     std::fs::write(&motion_path, bvh_text(bvh, false)).expect("write the motion");
     (mesh_path, motion_path)
+}
+
+/// `personviewer NAME motion.bvh --fit --write` on `mesh` and `bvh` in a folder of its own:
+/// how it ended and its stderr.
+fn fit_and_write(
+    name: &str,
+    mesh: &personviewer::model::mesh::ObjMesh,
+    bvh: &Bvh,
+) -> (Output, String) {
+    let dir = TempDir::new("fit-and-write");
+    let (mesh_path, motion_path) = write_mesh_and_motion(&dir.0, name, mesh, bvh);
+    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    let out = program(&[
+        &s(&mesh_path),
+        &s(&motion_path),
+        "--fit",
+        "--write",
+        "--out-dir",
+        &s(&dir.0),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out, stderr)
 }
 
 fn program(args: &[&str]) -> Output {
@@ -681,18 +691,7 @@ fn a_headless_body_fits_from_its_shape_alone_with_its_head_above_the_neck() {
         failures.join("\n")
     );
     // The program says so, and goes on.
-    let dir = TempDir::new("fit-headless");
-    let (mesh_path, motion_path) = write_mesh_and_motion(&dir.0, "headless.obj", &headless, &bvh);
-    let s = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
-    let out = program(&[
-        &s(&mesh_path),
-        &s(&motion_path),
-        "--fit",
-        "--write",
-        "--out-dir",
-        &s(&dir.0),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let (out, stderr) = fit_and_write("headless.obj", &headless, &bvh);
     assert!(
         out.status.success() && stderr.contains("headless.obj: the mesh has no head"),
         "expected exit 0 and a line that the mesh has no head, got {:?}: {stderr}",
