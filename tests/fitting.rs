@@ -145,7 +145,7 @@ fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
         // One frame: the first frame's root, every joint at rest but the arms, turned down.
         let mut lowered = truth.clone();
         let mut row = truth.frame(0).to_vec();
-        for (n, joint) in truth.nodes.iter().enumerate() {
+        for joint in &truth.nodes {
             for (k, channel) in joint.channels.iter().enumerate() {
                 if channel.is_rotation() {
                     row[joint.first_channel + k] = 0.0;
@@ -161,7 +161,7 @@ fn arms_modelled_lowered_fit_where_the_posed_skeleton_has_them() {
                 .iter()
                 .position(|c| c.name() == "Zrotation")
                 .expect("the figure's arms turn about z");
-            row[truth.nodes[n].first_channel + z] = down;
+            row[joint.first_channel + z] = down;
         }
         lowered.motion = row.clone();
         lowered.frame_count = 1;
@@ -854,12 +854,12 @@ fn handless_figure() -> (personviewer::model::mesh::ObjMesh, Bvh, [DVec3; 2]) {
 /// with the figure's hand, 6.3 % on Mixamo's Ely with the CMU run's longer one.)
 #[test]
 fn a_handless_body_fits_from_its_shape_alone_with_its_wrists_at_the_cuffs() {
-    let (mesh, truth) = figure::generate();
+    let (mesh, _) = figure::generate();
     let (handless, bvh, wrists) = handless_figure();
     let height = fit_check::mesh_height(&mesh);
     let shape = mesh_shape(&handless, GRID_CELLS).expect("the handless figure has an inside");
-    let rest = Skeleton::new(&truth).rest_positions();
-    let node = |name: &str| truth.nodes.iter().position(|x| x.name == name).expect(name);
+    let rest = Skeleton::new(&bvh).rest_positions();
+    let node = |name: &str| bvh.nodes.iter().position(|x| x.name == name).expect(name);
     let mut failures = Vec::new();
     for (what, changes) in variants() {
         let source = foreign(&bvh, &changes);
@@ -868,8 +868,8 @@ fn a_handless_body_fits_from_its_shape_alone_with_its_wrists_at_the_cuffs() {
         let fitted_rest = Skeleton::new(&fitted.bvh).rest_positions();
         let sides = [("LeftHand", "LeftForeArm"), ("RightHand", "RightForeArm")];
         for ((wrist, elbow), cuff) in sides.into_iter().zip(wrists) {
-            for (name, truth) in [(wrist, cuff), (elbow, rest[node(elbow)])] {
-                let off = fitted_rest[source.node(name)].distance(truth) / height;
+            for (name, expected) in [(wrist, cuff), (elbow, rest[node(elbow)])] {
+                let off = fitted_rest[source.node(name)].distance(expected) / height;
                 if off > 0.02 {
                     failures.push(format!("{what}: {name} {:.2} %", 100.0 * off));
                 }

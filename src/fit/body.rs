@@ -151,10 +151,7 @@ pub fn section(interior: &Interior, centre: DVec3, normal: DVec3, reach: f64) ->
     let point = |(i, j): (i32, i32)| centre + (f64::from(i) * u + f64::from(j) * v) * step;
     let inside = |(i, j): (i32, i32)| {
         let p = point((i, j));
-        f64::from(i * i + j * j) * step * step <= reach * reach
-            && grid
-                .cell_of(p)
-                .is_some_and(|c| interior.inside[grid.index(c)])
+        f64::from(i * i + j * j) * step * step <= reach * reach && interior.contains(p)
     };
     let start = (-2..=2)
         .flat_map(|i| (-2..=2).map(move |j| (i, j)))

@@ -157,10 +157,15 @@ impl SourceSkeleton {
 
     /// Length of the bones along `path`.
     pub fn length(&self, path: &[usize]) -> f64 {
-        path.windows(2)
-            .map(|w| self.rest[w[0]].distance(self.rest[w[1]]))
-            .sum()
+        path_length(path, &self.rest)
     }
+}
+
+/// The length of the chain of nodes `path` with the nodes at `positions`.
+pub fn path_length(path: &[usize], positions: &[DVec3]) -> f64 {
+    path.windows(2)
+        .map(|w| positions[w[0]].distance(positions[w[1]]))
+        .sum()
 }
 
 /// A leg: from the pelvis (the node where both legs meet) down to the ankle, and the foot below.

@@ -22,6 +22,15 @@ pub struct Interior {
     pub count: usize,
 }
 
+impl Interior {
+    /// Whether `p` lies in a cell inside the body (false outside the grid).
+    pub fn contains(&self, p: DVec3) -> bool {
+        self.grid
+            .cell_of(p)
+            .is_some_and(|c| self.inside[self.grid.index(c)])
+    }
+}
+
 /// Why a mesh has no inside the fitting can use.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NoInside {

@@ -40,7 +40,7 @@ use crate::model::character::OwnSkeleton;
 use crate::model::mesh::ObjMesh;
 use crate::model::motion::Bvh;
 use body::{mesh_limbs, vertical_extent};
-use chains::SourceSkeleton;
+use chains::{path_length, SourceSkeleton};
 use distance::DistanceField;
 use interior::{interior, Interior};
 use matching::turn_between;
@@ -88,11 +88,7 @@ const LOPSIDED: f64 = 1.5;
 /// `height`.
 fn lopsided(limbs: &[(&str, [Vec<usize>; 2])], positions: &[DVec3], height: f64) -> Option<String> {
     limbs.iter().find_map(|(name, sides)| {
-        let [left, right] = sides.each_ref().map(|path| {
-            path.windows(2)
-                .map(|w| positions[w[0]].distance(positions[w[1]]))
-                .sum::<f64>()
-        });
+        let [left, right] = sides.each_ref().map(|path| path_length(path, positions));
         let (short, long) = (left.min(right), left.max(right));
         (long > LOPSIDED * short).then(|| {
             format!(
@@ -254,33 +250,28 @@ fn fit_pinned(
         let pins = own::pins(&source, &person, own_source, own_person);
         embedding = pinned(bvh, &source, &embedding.positions, &pins);
     }
-    let leg = |positions: &[DVec3]| -> f64 {
-        person
-            .legs
-            .iter()
-            .map(|l| {
-                let path = source.path_down(l.hip, l.ankle).expect("hip above ankle");
-                path.windows(2)
-                    .map(|w| positions[w[0]].distance(positions[w[1]]))
-                    .sum::<f64>()
-            })
-            .sum()
-    };
-    let source_leg = leg(&source.rest);
+    let legs = person
+        .legs
+        .each_ref()
+        .map(|l| source.path_down(l.hip, l.ankle).expect("hip above ankle"));
+    let arms = person.arms.each_ref().map(|a| {
+        source
+            .path_down(a.shoulder, a.wrist)
+            .expect("shoulder above wrist")
+    });
+    let both_legs =
+        |positions: &[DVec3]| -> f64 { legs.iter().map(|l| path_length(l, positions)).sum() };
+    let source_leg = both_legs(&source.rest);
     let translation_scale = if source_leg > 0.0 {
-        leg(&embedding.positions) / source_leg
+        both_legs(&embedding.positions) / source_leg
     } else {
         placement.torso_scale
     };
-    let path = |top: usize, end: usize| source.path_down(top, end).unwrap_or_default();
-    let pairs = [
-        ("leg", person.legs.each_ref().map(|l| path(l.hip, l.ankle))),
-        (
-            "arm",
-            person.arms.each_ref().map(|a| path(a.shoulder, a.wrist)),
-        ),
-    ];
-    let lopsided = lopsided(&pairs, &embedding.positions, shape.high - shape.low);
+    let lopsided = lopsided(
+        &[("leg", legs), ("arm", arms)],
+        &embedding.positions,
+        shape.high - shape.low,
+    );
     let bvh = retarget::retarget(bvh, &embedding, turn, translation_scale);
     Ok(Fitted {
         bvh,

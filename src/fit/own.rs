@@ -64,18 +64,15 @@ pub fn own_bvh(own: &OwnSkeleton) -> Bvh {
     // A target hung from a root where a leaf's bone, carried on, ends (an IK rig's foot: the
     // leg's chain stops at the knee, RobotExpressive's): the leaf's End Site, not a limb.
     let target = ik_targets(own, &children_of, &has_child);
-    let mut end_site: Vec<Option<DVec3>> = end_at
+    let end_site: Vec<Option<DVec3>> = target
         .iter()
-        .map(|e| e.map(|e| own.joints[e].position))
+        .zip(&end_at)
+        .map(|(t, e)| t.or(*e).map(|k| own.joints[k].position))
         .collect();
-    for (leaf, &t) in target.iter().enumerate() {
-        if let Some(t) = t {
-            end_site[leaf] = Some(own.joints[t].position);
-        }
+    let mut skipped = marker;
+    for &t in target.iter().flatten() {
+        skipped[t] = true;
     }
-    let skipped: Vec<bool> = (0..count)
-        .map(|j| marker[j] || target.contains(&Some(j)))
-        .collect();
     // Children in the joints' order (parents come first), so a depth-first walk from each
     // root gives the BVH's node order.
     let mut children = vec![Vec::new(); count];

@@ -498,18 +498,19 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     let arm_length = src.length(&to_wrist);
     let height = scene.high - scene.low;
     let narrowing = wrist_arc(scene.interior, limb, height);
-    // A "hand" longer than a hand is a forearm beyond the elbow: the arm has no hand.
-    let handless = narrowing.is_some_and(|w| w >= HAND_SHARE_MAX * shoulder_arc);
-    let (scale, elbow_share) = match narrowing {
-        Some(wrist_arc) if !handless => (
-            (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
-            ELBOW_SHARE,
-        ),
-        Some(elbow_arc) => (
+    // A "hand" longer than a hand is a forearm beyond the elbow: the arm has no hand, and the
+    // narrowing is its elbow.
+    let handless_elbow = narrowing.filter(|&w| w >= HAND_SHARE_MAX * shoulder_arc);
+    let (scale, elbow_share) = match (narrowing, handless_elbow) {
+        (_, Some(elbow_arc)) => (
             shoulder_arc / arm_length.max(1e-300),
             1.0 - elbow_arc / shoulder_arc,
         ),
-        None => (
+        (Some(wrist_arc), None) => (
+            (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
+            ELBOW_SHARE,
+        ),
+        (None, _) => (
             shoulder_arc / (arm_length + hand_length).max(1e-300),
             ELBOW_SHARE,
         ),
@@ -518,11 +519,8 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     for (&n, share) in to_wrist.iter().zip(shares) {
         targets[n] = Some(limb.at(shoulder_arc - scale * share * arm_length));
     }
-    if handless {
-        let elbow_arc = shoulder_arc * (1.0 - elbow_share);
-        if let Some(centre) = cuff_centre(scene, limb, elbow_arc) {
-            targets[chain.wrist] = Some(centre);
-        }
+    if let Some(centre) = handless_elbow.and_then(|elbow_arc| cuff_centre(scene, limb, elbow_arc)) {
+        targets[chain.wrist] = Some(centre);
     }
     let wrist_at = targets[chain.wrist].expect("placed above");
     let turn = match fingertip {
@@ -551,12 +549,10 @@ fn cuff_centre(scene: &Scene, limb: &MeshLimb, elbow_arc: f64) -> Option<DVec3> 
     let cell = interior.grid.cell;
     let elbow = limb.at(elbow_arc);
     let outward = (limb.at(elbow_arc / 2.0) - elbow).normalize_or_zero();
-    let inside = |p: DVec3| {
-        let coords = interior.grid.cell_of(p);
-        coords.is_some_and(|c| interior.inside[interior.grid.index(c)])
-    };
     let mut end = 0.0;
-    while outward != DVec3::ZERO && end < 2.0 * elbow_arc && inside(elbow + (end + cell) * outward)
+    while outward != DVec3::ZERO
+        && end < 2.0 * elbow_arc
+        && interior.contains(elbow + (end + cell) * outward)
     {
         end += cell;
     }
