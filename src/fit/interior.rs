@@ -361,8 +361,11 @@ pub(crate) mod tests {
     }
 
     fn inside_at(interior: &Interior, p: DVec3) -> bool {
-        let cell = interior.grid.cell_of(p).expect("a point of the grid");
-        interior.inside[interior.grid.index(cell)]
+        assert!(
+            interior.grid.cell_of(p).is_some(),
+            "{p}: a point of the grid"
+        );
+        interior.contains(p)
     }
 
     #[test]
