@@ -6,9 +6,9 @@
 //! so the determinant of the exact inputs has an exact sign, and that is what [`orient3d`]
 //! returns:
 //!
-//! - For *plain* inputs (every coordinate 0 or of magnitude in [2^-200, 2^300]) the `robust`
-//!   crate's adaptive orient3d (Shewchuk's, a floating-point filter and then expansion
-//!   arithmetic as far as needed). Its arithmetic is exact as long as nothing overflows or
+//! - For *plain* inputs (every coordinate 0 or of magnitude in [2^-200, 2^300]) Shewchuk's
+//!   floating-point filter, taken from whichever of three points lets it decide, then the
+//!   `robust` crate's adaptive orient3d (his expansion arithmetic, as far as needed). Its arithmetic is exact as long as nothing overflows or
 //!   underflows. Plain coordinates are multiples of 2^-252, so every difference, tail and
 //!   product of up to three of them that the expansions hold is 0 or at least 2^-756 in
 //!   magnitude (far above the subnormals, 2^-1022), and at most about 2^904 (below the
@@ -43,6 +43,18 @@ pub fn is_plain_point(p: DVec3) -> bool {
 /// The exact sign of orient3d(a, b, c, d) (see the module docs). The points must be finite.
 pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Ordering {
     if [a, b, c, d].into_iter().all(is_plain_point) {
+        // Shewchuk's floating-point filter taken from d, else from a, else from b (swapping two
+        // points flips the sign): a point far from the others (a vertex flung 1e30 away, the
+        // others a body's size apart) makes every difference from it large and the filter's
+        // bound with it, and the exact arithmetic that follows is long. From a point near the
+        // others only the difference to the far one is large. Two far points need a third
+        // pivot; with three far, the near one is the outlier and d decides.
+        if let Some(sign) = orient3d_filter(a, b, c, d)
+            .or_else(|| orient3d_filter(d, b, c, a).map(Ordering::reverse))
+            .or_else(|| orient3d_filter(a, d, c, b).map(Ordering::reverse))
+        {
+            return sign;
+        }
         let coord = |p: DVec3| robust::Coord3D {
             x: p.x,
             y: p.y,
@@ -53,6 +65,33 @@ pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Ordering {
         det.partial_cmp(&0.0).unwrap_or(Ordering::Equal)
     } else {
         orient3d_big(a, b, c, d)
+    }
+}
+
+/// Shewchuk's error bound for orient3d's first, floating-point stage (`o3derrboundA` of his
+/// predicates: (7 + 56ε)ε, ε = 2^-53).
+const O3D_ERRBOUND_A: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
+
+/// The sign of orient3d(a, b, c, d) when the determinant computed in f64 exceeds Shewchuk's
+/// bound on its rounding error (his stage A, as `robust` computes it first), else `None`.
+/// Exact for plain points: nothing overflows or underflows (module docs).
+#[inline(always)]
+fn orient3d_filter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Ordering> {
+    let (ad, bd, cd) = (a - d, b - d, c - d);
+    let (bdxcdy, cdxbdy) = (bd.x * cd.y, cd.x * bd.y);
+    let (cdxady, adxcdy) = (cd.x * ad.y, ad.x * cd.y);
+    let (adxbdy, bdxady) = (ad.x * bd.y, bd.x * ad.y);
+    let det = ad.z * (bdxcdy - cdxbdy) + bd.z * (cdxady - adxcdy) + cd.z * (adxbdy - bdxady);
+    let permanent = (bdxcdy.abs() + cdxbdy.abs()) * ad.z.abs()
+        + (cdxady.abs() + adxcdy.abs()) * bd.z.abs()
+        + (adxbdy.abs() + bdxady.abs()) * cd.z.abs();
+    let bound = O3D_ERRBOUND_A * permanent;
+    if det > bound {
+        Some(Ordering::Greater)
+    } else if -det > bound {
+        Some(Ordering::Less)
+    } else {
+        None
     }
 }
 
@@ -201,6 +240,48 @@ mod tests {
         assert_eq!(
             orient3d(a, b, c, DVec3::new(0.3, 0.3, 0.0)),
             Ordering::Equal
+        );
+    }
+
+    #[test]
+    fn a_point_far_from_the_other_three_keeps_the_exact_sign() {
+        // Points a body's size apart, one to three of them flung about 1e30 away (a broken
+        // transform in a character's file): the filter taken from a far point cannot decide,
+        // one taken from a near point can, with the sign flipped for the swap (from a when d
+        // is far, from b when d and a are). The points lie in one plane (z = 0) a third of the
+        // time: the determinant is exactly 0.
+        let mut state = 0x0123_4567_89AB_CDEFu64;
+        let coordinate = |state: &mut u64| (xorshift(state) % (1 << 20)) as f64 / 1024.0;
+        let (mut swapped, mut from_b, mut zeros) = (0, 0, 0);
+        for k in 0..8_000 {
+            let flat = k % 3 == 0;
+            let mut points: [DVec3; 4] = std::array::from_fn(|_| {
+                let z = if flat { 0.0 } else { coordinate(&mut state) };
+                DVec3::new(coordinate(&mut state), coordinate(&mut state), z)
+            });
+            // d alone, d and a, or d, a and b far (each a quarter, an eighth, a sixteenth of
+            // the cases), else a, b or c alone.
+            let far: &[usize] = match k % 16 {
+                15 => &[3, 0, 1],
+                7 => &[3, 0],
+                3 | 11 => &[3],
+                other => &[[0, 1, 2][other % 3]],
+            };
+            for &f in far {
+                points[f] = points[f] * 2f64.powi(100) + DVec3::new(0.5, -0.25, 0.0);
+            }
+            let [a, b, c, d] = points;
+            let expected = orient3d_big(a, b, c, d);
+            assert_eq!(orient3d(a, b, c, d), expected, "{points:?}");
+            if expected != Ordering::Equal && orient3d_filter(a, b, c, d).is_none() {
+                swapped += 1;
+                from_b += usize::from(orient3d_filter(d, b, c, a).is_none());
+            }
+            zeros += usize::from(expected == Ordering::Equal);
+        }
+        assert!(
+            swapped > 900 && from_b > 250 && zeros > 2_000,
+            "the test is too easy: {swapped} decided after a swap ({from_b} from b), {zeros} coplanar"
         );
     }
 
