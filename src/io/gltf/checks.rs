@@ -52,6 +52,32 @@ pub(super) fn check_images(json: &::gltf::json::Root) -> std::result::Result<(),
     Ok(())
 }
 
+/// How far a node matrix's last row may be from 0 0 0 1 (float noise of an exporter).
+const LAST_ROW_TOLERANCE: f32 = 1e-6;
+
+/// Every node matrix is an affine transform, its last row 0 0 0 1: glTF asks for a matrix that
+/// is a translation, a rotation and a scale (the validator's NODE_MATRIX_NON_TRS), and one with
+/// another last row is a projection, which would fling the nodes below it and the vertices
+/// they skin across the number range.
+pub(super) fn check_node_matrices(json: &::gltf::json::Root) -> std::result::Result<(), String> {
+    for (n, node) in json.nodes.iter().enumerate() {
+        let Some(m) = node.matrix else { continue };
+        // Column-major: the last row is elements 3, 7, 11 and 15.
+        let last = [m[3], m[7], m[11], m[15]];
+        let off = last
+            .iter()
+            .zip([0.0, 0.0, 0.0, 1.0])
+            .any(|(&x, want)| (x - want).abs() > LAST_ROW_TOLERANCE);
+        if off {
+            return Err(format!(
+                "inconsistent glTF: nodes[{n}].matrix has the last row {} {} {} {}, where a translation, rotation and scale has 0 0 0 1",
+                last[0], last[1], last[2], last[3]
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A GLB's header and chunk lengths against the file's (glTF 2.0 §4.4), so that a truncated
 /// file is said to be one.
 pub(super) fn check_glb_lengths(bytes: &[u8]) -> std::result::Result<(), String> {

@@ -29,7 +29,9 @@ use crate::io::character::CharacterBuilder;
 use crate::model::character::{Character, CharacterFormat};
 use crate::model::mesh::ObjMesh;
 use buffers::load_buffers;
-use checks::{check_accessors, check_glb_lengths, check_images, check_position_accessors};
+use checks::{
+    check_accessors, check_glb_lengths, check_images, check_node_matrices, check_position_accessors,
+};
 use scene::Reader;
 
 /// Reads a `.glb` or `.gltf` file.
@@ -69,6 +71,7 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
     }
     check_position_accessors(&json).map_err(bad)?;
     check_images(&json).map_err(bad)?;
+    check_node_matrices(&json).map_err(bad)?;
     let document = ::gltf::Document::from_json(json)
         .map_err(|e| bad(format!("inconsistent glTF: {}", describe_gltf_error(&e))))?;
     let base = path.parent().unwrap_or(Path::new("."));
