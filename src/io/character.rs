@@ -23,6 +23,12 @@ pub struct PrimitiveData {
     pub material: Option<u32>,
 }
 
+/// How far from the origin a character's vertex may lie at rest, in metres, along any axis:
+/// past the Moon, so that a model placed on the Earth (3D Tiles' coordinates, 6.4e6 m) reads,
+/// while a node scaled by 1e30, whose vertices would rig for hours (every exact predicate
+/// between them and the body's taken to its last expansion), is refused.
+pub const MAX_REST_DISTANCE: f64 = 1e9;
+
 /// The mesh and the character, filled one primitive at a time.
 pub struct CharacterBuilder {
     pub mesh: ObjMesh,
@@ -89,8 +95,24 @@ impl CharacterBuilder {
         });
     }
 
-    /// The mesh and character, or the error of a file without a triangle.
+    /// The mesh and character, or the error of a file without a triangle or with a vertex
+    /// beyond [`MAX_REST_DISTANCE`].
     pub fn finish(self, path: &Path) -> Result<(ObjMesh, Character)> {
+        if let Some((v, far)) = self
+            .mesh
+            .positions
+            .iter()
+            .map(|p| p.abs().max_element())
+            .enumerate()
+            .find(|&(_, far)| far > MAX_REST_DISTANCE)
+        {
+            return Err(Error::input(
+                path,
+                format!(
+                    "vertex {v} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)"
+                ),
+            ));
+        }
         if self.mesh.face_count() == 0 {
             let left_out = match self.character.dropped.first() {
                 Some(what) => format!(" (left out: {what})"),
