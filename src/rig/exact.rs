@@ -6,13 +6,15 @@
 //! so the determinant of the exact inputs has an exact sign, and that is what [`orient3d`]
 //! returns:
 //!
-//! - For *plain* inputs (every coordinate 0 or of magnitude in [2^-200, 2^300]) Shewchuk's
-//!   floating-point filter, taken from whichever of three points lets it decide, then the
-//!   `robust` crate's adaptive orient3d (his expansion arithmetic, as far as needed). Its arithmetic is exact as long as nothing overflows or
-//!   underflows. Plain coordinates are multiples of 2^-252, so every difference, tail and
-//!   product of up to three of them that the expansions hold is 0 or at least 2^-756 in
-//!   magnitude (far above the subnormals, 2^-1022), and at most about 2^904 (below the
-//!   overflow, 2^1024, even after Veltkamp's split multiplies a factor by 2^27 + 1).
+//! - First Shewchuk's floating-point filter (his stage A), taken from whichever of three
+//!   points lets it decide (`orient3d_filter`).
+//! - Then, for *plain* inputs (every coordinate 0 or of magnitude in [2^-200, 2^300]), the
+//!   `robust` crate's adaptive orient3d (his expansion arithmetic, as far as needed). Its
+//!   arithmetic is exact as long as nothing overflows or underflows. Plain coordinates are
+//!   multiples of 2^-252, so every difference, tail and product of up to three of them that
+//!   the expansions hold is 0 or at least 2^-756 in magnitude (far above the subnormals,
+//!   2^-1022), and at most about 2^904 (below the overflow, 2^1024, even after Veltkamp's split
+//!   multiplies a factor by 2^27 + 1).
 //! - Otherwise (a coordinate like 1e-70 or 1e95: the readers allow magnitudes up to 1e100) in
 //!   big integers: every coordinate times 2^1074 is an integer.
 
@@ -42,19 +44,20 @@ pub fn is_plain_point(p: DVec3) -> bool {
 
 /// The exact sign of orient3d(a, b, c, d) (see the module docs). The points must be finite.
 pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Ordering {
-    if [a, b, c, d].into_iter().all(is_plain_point) {
-        // Shewchuk's floating-point filter taken from d, else from a, else from b (swapping two
-        // points flips the sign): a point far from the others (a vertex flung 1e30 away, the
-        // others a body's size apart) makes every difference from it large and the filter's
-        // bound with it, and the exact arithmetic that follows is long. From a point near the
-        // others only the difference to the far one is large. Two far points need a third
-        // pivot; with three far, the near one is the outlier and d decides.
-        if let Some(sign) = orient3d_filter(a, b, c, d)
-            .or_else(|| orient3d_filter(d, b, c, a).map(Ordering::reverse))
-            .or_else(|| orient3d_filter(a, d, c, b).map(Ordering::reverse))
-        {
-            return sign;
-        }
+    let plain = [a, b, c, d].into_iter().all(is_plain_point);
+    // Shewchuk's floating-point filter taken from d, else from a, else from b (swapping two
+    // points flips the sign): a point far from the others (a vertex flung 1e30 away, the
+    // others a body's size apart) makes every difference from it large and the filter's bound
+    // with it, and the exact arithmetic that follows is long. From a point near the others
+    // only the difference to the far one is large. Two far points need a third pivot; with
+    // three far, the near one is the outlier and d decides.
+    if let Some(sign) = orient3d_filter(a, b, c, d, plain)
+        .or_else(|| orient3d_filter(d, b, c, a, plain).map(Ordering::reverse))
+        .or_else(|| orient3d_filter(a, d, c, b, plain).map(Ordering::reverse))
+    {
+        return sign;
+    }
+    if plain {
         let coord = |p: DVec3| robust::Coord3D {
             x: p.x,
             y: p.y,
@@ -72,11 +75,25 @@ pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Ordering {
 /// predicates: (7 + 56ε)ε, ε = 2^-53).
 const O3D_ERRBOUND_A: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
 
+/// The largest difference of coordinates the filter takes from points that are not plain,
+/// 2^334 (coordinates up to the readers' 1e100).
+const FILTER_MAX_DIFFERENCE: f64 = f64::from_bits((1023 + 334) << 52);
+
+/// What the filter adds to its bound for points that are not plain, 2^-730: the error that
+/// underflow can add. A product that underflows is off by at most half the smallest subnormal,
+/// 2^-1075, and is then multiplied by at most one difference (≤ 2^334); sums and differences
+/// that underflow are exact. Six such products: less than 2^-738.
+const FILTER_UNDERFLOW_SLACK: f64 = f64::from_bits((1023 - 730) << 52);
+
 /// The sign of orient3d(a, b, c, d) when the determinant computed in f64 exceeds Shewchuk's
 /// bound on its rounding error (his stage A, as `robust` computes it first), else `None`.
-/// Exact for plain points: nothing overflows or underflows (module docs).
+/// For plain points nothing overflows or underflows (module docs). For others (`plain`
+/// false, a mesh in units of 1e-70 or with a vertex at 1e95) it decides only when nothing
+/// overflowed (the determinant and the permanent are finite: an infinity or a NaN anywhere
+/// reaches one of them), every difference is at most [`FILTER_MAX_DIFFERENCE`], and the
+/// determinant clears the bound by [`FILTER_UNDERFLOW_SLACK`] more.
 #[inline(always)]
-fn orient3d_filter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Ordering> {
+fn orient3d_filter(a: DVec3, b: DVec3, c: DVec3, d: DVec3, plain: bool) -> Option<Ordering> {
     let (ad, bd, cd) = (a - d, b - d, c - d);
     let (bdxcdy, cdxbdy) = (bd.x * cd.y, cd.x * bd.y);
     let (cdxady, adxcdy) = (cd.x * ad.y, ad.x * cd.y);
@@ -85,7 +102,18 @@ fn orient3d_filter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Ordering> {
     let permanent = (bdxcdy.abs() + cdxbdy.abs()) * ad.z.abs()
         + (cdxady.abs() + adxcdy.abs()) * bd.z.abs()
         + (adxbdy.abs() + bdxady.abs()) * cd.z.abs();
-    let bound = O3D_ERRBOUND_A * permanent;
+    let mut bound = O3D_ERRBOUND_A * permanent;
+    if !plain {
+        let largest = ad
+            .abs()
+            .max_element()
+            .max(bd.abs().max_element())
+            .max(cd.abs().max_element());
+        if !(det.is_finite() && permanent.is_finite() && largest <= FILTER_MAX_DIFFERENCE) {
+            return None;
+        }
+        bound += FILTER_UNDERFLOW_SLACK;
+    }
     if det > bound {
         Some(Ordering::Greater)
     } else if -det > bound {
@@ -273,9 +301,9 @@ mod tests {
             let [a, b, c, d] = points;
             let expected = orient3d_big(a, b, c, d);
             assert_eq!(orient3d(a, b, c, d), expected, "{points:?}");
-            if expected != Ordering::Equal && orient3d_filter(a, b, c, d).is_none() {
+            if expected != Ordering::Equal && orient3d_filter(a, b, c, d, true).is_none() {
                 swapped += 1;
-                from_b += usize::from(orient3d_filter(d, b, c, a).is_none());
+                from_b += usize::from(orient3d_filter(d, b, c, a, true).is_none());
             }
             zeros += usize::from(expected == Ordering::Equal);
         }
@@ -283,6 +311,69 @@ mod tests {
             swapped > 900 && from_b > 250 && zeros > 2_000,
             "the test is too easy: {swapped} decided after a swap ({from_b} from b), {zeros} coplanar"
         );
+    }
+
+    #[test]
+    fn points_that_are_not_plain_keep_the_exact_sign_and_the_filter_decides_most() {
+        // A mesh in units of about 1e-72 (2^-240), two whose products come near the underflow
+        // (2^-340, 2^-400), one at 2^320 (up to 2^330, near the readers' 1e100) and a body a
+        // thousand units across with a vertex at about 1e98: against big integers. The filter
+        // must decide most of the first, the fourth and the last (the program's speed there),
+        // and may give up near the underflow.
+        let mut state = 0x5EED_0FBA_DCAF_E123u64;
+        let coordinate = |state: &mut u64| (xorshift(state) % (1 << 20)) as f64 / 1024.0;
+        for (scale, far, decided_at_least) in [
+            (2f64.powi(-240), None, 0.9),
+            (2f64.powi(-340), None, 0.0),
+            (2f64.powi(-400), None, 0.0),
+            (2f64.powi(320), None, 0.9),
+            (1.0, Some(2f64.powi(316)), 0.9),
+        ] {
+            let (mut decided, mut nonzero) = (0, 0);
+            for k in 0..3_000 {
+                let flat = k % 3 == 0;
+                let mut points: [DVec3; 4] = std::array::from_fn(|_| {
+                    let z = if flat { 0.0 } else { coordinate(&mut state) };
+                    DVec3::new(coordinate(&mut state), coordinate(&mut state), z) * scale
+                });
+                if let Some(far) = far {
+                    points[k % 4] *= far;
+                }
+                let [a, b, c, d] = points;
+                let expected = orient3d_big(a, b, c, d);
+                assert_eq!(orient3d(a, b, c, d), expected, "{points:?}");
+                if expected != Ordering::Equal {
+                    nonzero += 1;
+                    let any = orient3d_filter(a, b, c, d, false)
+                        .or_else(|| orient3d_filter(d, b, c, a, false))
+                        .or_else(|| orient3d_filter(a, d, c, b, false));
+                    decided += usize::from(any.is_some());
+                }
+            }
+            assert!(
+                decided as f64 >= decided_at_least * nonzero as f64,
+                "scale {scale:e}, far {far:?}: the filter decided {decided} of {nonzero}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_underflowed_product_does_not_decide_the_filter() {
+        // d = 0, a = (1.25·2^(e−537), 0, 2^e), b = (1.4·2^-537, 0, 1), c = (0, 2^-537, 0):
+        // det = 2^e·(1.4·2^-1074) − 1.25·2^(e−1074) > 0, but in f64 the product 1.4·2^-1074
+        // underflows to 2^-1074 and the computed determinant is −0.25·2^(e−1074). With e = 60
+        // only the underflow slack stops the filter; with e = 400 the error is 2^400 times the
+        // underflow's, and only the cap on the differences does.
+        for e in [60, 400] {
+            let (a, b, c, d) = (
+                DVec3::new(1.25 * 2f64.powi(e - 537), 0.0, 2f64.powi(e)),
+                DVec3::new(1.4 * 2f64.powi(-537), 0.0, 1.0),
+                DVec3::new(0.0, 2f64.powi(-537), 0.0),
+                DVec3::ZERO,
+            );
+            assert_eq!(orient3d_big(a, b, c, d), Ordering::Greater, "e = {e}");
+            assert_eq!(orient3d(a, b, c, d), Ordering::Greater, "e = {e}");
+        }
     }
 
     #[test]
