@@ -107,6 +107,48 @@ fn on_the_default_figure_robust_binds_section_4s_bones_and_is_the_same_in_any_un
 }
 
 #[test]
+fn a_figure_too_large_in_its_unit_for_section_4_says_so_and_robust_rigs_it() {
+    // The default figure × 1e9 (a person in nanometres): §4's h = 1/d² is about 1e-19 of L's
+    // diagonal and the system cannot be factorised in f64; the error says why and names
+    // --weights robust, whose h has no unit and which rigs it as at × 1.
+    let (mut mesh, mut bvh) = figure(Variant::default());
+    let (_, robust_at_one) = rig_both(&mesh, &Skeleton::new(&bvh));
+    for p in &mut mesh.positions {
+        *p *= 1e9;
+    }
+    for node in &mut bvh.nodes {
+        node.offset *= 1e9;
+    }
+    let skeleton = Skeleton::new(&bvh);
+    let (triangles, edges) = (mesh.triangles(), mesh.edges());
+    let rig = |attachment| {
+        rig_with(
+            &mesh,
+            &triangles,
+            &edges,
+            &skeleton,
+            attachment,
+            &mut |_| {},
+        )
+    };
+    let error = match rig(Attachment::Visible) {
+        Ok(_) => panic!("§4 at × 1e9 was expected to fail to factorise (h about 1e-19 of L)"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        error.contains("too large in its unit") && error.contains("--weights robust"),
+        "the error says why and what to use: {error}"
+    );
+    let robust = rig(Attachment::Robust).expect("robust rigs the figure at × 1e9");
+    assert_rows_sum_to_one(&robust, "robust at × 1e9");
+    let change = largest_difference(&robust_at_one, &robust);
+    assert!(
+        change < 1e-6,
+        "robust's weights at × 1e9 are those at × 1 (changed by {change:.2e})"
+    );
+}
+
+#[test]
 fn a_piece_with_no_bone_inside_is_carried_by_the_surface_nearest_it() {
     let variant = Variant {
         blind_piece: true,

@@ -195,7 +195,8 @@ pub(super) fn solve_weights(
         // made on the other core while faer factorises on one.
         let (factor_values, mut rhs) =
             rayon::join(|| factorise(&symbolic, &system), right_hand_sides);
-        let factor_values = factor_values?;
+        let factor_values =
+            factor_values.map_err(|e| heat_too_small(&system, input, &unknowns).unwrap_or(e))?;
         let factorisation = started.elapsed();
         if large {
             progress(&format!("rigging: {bone_count} solves…"));
@@ -220,6 +221,35 @@ pub(super) fn solve_weights(
         weights,
         factorisation,
         solves,
+    })
+}
+
+/// Below this share of L's diagonal on every vertex, h cannot hold the system away from L's
+/// null space in f64 (L's rows sum to 0; ε is 1.1e-16).
+const NEGLIGIBLE_HEAT: f64 = 1e-12;
+
+/// Why the factorisation failed, when h is negligible beside L on every vertex: §4's h = 1/d²
+/// is in the mesh's unit and L has none, so a mesh in a large enough unit (the default figure
+/// × 1e9) has no h to speak of.
+fn heat_too_small(system: &LowerSystem, input: &SolveInput, unknowns: &Unknowns) -> Option<Error> {
+    let largest = unknowns
+        .vertices
+        .iter()
+        .enumerate()
+        .map(|(u, &i)| {
+            let h = input.heat[i as usize];
+            let laplacian = system.values[system.col_ptr[u]] - h;
+            if laplacian > 0.0 {
+                h / laplacian
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0, f64::max);
+    (largest < NEGLIGIBLE_HEAT).then(|| {
+        Error::Rig(format!(
+            "the weight system could not be factorised: its h is at most {largest:.0e} of L's diagonal on every vertex, too little to count in f64 (spec §4's h = 1/d² is in the mesh's unit, L has none: the mesh is too large in its unit for §4; --weights robust's h has no unit)"
+        ))
     })
 }
 
