@@ -17,11 +17,17 @@ use personviewer::model::mesh::{Corner, ObjMesh};
 use personviewer::model::skeleton::Skeleton;
 use personviewer::rig::{rig_with, Attachment, Rig};
 
-fn rig_both(mesh: &ObjMesh, skeleton: &Skeleton) -> (Rig, Rig) {
+fn rig_one(
+    mesh: &ObjMesh,
+    skeleton: &Skeleton,
+    attachment: Attachment,
+) -> Result<Rig, personviewer::error::Error> {
     let (triangles, edges) = (mesh.triangles(), mesh.edges());
-    let rig = |attachment| {
-        rig_with(mesh, &triangles, &edges, skeleton, attachment, &mut |_| {}).expect("rigs")
-    };
+    rig_with(mesh, &triangles, &edges, skeleton, attachment, &mut |_| {})
+}
+
+fn rig_both(mesh: &ObjMesh, skeleton: &Skeleton) -> (Rig, Rig) {
+    let rig = |attachment| rig_one(mesh, skeleton, attachment).expect("rigs");
     (rig(Attachment::Visible), rig(Attachment::Robust))
 }
 
@@ -112,7 +118,8 @@ fn a_figure_too_large_in_its_unit_for_section_4_says_so_and_robust_rigs_it() {
     // diagonal and the system cannot be factorised in f64; the error says why and names
     // --weights robust, whose h has no unit and which rigs it as at × 1.
     let (mut mesh, mut bvh) = figure(Variant::default());
-    let (_, robust_at_one) = rig_both(&mesh, &Skeleton::new(&bvh));
+    let robust_at_one =
+        rig_one(&mesh, &Skeleton::new(&bvh), Attachment::Robust).expect("robust rigs at × 1");
     for p in &mut mesh.positions {
         *p *= 1e9;
     }
@@ -120,17 +127,7 @@ fn a_figure_too_large_in_its_unit_for_section_4_says_so_and_robust_rigs_it() {
         node.offset *= 1e9;
     }
     let skeleton = Skeleton::new(&bvh);
-    let (triangles, edges) = (mesh.triangles(), mesh.edges());
-    let rig = |attachment| {
-        rig_with(
-            &mesh,
-            &triangles,
-            &edges,
-            &skeleton,
-            attachment,
-            &mut |_| {},
-        )
-    };
+    let rig = |attachment| rig_one(&mesh, &skeleton, attachment);
     let error = match rig(Attachment::Visible) {
         Ok(_) => panic!("§4 at × 1e9 was expected to fail to factorise (h about 1e-19 of L)"),
         Err(e) => e.to_string(),

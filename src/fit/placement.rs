@@ -501,16 +501,16 @@ fn place_arm(scene: &Scene, side: usize, shoulder_arc: f64, targets: &mut [Optio
     // A "hand" longer than a hand is a forearm beyond the elbow: the arm has no hand, and the
     // narrowing is its elbow.
     let handless_elbow = narrowing.filter(|&w| w >= HAND_SHARE_MAX * shoulder_arc);
-    let (scale, elbow_share) = match (narrowing, handless_elbow) {
-        (_, Some(elbow_arc)) => (
+    let (scale, elbow_share) = match (handless_elbow, narrowing) {
+        (Some(elbow_arc), _) => (
             shoulder_arc / arm_length.max(1e-300),
             1.0 - elbow_arc / shoulder_arc,
         ),
-        (Some(wrist_arc), None) => (
+        (None, Some(wrist_arc)) => (
             (shoulder_arc - wrist_arc) / arm_length.max(1e-300),
             ELBOW_SHARE,
         ),
-        (None, _) => (
+        (None, None) => (
             shoulder_arc / (arm_length + hand_length).max(1e-300),
             ELBOW_SHARE,
         ),

@@ -319,15 +319,15 @@ mod tests {
         // (2^-340, 2^-400), one at 2^320 (up to 2^330, near the readers' 1e100) and a body a
         // thousand units across with a vertex at about 1e98: against big integers. The filter
         // must decide most of the first, the fourth and the last (the program's speed there),
-        // and may give up near the underflow.
+        // and none near the underflow, where its determinants lie below the slack.
         let mut state = 0x5EED_0FBA_DCAF_E123u64;
         let coordinate = |state: &mut u64| (xorshift(state) % (1 << 20)) as f64 / 1024.0;
-        for (scale, far, decided_at_least) in [
-            (2f64.powi(-240), None, 0.9),
-            (2f64.powi(-340), None, 0.0),
-            (2f64.powi(-400), None, 0.0),
-            (2f64.powi(320), None, 0.9),
-            (1.0, Some(2f64.powi(316)), 0.9),
+        for (scale, far, decided_share) in [
+            (2f64.powi(-240), None, 0.9..=1.0),
+            (2f64.powi(-340), None, 0.0..=0.0),
+            (2f64.powi(-400), None, 0.0..=0.0),
+            (2f64.powi(320), None, 0.9..=1.0),
+            (1.0, Some(2f64.powi(316)), 0.9..=1.0),
         ] {
             let (mut decided, mut nonzero) = (0, 0);
             for k in 0..3_000 {
@@ -350,9 +350,11 @@ mod tests {
                     decided += usize::from(any.is_some());
                 }
             }
+            let share = decided as f64 / nonzero as f64;
             assert!(
-                decided as f64 >= decided_at_least * nonzero as f64,
-                "scale {scale:e}, far {far:?}: the filter decided {decided} of {nonzero}"
+                decided_share.contains(&share),
+                "scale {scale:e}, far {far:?}: the filter decided {decided} of {nonzero}, \
+                 expected a share in {decided_share:?}"
             );
         }
     }
