@@ -103,6 +103,34 @@ fn blend(row: &[f64], bones: &[glam::DMat4], p: DVec3) -> DVec3 {
         .sum()
 }
 
+/// How far the ball of `vertices` is from keeping its shape over [`FRAMES`] under the weights
+/// `rows`: the largest change of a vertex's distance from the ball's centre (the mean of its
+/// vertices), as a fraction of the height. 0 when it moves rigidly.
+fn squash(
+    rest: &[DVec3],
+    poses: &[Vec<glam::DMat4>],
+    rows: &[Vec<f64>],
+    vertices: Range<usize>,
+    height: f64,
+) -> f64 {
+    let centre = |points: &[DVec3]| points.iter().sum::<DVec3>() / points.len() as f64;
+    let at_rest: Vec<DVec3> = rest[vertices.clone()].to_vec();
+    let rest_centre = centre(&at_rest);
+    let mut worst = 0.0f64;
+    for bones in poses {
+        let posed: Vec<DVec3> = vertices
+            .clone()
+            .map(|v| blend(&rows[v], bones, rest[v]))
+            .collect();
+        let posed_centre = centre(&posed);
+        for (p, r) in posed.iter().zip(&at_rest) {
+            let change = (p.distance(posed_centre) - r.distance(rest_centre)).abs();
+            worst = worst.max(change / height);
+        }
+    }
+    worst
+}
+
 /// The largest deformation of `vertices` under the weights `rows` against the weights
 /// `truth`, over [`FRAMES`], as a fraction of the height.
 fn deformation(
@@ -272,6 +300,26 @@ fn under_robust_the_hidden_pieces_follow_their_own_limb_and_under_visible_the_ca
             "robust: the {what} moves with the body round it (worst {:.2} % of the height; §16: at most 5 %)",
             100.0 * robust_worst
         );
+        if what.contains("ball") {
+            // A ball round a joint turns with the joint (§16): it keeps its shape, where
+            // weights blended across it squash it when the joint bends.
+            let (robust_squash, visible_squash) = (
+                squash(&rest, &poses, &robust, piece.clone(), height),
+                squash(&rest, &poses, &visible, piece.clone(), height),
+            );
+            println!(
+                "{what}: its shape changes by up to {:.2e} (visible) and {:.2e} (robust) of the height",
+                visible_squash, robust_squash
+            );
+            assert!(
+                robust_squash < 1e-9,
+                "robust: the {what} keeps its shape as the joint bends ({robust_squash:.2e} of the height)"
+            );
+            assert!(
+                visible_squash > 1e-3,
+                "visible (§4): the {what}'s weights blend across it and it squashes ({visible_squash:.2e})"
+            );
+        }
         if what.contains("cap") {
             assert!(
                 off(&visible) > 20,

@@ -7,6 +7,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::balls::ball_bone;
 use super::carried::distance_to_nearest;
 use super::occlusion::Occluders;
 use crate::model::mesh::ObjMesh;
@@ -83,6 +84,9 @@ pub(super) struct Attachments {
     /// `--weights robust`: per vertex, what its h is multiplied by ([`HEAT_SCALE`] times its
     /// mean edge length squared); empty for §4.
     pub heat_scale: Vec<f64>,
+    /// `--weights robust`: per vertex, the bone its piece turns with when the piece is a ball
+    /// round a joint ([`super::balls`]); empty for §4.
+    pub held: Vec<Option<u32>>,
 }
 
 impl Attachments {
@@ -102,6 +106,7 @@ impl Attachments {
             visible_distance: Vec::with_capacity(vertices),
             carried: Vec::new(),
             heat_scale: Vec::new(),
+            held: Vec::new(),
         }
     }
 
@@ -425,9 +430,11 @@ pub(super) fn attach_robust(
                 inside,
             } = shape;
             let boned = inside.contains(&true);
+            let held = ball_bone(&positions, &local_triangles, skeleton, mesh.vertex_count());
             let occluders = Occluders::new(&positions, &local_triangles);
             let mut out = Attachments::with_capacity(positions.len());
             out.carried = vec![!boned; positions.len()];
+            out.held = vec![held; positions.len()];
             let mut order = Vec::with_capacity(skeleton.bones.len());
             let mut answers = Vec::with_capacity(skeleton.bones.len());
             for (k, &p) in positions.iter().enumerate() {
@@ -479,6 +486,7 @@ pub(super) fn attach_robust(
     }
     let mut all = Attachments::with_capacity(mesh.vertex_count());
     all.carried = Vec::with_capacity(mesh.vertex_count());
+    all.held = Vec::with_capacity(mesh.vertex_count());
     all.heat_scale = heat_scale(&mesh.positions, triangles);
     for &(piece, k) in &row_of {
         let a = &per_piece[piece].1;
@@ -492,6 +500,7 @@ pub(super) fn attach_robust(
         all.closest_distance.push(a.closest_distance[k]);
         all.visible_distance.push(a.visible_distance[k]);
         all.carried.push(a.carried[k]);
+        all.held.push(a.held[k]);
     }
     all
 }

@@ -21,22 +21,25 @@ pub const SITS_ON: f64 = 0.25;
 
 /// Replaces the rows of W (column-major, a row per position) of the `carried` vertices by
 /// the 1/d²-weighted mean of the rows of their [`NEAREST`] nearest vertices on the pieces
-/// (`component`) that their piece sits on: of the pieces not carried, those that hold the
-/// nearest of them to at least [`SITS_ON`] of the piece's vertices (when none does, every
-/// piece). Nothing changes when every vertex is carried, or none.
+/// (`component`) that their piece sits on: of the pieces neither carried nor `aside` (robust's
+/// balls, whose rows are their own: empty for none), those that hold the nearest of them to
+/// at least [`SITS_ON`] of the piece's vertices (when none does, every such piece). Nothing
+/// changes when no vertex is carried, or none is left to carry them.
 pub fn carry(
     weights: &mut [f64],
     positions: &[DVec3],
     carried: &[bool],
+    aside: &[bool],
     component: &[u32],
     height: f64,
 ) {
     let vertex_count = positions.len();
-    if vertex_count == 0 || !carried.contains(&true) || !carried.contains(&false) {
+    let source = |v: usize| !carried[v] && !aside.get(v).is_some_and(|&a| a);
+    if vertex_count == 0 || !carried.contains(&true) || !(0..vertex_count).any(source) {
         return;
     }
     let bone_count = weights.len() / vertex_count;
-    let Some(all) = Tree::over(positions, |v| !carried[v]) else {
+    let Some(all) = Tree::over(positions, source) else {
         return;
     };
     let carried_vertices: Vec<usize> = (0..vertex_count)
@@ -72,7 +75,7 @@ pub fn carry(
     let trees: Vec<Tree> = sets
         .par_iter()
         .map(|set| {
-            Tree::over(positions, |w| !carried[w] && set.contains(&component[w]))
+            Tree::over(positions, |w| source(w) && set.contains(&component[w]))
                 .expect("a piece sat on has vertices")
         })
         .collect();
@@ -213,7 +216,7 @@ mod tests {
         let mut carried = vec![false; n];
         carried[9] = true;
         carried[10] = true;
-        carry(&mut weights, &positions, &carried, &[0; 11], 10.0);
+        carry(&mut weights, &positions, &carried, &[], &[0; 11], 10.0);
         assert!(
             (weights[9] - 0.25).abs() < 1e-3,
             "beside vertex 2 (0.25): {}",
@@ -253,7 +256,7 @@ mod tests {
             weights[v] = 1.0 - hand;
             weights[n + v] = hand;
         }
-        carry(&mut weights, &positions, &carried, &component, 12.0);
+        carry(&mut weights, &positions, &carried, &[], &component, 12.0);
         for v in 14..n {
             assert!(
                 (weights[v] - 1.0).abs() < 1e-12 && weights[n + v].abs() < 1e-12,
@@ -270,7 +273,7 @@ mod tests {
         for k in 0..3 {
             positions[11 + k] = DVec3::new(1.0 + 2.0 * k as f64, 2.0, 0.0);
         }
-        carry(&mut weights, &positions, &carried, &component, 12.0);
+        carry(&mut weights, &positions, &carried, &[], &component, 12.0);
         assert!(
             weights[n + 15] > 0.5,
             "vertex 15, beside the other piece, should take its rows: {}",

@@ -10,10 +10,11 @@
 //! fallback of §4 (S as C, 1/d² of the closest bone as h) for the solve only. [`seams`] rigs
 //! a glTF's or FBX's vertices that share a position as one point (§15). `--weights robust`
 //! (§16) attaches each piece to the bones inside it ([`attachment`]), joins the borders where
-//! pieces touch ([`touching`]) and carries the pieces with no bone inside on the surface
-//! nearest them ([`carried`]).
+//! pieces touch ([`touching`]), carries the pieces with no bone inside on the surface
+//! nearest them ([`carried`]) and turns a ball round a joint with the joint ([`balls`]).
 
 mod attachment;
+mod balls;
 mod carried;
 pub mod exact;
 mod laplacian;
@@ -45,7 +46,8 @@ pub enum Attachment {
     /// tested against that piece only, and a visible bone only when not more than
     /// [`FAR_VISIBLE`] of the height farther than the piece's closest and not more than twice
     /// as far (else the piece's closest bones); a piece with no bone inside is carried by the
-    /// surface nearest it: for characters of several pieces and layers.
+    /// surface nearest it, and a ball round a joint turns with the joint: for characters of
+    /// several pieces and layers.
     Robust,
 }
 pub use laplacian::{connected_components, Laplacian};
@@ -371,15 +373,24 @@ fn rig_from_parts<R: Send>(
     let mut solved = solved?;
     let beside_result = beside_result.expect("the scope waited for `beside`");
     // Robust's pieces with no bone inside are carried by the surface they sit on (§16), not
-    // weighted by §4's fallback (timed with the solves: it lays out W too).
+    // weighted by §4's fallback; then its balls round a joint turn with the joint. A ball
+    // carries nothing (a cap beside a knee's ball follows the skin round it), unless there is
+    // nothing else to carry (timed with the solves: it lays out W too).
     let carrying = Instant::now();
+    let held: Vec<bool> = attachments.held.iter().map(Option::is_some).collect();
+    let carried: Vec<bool> = (attachments.carried.iter().enumerate())
+        .map(|(v, &c)| c && !held.get(v).is_some_and(|&h| h))
+        .collect();
+    let others = (carried.iter().zip(&held)).any(|(&c, &h)| !c && !h);
     carried::carry(
         &mut solved.weights,
         &mesh.positions,
-        &attachments.carried,
+        &carried,
+        if others { &held } else { &[] },
         &graph.component,
         height,
     );
+    balls::hold(&mut solved.weights, &attachments.held);
     solved.solves += carrying.elapsed();
     let SolveInput {
         fallback,
