@@ -477,3 +477,53 @@ fn under_robust_a_plate_on_no_surface_follows_the_bone_beside_it() {
         }
     }
 }
+
+/// A chain of two bones up the y axis, 1 long each: from (0, 0, 0) to (0, 1, 0), and on to
+/// (0, 2, 0).
+fn chain_of_two() -> Skeleton {
+    let text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n\
+                JOINT Knee\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n\
+                End Site\n{\nOFFSET 0 1 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n";
+    let bvh = personviewer::io::bvh::parse_bvh(std::path::Path::new("chain.bvh"), text)
+        .expect("a chain of two bones");
+    Skeleton::new(&bvh)
+}
+
+/// A ball round the middle joint of a chain (both bones pierce it) with ten beads on its
+/// surface, pieces with no bone inside. The ball is the only piece with bones, so the beads are
+/// carried by it (a ball carries nothing while another piece with bones can), and every vertex
+/// turns with the joint: weight 1 on the bone from it.
+#[test]
+fn under_robust_a_ball_round_a_joint_turns_with_it_and_carries_when_nothing_else_can() {
+    use personviewer::figure::pieces::add_sphere;
+    let skeleton = chain_of_two();
+    let joint = DVec3::Y;
+    let mut mesh = ObjMesh::default();
+    let ball = add_sphere(&mut mesh, joint, 0.3);
+    for k in 0..10 {
+        let angle = std::f64::consts::TAU * f64::from(k) / 10.0;
+        let out = DVec3::new(angle.cos(), 0.2 * f64::from(k % 3) - 0.2, angle.sin()).normalize();
+        add_sphere(&mut mesh, joint + 0.352 * out, 0.05);
+    }
+    let from_joint = skeleton
+        .bones
+        .iter()
+        .position(|b| b.head == joint)
+        .expect("the bone from the middle joint");
+    let robust = rig_one(&mesh, &skeleton, Attachment::Robust).expect("rigs");
+    assert_rows_sum_to_one(&robust, "robust");
+    assert_eq!(
+        robust.fallback_components, 0,
+        "§16: no piece left to the fallback"
+    );
+    for v in 0..mesh.vertex_count() {
+        let what = if ball.contains(&v) { "ball" } else { "bead" };
+        assert!(
+            robust.weight(v, from_joint) > 1.0 - 1e-12,
+            "§16: {what} vertex {} should turn with the joint (weight 1 on bone {}), has {:?}",
+            v + 1,
+            from_joint + 1,
+            robust.weight_row(v)
+        );
+    }
+}

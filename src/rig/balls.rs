@@ -31,9 +31,11 @@ pub const BALL_SHARE: f64 = 0.1;
 pub const BALL_CENTRED: f64 = 0.05;
 
 /// The bone that the piece of `positions` and `triangles` (numbered within the piece) turns
-/// with, when it is a ball with a joint inside it: the joint nearest its centre, if it is
-/// within [`BALL_ROUNDNESS`] of the radius, and of that joint's bones one that it moves (a bone from it, which
-/// moves with it, §3; at a leaf the bone to it). None for any other piece.
+/// with, when it is a ball with a joint inside it (the joint nearest its centre, within
+/// [`BALL_ROUNDNESS`] of the radius): the first bone from the joint, which moves with it
+/// (§3), unless the bone into the joint passes nearer the centre ([`BALL_CENTRED`]); at a
+/// leaf, the bone into it. None for any other piece, and for a ball of more than
+/// [`BALL_SHARE`] of the `mesh_vertices`.
 pub(super) fn ball_bone(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
@@ -236,8 +238,9 @@ mod tests {
                 }
             }
         }
+        let n = 20 * positions.len();
         assert_eq!(
-            ball_bone(&positions, &triangles, &skeleton, positions.len()),
+            ball_bone(&positions, &triangles, &skeleton, n),
             None,
             "a box"
         );

@@ -280,4 +280,41 @@ mod tests {
             weights[n + 15]
         );
     }
+
+    #[test]
+    fn a_vertex_set_aside_carries_nothing_and_with_no_other_source_nothing_changes() {
+        // Vertex 0 with rows (1, 0) far off, vertex 1 set aside (a ball) with rows (0, 1)
+        // right beside vertex 2, which is carried.
+        let positions = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(5.0, 0.0, 0.0),
+            DVec3::new(5.01, 0.0, 0.0),
+        ];
+        let carried = [false, false, true];
+        let aside = [false, true, false];
+        let component = [0, 1, 2];
+        let mut weights = vec![1.0, 0.0, 0.5, 0.0, 1.0, 0.5];
+        carry(&mut weights, &positions, &carried, &aside, &component, 5.0);
+        assert_eq!(
+            (weights[2], weights[5]),
+            (1.0, 0.0),
+            "carried by vertex 0, not by the one set aside beside it"
+        );
+        assert_eq!(
+            (weights[1], weights[4]),
+            (0.0, 1.0),
+            "the one set aside keeps its row"
+        );
+        // With vertex 0 carried too, nothing is left to carry them: nothing changes.
+        let mut weights = vec![0.5, 0.0, 0.5, 0.5, 1.0, 0.5];
+        carry(
+            &mut weights,
+            &positions,
+            &[true, false, true],
+            &aside,
+            &component,
+            5.0,
+        );
+        assert_eq!(weights, vec![0.5, 0.0, 0.5, 0.5, 1.0, 0.5]);
+    }
 }

@@ -372,11 +372,12 @@ fn rig_from_parts<R: Send>(
     });
     let mut solved = solved?;
     let beside_result = beside_result.expect("the scope waited for `beside`");
-    // Robust's pieces with no bone inside are carried by the surface they sit on (§16), not
-    // weighted by §4's fallback; then its balls round a joint turn with the joint. A ball
+    // Robust's balls round a joint turn with the joint (§16), and its pieces with no bone
+    // inside are carried by the surface they sit on, not weighted by §4's fallback. A ball
     // carries nothing (a cap beside a knee's ball follows the skin round it), unless there is
     // nothing else to carry (timed with the solves: it lays out W too).
     let carrying = Instant::now();
+    balls::hold(&mut solved.weights, &attachments.held);
     let held: Vec<bool> = attachments.held.iter().map(Option::is_some).collect();
     let carried: Vec<bool> = (attachments.carried.iter().enumerate())
         .map(|(v, &c)| c && !held.get(v).is_some_and(|&h| h))
@@ -390,7 +391,6 @@ fn rig_from_parts<R: Send>(
         &graph.component,
         height,
     );
-    balls::hold(&mut solved.weights, &attachments.held);
     solved.solves += carrying.elapsed();
     let SolveInput {
         fallback,
