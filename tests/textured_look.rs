@@ -231,6 +231,28 @@ fn mask_cuts_at_its_cutoff_and_blend_lets_half_through() {
         "MASK below its cutoff is not drawn: {:.0} % of the body's vertices still green",
         100.0 * still
     );
+    // Said on stderr, naming the material and --look plain; nothing said when all is drawn.
+    let said = |glb: &Path, name: &str| {
+        let out = cut_dir.0.join(name);
+        let args = [
+            glb.to_str().unwrap(),
+            FIGURE_BVH,
+            "--render",
+            out.to_str().unwrap(),
+        ];
+        String::from_utf8_lossy(&run_ok(&[&args[..], &["--size", "40x60"]].concat()).stderr)
+            .into_owned()
+    };
+    let cut_said = said(&cut, "cut-small.png");
+    assert!(
+        cut_said.contains("draws nothing of 1 of the 3 primitives") && cut_said.contains("--look plain"),
+        "the body's material draws nothing below its cutoff: the program should say so and name --look plain:\n{cut_said}"
+    );
+    let drawn_said = said(&glb, "drawn-small.png");
+    assert!(
+        !drawn_said.contains("draws nothing"),
+        "every primitive is drawn: nothing to say of it:\n{drawn_said}"
+    );
     // The head: src alpha 0.5 over black. Blue: half of the plain light (factor 1); red
     // and green: half of it times 0.5 in linear light.
     let head = front_vertices(&glb, 2);

@@ -73,13 +73,63 @@ pub fn look_of(scene: &Scene, reporter: &Reporter) -> Option<LookDesc> {
     // glTF's default material, for the primitives that name none.
     let default_material = materials.len();
     materials.push(material(&character::Material::default(), None));
+    let parts = parts(scene, character, default_material);
+    if let Some(line) = nothing_drawn(character, &materials, &parts) {
+        reporter.say(&line);
+    }
     Some(LookDesc {
         uvs: vertex_uvs(scene),
         images,
         samplers,
         materials,
-        parts: parts(scene, character, default_material),
+        parts,
     })
+}
+
+/// Whether a material draws no fragment at all: under MASK a base colour alpha below the
+/// cutoff (a texel's alpha, at most 1, only lowers it), under BLEND an alpha of 0.
+fn draws_nothing(m: &MaterialDesc) -> bool {
+    let alpha = m.base_colour[3];
+    match m.alpha {
+        Alpha::Opaque => false,
+        Alpha::Mask(cutoff) => alpha < cutoff,
+        Alpha::Blend => alpha <= 0.0,
+    }
+}
+
+/// The warning when the textured look draws nothing of some of the character's primitives
+/// (a file whose materials are wholly transparent: an FBX's transparency read as alpha 0 by
+/// a converter, say), so that an empty picture is explained and `--look plain` named.
+fn nothing_drawn(
+    character: &Character,
+    materials: &[MaterialDesc],
+    parts: &[Part],
+) -> Option<String> {
+    let hidden: Vec<&Part> = parts
+        .iter()
+        .filter(|p| draws_nothing(&materials[p.material]))
+        .collect();
+    if hidden.is_empty() {
+        return None;
+    }
+    let mut used: Vec<usize> = hidden.iter().map(|p| p.material).collect();
+    used.sort_unstable();
+    used.dedup();
+    let name = |k: usize| match character.materials.get(k).map(|m| m.name.as_str()) {
+        Some(name) if !name.is_empty() => format!("{name:?}"),
+        _ => format!("material {k}"),
+    };
+    let mut names: Vec<String> = used.iter().take(3).map(|&k| name(k)).collect();
+    if used.len() > 3 {
+        names.push(format!("{} more", used.len() - 3));
+    }
+    Some(format!(
+        "warning: the textured look draws nothing of {} of the {} primitives: the base colour alpha of their material{} ({}) is below the MASK cutoff, or 0 under BLEND; --look plain (key M in the window) draws them",
+        hidden.len(),
+        parts.len(),
+        if used.len() == 1 { "" } else { "s" },
+        names.join(", ")
+    ))
 }
 
 fn material(m: &character::Material, texture: Option<(usize, usize)>) -> MaterialDesc {
