@@ -7,7 +7,7 @@
 
 use glam::DVec3;
 
-use super::attachment::{closest_point_on_segment, distance};
+use super::segment::{closest_point_on_segment, distance};
 use crate::model::skeleton::Skeleton;
 
 /// A piece is a ball when every vertex and every triangle's centroid lies at least this far,

@@ -20,6 +20,7 @@ pub mod exact;
 mod laplacian;
 pub mod occlusion;
 mod seams;
+mod segment;
 mod solve;
 mod touching;
 
@@ -32,9 +33,8 @@ use crate::model::skeleton::Skeleton;
 use attachment::{attach_all, attach_robust, far_visible, height, Attachments, SolveInput};
 use solve::{solve_weights, Pattern};
 
-pub use attachment::{
-    closest_point_on_segment, distance, BoneSets, FAR_VISIBLE, TIE_TOLERANCE, TOUCHING,
-};
+pub use attachment::{BoneSets, FAR_VISIBLE, TIE_TOLERANCE, TOUCHING};
+pub use segment::{closest_point_on_segment, distance};
 
 /// Which attachment the rig computes (`--weights`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
