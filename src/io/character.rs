@@ -106,10 +106,14 @@ impl CharacterBuilder {
             .enumerate()
             .find(|&(_, far)| far > MAX_REST_DISTANCE)
         {
+            let of = (self.character.primitives.iter())
+                .find(|p| p.vertices.contains(&(v as u32)))
+                .map_or(String::new(), |p| format!(" (of {:?})", p.name));
             return Err(Error::input(
                 path,
                 format!(
-                    "vertex {v} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)"
+                    "vertex {}{of} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)",
+                    v + 1
                 ),
             ));
         }

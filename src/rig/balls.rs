@@ -71,18 +71,10 @@ pub(super) fn ball_bone(
     if !round {
         return None;
     }
-    let (joint, d) = skeleton
-        .rest_world
-        .iter()
+    let (joint, d) = (skeleton.rest_world.iter())
+        .map(|m| m.w_axis.truncate().distance(centre))
         .enumerate()
-        .map(|(n, m)| (n, m.w_axis.truncate().distance(centre)))
-        .fold((usize::MAX, f64::INFINITY), |best, e| {
-            if e.1 < best.1 {
-                e
-            } else {
-                best
-            }
-        });
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
     if d >= floor {
         return None;
     }
@@ -106,14 +98,15 @@ pub(super) fn ball_bone(
 /// (`held[v]`: the bone of its ball, [`ball_bone`]) to weight 1 on that bone.
 pub(super) fn hold(weights: &mut [f64], held: &[Option<u32>]) {
     let vertex_count = held.len();
-    if vertex_count == 0 || held.iter().all(Option::is_none) {
+    let rows: Vec<(usize, usize)> = (held.iter().enumerate())
+        .filter_map(|(v, b)| b.map(|b| (v, b as usize)))
+        .collect();
+    if rows.is_empty() {
         return;
     }
     for (bone, column) in weights.chunks_mut(vertex_count).enumerate() {
-        for (v, b) in held.iter().enumerate() {
-            if let Some(b) = b {
-                column[v] = f64::from(*b as usize == bone);
-            }
+        for &(v, b) in &rows {
+            column[v] = f64::from(b == bone);
         }
     }
 }

@@ -379,8 +379,8 @@ fn rig_from_parts<R: Send>(
     let carrying = Instant::now();
     balls::hold(&mut solved.weights, &attachments.held);
     let held: Vec<bool> = attachments.held.iter().map(Option::is_some).collect();
-    let carried: Vec<bool> = (attachments.carried.iter().enumerate())
-        .map(|(v, &c)| c && !held.get(v).is_some_and(|&h| h))
+    let carried: Vec<bool> = (attachments.carried.iter().zip(&held))
+        .map(|(&c, &h)| c && !h)
         .collect();
     let others = (carried.iter().zip(&held)).any(|(&c, &h)| !c && !h);
     carried::carry(
