@@ -154,9 +154,14 @@ fn every_corpus_file_is_used_by_a_case() {
                 "{sub}/{}",
                 entry.expect("entry").file_name().to_string_lossy()
             );
-            // outside-mesh.bvh is the warning case below, ok.glb and ok.gltf the valid
-            // characters the cases vary, not failures.
-            let valid = ["bvh/outside-mesh.bvh", "gltf/ok.glb", "gltf/ok.gltf"];
+            // outside-mesh.bvh is the warning case below, ok.glb, ok.gltf and ok.fbx the
+            // valid characters the cases vary, not failures.
+            let valid = [
+                "bvh/outside-mesh.bvh",
+                "gltf/ok.glb",
+                "gltf/ok.gltf",
+                "fbx/ok.fbx",
+            ];
             if !used.contains(&name.as_str()) && !valid.contains(&name.as_str()) {
                 unused.push(name);
             }
@@ -225,6 +230,83 @@ fn the_corpus_characters_that_the_cases_vary_are_valid_and_rig_as_the_obj() {
             .expect("run personviewer");
         let obj_w = std::fs::read_to_string(obj_dir.0.join("W.out")).expect("W.out");
         assert_eq!(w, obj_w, "{mesh}: the same box as ok.obj, the same weights");
+    }
+}
+
+/// Each vertex of `dir`'s meshout.obj with its row of W.out, as text.
+fn weights_by_position(dir: &Path) -> Vec<(String, Vec<f64>)> {
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect(name);
+    let positions: Vec<String> = read("meshout.obj")
+        .lines()
+        .filter_map(|l| l.strip_prefix("v ").map(str::to_string))
+        .collect();
+    let rows: Vec<Vec<f64>> = read("W.out")
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|w| w.parse().expect("a weight"))
+                .collect()
+        })
+        .collect();
+    assert_eq!(positions.len(), rows.len(), "a row of W.out a vertex");
+    let mut pairs: Vec<_> = positions.into_iter().zip(rows).collect();
+    pairs.sort_by(|a, b| a.0.cmp(&b.0));
+    pairs
+}
+
+#[test]
+fn the_corpus_fbx_box_is_valid_and_rigs_as_the_obj() {
+    // position-nan.fbx is this file with one coordinate NaN (scripts/make_corpus_fbx.py).
+    let fbx_dir = TempDir::new("bad_input-fbx");
+    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .args(["fbx/ok.fbx", "ok.bvh", "--write", "--out-dir"])
+        .arg(&fbx_dir.0)
+        .current_dir(CORPUS)
+        .output()
+        .expect("run personviewer");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "fbx/ok.fbx is valid; stderr: {stderr}"
+    );
+    assert_eq!(
+        stderr,
+        "personviewer: fbx/ok.fbx: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own\n",
+        "§15: the one report line"
+    );
+    assert_eq!(fbx_dir.entries(), section5_files_sorted());
+    let (_, obj) = run_with_write(Path::new(CORPUS), &["ok.obj", "ok.bvh"], None);
+    assert_eq!(obj, section5_files_sorted());
+    let obj_dir = TempDir::new("bad_input-fbx-obj");
+    let _ = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .args(["ok.obj", "ok.bvh", "--write", "--out-dir"])
+        .arg(&obj_dir.0)
+        .current_dir(CORPUS)
+        .output()
+        .expect("run personviewer");
+    // The FBX reader numbers vertices as its polygons first name them (§15), so the rows are
+    // compared vertex by vertex at the same position; the sums of L then run in another order.
+    let (fbx, obj) = (
+        weights_by_position(&fbx_dir.0),
+        weights_by_position(&obj_dir.0),
+    );
+    assert_eq!(
+        fbx.iter().map(|p| &p.0).collect::<Vec<_>>(),
+        obj.iter().map(|p| &p.0).collect::<Vec<_>>(),
+        "the FBX box has ok.obj's eight corners, in metres"
+    );
+    for ((at, a), (_, b)) in fbx.iter().zip(&obj) {
+        let off = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            off < 1e-12,
+            "vertex at {at}: FBX weights {a:?}, OBJ's {b:?}"
+        );
     }
 }
 

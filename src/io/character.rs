@@ -95,25 +95,56 @@ impl CharacterBuilder {
         });
     }
 
-    /// The mesh and character, or the error of a file without a triangle or with a vertex
-    /// beyond [`MAX_REST_DISTANCE`].
+    /// The mesh and character, or the error of a file without a triangle, with a vertex beyond
+    /// [`MAX_REST_DISTANCE`] or with a position or texture coordinate that is not finite (a
+    /// glTF validator's error; ufbx reads an FBX's NaN as it is).
     pub fn finish(self, path: &Path) -> Result<(ObjMesh, Character)> {
-        if let Some((v, far)) = self
-            .mesh
-            .positions
-            .iter()
+        let of = |v: usize| {
+            (self.character.primitives.iter())
+                .find(|p| p.vertices.contains(&(v as u32)))
+                .map_or(String::new(), |p| format!(" (of {:?})", p.name))
+        };
+        let mesh = &self.mesh;
+        if let Some((v, p)) = (mesh.positions.iter().enumerate()).find(|(_, p)| !p.is_finite()) {
+            return Err(Error::input(
+                path,
+                format!(
+                    "vertex {}{} has a position that is not finite at rest ({}, {}, {})",
+                    v + 1,
+                    of(v),
+                    p.x,
+                    p.y,
+                    p.z
+                ),
+            ));
+        }
+        let uv_not_finite = |c: &&Corner| {
+            c.vt.is_some_and(|t| !mesh.texcoords[t as usize].iter().all(|x| x.is_finite()))
+        };
+        if let Some(c) = mesh.corners.iter().find(uv_not_finite) {
+            let uv = &mesh.texcoords[c.vt.unwrap_or_default() as usize];
+            let nan = uv.iter().any(|x| x.is_nan());
+            return Err(Error::input(
+                path,
+                format!(
+                    "vertex {}{} has a texture coordinate that is not finite ({})",
+                    c.v + 1,
+                    of(c.v as usize),
+                    if nan { "NaN" } else { "an infinity" }
+                ),
+            ));
+        }
+        if let Some((v, far)) = (mesh.positions.iter())
             .map(|p| p.abs().max_element())
             .enumerate()
             .find(|&(_, far)| far > MAX_REST_DISTANCE)
         {
-            let of = (self.character.primitives.iter())
-                .find(|p| p.vertices.contains(&(v as u32)))
-                .map_or(String::new(), |p| format!(" (of {:?})", p.name));
             return Err(Error::input(
                 path,
                 format!(
-                    "vertex {}{of} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)",
-                    v + 1
+                    "vertex {}{} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)",
+                    v + 1,
+                    of(v)
                 ),
             ));
         }
