@@ -9,8 +9,10 @@ mode or attributes, bytes and floats of the binary, a material's texture, an ima
 an animation's target, a bufferView's length or stride, the scene's nodes, the primitives, a
 required extension) and runs `personviewer FILE.glb MOTION.bvh` with --write, --gltf,
 --pose-out or --render, with or without --fit and --weights robust. A case fails when the
-program exits with anything but 0 or 2, leaves an output behind after exit 2, or runs past
---timeout seconds. Failing cases are kept under --keep; the others are deleted.
+program exits with anything but 0 or 2, leaves an output behind after exit 2, writes a number
+that is not finite into a text output (W.out, the OBJs, the BVH; h.out's `inf` is §5's) after
+exit 0, or runs past --timeout seconds. Failing cases are kept under --keep; the others are
+deleted.
 
     python3 scripts/mutate_gltf.py --program target/release/personviewer \\
         --motion assets/figure.bvh --cases 150 --seed 1 CHARACTER.glb ...
@@ -163,31 +165,43 @@ def mutate(r, doc, binary):
     return None
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("glb", nargs="+")
+def not_finite(path):
+    """Whether a text output holds a number that is not finite (but h.out's `inf`: spec §5 writes
+    it for a vertex on a bone, h = 1/d² with d = 0)."""
+    allowed = {"inf"} if os.path.basename(path) == "h.out" else set()
+    with open(path, errors="replace") as f:
+        return any(word.lower().lstrip("+") in ("nan", "-nan", "inf", "-inf", "infinity", "-infinity")
+                   and word not in allowed for line in f for word in line.split())
+
+
+def arguments(inputs):
+    """The command line both mutators share; `inputs` names the character files."""
+    ap = argparse.ArgumentParser(description=sys.modules["__main__"].__doc__.split("\n")[0])
+    ap.add_argument(inputs, nargs="+")
     ap.add_argument("--program", default="target/release/personviewer")
     ap.add_argument("--motion", action="append", help="BVH files to play (default: assets/figure.bvh)")
     ap.add_argument("--cases", type=int, default=100)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--keep", default=None, help="folder for failing cases (default: a temporary one, printed)")
-    args = ap.parse_args()
+    return ap.parse_args()
+
+
+def run_cases(args, files, make_case, suffix):
+    """Run args.cases mutated cases through the program; `make_case(r, source, path)` writes one
+    case of the file `source` to `path` and returns what it changed. Exits 1 when a case failed."""
     motions = args.motion or ["assets/figure.bvh"]
     r = random.Random(args.seed)
-    sources = {path: read_glb(path) for path in args.glb}
-    keep = args.keep or tempfile.mkdtemp(prefix="mutate_gltf-")
+    keep = args.keep or tempfile.mkdtemp(prefix=f"mutate_{suffix}-")
     failures, statuses = 0, {}
     for case in range(args.cases):
-        source = r.choice(args.glb)
-        doc, binary = json.loads(json.dumps(sources[source][0])), bytearray(sources[source][1])
-        changes = [m for m in (mutate(r, doc, binary) for _ in range(r.choice([1, 1, 2, 3]))) if m]
+        source = r.choice(files)
         folder = os.path.join(keep, str(case))
         shutil.rmtree(folder, ignore_errors=True)
         os.makedirs(os.path.join(folder, "out"))
-        glb = os.path.join(folder, "in.glb")
-        write_glb(glb, doc, binary)
-        command = [args.program, glb, r.choice(motions)]
+        path = os.path.join(folder, f"in.{suffix}")
+        changes = make_case(r, source, path)
+        command = [args.program, path, r.choice(motions)]
         if r.random() < 0.5:
             command.append("--fit")
         if r.random() < 0.5:
@@ -208,20 +222,38 @@ def main():
             continue
         statuses[ran.returncode] = statuses.get(ran.returncode, 0) + 1
         left = os.listdir(out)
+        bad = [name for name in left if name.endswith((".out", ".obj", ".bvh")) and not_finite(os.path.join(out, name))]
+        why = None
         if ran.returncode not in (0, 2) or (ran.returncode == 2 and left):
-            failures += 1
             why = f"exit {ran.returncode}" + (f", left {', '.join(left)}" if ran.returncode == 2 and left else "")
+        elif ran.returncode == 0 and bad:
+            why = f"exit 0 but a number that is not finite in {', '.join(bad)}"
+        if why:
+            failures += 1
             print(f"case {case}: {why} ({', '.join(changes)}): {' '.join(command)}")
             for line in ran.stderr.splitlines()[-4:]:
                 print(f"    {line}")
             continue
         shutil.rmtree(folder)
     shown = ", ".join(f"exit {k}: {v}" for k, v in sorted(statuses.items()))
-    print(f"{args.cases} cases from {len(args.glb)} file(s), seed {args.seed}: {failures} failed ({shown})"
+    print(f"{args.cases} cases from {len(files)} file(s), seed {args.seed}: {failures} failed ({shown})"
           + (f"; kept in {keep}" if failures else ""))
     if not failures and not args.keep:
         shutil.rmtree(keep, ignore_errors=True)
     sys.exit(1 if failures else 0)
+
+
+def main():
+    args = arguments("glb")
+    sources = {path: read_glb(path) for path in args.glb}
+
+    def make_case(r, source, path):
+        doc, binary = json.loads(json.dumps(sources[source][0])), bytearray(sources[source][1])
+        changes = [m for m in (mutate(r, doc, binary) for _ in range(r.choice([1, 1, 2, 3]))) if m]
+        write_glb(path, doc, binary)
+        return changes
+
+    run_cases(args, args.glb, make_case, "glb")
 
 
 if __name__ == "__main__":
