@@ -153,3 +153,33 @@ fn ascii_and_binary_fbx_of_one_skinned_mesh_read_the_same() {
     assert_eq!(skeleton.joints[0].parent, None);
     assert_eq!(skeleton.joints[2].parent, Some(1), "a chain of three");
 }
+
+#[test]
+fn a_bone_whose_bind_pose_is_not_finite_leaves_the_skeleton_out_with_a_line() {
+    // ufbx reads an FBX's NaN as it is; Maya's ASCII file with its first bone's bind
+    // translation made NaN.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+    let text = std::fs::read_to_string(Path::new(dir).join("maya_transformed_skin_7700_ascii.fbx"))
+        .expect("Maya's ASCII FBX");
+    let bind = "-1,6.12323399573677e-17,0,0,0,-0,1,0,4,-2,0,1";
+    assert_eq!(
+        text.matches(bind).count(),
+        1,
+        "the first bone's TransformLink"
+    );
+    let broken = text.replace(bind, "-1,6.12323399573677e-17,0,0,0,-0,1,0,nan,-2,0,1");
+    let out = TempDir::new("fbx-bind-nan");
+    let path = out.0.join("bind-nan.fbx");
+    std::fs::write(&path, broken).expect("write the FBX");
+    let (mesh, character) = read_fbx(&path).expect("the mesh still reads");
+    assert_eq!(mesh.vertex_count(), 48);
+    assert_eq!(
+        character.skeleton, None,
+        "a skeleton with a NaN joint is no skeleton to fit by"
+    );
+    assert_eq!(
+        character.dropped,
+        vec![r#"its own skeleton: bone "joint1"'s bind pose is not finite"#.to_string()],
+        "one line says what was left out"
+    );
+}

@@ -92,7 +92,11 @@ pub fn parse_fbx(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
         }
     }
     reader.builder.character.mesh_count = meshes;
-    reader.builder.character.skeleton = own_skeleton(&scene);
+    let character = &mut reader.builder.character;
+    match own_skeleton(&scene) {
+        Ok(skeleton) => character.skeleton = skeleton,
+        Err(why) => character.dropped.push(why),
+    }
     reader.builder.finish(path)
 }
 
@@ -354,8 +358,9 @@ impl Reader<'_> {
 }
 
 /// The bones of the scene's skin deformers, parents before children: each bone's parent its
-/// nearest ancestor among them, its position its origin at the bind pose.
-fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
+/// nearest ancestor among them, its position its origin at the bind pose; what is left out
+/// (a bone whose bind pose is not finite, which ufbx passes on as the file has it) as an error.
+fn own_skeleton(scene: &ufbx::Scene) -> std::result::Result<Option<OwnSkeleton>, String> {
     let mut bind: HashMap<u32, DVec3> = HashMap::new();
     let mut weighted: HashMap<u32, bool> = HashMap::new();
     for skin in scene.skin_deformers.iter() {
@@ -370,7 +375,7 @@ fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
         }
     }
     if bind.is_empty() {
-        return None;
+        return Ok(None);
     }
     let mut number: HashMap<u32, usize> = HashMap::new();
     let mut joints = Vec::new();
@@ -379,6 +384,12 @@ fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
         let Some(&position) = bind.get(&id) else {
             continue;
         };
+        if !position.is_finite() {
+            return Err(format!(
+                "its own skeleton: bone {:?}'s bind pose is not finite",
+                node.element.name.to_string()
+            ));
+        }
         let mut ancestor = node.parent.as_deref();
         let parent = loop {
             match ancestor {
@@ -397,5 +408,5 @@ fn own_skeleton(scene: &ufbx::Scene) -> Option<OwnSkeleton> {
             weighted: weighted.get(&id).copied().unwrap_or(false),
         });
     }
-    (!joints.is_empty()).then_some(OwnSkeleton { joints })
+    Ok((!joints.is_empty()).then_some(OwnSkeleton { joints }))
 }
