@@ -24,6 +24,7 @@ a case failed.
 """
 import copy
 import struct
+import sys
 import zlib
 
 from mutate_gltf import arguments, run_cases
@@ -42,7 +43,7 @@ def read_fbx(path):
     """(version, top-level nodes, footer bytes) of a binary FBX; properties as [type, value]."""
     data = open(path, "rb").read()
     if not data.startswith(MAGIC):
-        raise ValueError(f"{path}: not a binary FBX")
+        sys.exit(f"{path}: not a binary FBX (an ASCII FBX is not mutated)")
     version = struct.unpack_from("<I", data, 23)[0]
     wide = version >= 7500
     head = "<QQQB" if wide else "<IIIB"
@@ -63,7 +64,7 @@ def read_fbx(path):
         if t in "SR":
             (length,) = struct.unpack_from("<I", data, at)
             return [t, data[at + 4: at + 4 + length]], at + 4 + length
-        raise ValueError(f"{path}: property type {t!r} at {at - 1}")
+        sys.exit(f"{path}: property type {t!r} at byte {at - 1}, which FBX does not have")
 
     def nodes(at, end):
         out = []
