@@ -196,39 +196,38 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
     );
 }
 
+/// `mesh ok.bvh --write` in the corpus, which must exit 0 with §5's files and, for a
+/// character, §15's one report line (nothing for the OBJ); the folder it wrote.
+fn write_valid(mesh: &str) -> TempDir {
+    let out_dir = TempDir::new("bad_input-valid");
+    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .args([mesh, "ok.bvh", "--write", "--out-dir"])
+        .arg(&out_dir.0)
+        .current_dir(CORPUS)
+        .output()
+        .expect("run personviewer");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{mesh} is valid; stderr: {stderr}"
+    );
+    let report = match mesh {
+        "ok.obj" => String::new(),
+        _ => format!(
+            "personviewer: {mesh}: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own\n"
+        ),
+    };
+    assert_eq!(stderr, report, "§15: the one report line");
+    assert_eq!(out_dir.entries(), section5_files_sorted());
+    out_dir
+}
+
 #[test]
 fn the_corpus_characters_that_the_cases_vary_are_valid_and_rig_as_the_obj() {
-    let (_, obj) = run_with_write(Path::new(CORPUS), &["ok.obj", "ok.bvh"], None);
-    assert_eq!(obj, section5_files_sorted());
+    let obj_w = std::fs::read_to_string(write_valid("ok.obj").0.join("W.out")).expect("W.out");
     for mesh in ["gltf/ok.glb", "gltf/ok.gltf"] {
-        let out_dir = TempDir::new("bad_input-character");
-        let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-            .args([mesh, "ok.bvh", "--write", "--out-dir"])
-            .arg(&out_dir.0)
-            .current_dir(CORPUS)
-            .output()
-            .expect("run personviewer");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(
-            output.status.code(),
-            Some(0),
-            "{mesh} is valid; stderr: {stderr}"
-        );
-        assert_eq!(
-            stderr,
-            format!("personviewer: {mesh}: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own\n"),
-            "§15: the one report line"
-        );
-        assert_eq!(out_dir.entries(), section5_files_sorted());
-        let w = std::fs::read_to_string(out_dir.0.join("W.out")).expect("W.out");
-        let obj_dir = TempDir::new("bad_input-character-obj");
-        let _ = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-            .args(["ok.obj", "ok.bvh", "--write", "--out-dir"])
-            .arg(&obj_dir.0)
-            .current_dir(CORPUS)
-            .output()
-            .expect("run personviewer");
-        let obj_w = std::fs::read_to_string(obj_dir.0.join("W.out")).expect("W.out");
+        let w = std::fs::read_to_string(write_valid(mesh).0.join("W.out")).expect("W.out");
         assert_eq!(w, obj_w, "{mesh}: the same box as ok.obj, the same weights");
     }
 }
@@ -258,34 +257,7 @@ fn weights_by_position(dir: &Path) -> Vec<(String, Vec<f64>)> {
 #[test]
 fn the_corpus_fbx_box_is_valid_and_rigs_as_the_obj() {
     // position-nan.fbx is this file with one coordinate NaN (scripts/make_corpus_fbx.py).
-    let fbx_dir = TempDir::new("bad_input-fbx");
-    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-        .args(["fbx/ok.fbx", "ok.bvh", "--write", "--out-dir"])
-        .arg(&fbx_dir.0)
-        .current_dir(CORPUS)
-        .output()
-        .expect("run personviewer");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(
-        output.status.code(),
-        Some(0),
-        "fbx/ok.fbx is valid; stderr: {stderr}"
-    );
-    assert_eq!(
-        stderr,
-        "personviewer: fbx/ok.fbx: 1 mesh, 8 vertices, 0 materials, 0 images, no skeleton of its own\n",
-        "§15: the one report line"
-    );
-    assert_eq!(fbx_dir.entries(), section5_files_sorted());
-    let (_, obj) = run_with_write(Path::new(CORPUS), &["ok.obj", "ok.bvh"], None);
-    assert_eq!(obj, section5_files_sorted());
-    let obj_dir = TempDir::new("bad_input-fbx-obj");
-    let _ = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-        .args(["ok.obj", "ok.bvh", "--write", "--out-dir"])
-        .arg(&obj_dir.0)
-        .current_dir(CORPUS)
-        .output()
-        .expect("run personviewer");
+    let (fbx_dir, obj_dir) = (write_valid("fbx/ok.fbx"), write_valid("ok.obj"));
     // The FBX reader numbers vertices as its polygons first name them (§15), so the rows are
     // compared vertex by vertex at the same position; the sums of L then run in another order.
     let (fbx, obj) = (
