@@ -17,6 +17,12 @@ use common::{section5_files_sorted, TempDir, CORPUS};
 /// Runs the binary in `cwd` with `args` plus `--write --out-dir OUT` (OUT a fresh directory),
 /// and returns its output and the names of whatever it left in OUT.
 fn run_with_write(cwd: &Path, args: &[&str], shell_prefix: Option<&str>) -> (Output, Vec<String>) {
+    let (output, out_dir) = write_into(cwd, args, shell_prefix);
+    (output, out_dir.entries())
+}
+
+/// [`run_with_write`], returning OUT itself.
+fn write_into(cwd: &Path, args: &[&str], shell_prefix: Option<&str>) -> (Output, TempDir) {
     let out_dir = TempDir::new("bad_input-out");
     let binary = env!("CARGO_BIN_EXE_personviewer");
     let output = match shell_prefix {
@@ -46,7 +52,7 @@ fn run_with_write(cwd: &Path, args: &[&str], shell_prefix: Option<&str>) -> (Out
             .output(),
     }
     .expect("run personviewer");
-    (output, out_dir.entries())
+    (output, out_dir)
 }
 
 /// What is wrong with one failing run, or `None` when it behaved: status 2, exactly the
@@ -199,13 +205,7 @@ fn skeleton_outside_the_mesh_is_a_warning_and_the_files_are_still_written() {
 /// `mesh ok.bvh --write` in the corpus, which must exit 0 with §5's files and, for a
 /// character, §15's one report line (nothing for the OBJ); the folder it wrote.
 fn write_valid(mesh: &str) -> TempDir {
-    let out_dir = TempDir::new("bad_input-valid");
-    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
-        .args([mesh, "ok.bvh", "--write", "--out-dir"])
-        .arg(&out_dir.0)
-        .current_dir(CORPUS)
-        .output()
-        .expect("run personviewer");
+    let (output, out_dir) = write_into(Path::new(CORPUS), &[mesh, "ok.bvh"], None);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(
         output.status.code(),

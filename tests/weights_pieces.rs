@@ -114,8 +114,8 @@ fn squash(
     height: f64,
 ) -> f64 {
     let centre = |points: &[DVec3]| points.iter().sum::<DVec3>() / points.len() as f64;
-    let at_rest: Vec<DVec3> = rest[vertices.clone()].to_vec();
-    let rest_centre = centre(&at_rest);
+    let at_rest = &rest[vertices.clone()];
+    let rest_centre = centre(at_rest);
     let mut worst = 0.0f64;
     for bones in poses {
         let posed: Vec<DVec3> = vertices
@@ -123,7 +123,7 @@ fn squash(
             .map(|v| blend(&rows[v], bones, rest[v]))
             .collect();
         let posed_centre = centre(&posed);
-        for (p, r) in posed.iter().zip(&at_rest) {
+        for (p, r) in posed.iter().zip(at_rest) {
             let change = (p.distance(posed_centre) - r.distance(rest_centre)).abs();
             worst = worst.max(change / height);
         }

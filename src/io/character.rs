@@ -105,17 +105,20 @@ impl CharacterBuilder {
                 .map_or(String::new(), |p| format!(" (of {:?})", p.name))
         };
         let mesh = &self.mesh;
-        if let Some((v, p)) = (mesh.positions.iter().enumerate()).find(|(_, p)| !p.is_finite()) {
+        let misplaced = |p: &DVec3| !p.is_finite() || p.abs().max_element() > MAX_REST_DISTANCE;
+        if let Some((v, p)) = (mesh.positions.iter().enumerate()).find(|(_, p)| misplaced(p)) {
+            let far = p.abs().max_element();
+            let why = if p.is_finite() {
+                format!("lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)")
+            } else {
+                format!(
+                    "has a position that is not finite at rest ({}, {}, {})",
+                    p.x, p.y, p.z
+                )
+            };
             return Err(Error::input(
                 path,
-                format!(
-                    "vertex {}{} has a position that is not finite at rest ({}, {}, {})",
-                    v + 1,
-                    of(v),
-                    p.x,
-                    p.y,
-                    p.z
-                ),
+                format!("vertex {}{} {why}", v + 1, of(v)),
             ));
         }
         let uv_not_finite = |c: &&Corner| {
@@ -131,20 +134,6 @@ impl CharacterBuilder {
                     c.v + 1,
                     of(c.v as usize),
                     if nan { "NaN" } else { "an infinity" }
-                ),
-            ));
-        }
-        if let Some((v, far)) = (mesh.positions.iter())
-            .map(|p| p.abs().max_element())
-            .enumerate()
-            .find(|&(_, far)| far > MAX_REST_DISTANCE)
-        {
-            return Err(Error::input(
-                path,
-                format!(
-                    "vertex {}{} lies {far:.1e} m from the origin at rest, beyond ±{MAX_REST_DISTANCE:e} m (a node's transform that flings it?)",
-                    v + 1,
-                    of(v)
                 ),
             ));
         }
