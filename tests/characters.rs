@@ -494,11 +494,12 @@ fn render_and_influences_work_on_a_character() {
 /// `HeadTop_End`) is read as unweighted, and the fitting's reading of the skeleton makes it
 /// its parent's End Site: the export of the figure, with the node of its head's End Site added
 /// to the skin; with a mesh node below it, the joint moves that mesh and is weighted.
-#[test]
-fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_hangs_from_it() {
-    let dir = TempDir::new("characters-end-marker");
-    let (path, _) = write_split_figure(&dir.0, "split", Layout::default());
-    let export = dir.0.join("back.glb");
+/// The split figure exported (a GLB's JSON and binary chunk) with one more joint in its skin:
+/// the head's End Site node `Head_end` (the index returned), an identity inverse bind matrix
+/// and no vertex weighted to it.
+fn export_with_end_marker(dir: &Path) -> (serde_json::Value, Vec<u8>, usize) {
+    let (path, _) = write_split_figure(dir, "split", Layout::default());
+    let export = dir.join("back.glb");
     export_character(&path, &export);
     let (mut json, mut bin) = character_check::glb_parts(&std::fs::read(&export).expect("read"));
     let marker = json["nodes"]
@@ -544,17 +545,36 @@ fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_h
         .as_array_mut()
         .expect("joints")
         .push(serde_json::json!(marker));
+    (json, bin, marker)
+}
+
+/// The edited GLB written as `name` in `dir` and read back.
+fn read_edited(
+    dir: &Path,
+    name: &str,
+    json: &serde_json::Value,
+    bin: &[u8],
+) -> personviewer::model::character::Character {
+    let edited = dir.join(name);
+    std::fs::write(
+        &edited,
+        character_check::glb(&serde_json::to_vec(json).unwrap(), bin),
+    )
+    .expect("write");
+    let (_, character) =
+        read_gltf(&edited).unwrap_or_else(|e| panic!("the edited {name} reads: {e}"));
+    character
+}
+
+#[test]
+fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_hangs_from_it() {
+    let dir = TempDir::new("characters-end-marker");
+    let (mut json, bin, marker) = export_with_end_marker(&dir.0);
     // The edited GLB written as `name` and read back: its own skeleton.
     let skeleton_of = |json: &serde_json::Value, name: &str| {
-        let edited = dir.0.join(name);
-        std::fs::write(
-            &edited,
-            character_check::glb(&serde_json::to_vec(json).unwrap(), &bin),
-        )
-        .expect("write");
-        let (_, character) =
-            read_gltf(&edited).unwrap_or_else(|e| panic!("the edited {name} reads: {e}"));
-        character.skeleton.expect("its skin is its own skeleton")
+        read_edited(&dir.0, name, json, &bin)
+            .skeleton
+            .expect("its skin is its own skeleton")
     };
     let skeleton = skeleton_of(&json, "marker.glb");
     assert_eq!(
@@ -619,5 +639,47 @@ fn an_unweighted_end_joint_of_a_skin_is_its_parents_end_site_until_a_mesh_node_h
     assert!(
         own.nodes.iter().any(|n| n.name == "Head_end"),
         "the joint that moves the hat is a joint of the fitting's reading"
+    );
+}
+
+#[test]
+fn a_joint_whose_position_overflows_leaves_the_skeleton_out_with_a_line() {
+    // Eleven nodes of scale 1e30 (each a finite f32) between the head and its End Site joint:
+    // the joint's world origin is 1e330, past f64's range, and no vertex depends on it.
+    let dir = TempDir::new("characters-joint-overflow");
+    let (mut json, bin, marker) = export_with_end_marker(&dir.0);
+    let nodes = json["nodes"].as_array_mut().expect("nodes");
+    let head = nodes
+        .iter()
+        .position(|n| {
+            n["children"]
+                .as_array()
+                .is_some_and(|c| c.contains(&serde_json::json!(marker)))
+        })
+        .expect("the marker's parent");
+    let mut below = marker;
+    for k in 0..11 {
+        nodes.push(
+            serde_json::json!({"name": format!("far{k}"), "scale": [1e30, 1e30, 1e30],
+            "children": [below]}),
+        );
+        below = nodes.len() - 1;
+    }
+    let children = nodes[head]["children"].as_array_mut().expect("children");
+    for child in children
+        .iter_mut()
+        .filter(|c| **c == serde_json::json!(marker))
+    {
+        *child = serde_json::json!(below);
+    }
+    let character = read_edited(&dir.0, "overflow.glb", &json, &bin);
+    assert_eq!(
+        character.skeleton, None,
+        "a skeleton with a joint at infinity is no skeleton to fit by"
+    );
+    assert_eq!(
+        character.dropped,
+        vec![r#"its own skeleton: joint "Head_end"'s position at rest is not finite"#.to_string()],
+        "one line says what was left out"
     );
 }

@@ -115,7 +115,10 @@ impl Reader<'_> {
             }
         }
         self.builder.character.mesh_count = meshes;
-        self.builder.character.skeleton = own_skeleton(document, &self.weighted, &order, &world);
+        match own_skeleton(document, &self.weighted, &order, &world) {
+            Ok(skeleton) => self.builder.character.skeleton = skeleton,
+            Err(why) => self.builder.character.dropped.push(why),
+        }
         Ok(())
     }
 
@@ -433,15 +436,16 @@ fn skinned(
 /// primitives' JOINTS/WEIGHTS said while they were read, or when a mesh node without a skin
 /// hangs below it with no joint between (the mesh moves with it: RobotExpressive's head, limbs
 /// and feet are such nodes, and read as unweighted its shins were no more than End Sites).
+/// What is left out (a joint whose world origin overflows: scales of 1e300 nested) as an error.
 fn own_skeleton(
     document: &::gltf::Document,
     weighted: &[bool],
     order: &[usize],
     world: &[Option<DMat4>],
-) -> Option<OwnSkeleton> {
+) -> std::result::Result<Option<OwnSkeleton>, String> {
     let mut is_joint = vec![false; document.nodes().len()];
     for &n in order {
-        let node = document.nodes().nth(n)?;
+        let node = document.nodes().nth(n).expect("indices from the walk");
         if let (Some(skin), Some(_)) = (node.skin(), node.mesh()) {
             for joint in skin.joints() {
                 is_joint[joint.index()] = true;
@@ -463,7 +467,7 @@ fn own_skeleton(
     };
     let mut moves_mesh = weighted.to_vec();
     for &n in order {
-        let node = document.nodes().nth(n)?;
+        let node = document.nodes().nth(n).expect("indices from the walk");
         if let (Some(_), None, Some(a)) = (node.mesh(), node.skin(), joint_above(n)) {
             moves_mesh[a] = true;
         }
@@ -471,17 +475,26 @@ fn own_skeleton(
     let mut number = HashMap::new();
     let mut joints = Vec::new();
     for &n in order.iter().filter(|&&n| is_joint[n]) {
-        let node = document.nodes().nth(n)?;
+        let node = document.nodes().nth(n).expect("indices from the walk");
         let ancestor = joint_above(n);
+        let name = node
+            .name()
+            .map_or_else(|| format!("node{n}"), str::to_string);
+        let position = world[n]
+            .expect("the node is in the scene")
+            .transform_point3(DVec3::ZERO);
+        if !position.is_finite() {
+            return Err(format!(
+                "its own skeleton: joint {name:?}'s position at rest is not finite"
+            ));
+        }
         number.insert(n, joints.len());
         joints.push(OwnJoint {
-            name: node
-                .name()
-                .map_or_else(|| format!("node{n}"), str::to_string),
+            name,
             parent: ancestor.and_then(|a| number.get(&a).copied()),
-            position: world[n]?.transform_point3(DVec3::ZERO),
+            position,
             weighted: moves_mesh[n],
         });
     }
-    (!joints.is_empty()).then_some(OwnSkeleton { joints })
+    Ok((!joints.is_empty()).then_some(OwnSkeleton { joints }))
 }
