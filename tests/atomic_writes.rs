@@ -138,6 +138,40 @@ fn write_into_a_missing_or_non_directory_out_dir_exits_2_naming_the_file() {
 }
 
 #[test]
+fn every_action_checks_its_directory_before_reading_or_rigging() {
+    // The mesh named is not there: the directory's line comes first, so a mistyped --out-dir
+    // or output path is said at once and not after a rig of seconds.
+    let dir = TempDir::new("atomic_writes-cli-dir-first");
+    std::fs::copy(Path::new(CORPUS).join("ok.bvh"), dir.0.join("ok.bvh")).expect("copy ok.bvh");
+    for (action, written) in [
+        (vec!["--write", "--out-dir", "gone"], "gone/meshout.obj"),
+        (
+            vec!["--render", "gone/f{}.png", "--frames", "0:1:1"],
+            "gone/f{}.png",
+        ),
+        (
+            vec!["--pose-out", "gone/p.obj", "--frame", "0"],
+            "gone/p.obj",
+        ),
+        (vec!["--gltf", "gone/a.glb"], "gone/a.glb"),
+    ] {
+        let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+            .args(["absent.obj", "ok.bvh"])
+            .args(&action)
+            .current_dir(&dir.0)
+            .output()
+            .expect("run personviewer");
+        assert_eq!(output.status.code(), Some(2), "{action:?}: exit status 2");
+        assert_eq!(
+            String::from_utf8_lossy(&output.stderr),
+            format!("personviewer: {written}: cannot write: directory gone does not exist\n"),
+            "{action:?}: the directory is named before the mesh is read"
+        );
+    }
+    assert_eq!(dir.entries(), ["ok.bvh"], "nothing may be created");
+}
+
+#[test]
 fn a_failure_midway_through_the_seven_files_leaves_the_rest_untouched() {
     // S.out is a directory: renaming a file over it fails (EISDIR), as a file the user cannot
     // replace would. The two files before it are complete, S.out is as it was, nothing after

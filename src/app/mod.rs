@@ -39,6 +39,7 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
     let reporter = Reporter {
         quiet: config.quiet,
     };
+    check_output_directory(&config)?;
     if config.action == Action::Write {
         return write_files(&config, &reporter);
     }
@@ -99,6 +100,20 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
         // Run above, before anything was read.
         Action::Write => Ok(ExitCode::SUCCESS),
     }
+}
+
+/// Before anything is read: the directory that the action writes into exists. (Not the
+/// viewer's `--out-dir`: it may be made while the window is open, and `w` says when it is not.)
+fn check_output_directory(config: &Config) -> Result<()> {
+    let file = match &config.action {
+        Action::View => return Ok(()),
+        Action::Write => config.out_dir.join(crate::export::outputs::OUTPUT_FILES[0]),
+        Action::Render { file } | Action::PoseOut { file, .. } | Action::Gltf { file } => {
+            file.clone()
+        }
+    };
+    crate::export::outputs::check_directory_for(&file)?;
+    Ok(())
 }
 
 /// `--write`: the seven §5 files, listed on stdout.

@@ -26,6 +26,25 @@ pub const OUTPUT_FILES: [&str; 7] = [
     "W.out",
 ];
 
+/// The directory that `path` would be written into, or the error that writing it would meet
+/// there (none such, or not a directory): the program asks before the rig, so that a mistyped
+/// `--out-dir` costs no rig, and again when it writes.
+pub fn check_directory_for(path: &Path) -> Result<PathBuf, Error> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if dir.is_dir() {
+        return Ok(dir);
+    }
+    let why = if dir.exists() {
+        format!("cannot write: {} is not a directory", dir.display())
+    } else {
+        format!("cannot write: directory {} does not exist", dir.display())
+    };
+    Err(Error::output(path, why))
+}
+
 /// Writes `contents` to `path` atomically. On failure nothing at `path` has changed and no
 /// temporary file is left; the error names the file and why.
 pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), Error> {
@@ -116,22 +135,11 @@ impl Pending {
         path: &Path,
         fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
     ) -> Result<Pending, Error> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let dir = check_directory_for(path)?;
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "output".into());
-        if !dir.is_dir() {
-            let why = if dir.exists() {
-                format!("cannot write: {} is not a directory", dir.display())
-            } else {
-                format!("cannot write: directory {} does not exist", dir.display())
-            };
-            return Err(Error::output(path, why));
-        }
         let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
         let mut pending = Pending {
             path: path.to_path_buf(),
