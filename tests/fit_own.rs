@@ -115,3 +115,41 @@ fn foreign_skeletons_land_on_the_characters_own_joints() {
         failures.join("\n")
     );
 }
+
+#[test]
+fn a_fit_whose_spine_lies_far_from_upright_says_so() {
+    // The Fox (a quadruped) read as a person: its own skeleton's spine lies along its body,
+    // and the fit, pinned to it, leans 74° from up. Here the figure's own skeleton with
+    // everything from the spine up turned 70° forward about the hips: a person bent double,
+    // which no standing person's rest pose is. The figure's own skeleton as it is says nothing.
+    let (mesh, character) = read_fbx(Path::new(FBX)).expect("the FBX reads");
+    let own = character.skeleton.expect("the FBX's armature");
+    let truth = read_bvh(Path::new(MOTION)).expect("the figure's motion");
+    let upright = fit_to_own(&mesh, &truth, &own).expect("fits onto the own skeleton");
+    assert_eq!(upright.leaning, None, "the figure stands upright");
+    let index = |name: &str| {
+        own.joints
+            .iter()
+            .position(|j| j.name == name)
+            .unwrap_or_else(|| panic!("the armature has {name}"))
+    };
+    let (hips, spine) = (index("Hips"), index("Spine"));
+    let mut bent = own.clone();
+    let turn = glam::DQuat::from_rotation_x(70f64.to_radians());
+    let centre = own.joints[hips].position;
+    for n in 0..bent.joints.len() {
+        let mut ancestor = Some(n);
+        while let Some(a) = ancestor.filter(|&a| a != spine) {
+            ancestor = own.joints[a].parent;
+        }
+        if ancestor == Some(spine) {
+            bent.joints[n].position = centre + turn * (own.joints[n].position - centre);
+        }
+    }
+    let fitted = fit_to_own(&mesh, &truth, &bent).expect("fits onto the bent skeleton");
+    let said = fitted.leaning.unwrap_or_default();
+    assert!(
+        said.starts_with("the fitted spine leans 7") && said.contains("not a person standing"),
+        "expected the spine's lean (about 70°) said, got {said:?}"
+    );
+}

@@ -225,9 +225,10 @@ fn a_fit_with_a_pair_of_limbs_unlike_each_other_says_so() {
         let source = foreign(&truth, &changes);
         let fitted = fit_into(&shape, &source.bvh).expect("a fit");
         assert!(
-            fitted.lopsided.is_none(),
-            "{what}: expected no warning, got {:?}",
-            fitted.lopsided
+            fitted.lopsided.is_none() && fitted.leaning.is_none(),
+            "{what}: expected no warning, got {:?} {:?}",
+            fitted.lopsided,
+            fitted.leaning
         );
     }
     let rest = Skeleton::new(&truth).rest_positions();

@@ -336,7 +336,7 @@ fn fitted_motion(
                     mesh_path.display()
                 ));
             }
-            if let Some(what) = &fitted.lopsided {
+            for what in fitted.lopsided.iter().chain(&fitted.leaning) {
                 reporter.say(&format!("warning: {}: {what}", mesh_path.display()));
             }
             Ok(fitted.bvh)

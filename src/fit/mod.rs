@@ -76,6 +76,28 @@ pub struct Fitted {
     /// A pair of fitted limbs whose lengths differ as no person's do: what they are (the mesh's
     /// shape was not read as a person's, and the motion will tear it).
     pub lopsided: Option<String>,
+    /// The fitted spine is far from upright: how far (the mesh, or its own skeleton, is not a
+    /// person standing, +Y up: a quadruped).
+    pub leaning: Option<String>,
+}
+
+/// A fitted spine (the pelvis to the head's first joint) leaning more than this many degrees
+/// from +Y: no person standing. The characters and course meshes measured, with both
+/// skeletons, lean 12° at most (RobotExpressive; most under 7°); the Fox, a quadruped, 41°
+/// from its shape alone and 74° onto its own skeleton. (A figure tilted by 25° still fits as a
+/// person, 26°; by 35° it is not read as a person at all.)
+const LEANING: f64 = 30.0;
+
+/// How far the fitted spine leans, said, when it leans more than [`LEANING`].
+fn leaning(person: &person::SkeletonPerson, positions: &[DVec3]) -> Option<String> {
+    let top = *person.neck.last().unwrap_or(&person.chest);
+    let spine = positions[top] - positions[person.pelvis];
+    let degrees = spine.angle_between(DVec3::Y).to_degrees();
+    (degrees > LEANING).then(|| {
+        format!(
+            "the fitted spine leans {degrees:.0}° from +Y up, where a person standing leans a few: the character is not a person standing upright, and the motion will not play on it as on one; see the bones in the viewer (spec §13)"
+        )
+    })
 }
 
 /// Fitted legs, or arms, one of which is more than this many times as long as the other: a
@@ -272,6 +294,7 @@ fn fit_pinned(
         &embedding.positions,
         shape.high - shape.low,
     );
+    let leaning = leaning(&person, &embedding.positions);
     let bvh = retarget::retarget(bvh, &embedding, turn, translation_scale);
     Ok(Fitted {
         bvh,
@@ -279,6 +302,7 @@ fn fit_pinned(
         translation_scale,
         open_neck,
         lopsided,
+        leaning,
     })
 }
 
