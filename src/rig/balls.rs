@@ -78,9 +78,32 @@ pub(super) fn ball_bone(
     if d >= floor {
         return None;
     }
-    // The bone from the joint, unless the bone into it passes nearer the centre by more
-    // than BALL_CENTRED of the radius.
     let bones = &skeleton.bones;
+    // Several joints inside (nodes that turn a bone: an End Site turns none), apart by more
+    // than BALL_CENTRED of the radius (joints at one place turn as one): the ball cannot turn
+    // with them all, so it turns with none of them and follows the bone into the first, the
+    // one whose parent is outside the ball (of such, the one nearest the centre): it moves
+    // with the chain below, and the joints inside turn within it.
+    let place = |k: usize| skeleton.rest_world[k].w_axis.truncate();
+    let at = |k: usize| place(k).distance(centre);
+    let turns = |k: usize| bones.iter().any(|b| b.parent == k);
+    let inside = |k: usize| at(k) < floor && turns(k);
+    let joints: Vec<usize> = (0..skeleton.rest_world.len())
+        .filter(|&k| inside(k))
+        .collect();
+    let apart = joints
+        .iter()
+        .any(|&a| (joints.iter()).any(|&b| place(a).distance(place(b)) > BALL_CENTRED * radius));
+    if apart {
+        let first = (bones.iter().enumerate())
+            .filter(|(_, b)| inside(b.child) && !inside(b.parent))
+            .min_by(|a, b| at(a.1.child).total_cmp(&at(b.1.child)));
+        if let Some((k, _)) = first {
+            return Some(k as u32);
+        }
+    }
+    // One joint (or the root among several): the bone from the joint, unless the bone into it
+    // passes nearer the centre by more than BALL_CENTRED of the radius.
     let to_centre = |k: usize| {
         let b = &bones[k];
         distance(centre, closest_point_on_segment(centre, b.head, b.tail))
@@ -185,6 +208,40 @@ mod tests {
         // At the top (a leaf): the bone into it.
         let (positions, triangles) = sphere(2.0 * DVec3::Y, 0.2);
         assert_eq!(ball_bone(&positions, &triangles, &skeleton, n), Some(1));
+    }
+
+    #[test]
+    fn a_sphere_round_two_joints_turns_with_the_bone_into_the_first() {
+        // X Bot's chest ball round Spine1 and Spine2, which its artist binds to Spine below.
+        // Joints at 0, 1, 1.4 and 3 up the y axis: bones 0 (0→1), 1 (1→1.4), 2 (1.4→3).
+        let skeleton = |at: [f64; 4]| {
+            let at = at.map(|y| y * DVec3::Y);
+            let bone = |parent: usize, child: usize| Bone {
+                parent,
+                child,
+                head: at[parent],
+                tail: at[child],
+            };
+            Skeleton {
+                bones: vec![bone(0, 1), bone(1, 2), bone(2, 3)],
+                rest_world: at.iter().map(|&p| DMat4::from_translation(p)).collect(),
+                rest_world_inverse: at.iter().map(|&p| DMat4::from_translation(-p)).collect(),
+            }
+        };
+        let (positions, triangles) = sphere(1.2 * DVec3::Y, 0.4);
+        let n = 20 * positions.len();
+        assert_eq!(
+            ball_bone(&positions, &triangles, &skeleton([0.0, 1.0, 1.4, 3.0]), n),
+            Some(0),
+            "round the joints at 1 and 1.4: the bone into the one at 1"
+        );
+        // Two joints at one place turn as one: the bone from them.
+        let (positions, triangles) = sphere(DVec3::Y, 0.4);
+        assert_eq!(
+            ball_bone(&positions, &triangles, &skeleton([0.0, 1.0, 1.0, 3.0]), n),
+            Some(1),
+            "round two joints at 1: the bone from the first"
+        );
     }
 
     #[test]
