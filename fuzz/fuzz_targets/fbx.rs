@@ -28,6 +28,13 @@ fuzz_target!(|data: &[u8]| {
     for t in &character.textures {
         assert!((t.image as usize) < character.images.len());
     }
+    assert!(mesh.positions.iter().all(|p| p.is_finite()));
+    if let Some(skeleton) = &character.skeleton {
+        for (k, j) in skeleton.joints.iter().enumerate() {
+            assert!(j.parent.is_none_or(|p| p < k), "parents come first");
+            assert!(j.position.is_finite(), "a joint at a finite place");
+        }
+    }
     let _ = mesh.triangles();
     let _ = mesh.edges();
 });

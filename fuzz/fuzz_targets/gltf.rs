@@ -52,6 +52,7 @@ fuzz_target!(|data: &[u8]| {
     if let Some(skeleton) = &character.skeleton {
         for (k, j) in skeleton.joints.iter().enumerate() {
             assert!(j.parent.is_none_or(|p| p < k), "parents come first");
+            assert!(j.position.is_finite(), "a joint at a finite place");
         }
     }
     let _ = mesh.triangles();
