@@ -168,6 +168,19 @@ fn every_action_checks_its_directory_before_reading_or_rigging() {
             "{action:?}: the directory is named before the mesh is read"
         );
     }
+    // A pattern with `{}` in its directory names a directory per frame: those are looked at
+    // as each picture is written, so the mesh is read (and here found missing) first.
+    let output = Command::new(env!("CARGO_BIN_EXE_personviewer"))
+        .args(["absent.obj", "ok.bvh", "--render", "gone{}/f.png"])
+        .args(["--frames", "0:1:1"])
+        .current_dir(&dir.0)
+        .output()
+        .expect("run personviewer");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.code() == Some(2) && stderr.starts_with("personviewer: absent.obj: "),
+        "a directory per frame is not looked at before the read: {stderr}"
+    );
     assert_eq!(dir.entries(), ["ok.bvh"], "nothing may be created");
 }
 

@@ -103,11 +103,20 @@ pub fn run(args: impl IntoIterator<Item = String>) -> Result<ExitCode> {
 }
 
 /// Before anything is read: the directory that the action writes into exists. (Not the
-/// viewer's `--out-dir`: it may be made while the window is open, and `w` says when it is not.)
+/// viewer's `--out-dir`: it may be made while the window is open, and `w` says when it is not;
+/// nor a `--render` pattern's with `{}` in it, a directory per frame, each looked at as its
+/// picture is written.)
 fn check_output_directory(config: &Config) -> Result<()> {
     let file = match &config.action {
         Action::View => return Ok(()),
         Action::Write => config.out_dir.join(crate::export::outputs::OUTPUT_FILES[0]),
+        Action::Render { file }
+            if file
+                .parent()
+                .is_some_and(|d| d.to_string_lossy().contains("{}")) =>
+        {
+            return Ok(())
+        }
         Action::Render { file } | Action::PoseOut { file, .. } | Action::Gltf { file } => {
             file.clone()
         }
