@@ -171,21 +171,28 @@ mod tests {
         (positions, triangles)
     }
 
-    /// A chain of three joints up the y axis, 1 apart: bone 0 from the root to the middle
-    /// joint, bone 1 from it to the top.
-    fn chain() -> Skeleton {
-        let at = [DVec3::ZERO, DVec3::Y, 2.0 * DVec3::Y];
-        let bone = |parent: usize, child: usize| Bone {
-            parent,
-            child,
-            head: at[parent],
-            tail: at[child],
-        };
+    /// A chain of joints up the y axis at the heights `heights`, bone k from joint k to k + 1.
+    fn chain_at(heights: &[f64]) -> Skeleton {
+        let at: Vec<DVec3> = heights.iter().map(|&y| y * DVec3::Y).collect();
+        let bones = (1..at.len())
+            .map(|child| Bone {
+                parent: child - 1,
+                child,
+                head: at[child - 1],
+                tail: at[child],
+            })
+            .collect();
         Skeleton {
-            bones: vec![bone(0, 1), bone(1, 2)],
+            bones,
             rest_world: at.iter().map(|&p| DMat4::from_translation(p)).collect(),
             rest_world_inverse: at.iter().map(|&p| DMat4::from_translation(-p)).collect(),
         }
+    }
+
+    /// A chain of three joints up the y axis, 1 apart: bone 0 from the root to the middle
+    /// joint, bone 1 from it to the top.
+    fn chain() -> Skeleton {
+        chain_at(&[0.0, 1.0, 2.0])
     }
 
     #[test]
@@ -214,31 +221,17 @@ mod tests {
     fn a_sphere_round_two_joints_turns_with_the_bone_into_the_first() {
         // X Bot's chest ball round Spine1 and Spine2, which its artist binds to Spine below.
         // Joints at 0, 1, 1.4 and 3 up the y axis: bones 0 (0→1), 1 (1→1.4), 2 (1.4→3).
-        let skeleton = |at: [f64; 4]| {
-            let at = at.map(|y| y * DVec3::Y);
-            let bone = |parent: usize, child: usize| Bone {
-                parent,
-                child,
-                head: at[parent],
-                tail: at[child],
-            };
-            Skeleton {
-                bones: vec![bone(0, 1), bone(1, 2), bone(2, 3)],
-                rest_world: at.iter().map(|&p| DMat4::from_translation(p)).collect(),
-                rest_world_inverse: at.iter().map(|&p| DMat4::from_translation(-p)).collect(),
-            }
-        };
         let (positions, triangles) = sphere(1.2 * DVec3::Y, 0.4);
         let n = 20 * positions.len();
         assert_eq!(
-            ball_bone(&positions, &triangles, &skeleton([0.0, 1.0, 1.4, 3.0]), n),
+            ball_bone(&positions, &triangles, &chain_at(&[0.0, 1.0, 1.4, 3.0]), n),
             Some(0),
             "round the joints at 1 and 1.4: the bone into the one at 1"
         );
         // Two joints at one place turn as one: the bone from them.
         let (positions, triangles) = sphere(DVec3::Y, 0.4);
         assert_eq!(
-            ball_bone(&positions, &triangles, &skeleton([0.0, 1.0, 1.0, 3.0]), n),
+            ball_bone(&positions, &triangles, &chain_at(&[0.0, 1.0, 1.0, 3.0]), n),
             Some(1),
             "round two joints at 1: the bone from the first"
         );
