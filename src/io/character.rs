@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-use crate::model::character::{Character, CharacterFormat, Primitive};
+use crate::model::character::{Character, CharacterFormat, OwnSkeleton, Primitive};
 use crate::model::mesh::{Corner, ObjMesh};
 
 /// One primitive as a reader found it, in world space at rest (+Y up, metres).
@@ -93,6 +93,15 @@ impl CharacterBuilder {
             faces: first_face..mesh.face_count() as u32,
             material: primitive.material,
         });
+    }
+
+    /// The file's own skeleton as its reader made it: kept, or what was wrong with it among
+    /// what is left out (the mesh still reads).
+    pub fn set_skeleton(&mut self, read: std::result::Result<Option<OwnSkeleton>, String>) {
+        match read {
+            Ok(skeleton) => self.character.skeleton = skeleton,
+            Err(why) => self.character.dropped.push(why),
+        }
     }
 
     /// The mesh and character, or the error of a file without a triangle, with a vertex beyond

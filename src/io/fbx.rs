@@ -92,11 +92,7 @@ pub fn parse_fbx(path: &Path, bytes: &[u8]) -> Result<(ObjMesh, Character)> {
         }
     }
     reader.builder.character.mesh_count = meshes;
-    let character = &mut reader.builder.character;
-    match own_skeleton(&scene) {
-        Ok(skeleton) => character.skeleton = skeleton,
-        Err(why) => character.dropped.push(why),
-    }
+    reader.builder.set_skeleton(own_skeleton(&scene));
     reader.builder.finish(path)
 }
 

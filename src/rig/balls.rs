@@ -34,8 +34,8 @@ pub const BALL_CENTRED: f64 = 0.05;
 /// with, when it is a ball with a joint inside it (the joint nearest its centre, within
 /// [`BALL_ROUNDNESS`] of the radius): the first bone from the joint, which moves with it
 /// (§3), unless the bone into the joint passes nearer the centre ([`BALL_CENTRED`]); at a
-/// leaf, the bone into it. None for any other piece, and for a ball of more than
-/// [`BALL_SHARE`] of the `mesh_vertices`.
+/// leaf, the bone into it; round several joints apart, the bone into the first of them. None
+/// for any other piece, and for a ball of more than [`BALL_SHARE`] of the `mesh_vertices`.
 pub(super) fn ball_bone(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
@@ -71,10 +71,11 @@ pub(super) fn ball_bone(
     if !round {
         return None;
     }
-    let (joint, d) = (skeleton.rest_world.iter())
-        .map(|m| m.w_axis.truncate().distance(centre))
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let place = |k: usize| skeleton.rest_world[k].w_axis.truncate();
+    let at: Vec<f64> = (0..skeleton.rest_world.len())
+        .map(|k| place(k).distance(centre))
+        .collect();
+    let (joint, &d) = at.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
     if d >= floor {
         return None;
     }
@@ -84,20 +85,18 @@ pub(super) fn ball_bone(
     // with them all, so it turns with none of them and follows the bone into the first, the
     // one whose parent is outside the ball (of such, the one nearest the centre): it moves
     // with the chain below, and the joints inside turn within it.
-    let place = |k: usize| skeleton.rest_world[k].w_axis.truncate();
-    let at = |k: usize| place(k).distance(centre);
-    let turns = |k: usize| bones.iter().any(|b| b.parent == k);
-    let inside = |k: usize| at(k) < floor && turns(k);
-    let joints: Vec<usize> = (0..skeleton.rest_world.len())
-        .filter(|&k| inside(k))
-        .collect();
+    let mut inside = vec![false; at.len()];
+    for b in bones {
+        inside[b.parent] = at[b.parent] < floor;
+    }
+    let joints: Vec<usize> = (0..at.len()).filter(|&k| inside[k]).collect();
     let apart = joints
         .iter()
         .any(|&a| (joints.iter()).any(|&b| place(a).distance(place(b)) > BALL_CENTRED * radius));
     if apart {
         let first = (bones.iter().enumerate())
-            .filter(|(_, b)| inside(b.child) && !inside(b.parent))
-            .min_by(|a, b| at(a.1.child).total_cmp(&at(b.1.child)));
+            .filter(|(_, b)| inside[b.child] && !inside[b.parent])
+            .min_by(|a, b| at[a.1.child].total_cmp(&at[b.1.child]));
         if let Some((k, _)) = first {
             return Some(k as u32);
         }

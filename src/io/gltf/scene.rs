@@ -115,10 +115,8 @@ impl Reader<'_> {
             }
         }
         self.builder.character.mesh_count = meshes;
-        match own_skeleton(document, &self.weighted, &order, &world) {
-            Ok(skeleton) => self.builder.character.skeleton = skeleton,
-            Err(why) => self.builder.character.dropped.push(why),
-        }
+        let skeleton = own_skeleton(document, &self.weighted, &order, &world);
+        self.builder.set_skeleton(skeleton);
         Ok(())
     }
 
